@@ -1,0 +1,73 @@
+# smc: shape-memory composite actuator simulator.  GNU Make, C11.
+PREFIX  ?= /usr/local
+CC      ?= cc
+VERSION := 0.1.0
+
+CPPFLAGS += -Iinclude -I/usr/include/suitesparse -DSMC_VERSION=\"$(VERSION)\" -D_POSIX_C_SOURCE=200809L
+CFLAGS   ?= -O2 -g
+CFLAGS   += -std=c11 -Wall -Wextra -Werror -fPIC
+LDLIBS   += -lsundials_ida -lsundials_nvecserial -lsundials_sunlinsolklu \
+            -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
+
+BUILD   ?= build
+LIB_SRC := $(sort $(wildcard src/*.c))
+CLI_SRC := $(sort $(wildcard src/cli/*.c))
+TST_SRC := $(sort $(wildcard tests/test_*.c))
+LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
+CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
+TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
+
+.PHONY: all deps run test bench plots check-mem install clean
+all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
+
+deps:
+	@sh scripts/deps.sh
+
+$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/libsmc.a: $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/libsmc.so: $(LIB_OBJ)
+	$(CC) -shared $(LDFLAGS) -Wl,-soname,libsmc.so.0 -o $@ $^ $(LDLIBS)
+
+$(BUILD)/smc: $(CLI_OBJ) $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(BUILD)/libsmc.a $(LDLIBS)
+
+$(BUILD)/test_%: $(BUILD)/tests/test_%.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a -lcriterion $(LDLIBS)
+
+TEST_BINS := $(TST_SRC:tests/%.c=$(BUILD)/%)
+
+# Tests run with the repo root as working directory; SMC_BIN lets CLI tests find the program.
+test: deps all $(TEST_BINS)
+	@set -e; for t in $(TEST_BINS); do echo "== $$t"; SMC_BIN=$(BUILD)/smc $$t --jobs 2; done
+
+run: deps all
+	$(BUILD)/smc run configs/paper.ini --out out/paper
+
+bench: deps all
+	@sh bench/run.sh $(BUILD)/smc
+
+plots: all
+	@sh plots/make-plots.sh out/paper
+
+# Whole test suite under ASan + UBSan in a separate build tree.
+check-mem: deps
+	$(MAKE) BUILD=build-asan CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
+	        LDFLAGS="-fsanitize=address,undefined" test
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/smc $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -m 644 $(BUILD)/libsmc.a $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(BUILD)/libsmc.so $(DESTDIR)$(PREFIX)/lib/libsmc.so.0
+	ln -sf libsmc.so.0 $(DESTDIR)$(PREFIX)/lib/libsmc.so
+	install -m 644 include/smc/*.h $(DESTDIR)$(PREFIX)/include/smc/
+	install -m 755 $(BUILD)/smc $(DESTDIR)$(PREFIX)/bin/
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' smc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/smc.pc
+
+clean:
+	rm -rf build build-asan out

@@ -1,0 +1,51 @@
+/* smc: status codes, error messages and the caller-supplied logger.
+ *
+ * Every public function returns an int status (SMC_OK on success) and, on
+ * failure, writes a human-readable message into a caller-owned smc_error.
+ * Nothing here is global: a logger and an error record travel with the call. */
+#ifndef SMC_COMMON_H
+#define SMC_COMMON_H
+
+#include <stddef.h>
+
+enum smc_status {
+    SMC_OK = 0,
+    SMC_EINVAL = 1,   /* bad argument or inconsistent parameter set */
+    SMC_ERANGE = 2,   /* value outside its allowed range */
+    SMC_EPARSE = 3,   /* text that does not parse (config, CSV, --set) */
+    SMC_EKEY = 4,     /* unknown section or key */
+    SMC_ENOMEM = 5,   /* allocation failed */
+    SMC_EIO = 6,      /* file could not be read or written */
+    SMC_ESOLVER = 7,  /* the time integrator or a Newton solve failed */
+    SMC_ENUMERIC = 8  /* NaN/Inf produced by a model evaluation */
+};
+
+#define SMC_ERROR_LEN 1024
+
+typedef struct smc_error {
+    int code;
+    char msg[SMC_ERROR_LEN];
+} smc_error;
+
+/* Fill err (if not NULL) with a printf-style message; returns code. */
+int smc_error_set(smc_error *err, int code, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* Short name of a status code ("SMC_ERANGE"). */
+const char *smc_status_name(int code);
+
+enum smc_log_level { SMC_LOG_ERROR = 0, SMC_LOG_WARN = 1, SMC_LOG_INFO = 2, SMC_LOG_DEBUG = 3 };
+
+/* Caller-supplied logger. The library never prints by itself. */
+typedef void (*smc_log_fn)(void *user, int level, const char *msg);
+
+typedef struct smc_logger {
+    smc_log_fn fn;   /* NULL: messages are dropped */
+    void *user;
+    int level;       /* messages above this level are dropped */
+} smc_logger;
+
+void smc_log(const smc_logger *lg, int level, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+#endif

@@ -1,0 +1,107 @@
+/* smc parameter set and the parameter registry.
+ *
+ * smc_params is plain data: every config key of every section is one field.
+ * The registry (smc_param_table) lists each key once with its type, unit,
+ * default, bounds and a doc line; the INI reader, --set, the docs table and
+ * later smc_model_set/get all read it, so a key's unit and bounds live in one
+ * place only.  Internal units: mm, N, MPa, s, degC. */
+#ifndef SMC_PARAMS_H
+#define SMC_PARAMS_H
+
+#include <stddef.h>
+#include "smc/common.h"
+
+#define SMC_PATH_LEN 512
+
+enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
+enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
+enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
+enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1 };
+enum smc_protocol_kind { SMC_PROTOCOL_RAMP = 0, SMC_PROTOCOL_TABLE = 1 };
+
+typedef struct smc_sma_params {
+    int wire_count;             /* wires, evenly spaced across the width */
+    int wire_shape;             /* enum smc_wire_shape */
+    double wire_diameter_mm;    /* diameter (round) or side (square) */
+    double wire_offset_z_mm;    /* wire centre above mid-thickness */
+    double shape_set_radius_mm; /* memorised (austenite) radius of the U */
+    double Ms_C, Mf_C, As_C, Af_C;
+    double CA_MPa_per_C, CM_MPa_per_C;
+    double H;                   /* max transformation strain (constant-H model) */
+    int H_model;                /* enum smc_h_model */
+    double H_min, H_sat, k_t_per_MPa, sigma_crit_MPa;
+    double E_A_MPa, E_M_MPa, nu;
+    double n1, n2, n3, n4;      /* Lagoudas 2012 smooth-hardening exponents */
+    int stress_dependent_temps; /* bool */
+    int memory;                 /* enum smc_sma_memory */
+    double abs_smoothing_MPa;   /* width of the smoothed |sigma| (regularises sign(sigma)) */
+    double density_g_per_cm3;
+} smc_sma_params;
+
+typedef struct smc_smp_params {
+    double E_g_MPa, nu_g, E_r_MPa, nu_r;
+    double Tg_C, u_per_C, v_per_C, Th_C, Tl_C;
+    double density_g_per_cm3;
+} smc_smp_params;
+
+typedef struct smc_params {
+    struct { double length_mm, width_mm, thickness_mm; } geometry;
+    smc_sma_params sma;
+    smc_smp_params smp;
+    struct { int smp_width_cells, smp_thickness_cells, sma_cells; } section;
+    struct { int elements; int supports; } beam;
+    struct { double rtol, atol; int max_steps; double max_step_s; } solver;
+    struct {
+        int kind;                 /* enum smc_protocol_kind */
+        double room_temperature_C;
+        double T_max_C;
+        double heat_time_s, hold_hot_s, cool_time_s, hold_cold_s;
+        int cycles;
+        char table_file[SMC_PATH_LEN];
+    } protocol;
+    struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
+} smc_params;
+
+enum smc_param_type { SMC_PT_DOUBLE, SMC_PT_INT, SMC_PT_BOOL, SMC_PT_ENUM, SMC_PT_STRING };
+
+typedef struct smc_param_info {
+    const char *section;
+    const char *key;
+    int type;               /* enum smc_param_type */
+    size_t offset;          /* offsetof(smc_params, ...) */
+    const char *unit;       /* "" for dimensionless */
+    const char *def;        /* default, as text in config syntax */
+    double min, max;        /* inclusive bounds (numbers); ignored for enum/string */
+    const char *choices;    /* enum: "name0|name1|..." (index = value) */
+    const char *doc;
+} smc_param_info;
+
+/* The registry: n entries. */
+const smc_param_info *smc_param_table(size_t *n);
+
+/* Look up "section.key" (or section and key separately). NULL if unknown. */
+const smc_param_info *smc_param_find(const char *section, const char *key);
+
+/* Fill p with every registry default. */
+void smc_params_default(smc_params *p);
+
+/* Parse text into the field of p described by info (checks type and bounds).
+ * On failure fills err with the key, the offending text and the allowed range. */
+int smc_param_set_text(smc_params *p, const smc_param_info *info, const char *text,
+                       smc_error *err);
+
+/* Format the field's current value as config text. */
+void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf,
+                        size_t len);
+
+/* Numeric view of a field (enum/bool/int as double); string fields give NAN. */
+double smc_param_get_number(const smc_params *p, const smc_param_info *info);
+
+/* Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
+void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
+
+/* Cross-parameter physical consistency (M_f < M_s, A_s < A_f, T_l < T_h,
+ * wire inside the strip, ...). */
+int smc_params_validate(const smc_params *p, smc_error *err);
+
+#endif

@@ -1,0 +1,47 @@
+/* SMP fibre law: Bodaghi et al., 1D form of the paper's Eqs. (P2)-(P11) (spec sec. 4).
+ *
+ * Glassy fraction zeta_g(T) (P3), compliance (Reuss) mixture
+ * C_e = 1/(zeta_g/E_g + (1 - zeta_g)/E_r), sigma = C_e (eps - eps_in)
+ * (thermal strain neglected, as the paper).  Frozen strain (P7):
+ *   cooling (zeta_g' > 0): eps_in' = zeta_g' sigma/E_r
+ *   heating (zeta_g' < 0): eps_in' = (zeta_g'/zeta_g) eps_in   (guarded at zeta_g -> 0) */
+#ifndef SMC_SMP_H
+#define SMC_SMP_H
+
+#include "smc/common.h"
+#include "smc/params.h"
+
+typedef struct smc_smp_state {
+    double eps_in; /* stored inelastic (frozen) strain */
+} smc_smp_state;
+
+#define SMC_SMP_NSTATE 1
+
+enum smc_smp_mode { SMC_SMP_HOLD = 0, SMC_SMP_COOLING = 1, SMC_SMP_HEATING = 2 };
+
+/* Glassy fraction zeta_g(T), clamped to [0,1], and d zeta_g/dT. */
+double smc_smp_zeta(const smc_smp_params *p, double T);
+double smc_smp_dzeta_dT(const smc_smp_params *p, double T);
+
+/* Reuss modulus C_e(zeta) (MPa). */
+double smc_smp_modulus(const smc_smp_params *p, double zeta);
+
+double smc_smp_stress(const smc_smp_params *p, const smc_smp_state *s, double eps, double T);
+
+typedef struct smc_smp_result {
+    double sigma, eps, tangent, zeta;
+} smc_smp_result;
+
+/* Backward-Euler increment (P8)-(P9) from T_old to T (strain control). */
+int smc_smp_update_strain(const smc_smp_params *p, smc_smp_state *s, double eps, double T_old,
+                          double T, smc_smp_result *out, smc_error *err);
+/* Same, stress control. */
+int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigma,
+                          double T_old, double T, smc_smp_result *out, smc_error *err);
+
+/* Rate-form residual r = eps_in' - rate(mode); returns sigma. */
+double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
+                     const smc_smp_state *s_dot, double eps, double T, double T_dot,
+                     double *r);
+
+#endif

@@ -1,0 +1,16 @@
+/* smc command-line: one function per command (src/cli/<command>.c). */
+#ifndef SMC_CLI_COMMANDS_H
+#define SMC_CLI_COMMANDS_H
+
+/* Exit codes of the smc program (README lists them). */
+enum {
+    SMC_EXIT_OK = 0,
+    SMC_EXIT_RUNTIME = 1, /* solver failure, NaN, model error */
+    SMC_EXIT_USAGE = 2,   /* bad command line, bad config or data */
+    SMC_EXIT_IO = 3       /* file could not be read or written */
+};
+
+/* Each takes argv after the command name (argv[0] is the command). */
+int smc_cmd_run(int argc, char **argv);
+
+#endif

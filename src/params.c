@@ -1,0 +1,289 @@
+/* The parameter registry: every config key once, with type, unit, default,
+ * bounds and a doc line.  Defaults describe the paper's actuator (spec sec. 1). */
+#include "smc/params.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#define OFF(f) offsetof(smc_params, f)
+#define BIG 1e12
+#define D(sec, key, field, unit, def, lo, hi, doc) \
+    {sec, key, SMC_PT_DOUBLE, OFF(field), unit, def, lo, hi, NULL, doc}
+#define I(sec, key, field, def, lo, hi, doc) \
+    {sec, key, SMC_PT_INT, OFF(field), "", def, lo, hi, NULL, doc}
+#define B(sec, key, field, def, doc) \
+    {sec, key, SMC_PT_BOOL, OFF(field), "", def, 0, 1, "off|on", doc}
+#define E(sec, key, field, def, choices, doc) \
+    {sec, key, SMC_PT_ENUM, OFF(field), "", def, 0, 0, choices, doc}
+#define S(sec, key, field, def, doc) \
+    {sec, key, SMC_PT_STRING, OFF(field), "", def, 0, 0, NULL, doc}
+
+static const smc_param_info table[] = {
+    D("geometry", "length_mm", geometry.length_mm, "mm", "80", 1, 1e4, "strip length L"),
+    D("geometry", "width_mm", geometry.width_mm, "mm", "10", 0.1, 1e3, "strip width b"),
+    D("geometry", "thickness_mm", geometry.thickness_mm, "mm", "2", 0.05, 100, "strip thickness h"),
+
+    I("sma", "wire_count", sma.wire_count, "1", 0, 64, "number of SMA wires, evenly spaced across the width"),
+    E("sma", "wire_shape", sma.wire_shape, "square", "square|round", "wire cross-section (COMSOL used a square of side = diameter)"),
+    D("sma", "wire_diameter_mm", sma.wire_diameter_mm, "mm", "0.31", 0.01, 10, "wire diameter (round) or side (square)"),
+    D("sma", "wire_offset_z_mm", sma.wire_offset_z_mm, "mm", "0", -50, 50, "wire centre above the mid-thickness plane"),
+    D("sma", "shape_set_radius_mm", sma.shape_set_radius_mm, "mm", "35", 1, 1e6, "radius of the memorised U shape (austenite, stress free)"),
+    D("sma", "Ms_C", sma.Ms_C, "degC", "66.42", -200, 400, "martensite start temperature at zero stress"),
+    D("sma", "Mf_C", sma.Mf_C, "degC", "45.67", -200, 400, "martensite finish temperature at zero stress"),
+    D("sma", "As_C", sma.As_C, "degC", "56.99", -200, 400, "austenite start temperature at zero stress"),
+    D("sma", "Af_C", sma.Af_C, "degC", "74.48", -200, 400, "austenite finish temperature at zero stress"),
+    D("sma", "CA_MPa_per_C", sma.CA_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the reverse (austenite) surfaces"),
+    D("sma", "CM_MPa_per_C", sma.CM_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the forward (martensite) surfaces"),
+    D("sma", "H", sma.H, "", "0.056", 0, 0.2, "maximum transformation strain (constant-H model)"),
+    E("sma", "H_model", sma.H_model, "constant", "constant|stress", "constant H (paper) or Lagoudas 2012 H_cur(sigma)"),
+    D("sma", "H_min", sma.H_min, "", "0", 0, 0.2, "H_cur below sigma_crit (H_model = stress)"),
+    D("sma", "H_sat", sma.H_sat, "", "0.056", 0, 0.2, "saturated H_cur at high stress (H_model = stress)"),
+    D("sma", "k_t_per_MPa", sma.k_t_per_MPa, "1/MPa", "0.01", 1e-6, 10, "H_cur saturation rate (H_model = stress)"),
+    D("sma", "sigma_crit_MPa", sma.sigma_crit_MPa, "MPa", "0", 0, 2000, "stress below which martensite forms self-accommodated (H_model = stress)"),
+    D("sma", "E_A_MPa", sma.E_A_MPa, "MPa", "78000", 1, 1e6, "Young's modulus of austenite"),
+    D("sma", "E_M_MPa", sma.E_M_MPa, "MPa", "28000", 1, 1e6, "Young's modulus of martensite"),
+    D("sma", "nu", sma.nu, "", "0.33", 0, 0.5, "Poisson's ratio (recorded; the 1D fibre law does not use it)"),
+    D("sma", "n1", sma.n1, "", "0.5", 0.05, 10, "smooth-hardening exponent, forward start"),
+    D("sma", "n2", sma.n2, "", "0.5", 0.05, 10, "smooth-hardening exponent, forward finish"),
+    D("sma", "n3", sma.n3, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse start"),
+    D("sma", "n4", sma.n4, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse finish"),
+    B("sma", "stress_dependent_temps", sma.stress_dependent_temps, "on", "transformation temperatures shift by |sigma|/C_A, |sigma|/C_M"),
+    E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),
+    D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of |sigma| ~ sqrt(sigma^2 + w^2) - w (regularises sign(sigma) at sigma = 0)"),
+    D("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)"),
+
+    D("smp", "E_g_MPa", smp.E_g_MPa, "MPa", "1668.1", 1e-3, 1e6, "glassy Young's modulus (Table 1)"),
+    D("smp", "nu_g", smp.nu_g, "", "0.41", 0, 0.5, "glassy Poisson's ratio (recorded; unused in 1D)"),
+    D("smp", "E_r_MPa", smp.E_r_MPa, "MPa", "1.64715", 1e-4, 1e6, "rubbery Young's modulus (Table 1)"),
+    D("smp", "nu_r", smp.nu_r, "", "0.48", 0, 0.5, "rubbery Poisson's ratio (recorded; unused in 1D)"),
+    D("smp", "Tg_C", smp.Tg_C, "degC", "44.59", -100, 300, "glass transition temperature T_g"),
+    D("smp", "u_per_C", smp.u_per_C, "1/degC", "0.1975", 1e-4, 10, "glassy-fraction fit coefficient u (Eq. P3)"),
+    D("smp", "v_per_C", smp.v_per_C, "1/degC", "0.234", 1e-4, 10, "glassy-fraction fit coefficient v (Eq. P3)"),
+    D("smp", "Th_C", smp.Th_C, "degC", "119.1", -100, 400, "high temperature of the DMA fit, T_h"),
+    D("smp", "Tl_C", smp.Tl_C, "degC", "25.9", -100, 400, "low temperature of the DMA fit, T_l"),
+    D("smp", "density_g_per_cm3", smp.density_g_per_cm3, "g/cm^3", "1.2", 0.1, 30, "SMP density (generic TPU)"),
+
+    I("section", "smp_width_cells", section.smp_width_cells, "1", 1, 400, "SMP fibre cells across the width"),
+    I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
+    I("section", "sma_cells", section.sma_cells, "16", 2, 200, "fibre layers across each wire's thickness"),
+
+    I("beam", "elements", beam.elements, "8", 1, 4096, "beam elements along the arc length"),
+    E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever", "pin at s = 0 and roller at s = L (paper), or clamp at s = 0"),
+
+    D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
+    D("solver", "atol", solver.atol, "", "1e-9", 1e-16, 1, "IDA absolute tolerance (strain, rad, N, mm)"),
+    I("solver", "max_steps", solver.max_steps, "100000", 10, 100000000, "maximum IDA steps per protocol segment"),
+    D("solver", "max_step_s", solver.max_step_s, "s", "0", 0, 1e9, "largest IDA step (0 = no limit)"),
+
+    E("protocol", "kind", protocol.kind, "ramp", "ramp|table", "ramp: linear room -> T_max -> room; table: CSV time_s,temperature_C"),
+    D("protocol", "room_temperature_C", protocol.room_temperature_C, "degC", "26", -100, 300, "room temperature T_r: start and end of each ramp cycle"),
+    D("protocol", "T_max_C", protocol.T_max_C, "degC", "100", -100, 400, "peak temperature of the ramp"),
+    D("protocol", "heat_time_s", protocol.heat_time_s, "s", "60", 1e-3, 1e7, "duration of the heating ramp"),
+    D("protocol", "hold_hot_s", protocol.hold_hot_s, "s", "0", 0, 1e7, "hold at T_max after heating"),
+    D("protocol", "cool_time_s", protocol.cool_time_s, "s", "60", 1e-3, 1e7, "duration of the cooling ramp"),
+    D("protocol", "hold_cold_s", protocol.hold_cold_s, "s", "0", 0, 1e7, "hold at room temperature after cooling"),
+    I("protocol", "cycles", protocol.cycles, "1", 1, 100000, "number of heating/cooling cycles"),
+    S("protocol", "table_file", protocol.table_file, "", "CSV with header time_s,temperature_C (kind = table); relative to the config file"),
+
+    I("output", "samples_per_cycle", output.samples_per_cycle, "240", 2, 1000000, "rows of timeseries.csv per cycle"),
+    S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, end of heating, end of cooling of each cycle)"),
+};
+
+const smc_param_info *smc_param_table(size_t *n)
+{
+    if (n)
+        *n = sizeof table / sizeof table[0];
+    return table;
+}
+
+const smc_param_info *smc_param_find(const char *section, const char *key)
+{
+    char sec[64];
+    if (!key) { /* "section.key" form */
+        const char *dot = strchr(section, '.');
+        if (!dot || (size_t)(dot - section) >= sizeof sec)
+            return NULL;
+        memcpy(sec, section, (size_t)(dot - section));
+        sec[dot - section] = '\0';
+        section = sec;
+        key = dot + 1;
+    }
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
+        if (!strcmp(table[i].section, section) && !strcmp(table[i].key, key))
+            return &table[i];
+    return NULL;
+}
+
+void smc_params_default(smc_params *p)
+{
+    memset(p, 0, sizeof *p);
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
+        int rc = smc_param_set_text(p, &table[i], table[i].def, NULL);
+        (void)rc; /* defaults are within bounds: tested in test_params.c */
+    }
+}
+
+void smc_param_range_text(const smc_param_info *info, char *buf, size_t len)
+{
+    switch (info->type) {
+    case SMC_PT_ENUM:
+    case SMC_PT_BOOL:
+        snprintf(buf, len, "one of %s", info->choices);
+        break;
+    case SMC_PT_STRING:
+        snprintf(buf, len, "any text");
+        break;
+    case SMC_PT_INT:
+        snprintf(buf, len, "integer in [%.0f, %.0f]", info->min, info->max);
+        break;
+    default:
+        snprintf(buf, len, "[%g, %g]%s%s", info->min, info->max, *info->unit ? " " : "", info->unit);
+    }
+}
+
+/* Index of name in "a|b|c", or -1. Case-insensitive; bools also take yes/no/true/false/1/0. */
+static int choice_index(const char *choices, const char *name)
+{
+    int idx = 0;
+    const char *p = choices;
+    size_t n = strlen(name);
+    while (*p) {
+        const char *bar = strchr(p, '|');
+        size_t l = bar ? (size_t)(bar - p) : strlen(p);
+        if (l == n && !strncasecmp(p, name, n))
+            return idx;
+        if (!bar)
+            break;
+        p = bar + 1;
+        idx++;
+    }
+    return -1;
+}
+
+static int bool_index(const char *t)
+{
+    static const char *const no[] = {"off", "no", "false", "0"}, *const yes[] = {"on", "yes", "true", "1"};
+    for (int i = 0; i < 4; i++) {
+        if (!strcasecmp(t, no[i]))
+            return 0;
+        if (!strcasecmp(t, yes[i]))
+            return 1;
+    }
+    return -1;
+}
+
+static int range_error(const smc_param_info *info, const char *text, int code, smc_error *err)
+{
+    char range[160];
+    smc_param_range_text(info, range, sizeof range);
+    return smc_error_set(err, code, "%s.%s = '%s': %s; allowed: %s", info->section, info->key,
+                         text, code == SMC_ERANGE ? "out of range" : "does not parse", range);
+}
+
+int smc_param_set_text(smc_params *p, const smc_param_info *info, const char *text,
+                       smc_error *err)
+{
+    char *field = (char *)p + info->offset;
+    char *end = NULL;
+    if (info->type == SMC_PT_STRING) {
+        if (strlen(text) >= SMC_PATH_LEN)
+            return smc_error_set(err, SMC_ERANGE, "%s.%s: text longer than %d characters",
+                                 info->section, info->key, SMC_PATH_LEN - 1);
+        strcpy(field, text);
+        return SMC_OK;
+    }
+    if (info->type == SMC_PT_ENUM || info->type == SMC_PT_BOOL) {
+        int v = info->type == SMC_PT_BOOL ? bool_index(text) : choice_index(info->choices, text);
+        if (v < 0)
+            return range_error(info, text, SMC_EPARSE, err);
+        *(int *)field = v;
+        return SMC_OK;
+    }
+    errno = 0;
+    double v = strtod(text, &end);
+    if (end == text || errno == ERANGE || !isfinite(v))
+        return range_error(info, text, SMC_EPARSE, err);
+    while (*end == ' ' || *end == '\t')
+        end++;
+    if (*end)
+        return range_error(info, text, SMC_EPARSE, err);
+    if (info->type == SMC_PT_INT && v != floor(v))
+        return range_error(info, text, SMC_EPARSE, err);
+    if (v < info->min || v > info->max)
+        return range_error(info, text, SMC_ERANGE, err);
+    if (info->type == SMC_PT_INT)
+        *(int *)field = (int)v;
+    else
+        *(double *)field = v;
+    return SMC_OK;
+}
+
+double smc_param_get_number(const smc_params *p, const smc_param_info *info)
+{
+    const char *field = (const char *)p + info->offset;
+    switch (info->type) {
+    case SMC_PT_DOUBLE: return *(const double *)field;
+    case SMC_PT_STRING: return NAN;
+    default: return *(const int *)field;
+    }
+}
+
+void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf, size_t len)
+{
+    const char *field = (const char *)p + info->offset;
+    if (info->type == SMC_PT_STRING) {
+        snprintf(buf, len, "%s", field);
+    } else if (info->type == SMC_PT_ENUM || info->type == SMC_PT_BOOL) {
+        int v = *(const int *)field, idx = 0;
+        const char *c = info->choices;
+        while (idx < v && strchr(c, '|')) {
+            c = strchr(c, '|') + 1;
+            idx++;
+        }
+        const char *bar = strchr(c, '|');
+        snprintf(buf, len, "%.*s", bar ? (int)(bar - c) : (int)strlen(c), c);
+    } else if (info->type == SMC_PT_INT) {
+        snprintf(buf, len, "%d", *(const int *)field);
+    } else {
+        snprintf(buf, len, "%.17g", *(const double *)field);
+    }
+}
+
+int smc_params_validate(const smc_params *p, smc_error *err)
+{
+    const smc_sma_params *a = &p->sma;
+    const smc_smp_params *m = &p->smp;
+    double r = 0.5 * a->wire_diameter_mm, h = 0.5 * p->geometry.thickness_mm;
+    if (a->Mf_C >= a->Ms_C)
+        return smc_error_set(err, SMC_EINVAL, "sma.Mf_C = %g must be below sma.Ms_C = %g", a->Mf_C, a->Ms_C);
+    if (a->As_C >= a->Af_C)
+        return smc_error_set(err, SMC_EINVAL, "sma.As_C = %g must be below sma.Af_C = %g", a->As_C, a->Af_C);
+    if (a->Ms_C >= a->Af_C)
+        return smc_error_set(err, SMC_EINVAL, "sma.Ms_C = %g must be below sma.Af_C = %g (no hysteresis otherwise)", a->Ms_C, a->Af_C);
+    if (a->Mf_C >= a->As_C)
+        return smc_error_set(err, SMC_EINVAL, "sma.Mf_C = %g must be below sma.As_C = %g (no hysteresis otherwise)", a->Mf_C, a->As_C);
+    if (a->E_M_MPa > a->E_A_MPa * 10 || a->E_A_MPa > a->E_M_MPa * 10)
+        return smc_error_set(err, SMC_EINVAL, "sma.E_A_MPa = %g and sma.E_M_MPa = %g differ by more than 10x", a->E_A_MPa, a->E_M_MPa);
+    if (a->H_min > a->H_sat)
+        return smc_error_set(err, SMC_EINVAL, "sma.H_min = %g must not exceed sma.H_sat = %g", a->H_min, a->H_sat);
+    if (m->Tl_C >= m->Th_C)
+        return smc_error_set(err, SMC_EINVAL, "smp.Tl_C = %g must be below smp.Th_C = %g", m->Tl_C, m->Th_C);
+    if (m->E_r_MPa >= m->E_g_MPa)
+        return smc_error_set(err, SMC_EINVAL, "smp.E_r_MPa = %g must be below smp.E_g_MPa = %g", m->E_r_MPa, m->E_g_MPa);
+    if (fabs(a->wire_offset_z_mm) + r > h)
+        return smc_error_set(err, SMC_EINVAL, "sma wire (offset %g mm, diameter %g mm) does not fit in geometry.thickness_mm = %g",
+                             a->wire_offset_z_mm, a->wire_diameter_mm, p->geometry.thickness_mm);
+    if (a->wire_count * a->wire_diameter_mm > p->geometry.width_mm)
+        return smc_error_set(err, SMC_EINVAL, "%d wires of %g mm do not fit in geometry.width_mm = %g",
+                             a->wire_count, a->wire_diameter_mm, p->geometry.width_mm);
+    if (p->protocol.T_max_C <= p->protocol.room_temperature_C)
+        return smc_error_set(err, SMC_EINVAL, "protocol.T_max_C = %g must exceed protocol.room_temperature_C = %g",
+                             p->protocol.T_max_C, p->protocol.room_temperature_C);
+    if (p->protocol.kind == SMC_PROTOCOL_TABLE && !p->protocol.table_file[0])
+        return smc_error_set(err, SMC_EINVAL, "protocol.kind = table needs protocol.table_file");
+    return SMC_OK;
+}
