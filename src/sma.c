@@ -1,0 +1,359 @@
+/* SMA fibre law (spec sec. 3): transformation surfaces, return map for a
+ * material point and the rate form used in the DAE. */
+#include "smc/sma.h"
+
+#include <math.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_roots.h>
+
+#define XI_TINY 1e-12
+
+double smc_sma_abs(const smc_sma_params *p, double sigma)
+{
+    /* sigma*tanh(sigma/w): smooth at 0, equal to |sigma| to round-off for |sigma| >> w,
+     * so surface shifts are exactly |sigma|/C at realistic stresses. */
+    return sigma * tanh(sigma / p->abs_smoothing_MPa);
+}
+
+double smc_sma_dabs(const smc_sma_params *p, double sigma)
+{
+    double x = sigma / p->abs_smoothing_MPa, t = tanh(x);
+    return t + x * (1.0 - t * t);
+}
+
+double smc_sma_compliance(const smc_sma_params *p, double xi)
+{
+    return 1.0 / p->E_A_MPa + xi * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa);
+}
+
+static double ramp(const smc_sma_params *p, double T)
+{
+    double r = (T - p->As_C) / (p->Af_C - p->As_C);
+    return r < 0 ? 0 : (r > 1 ? 1 : r);
+}
+
+double smc_sma_eps_mem(const smc_sma_params *p, double eps_mem_full, double T)
+{
+    return p->memory == SMC_MEMORY_COMSOL_RAMP ? eps_mem_full * ramp(p, T) : eps_mem_full;
+}
+
+double smc_sma_deps_mem_dT(const smc_sma_params *p, double eps_mem_full, double T)
+{
+    if (p->memory != SMC_MEMORY_COMSOL_RAMP || T <= p->As_C || T >= p->Af_C)
+        return 0.0;
+    return eps_mem_full / (p->Af_C - p->As_C);
+}
+
+double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double eps, double eps_mem)
+{
+    return (eps - eps_mem - s->eps_t) / smc_sma_compliance(p, s->xi);
+}
+
+double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma)
+{
+    return p->stress_dependent_temps ? T - smc_sma_abs(p, sigma) / p->CM_MPa_per_C : T;
+}
+
+double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma)
+{
+    return p->stress_dependent_temps ? T - smc_sma_abs(p, sigma) / p->CA_MPa_per_C : T;
+}
+
+/* Lagoudas 2012 hardening shape g(xi) = (1 + xi^a - (1-xi)^b)/2, increasing 0 -> 1. */
+static double hard_g(double xi, double a, double b)
+{
+    return 0.5 * (1.0 + pow(xi, a) - pow(1.0 - xi, b));
+}
+
+static double hard_dg(double xi, double a, double b)
+{
+    /* Infinite at an edge when the exponent is below 1: the band edge has zero rate. */
+    double d1 = xi > 0 ? a * pow(xi, a - 1.0) : (a < 1 ? INFINITY : (a == 1 ? 1.0 : 0.0));
+    double d2 = xi < 1 ? b * pow(1.0 - xi, b - 1.0) : (b < 1 ? INFINITY : (b == 1 ? 1.0 : 0.0));
+    return 0.5 * (d1 + d2);
+}
+
+/* Inverse of g on [0,1]: closed form for a = b = 1/2, safeguarded Newton otherwise. */
+static double hard_ginv(double tau, double a, double b)
+{
+    if (tau <= 0)
+        return 0.0;
+    if (tau >= 1)
+        return 1.0;
+    if (a == 0.5 && b == 0.5) {
+        double c = 2.0 * tau - 1.0, r = 0.5 * (c + sqrt(2.0 - c * c));
+        return r * r;
+    }
+    double lo = 0, hi = 1, x = tau;
+    for (int it = 0; it < 100; it++) {
+        double f = hard_g(x, a, b) - tau;
+        if (fabs(f) < 1e-15)
+            break;
+        if (f > 0)
+            hi = x;
+        else
+            lo = x;
+        double d = hard_dg(x, a, b), xn = x - f / d;
+        x = (isfinite(xn) && xn > lo && xn < hi) ? xn : 0.5 * (lo + hi);
+        if (hi - lo < 1e-15)
+            break;
+    }
+    return x;
+}
+
+double smc_sma_surface_fwd(const smc_sma_params *p, double xi)
+{
+    return p->Ms_C + (p->Mf_C - p->Ms_C) * hard_g(xi, p->n1, p->n2);
+}
+
+double smc_sma_surface_rev(const smc_sma_params *p, double xi)
+{
+    return p->Af_C + (p->As_C - p->Af_C) * hard_g(xi, p->n3, p->n4);
+}
+
+double smc_sma_xi_fwd(const smc_sma_params *p, double teff)
+{
+    return hard_ginv((teff - p->Ms_C) / (p->Mf_C - p->Ms_C), p->n1, p->n2);
+}
+
+double smc_sma_xi_rev(const smc_sma_params *p, double teff)
+{
+    return hard_ginv((teff - p->Af_C) / (p->As_C - p->Af_C), p->n3, p->n4);
+}
+
+/* dX/dT_eff = 1 / (dT_surface/dxi) at xi = X(T_eff); zero outside the open band.
+ * Evaluated at T_eff (not at the state xi) so that a branch entered exactly at
+ * its edge, where the rate is zero, still starts to move. */
+static double dxi_branch(double teff, double T0, double T1, double a, double b)
+{
+    double tau = (teff - T0) / (T1 - T0);
+    if (tau <= 0 || tau >= 1)
+        return 0.0;
+    double dg = hard_dg(hard_ginv(tau, a, b), a, b);
+    return isfinite(dg) && dg > 0 ? 1.0 / (dg * (T1 - T0)) : 0.0;
+}
+
+double smc_sma_dxi_fwd(const smc_sma_params *p, double teff)
+{
+    return dxi_branch(teff, p->Ms_C, p->Mf_C, p->n1, p->n2);
+}
+
+double smc_sma_dxi_rev(const smc_sma_params *p, double teff)
+{
+    return dxi_branch(teff, p->Af_C, p->As_C, p->n3, p->n4);
+}
+
+double smc_sma_hcur(const smc_sma_params *p, double sigma)
+{
+    if (p->H_model == SMC_H_CONSTANT)
+        return p->H;
+    double s = smc_sma_abs(p, sigma);
+    if (s <= p->sigma_crit_MPa)
+        return p->H_min;
+    return p->H_min + (p->H_sat - p->H_min) * (1.0 - exp(-p->k_t_per_MPa * (s - p->sigma_crit_MPa)));
+}
+
+/* Forward transformation direction: d eps_t / d xi = H_cur sgn(sigma). */
+static double fwd_direction(const smc_sma_params *p, double sigma)
+{
+    return smc_sma_hcur(p, sigma) * tanh(sigma / p->abs_smoothing_MPa);
+}
+
+static double hmax(const smc_sma_params *p)
+{
+    return p->H_model == SMC_H_CONSTANT ? p->H : p->H_sat;
+}
+
+void smc_sma_state_init_flat(const smc_sma_params *p, double eps_mem_full, smc_sma_state *s)
+{
+    s->xi = 1.0;
+    s->eps_t = p->memory == SMC_MEMORY_COMSOL_RAMP ? 0.0 : -eps_mem_full;
+}
+
+/* ---- incremental return map ------------------------------------------------ */
+
+typedef struct {
+    const smc_sma_params *p;
+    double e_avail; /* eps - eps_mem - eps_t(old) */
+    double xi0, et0, T, sigma;
+} sma_ctx;
+
+/* Brent root of f on [lo, hi] (sign change assumed); endpoints handled. */
+static double brent(double (*f)(double, void *), void *ctx, double lo, double hi)
+{
+    double flo = f(lo, ctx), fhi = f(hi, ctx);
+    if (flo == 0)
+        return lo;
+    if (fhi == 0 || (flo > 0) == (fhi > 0))
+        return fhi == 0 ? hi : (fabs(flo) < fabs(fhi) ? lo : hi);
+    gsl_function F = {f, ctx};
+    gsl_root_fsolver *s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    if (!s)
+        return 0.5 * (lo + hi);
+    gsl_root_fsolver_set(s, &F, lo, hi);
+    double r = 0.5 * (lo + hi);
+    for (int it = 0; it < 200; it++) {
+        if (gsl_root_fsolver_iterate(s) != GSL_SUCCESS)
+            break;
+        r = gsl_root_fsolver_root(s);
+        double a = gsl_root_fsolver_x_lower(s), b = gsl_root_fsolver_x_upper(s);
+        if (gsl_root_test_interval(a, b, 0, 1e-15) == GSL_SUCCESS)
+            break;
+    }
+    gsl_root_fsolver_free(s);
+    return r;
+}
+
+/* Forward step to xi: sigma solves sigma S(xi) + Lambda(sigma)(xi - xi0) = e_avail. */
+static double fwd_sigma_eq(double sigma, void *vc)
+{
+    sma_ctx *c = vc;
+    double dxi = c->sigma; /* reused slot: current xi - xi0 */
+    return sigma * smc_sma_compliance(c->p, c->xi0 + dxi) + fwd_direction(c->p, sigma) * dxi - c->e_avail;
+}
+
+static double fwd_sigma(sma_ctx *c, double xi)
+{
+    sma_ctx inner = *c;
+    double dxi = xi - c->xi0, S = smc_sma_compliance(c->p, xi), h = hmax(c->p) * fabs(dxi);
+    inner.sigma = dxi;
+    return brent(fwd_sigma_eq, &inner, (c->e_avail - h) / S - 1.0, (c->e_avail + h) / S + 1.0);
+}
+
+static double fwd_residual(double xi, void *vc)
+{
+    sma_ctx *c = vc;
+    return xi - smc_sma_xi_fwd(c->p, smc_sma_teff_fwd(c->p, c->T, fwd_sigma(c, xi)));
+}
+
+static double rev_sigma(const sma_ctx *c, double xi)
+{
+    double et = c->xi0 > XI_TINY ? c->et0 * xi / c->xi0 : 0.0;
+    return (c->e_avail + c->et0 - et) / smc_sma_compliance(c->p, xi);
+}
+
+static double rev_residual(double xi, void *vc)
+{
+    sma_ctx *c = vc;
+    return xi - smc_sma_xi_rev(c->p, smc_sma_teff_rev(c->p, c->T, rev_sigma(c, xi)));
+}
+
+/* One strain-controlled increment without the tangent. */
+static void sma_strain_step(const smc_sma_params *p, smc_sma_state *s, double eps, double em,
+                            double T, double *sigma, int *mode)
+{
+    sma_ctx c = {p, eps - em - s->eps_t, s->xi, s->eps_t, T, 0};
+    double sig = c.e_avail / smc_sma_compliance(p, s->xi);
+    *mode = SMC_SMA_ELASTIC;
+    if (smc_sma_xi_fwd(p, smc_sma_teff_fwd(p, T, sig)) > s->xi + XI_TINY) {
+        double xi = brent(fwd_residual, &c, s->xi, 1.0);
+        sig = fwd_sigma(&c, xi);
+        s->eps_t = c.et0 + fwd_direction(p, sig) * (xi - c.xi0);
+        s->xi = xi;
+        *mode = SMC_SMA_FORWARD;
+    } else if (smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sig)) < s->xi - XI_TINY) {
+        double xi = brent(rev_residual, &c, 0.0, s->xi);
+        sig = rev_sigma(&c, xi);
+        s->eps_t = c.xi0 > XI_TINY ? c.et0 * xi / c.xi0 : 0.0;
+        s->xi = xi;
+        *mode = SMC_SMA_REVERSE;
+    }
+    *sigma = sig;
+}
+
+static int check_finite(const smc_sma_state *s, double sigma, smc_error *err)
+{
+    if (!isfinite(s->xi) || !isfinite(s->eps_t) || !isfinite(sigma))
+        return smc_error_set(err, SMC_ENUMERIC, "SMA update produced a non-finite state");
+    return SMC_OK;
+}
+
+int smc_sma_update_strain(const smc_sma_params *p, smc_sma_state *s, double eps,
+                          double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
+{
+    if (!isfinite(eps) || !isfinite(T))
+        return smc_error_set(err, SMC_EINVAL, "SMA update: non-finite strain or temperature");
+    double em = smc_sma_eps_mem(p, eps_mem_full, T), h = 1e-8, sig, sig_h;
+    smc_sma_state probe = *s;
+    int mode, mode_h;
+    sma_strain_step(p, &probe, eps + h, em, T, &sig_h, &mode_h);
+    sma_strain_step(p, s, eps, em, T, &sig, &mode);
+    out->sigma = sig;
+    out->eps = eps;
+    out->tangent = (sig_h - sig) / h; /* one-sided: the consistent tangent of the map */
+    out->mode = mode;
+    return check_finite(s, sig, err);
+}
+
+int smc_sma_update_stress(const smc_sma_params *p, smc_sma_state *s, double sigma,
+                          double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
+{
+    if (!isfinite(sigma) || !isfinite(T))
+        return smc_error_set(err, SMC_EINVAL, "SMA update: non-finite stress or temperature");
+    double xf = smc_sma_xi_fwd(p, smc_sma_teff_fwd(p, T, sigma));
+    double xr = smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sigma));
+    out->mode = SMC_SMA_ELASTIC;
+    if (xf > s->xi + XI_TINY) {
+        s->eps_t += fwd_direction(p, sigma) * (xf - s->xi);
+        s->xi = xf;
+        out->mode = SMC_SMA_FORWARD;
+    } else if (xr < s->xi - XI_TINY) {
+        s->eps_t = s->xi > XI_TINY ? s->eps_t * xr / s->xi : 0.0;
+        s->xi = xr;
+        out->mode = SMC_SMA_REVERSE;
+    }
+    out->sigma = sigma;
+    out->eps = smc_sma_eps_mem(p, eps_mem_full, T) + smc_sma_compliance(p, s->xi) * sigma + s->eps_t;
+    out->tangent = 1.0 / smc_sma_compliance(p, s->xi);
+    return check_finite(s, sigma, err);
+}
+
+/* ---- rate form --------------------------------------------------------------- */
+
+/* Stress and its rate from values and rates (linear in the rates). */
+static void stress_and_rate(const smc_sma_params *p, const smc_sma_state *s,
+                            const smc_sma_state *sd, const smc_sma_point *pt, double *sig,
+                            double *sig_dot)
+{
+    double em = smc_sma_eps_mem(p, pt->eps_mem_full, pt->T);
+    double em_dot = smc_sma_deps_mem_dT(p, pt->eps_mem_full, pt->T) * pt->T_dot;
+    double S = smc_sma_compliance(p, s->xi), dS = 1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa;
+    *sig = (pt->eps - em - s->eps_t) / S;
+    *sig_dot = (pt->eps_dot - em_dot - sd->eps_t - *sig * dS * sd->xi) / S;
+}
+
+static double teff_rate(const smc_sma_params *p, double C, double sig, double sig_dot, double T_dot)
+{
+    return p->stress_dependent_temps ? T_dot - smc_sma_dabs(p, sig) * sig_dot / C : T_dot;
+}
+
+double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
+                         const smc_sma_state *s_dot, const smc_sma_point *pt)
+{
+    double sig, sig_dot;
+    stress_and_rate(p, s, s_dot, pt, &sig, &sig_dot);
+    double C = mode == SMC_SMA_REVERSE ? p->CA_MPa_per_C : p->CM_MPa_per_C;
+    return teff_rate(p, C, sig, sig_dot, pt->T_dot);
+}
+
+double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
+                     const smc_sma_state *sd, const smc_sma_point *pt, double r[2])
+{
+    double sig, sig_dot;
+    stress_and_rate(p, s, sd, pt, &sig, &sig_dot);
+    if (mode == SMC_SMA_FORWARD) {
+        double te = smc_sma_teff_fwd(p, pt->T, sig);
+        double ted = teff_rate(p, p->CM_MPa_per_C, sig, sig_dot, pt->T_dot);
+        r[0] = sd->xi - smc_sma_dxi_fwd(p, te) * ted;
+        r[1] = sd->eps_t - fwd_direction(p, sig) * sd->xi;
+    } else if (mode == SMC_SMA_REVERSE) {
+        double te = smc_sma_teff_rev(p, pt->T, sig);
+        double ted = teff_rate(p, p->CA_MPa_per_C, sig, sig_dot, pt->T_dot);
+        r[0] = sd->xi - smc_sma_dxi_rev(p, te) * ted;
+        r[1] = sd->eps_t - (s->xi > XI_TINY ? s->eps_t / s->xi : 0.0) * sd->xi;
+    } else {
+        r[0] = sd->xi;
+        r[1] = sd->eps_t;
+    }
+    return sig;
+}
