@@ -1,0 +1,730 @@
+/* Independent verification of the SMA fibre law (spec sec. 3, include/smc/sma.h).
+ *
+ * Written from the specification, not from src/sma.c.  Every reference value is
+ * recomputed here from the paper's parameters (Table 2) and the documented law:
+ *   strain split  eps = eps_mem + S(xi) sigma + eps_t,  S(xi) = 1/E_A + xi (1/E_M - 1/E_A)
+ *   surfaces      forward  T - |sigma|/C_M = M_s + (M_f - M_s)(1 + xi^n1 - (1-xi)^n2)/2
+ *                 reverse  T - |sigma|/C_A = A_f + (A_s - A_f)(1 + xi^n3 - (1-xi)^n4)/2
+ *   flow          forward d eps_t = H_cur sgn(sigma) d xi, reverse d eps_t = eps_t/xi d xi.
+ * Material-point tests use eps_mem_full = 0 unless stated.  Each test states its
+ * tolerance and why. */
+#include <criterion/criterion.h>
+#include <criterion/logging.h>
+#include <math.h>
+#include <stdio.h>
+
+#include "smc/params.h"
+#include "smc/sma.h"
+
+/* ---------- helpers (independent re-statements of the spec) ---------- */
+
+static smc_sma_params sma_defaults(void)
+{
+    smc_params p;
+    smc_params_default(&p);
+    return p.sma;
+}
+
+static double S_ref(const smc_sma_params *a, double xi)
+{
+    return 1.0 / a->E_A_MPa + xi * (1.0 / a->E_M_MPa - 1.0 / a->E_A_MPa);
+}
+
+/* Lagoudas 2012 smooth-hardening surfaces of the header, at zero stress. */
+static double surf_fwd_ref(const smc_sma_params *a, double xi)
+{
+    return a->Ms_C + (a->Mf_C - a->Ms_C) * (1.0 + pow(xi, a->n1) - pow(1.0 - xi, a->n2)) / 2.0;
+}
+
+static double surf_rev_ref(const smc_sma_params *a, double xi)
+{
+    return a->Af_C + (a->As_C - a->Af_C) * (1.0 + pow(xi, a->n3) - pow(1.0 - xi, a->n4)) / 2.0;
+}
+
+/* Largest |d xi / dT| on either branch: 1 / min_xi |dT_surface/dxi| (scan of the formula). */
+static double slope_bound(const smc_sma_params *a)
+{
+    double best = 0.0;
+    for (int i = 1; i < 10000; i++) {
+        double xi = i / 10000.0, h = 1e-7;
+        double df = fabs(surf_fwd_ref(a, xi + h) - surf_fwd_ref(a, xi - h)) / (2 * h);
+        double dr = fabs(surf_rev_ref(a, xi + h) - surf_rev_ref(a, xi - h)) / (2 * h);
+        if (1.0 / df > best) best = 1.0 / df;
+        if (1.0 / dr > best) best = 1.0 / dr;
+    }
+    return best;
+}
+
+static double hcur_ref(const smc_sma_params *a, double sigma)
+{
+    double s = fabs(sigma);
+    if (a->H_model == SMC_H_CONSTANT) return a->H;
+    if (s <= a->sigma_crit_MPa) return a->H_min;
+    return a->H_min + (a->H_sat - a->H_min) * (1.0 - exp(-a->k_t_per_MPa * (s - a->sigma_crit_MPa)));
+}
+
+static void upd_stress(const smc_sma_params *a, smc_sma_state *s, double sigma, double T,
+                       smc_sma_result *out)
+{
+    smc_error err = {0, ""};
+    int rc = smc_sma_update_stress(a, s, sigma, 0.0, T, out, &err);
+    cr_assert_eq(rc, SMC_OK, "smc_sma_update_stress(sigma=%g, T=%g) failed: %s", sigma, T, err.msg);
+    cr_assert(isfinite(s->xi) && isfinite(s->eps_t) && isfinite(out->eps),
+              "non-finite state at sigma=%g T=%g", sigma, T);
+}
+
+static void upd_strain(const smc_sma_params *a, smc_sma_state *s, double eps, double emf, double T,
+                       smc_sma_result *out)
+{
+    smc_error err = {0, ""};
+    int rc = smc_sma_update_strain(a, s, eps, emf, T, out, &err);
+    cr_assert_eq(rc, SMC_OK, "smc_sma_update_strain(eps=%g, T=%g) failed: %s", eps, T, err.msg);
+    cr_assert(isfinite(s->xi) && isfinite(s->eps_t) && isfinite(out->sigma),
+              "non-finite state at eps=%g T=%g", eps, T);
+}
+
+#define PIN 1e-12 /* xi counts as pinned at 0 or 1 within this */
+
+/* Constant-stress temperature sweep T0 -> T1 with n steps.  Records the first
+ * temperature where xi leaves its start value (onset) and the first where it
+ * reaches the opposite end (finish). */
+typedef struct {
+    double T_on, T_fin;
+    double xi_end, eps_start, eps_end;
+} sweep_info;
+
+static sweep_info sweep(const smc_sma_params *a, smc_sma_state *s, double sigma, double T0,
+                        double T1, double dT)
+{
+    int n = (int)lround(fabs(T1 - T0) / dT);
+    double xi0 = s->xi, target = 1.0 - xi0;
+    sweep_info si = {NAN, NAN, NAN, NAN, NAN};
+    smc_sma_result out;
+    upd_stress(a, s, sigma, T0, &out);
+    cr_assert(fabs(s->xi - xi0) <= PIN, "sweep must start outside the band (xi %g -> %g at T=%g)",
+              xi0, s->xi, T0);
+    si.eps_start = out.eps;
+    for (int i = 1; i <= n; i++) {
+        double T = T0 + (T1 - T0) * i / n;
+        upd_stress(a, s, sigma, T, &out);
+        if (isnan(si.T_on) && fabs(s->xi - xi0) > PIN) si.T_on = T;
+        if (isnan(si.T_fin) && fabs(s->xi - target) <= PIN) si.T_fin = T;
+    }
+    si.xi_end = s->xi;
+    si.eps_end = out.eps;
+    return si;
+}
+
+/* ---------- stress-free transformation temperatures ---------- */
+
+/* Spec sec. 3 "Must hold": stress-free heating takes xi 1 -> 0 exactly between A_s and A_f.
+ * Sweep 0.01 C.  Tolerance: xi pinned (== 1 / == 0 within 1e-12) outside [A_s, A_f];
+ * strictly inside (0,1) for A_s + dT < T < A_f - dT; band edges within one step (0.01 C). */
+Test(sma, stress_free_heating_transforms_between_As_and_Af_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    smc_sma_state s = {1.0, 0.0};
+    smc_sma_result out;
+    const double dT = 0.01, T0 = a.As_C - 5.0, T1 = a.Af_C + 5.0;
+    int n = (int)lround((T1 - T0) / dT);
+    double T_on = NAN, T_fin = NAN, xi_prev = 1.0;
+    for (int i = 0; i <= n; i++) {
+        double T = T0 + (T1 - T0) * i / n;
+        upd_stress(&a, &s, 0.0, T, &out);
+        if (T <= a.As_C - 1e-9)
+            cr_assert(fabs(s.xi - 1.0) <= PIN, "xi = %.15g at T = %.4f <= A_s = %g", s.xi, T, a.As_C);
+        if (T >= a.Af_C + 1e-9)
+            cr_assert(s.xi <= PIN, "xi = %.15g at T = %.4f >= A_f = %g", s.xi, T, a.Af_C);
+        if (T > a.As_C + dT && T < a.Af_C - dT)
+            cr_assert(s.xi > PIN && s.xi < 1.0 - PIN, "xi = %.15g not strictly inside (0,1) at T = %.4f",
+                      s.xi, T);
+        cr_assert(s.xi <= xi_prev + PIN, "xi increased on heating at T = %.4f", T);
+        xi_prev = s.xi;
+        if (isnan(T_on) && s.xi < 1.0 - PIN) T_on = T;
+        if (isnan(T_fin) && s.xi <= PIN) T_fin = T;
+    }
+    cr_log_info("stress-free heating: onset %.4f (A_s %.2f), finish %.4f (A_f %.2f)", T_on, a.As_C,
+                T_fin, a.Af_C);
+    cr_assert(fabs(T_on - a.As_C) <= dT + 1e-9, "reverse onset %.4f vs A_s %g", T_on, a.As_C);
+    cr_assert(fabs(T_fin - a.Af_C) <= dT + 1e-9, "reverse finish %.4f vs A_f %g", T_fin, a.Af_C);
+}
+
+/* Spec sec. 3: stress-free cooling takes xi 0 -> 1 between M_s and M_f.  Same tolerances. */
+Test(sma, stress_free_cooling_transforms_between_Ms_and_Mf_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    smc_sma_state s = {0.0, 0.0};
+    smc_sma_result out;
+    const double dT = 0.01, T0 = a.Ms_C + 5.0, T1 = a.Mf_C - 5.0;
+    int n = (int)lround((T0 - T1) / dT);
+    double T_on = NAN, T_fin = NAN, xi_prev = 0.0;
+    for (int i = 0; i <= n; i++) {
+        double T = T0 + (T1 - T0) * i / n;
+        upd_stress(&a, &s, 0.0, T, &out);
+        if (T >= a.Ms_C + 1e-9)
+            cr_assert(s.xi <= PIN, "xi = %.15g at T = %.4f >= M_s = %g", s.xi, T, a.Ms_C);
+        if (T <= a.Mf_C - 1e-9)
+            cr_assert(fabs(s.xi - 1.0) <= PIN, "xi = %.15g at T = %.4f <= M_f = %g", s.xi, T, a.Mf_C);
+        if (T < a.Ms_C - dT && T > a.Mf_C + dT)
+            cr_assert(s.xi > PIN && s.xi < 1.0 - PIN, "xi = %.15g not strictly inside (0,1) at T = %.4f",
+                      s.xi, T);
+        cr_assert(s.xi >= xi_prev - PIN, "xi decreased on cooling at T = %.4f", T);
+        xi_prev = s.xi;
+        if (isnan(T_on) && s.xi > PIN) T_on = T;
+        if (isnan(T_fin) && s.xi >= 1.0 - PIN) T_fin = T;
+    }
+    cr_log_info("stress-free cooling: onset %.4f (M_s %.2f), finish %.4f (M_f %.2f)", T_on, a.Ms_C,
+                T_fin, a.Mf_C);
+    cr_assert(fabs(T_on - a.Ms_C) <= dT + 1e-9, "forward onset %.4f vs M_s %g", T_on, a.Ms_C);
+    cr_assert(fabs(T_fin - a.Mf_C) <= dT + 1e-9, "forward finish %.4f vs M_f %g", T_fin, a.Mf_C);
+}
+
+/* ---------- stress dependence of the surfaces ---------- */
+
+static void measure_four(const smc_sma_params *a, double sigma, double dT, double t[4])
+{
+    /* t = {M_s, M_f, A_s, A_f} as detected in sweeps at constant sigma. */
+    double sh = fabs(sigma) / a->CM_MPa_per_C;
+    smc_sma_state s = {0.0, 0.0};
+    /* ranges cover both the shifted and the unshifted band */
+    sweep_info c = sweep(a, &s, sigma, a->Ms_C + sh + 5.0, a->Mf_C - 5.0, dT);
+    cr_assert(fabs(c.xi_end - 1.0) <= PIN, "cooling at %g MPa did not finish (xi %g)", sigma, c.xi_end);
+    sh = fabs(sigma) / a->CA_MPa_per_C;
+    sweep_info h = sweep(a, &s, sigma, a->As_C - 5.0, a->Af_C + sh + 5.0, dT);
+    cr_assert(h.xi_end <= PIN, "heating at %g MPa did not finish (xi %g)", sigma, h.xi_end);
+    t[0] = c.T_on;
+    t[1] = c.T_fin;
+    t[2] = h.T_on;
+    t[3] = h.T_fin;
+}
+
+/* Spec sec. 3: at constant sigma = 100 MPa the four temperatures shift by sigma/C
+ * (C_A = C_M = 10 MPa/C: +10 C).  Sweep 0.01 C; tolerance one step + 0.01 C = 0.02 C
+ * (the regularised |sigma| must be exact for |sigma| >> w, as the header documents). */
+Test(sma, transformation_temperatures_shift_by_sigma_over_C_at_100MPa_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    const double dT = 0.01, sig = 100.0, tol = dT + 0.01;
+    double t0[4], t1[4];
+    measure_four(&a, 0.0, dT, t0);
+    measure_four(&a, sig, dT, t1);
+    const double ref[4] = {a.Ms_C + sig / a.CM_MPa_per_C, a.Mf_C + sig / a.CM_MPa_per_C,
+                           a.As_C + sig / a.CA_MPa_per_C, a.Af_C + sig / a.CA_MPa_per_C};
+    const char *nm[4] = {"M_s", "M_f", "A_s", "A_f"};
+    cr_log_info("smc_sma_abs(100 MPa) = %.9g", smc_sma_abs(&a, sig));
+    for (int k = 0; k < 4; k++) {
+        cr_log_info("%s at 100 MPa: detected %.4f, expected %.4f, shift vs 0 MPa sweep %.4f C", nm[k],
+                    t1[k], ref[k], t1[k] - t0[k]);
+    }
+    for (int k = 0; k < 4; k++)
+        cr_expect(fabs(t1[k] - ref[k]) <= tol, "%s at 100 MPa: detected %.4f, expected %.4f (tol %.3f)",
+                  nm[k], t1[k], ref[k], tol);
+}
+
+/* Spec sec. 3 switch sma.stress_dependent_temps = off: the surfaces ignore sigma, so at
+ * 100 MPa the temperatures stay at the stress-free values.  Tolerance one step + 0.01 C. */
+Test(sma, stress_dependent_temps_off_gives_no_shift_at_100MPa_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    a.stress_dependent_temps = 0;
+    const double dT = 0.01, tol = dT + 0.01;
+    double t[4];
+    measure_four(&a, 100.0, dT, t);
+    const double ref[4] = {a.Ms_C, a.Mf_C, a.As_C, a.Af_C};
+    const char *nm[4] = {"M_s", "M_f", "A_s", "A_f"};
+    for (int k = 0; k < 4; k++) {
+        cr_log_info("switch off, 100 MPa: %s detected %.4f, expected %.4f", nm[k], t[k], ref[k]);
+        cr_expect(fabs(t[k] - ref[k]) <= tol, "%s: detected %.4f, expected %.4f", nm[k], t[k], ref[k]);
+    }
+}
+
+/* ---------- pseudoelasticity ---------- */
+
+/* Spec sec. 3: at T > A_f an isothermal load transforms from sigma = C_M (T - M_s) and
+ * back by C_A (T - A_f).  T = A_f + 20.  Strain-controlled loading in steps of 2e-6
+ * (0.16 MPa elastic), stress-controlled unloading in 0.1 MPa steps.  Tolerance 0.5 % of
+ * each reference stress (>> the step).  Also: forward finish at C_M (T - M_f), reverse
+ * start at C_A (T - A_s), full strain recovery at zero stress (|eps| < 1e-9), and the
+ * flow rule eps_t = H xi on both branches (rel 1e-9). */
+Test(sma, pseudoelastic_plateaus_at_CM_T_minus_Ms_and_CA_T_minus_Af_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    const double T = a.Af_C + 20.0;
+    smc_sma_state s = {0.0, 0.0};
+    smc_sma_result out;
+    double sig_prev = 0.0, f_on = NAN, f_fin = NAN;
+    const double de = 2e-6;
+    int n = (int)lround(0.08 / de);
+    for (int i = 0; i <= n; i++) {
+        upd_strain(&a, &s, i * de, 0.0, T, &out);
+        /* monotonic forward at sigma >> w: d eps_t = H d xi, so eps_t = H xi (rel 1e-9) */
+        cr_assert(fabs(s.eps_t - a.H * s.xi) <= 1e-9 * a.H, "loading: eps_t %.12g vs H xi %.12g at eps %g",
+                  s.eps_t, a.H * s.xi, i * de);
+        if (isnan(f_on) && s.xi > PIN) f_on = sig_prev; /* last purely elastic stress */
+        if (isnan(f_fin) && s.xi >= 1.0 - PIN) f_fin = out.sigma;
+        sig_prev = out.sigma;
+    }
+    cr_assert(fabs(s.xi - 1.0) <= PIN, "loading to eps = 0.08 did not complete (xi %g)", s.xi);
+    double sig_top = out.sigma;
+    double r_on = NAN, r_fin = NAN;
+    int m = (int)floor(sig_top / 0.1);
+    for (int k = 0; k <= m + 1; k++) {
+        double sg = fmax(sig_top - 0.1 * k, 0.0);
+        upd_stress(&a, &s, sg, T, &out);
+        /* reverse returns along the stored strain: eps_t / xi stays H (rel 1e-9) */
+        cr_assert(fabs(s.eps_t - a.H * s.xi) <= 1e-9 * a.H, "unloading: eps_t %.12g vs H xi %.12g at %g MPa",
+                  s.eps_t, a.H * s.xi, sg);
+        if (isnan(r_on) && s.xi < 1.0 - PIN) r_on = sg;
+        if (isnan(r_fin) && s.xi <= PIN) r_fin = sg;
+    }
+    const double f_on_ref = a.CM_MPa_per_C * (T - a.Ms_C), f_fin_ref = a.CM_MPa_per_C * (T - a.Mf_C);
+    const double r_on_ref = a.CA_MPa_per_C * (T - a.As_C), r_fin_ref = a.CA_MPa_per_C * (T - a.Af_C);
+    cr_log_info("pseudoelastic T=%.2f: fwd start %.3f (ref %.3f), fwd finish %.3f (ref %.3f), "
+                "rev start %.3f (ref %.3f), rev finish %.3f (ref %.3f), residual strain %.3g",
+                T, f_on, f_on_ref, f_fin, f_fin_ref, r_on, r_on_ref, r_fin, r_fin_ref, out.eps);
+    cr_expect(fabs(f_on - f_on_ref) <= 0.005 * f_on_ref, "forward start %.3f vs %.3f", f_on, f_on_ref);
+    cr_expect(fabs(f_fin - f_fin_ref) <= 0.005 * f_fin_ref, "forward finish %.3f vs %.3f", f_fin, f_fin_ref);
+    cr_expect(fabs(r_on - r_on_ref) <= 0.005 * r_on_ref, "reverse start %.3f vs %.3f", r_on, r_on_ref);
+    cr_expect(fabs(r_fin - r_fin_ref) <= 0.005 * r_fin_ref, "reverse finish %.3f vs %.3f", r_fin, r_fin_ref);
+    cr_expect(fabs(out.eps) < 1e-9 && s.xi <= PIN, "not fully recovered at zero stress: eps %g xi %g",
+              out.eps, s.xi);
+}
+
+/* ---------- minor loops ---------- */
+
+typedef struct {
+    double max_dxi, max_deps;
+    double T_prev, xi_prev, eps_prev;
+    int started;
+} jump_track;
+
+static void track(jump_track *j, double T, double xi, double eps)
+{
+    if (j->started) {
+        if (fabs(xi - j->xi_prev) > j->max_dxi) j->max_dxi = fabs(xi - j->xi_prev);
+        if (fabs(eps - j->eps_prev) > j->max_deps) j->max_deps = fabs(eps - j->eps_prev);
+    }
+    j->started = 1;
+    j->T_prev = T;
+    j->xi_prev = xi;
+    j->eps_prev = eps;
+}
+
+/* One stress-free leg from T_from in steps of dT (signed) until xi crosses xi_stop (or T
+ * reaches T_limit).  Before xi first changes, checks that xi stays at its reversal value
+ * (elastic region) and that it first changes within one step of the documented surface
+ * T_surf.  Returns the temperature where it stopped. */
+static double leg(const smc_sma_params *a, smc_sma_state *s, jump_track *j, double T_from, double dT,
+                  double xi_stop, double T_limit, double T_surf, const char *what)
+{
+    smc_sma_result out;
+    double xi_r = s->xi, T = T_from, T_first = NAN;
+    int heating = dT > 0;
+    for (int i = 1; i < 1000000; i++) {
+        T = T_from + i * dT;
+        if ((heating && T > T_limit + 1e-9) || (!heating && T < T_limit - 1e-9)) break;
+        upd_stress(a, s, 0.0, T, &out);
+        track(j, T, s->xi, out.eps);
+        if (isnan(T_first)) {
+            if (fabs(s->xi - xi_r) > PIN) {
+                T_first = T;
+            } else if (heating ? T < T_surf - fabs(dT) : T > T_surf + fabs(dT)) {
+                /* elastic region: strictly xi_r */
+                cr_assert(fabs(s->xi - xi_r) <= PIN, "%s: xi moved in the elastic region at T=%.4f", what, T);
+            }
+        }
+        if (!isnan(T_first) && (heating ? s->xi <= xi_stop : s->xi >= xi_stop)) break;
+    }
+    cr_log_info("%s: reversal xi %.6f, transformation resumes at %.4f (surface %.4f)", what, xi_r,
+                T_first, T_surf);
+    cr_assert(fabs(T_first - T_surf) <= fabs(dT) + 1e-9,
+              "%s: xi resumed at T=%.4f, documented surface at %.4f", what, T_first, T_surf);
+    return T;
+}
+
+/* Spec sec. 3 "minor loops must be continuous (no jump when T reverses)".  Stress free,
+ * detwinned start (xi = 1, eps_t = 0.04, eps_mem = 0), dT = 0.01 C.  Heat to xi = 0.5,
+ * cool to xi = 0.75, heat to austenite.  Tolerance: every step |dxi| <= 1.5 * (max slope
+ * of the documented surfaces) * dT and < 0.02 (brief); |d eps| <= 0.1 * that (0.1 bounds
+ * both H and eps_t/xi); xi frozen (1e-12) between the surfaces after each reversal; the
+ * transformation resumes within one step of the surface through the reversal xi. */
+Test(sma, partial_cycle_heating_reversal_is_continuous_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    const double dT = 0.01, bound = 1.5 * slope_bound(&a) * dT;
+    smc_sma_state s = {1.0, 0.04};
+    smc_sma_result out;
+    jump_track j = {0, 0, 0, 0, 0, 0};
+    double T = a.As_C - 2.0;
+    upd_stress(&a, &s, 0.0, T, &out);
+    track(&j, T, s.xi, out.eps);
+    T = leg(&a, &s, &j, T, +dT, 0.5, a.Af_C + 2.0, a.As_C, "heat from martensite");
+    double xr = s.xi;
+    T = leg(&a, &s, &j, T, -dT, 0.75, a.Mf_C - 2.0, surf_fwd_ref(&a, xr), "cool after reversal at xi~0.5");
+    xr = s.xi;
+    T = leg(&a, &s, &j, T, +dT, 0.0, a.Af_C + 2.0, surf_rev_ref(&a, xr), "heat after reversal at xi~0.75");
+    cr_assert(s.xi <= PIN, "did not return to austenite (xi %g at T %.2f)", s.xi, T);
+    cr_log_info("heating-reversal loop: max |dxi| %.3g (bound %.3g), max |deps| %.3g (bound %.3g)",
+                j.max_dxi, bound, j.max_deps, 0.1 * bound);
+    cr_assert(j.max_dxi <= bound && j.max_dxi < 0.02, "xi jump %.3g > %.3g", j.max_dxi, bound);
+    cr_assert(j.max_deps <= 0.1 * bound, "strain jump %.3g > %.3g", j.max_deps, 0.1 * bound);
+}
+
+/* Same for a cooling reversal: austenite, cool to xi = 0.5, heat to xi = 0.25, cool to
+ * martensite.  Same tolerances. */
+Test(sma, partial_cycle_cooling_reversal_is_continuous_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    const double dT = 0.01, bound = 1.5 * slope_bound(&a) * dT;
+    smc_sma_state s = {0.0, 0.0};
+    smc_sma_result out;
+    jump_track j = {0, 0, 0, 0, 0, 0};
+    double T = a.Ms_C + 2.0;
+    upd_stress(&a, &s, 0.0, T, &out);
+    track(&j, T, s.xi, out.eps);
+    T = leg(&a, &s, &j, T, -dT, 0.5, a.Mf_C - 2.0, a.Ms_C, "cool from austenite");
+    double xr = s.xi;
+    T = leg(&a, &s, &j, T, +dT, 0.25, a.Af_C + 2.0, surf_rev_ref(&a, xr), "heat after reversal at xi~0.5");
+    xr = s.xi;
+    T = leg(&a, &s, &j, T, -dT, 1.0, a.Mf_C - 2.0, surf_fwd_ref(&a, xr), "cool after reversal at xi~0.25");
+    cr_assert(s.xi >= 1.0 - PIN, "did not reach martensite (xi %g at T %.2f)", s.xi, T);
+    cr_log_info("cooling-reversal loop: max |dxi| %.3g (bound %.3g), max |deps| %.3g", j.max_dxi, bound,
+                j.max_deps);
+    cr_assert(j.max_dxi <= bound && j.max_dxi < 0.02, "xi jump %.3g > %.3g", j.max_dxi, bound);
+    cr_assert(j.max_deps <= 0.1 * bound, "strain jump %.3g > %.3g", j.max_deps, 0.1 * bound);
+}
+
+/* The documented surfaces (header) agree with the library's surface functions and their
+ * inverses (1e-9 C / 1e-9 in xi).  A consistency check used by the tests above. */
+Test(sma, surfaces_match_documented_smooth_hardening_header)
+{
+    smc_sma_params a = sma_defaults();
+    for (int i = 0; i <= 20; i++) {
+        double xi = i / 20.0;
+        cr_expect(fabs(smc_sma_surface_fwd(&a, xi) - surf_fwd_ref(&a, xi)) < 1e-9, "fwd surface at xi %g", xi);
+        cr_expect(fabs(smc_sma_surface_rev(&a, xi) - surf_rev_ref(&a, xi)) < 1e-9, "rev surface at xi %g", xi);
+        if (i > 0 && i < 20) {
+            cr_expect(fabs(smc_sma_xi_fwd(&a, surf_fwd_ref(&a, xi)) - xi) < 1e-9, "X_fwd inverse at xi %g", xi);
+            cr_expect(fabs(smc_sma_xi_rev(&a, surf_rev_ref(&a, xi)) - xi) < 1e-9, "X_rev inverse at xi %g", xi);
+        }
+    }
+}
+
+/* ---------- actuation cycle: recovered strain = H_cur(sigma) ---------- */
+
+/* Cool from austenite to below M_f + shift, heat above A_f + shift at constant sigma,
+ * dT = 0.01.  Returns the recovered transformation strain: strain drop on heating minus
+ * the compliance change sigma (S(1) - S(0)). */
+static double recovered_strain(const smc_sma_params *a, double sigma)
+{
+    double sh = fabs(sigma) / a->CM_MPa_per_C, sa = fabs(sigma) / a->CA_MPa_per_C;
+    smc_sma_state s = {0.0, 0.0};
+    sweep_info c = sweep(a, &s, sigma, a->Ms_C + sh + 10.0, a->Mf_C + sh - 10.0, 0.01);
+    cr_assert(fabs(s.xi - 1.0) <= PIN, "cooling at %g MPa ended at xi %g", sigma, s.xi);
+    sweep_info h = sweep(a, &s, sigma, a->Mf_C + sh - 10.0, a->Af_C + sa + 10.0, 0.01);
+    cr_assert(s.xi <= PIN, "heating at %g MPa ended at xi %g", sigma, s.xi);
+    (void)c;
+    return (h.eps_start - h.eps_end) - sigma * (S_ref(a, 1.0) - S_ref(a, 0.0));
+}
+
+/* Spec sec. 3: recovered strain of a constant-stress actuation cycle is H_cur(sigma);
+ * constant-H model (the paper), 100 MPa: equals H = 0.056 to rel 1e-3. */
+Test(sma, recovered_strain_equals_H_constant_model_at_100MPa_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    a.H_model = SMC_H_CONSTANT;
+    double rec = recovered_strain(&a, 100.0);
+    cr_log_info("constant H: recovered %.8f, H %.8f, rel err %.3g", rec, a.H, fabs(rec - a.H) / a.H);
+    cr_assert(fabs(rec - a.H) <= 1e-3 * a.H, "recovered %.8f vs H %.8f", rec, a.H);
+}
+
+/* Spec sec. 3 H_cur option (Lagoudas 2012): H_min = 0, H_sat = 0.056, k_t = 0.01/MPa,
+ * sigma_crit = 20 MPa.  Recovered strain equals smc_sma_hcur(sigma) and the formula
+ * H_min + (H_sat - H_min)(1 - exp(-k_t(|sigma| - sigma_crit))) at 50, 100, 200 MPa (rel 1e-3);
+ * at 10 MPa (< sigma_crit) it is H_min (abs 1e-9: no transformation strain at all). */
+Test(sma, recovered_strain_equals_Hcur_stress_model_Lagoudas2012_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    a.H_model = SMC_H_STRESS;
+    a.H_min = 0.0;
+    a.H_sat = 0.056;
+    a.k_t_per_MPa = 0.01;
+    a.sigma_crit_MPa = 20.0;
+    const double sig[3] = {50.0, 100.0, 200.0};
+    for (int k = 0; k < 3; k++) {
+        double rec = recovered_strain(&a, sig[k]);
+        double hl = smc_sma_hcur(&a, sig[k]), hf = hcur_ref(&a, sig[k]);
+        cr_log_info("H_cur at %g MPa: recovered %.8f, smc_sma_hcur %.8f, formula %.8f", sig[k], rec, hl, hf);
+        cr_expect(fabs(rec - hl) <= 1e-3 * hl, "%g MPa: recovered %.8f vs smc_sma_hcur %.8f", sig[k], rec, hl);
+        cr_expect(fabs(hl - hf) <= 1e-3 * hf, "%g MPa: smc_sma_hcur %.8f vs formula %.8f", sig[k], hl, hf);
+        cr_expect(fabs(rec - hf) <= 1e-3 * hf, "%g MPa: recovered %.8f vs formula %.8f", sig[k], rec, hf);
+    }
+    double rec = recovered_strain(&a, 10.0);
+    cr_log_info("H_cur at 10 MPa: recovered %.3g, smc_sma_hcur %.3g", rec, smc_sma_hcur(&a, 10.0));
+    cr_expect(fabs(smc_sma_hcur(&a, 10.0) - a.H_min) <= 1e-12, "hcur(10) = %g", smc_sma_hcur(&a, 10.0));
+    cr_expect(fabs(rec - a.H_min) <= 1e-9, "below sigma_crit recovered %.3g, expected H_min %g", rec, a.H_min);
+}
+
+/* ---------- prestrained flat start ---------- */
+
+/* Spec sec. 3: prestrained flat start xi = 1, eps_t = -eps_mem (stress free in the flat
+ * shape).  For e = +-0.155/35 (max bending strain) and 0.01: xi == 1, eps_t == -e (1e-15),
+ * stress 0 at eps = 0 (|sigma| < 1e-9 MPa), also after an update at room temperature 26 C. */
+Test(sma, prestrained_flat_start_is_stress_free_flat_spec3)
+{
+    smc_sma_params a = sma_defaults();
+    cr_assert_eq(a.memory, SMC_MEMORY_PRESTRAIN);
+    const double es[3] = {0.155 / 35.0, -0.155 / 35.0, 0.01};
+    for (int k = 0; k < 3; k++) {
+        smc_sma_state s;
+        smc_sma_result out;
+        smc_sma_state_init_flat(&a, es[k], &s);
+        cr_expect(s.xi == 1.0, "xi = %g", s.xi);
+        cr_expect(fabs(s.eps_t + es[k]) <= 1e-15, "eps_t = %g, expected %g", s.eps_t, -es[k]);
+        double em = smc_sma_eps_mem(&a, es[k], 26.0);
+        cr_expect(fabs(em - es[k]) <= 1e-15, "prestrain memory eps_mem = %g, expected %g", em, es[k]);
+        double sg = smc_sma_stress(&a, &s, 0.0, em);
+        cr_expect(fabs(sg) < 1e-9, "stress at eps = 0: %g MPa", sg);
+        smc_error err = {0, ""};
+        int rc = smc_sma_update_strain(&a, &s, 0.0, es[k], 26.0, &out, &err);
+        cr_assert_eq(rc, SMC_OK, "%s", err.msg);
+        cr_expect(fabs(out.sigma) < 1e-9 && s.xi == 1.0, "after update at 26 C: sigma %g, xi %g", out.sigma, s.xi);
+    }
+}
+
+/* ---------- rate form vs incremental ---------- */
+
+/* Solve r(s_dot) = 0 for s_dot using r's affinity in s_dot (three probes, 2x2 solve). */
+static void rates_solve(const smc_sma_params *a, int mode, const smc_sma_state *s,
+                        const smc_sma_point *pt, smc_sma_state *sd)
+{
+    smc_sma_state z = {0, 0}, e1 = {1, 0}, e2 = {0, 1};
+    double r0[2], r1[2], r2[2];
+    smc_sma_rates(a, mode, s, &z, pt, r0);
+    smc_sma_rates(a, mode, s, &e1, pt, r1);
+    smc_sma_rates(a, mode, s, &e2, pt, r2);
+    double J00 = r1[0] - r0[0], J10 = r1[1] - r0[1], J01 = r2[0] - r0[0], J11 = r2[1] - r0[1];
+    double det = J00 * J11 - J01 * J10;
+    cr_assert(fabs(det) > 1e-14, "singular rate system (det %g)", det);
+    sd->xi = (-r0[0] * J11 + r0[1] * J01) / det;
+    sd->eps_t = (-r0[1] * J00 + r0[0] * J10) / det;
+}
+
+/* Explicit Euler on the rate form (dT_rate) vs the incremental update (dT_inc) at
+ * constant total strain eps; returns max |xi_rate - xi_inc| on the common grid. */
+static double rate_vs_incremental(const smc_sma_params *a, int mode, smc_sma_state s0, double eps,
+                                  double T0, double T1, double *xi_end)
+{
+    const double dT_inc = 0.01;
+    const int sub = 10; /* rate step 1e-3 C */
+    int n = (int)lround(fabs(T1 - T0) / dT_inc);
+    double Tdot = T1 > T0 ? 1.0 : -1.0, h = dT_inc / sub, maxd = 0.0;
+    smc_sma_state sr = s0, si = s0;
+    smc_sma_result out;
+    upd_strain(a, &si, eps, 0.0, T0, &out);
+    cr_assert(fabs(si.xi - s0.xi) <= PIN, "start state not elastic at T0");
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < sub; k++) {
+            double T = T0 + Tdot * (i * dT_inc + k * h);
+            smc_sma_point pt = {eps, 0.0, T, Tdot, 0.0};
+            smc_sma_state sd;
+            rates_solve(a, mode, &sr, &pt, &sd);
+            sr.xi += h * sd.xi;
+            sr.eps_t += h * sd.eps_t;
+        }
+        upd_strain(a, &si, eps, 0.0, T0 + Tdot * (i + 1) * dT_inc, &out);
+        double d = fabs(sr.xi - si.xi);
+        if (d > maxd) maxd = d;
+    }
+    *xi_end = si.xi;
+    return maxd;
+}
+
+/* Header: the rate form (IDA) and the incremental return map share one law.  Explicit
+ * Euler, 1e-3 C, on smc_sma_rates vs the incremental update every 0.01 C:
+ *  stress-free (eps = eps_t = 0) cooling in FORWARD mode and heating in REVERSE mode;
+ *  constant strain cooling (150 MPa in austenite, H_cur = 0 via sigma_crit above the
+ *  stress) in FORWARD mode and constrained heating from detwinned martensite (eps = eps_t
+ *  = 0.01, constant H) in REVERSE mode.
+ * Tolerance 1e-3 on xi: Euler's global error is about dT/2 * total variation of
+ * dxi/dT (< 1e-4 here), so 1e-3 leaves 10x margin yet catches a wrong rate. */
+Test(sma, rate_form_integrates_to_incremental_path_header)
+{
+    smc_sma_params a = sma_defaults();
+    double xe, d;
+    d = rate_vs_incremental(&a, SMC_SMA_FORWARD, (smc_sma_state){0.0, 0.0}, 0.0, a.Ms_C + 2, a.Mf_C - 2, &xe);
+    cr_log_info("rate vs incremental, stress-free cooling FORWARD: max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe >= 1.0 - PIN, "stress-free cooling: max |dxi| %.3g, xi end %g", d, xe);
+    d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.0}, 0.0, a.As_C - 2, a.Af_C + 2, &xe);
+    cr_log_info("rate vs incremental, stress-free heating REVERSE: max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe <= PIN, "stress-free heating: max |dxi| %.3g, xi end %g", d, xe);
+
+    smc_sma_params b = a;
+    b.H_model = SMC_H_STRESS;
+    b.sigma_crit_MPa = 200.0;
+    b.H_min = 0.0;
+    d = rate_vs_incremental(&b, SMC_SMA_FORWARD, (smc_sma_state){0.0, 0.0}, 150.0 / b.E_A_MPa, 100.0, 30.0, &xe);
+    cr_log_info("rate vs incremental, constant-strain cooling FORWARD: max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe > 0.99, "constant-strain cooling: max |dxi| %.3g, xi end %g", d, xe);
+    d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 95.0, &xe);
+    cr_log_info("rate vs incremental, constrained heating REVERSE: max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating: max |dxi| %.3g, xi end %g", d, xe);
+}
+
+/* Header: smc_sma_rates is linear in the rates (s_dot, eps_dot, T_dot) at fixed values,
+ * returns sigma, and r == 0 at the rates it implies.  States inside the forward band
+ * (xi 0.3, 100 MPa, cooling) and the reverse band (xi 0.6, 80 MPa, heating).
+ * Tolerance 1e-12 absolute (residual entries are O(1); round-off is ~1e-16). */
+Test(sma, rate_residual_is_linear_in_rates_and_zero_at_consistent_rates_header)
+{
+    smc_sma_params a = sma_defaults();
+    struct { int mode; double xi, sig, dTs, Tdot, edot; } cs[2] = {
+        {SMC_SMA_FORWARD, 0.3, 100.0, 0.0, -1.0, 1e-4},
+        {SMC_SMA_REVERSE, 0.6, 80.0, 0.0, 1.0, -1e-4},
+    };
+    for (int c = 0; c < 2; c++) {
+        smc_sma_state s = {cs[c].xi, cs[c].xi * a.H};
+        double eps = S_ref(&a, s.xi) * cs[c].sig + s.eps_t;
+        double T = (cs[c].mode == SMC_SMA_FORWARD ? surf_fwd_ref(&a, s.xi) + cs[c].sig / a.CM_MPa_per_C
+                                                  : surf_rev_ref(&a, s.xi) + cs[c].sig / a.CA_MPa_per_C);
+        smc_sma_point pt = {eps, cs[c].edot, T, cs[c].Tdot, 0.0};
+        smc_sma_state sd;
+        double r[2];
+        rates_solve(&a, cs[c].mode, &s, &pt, &sd);
+        double sg = smc_sma_rates(&a, cs[c].mode, &s, &sd, &pt, r);
+        cr_log_info("mode %d: consistent rates xi' %.6g eps_t' %.6g, residual %.3g %.3g, sigma %.9g", cs[c].mode,
+                    sd.xi, sd.eps_t, r[0], r[1], sg);
+        cr_expect(fabs(sg - cs[c].sig) < 1e-9 * cs[c].sig, "returned sigma %.12g vs %.12g", sg, cs[c].sig);
+        cr_expect(fabs(r[0]) < 1e-12 && fabs(r[1]) < 1e-12, "residual at consistent rates %.3g %.3g", r[0], r[1]);
+        cr_expect(cs[c].mode == SMC_SMA_FORWARD ? sd.xi > 0 : sd.xi < 0, "wrong direction xi' = %g", sd.xi);
+
+        /* linearity along a*q for a generic (inconsistent) rate vector q */
+        const smc_sma_state q = {0.013, -0.0021};
+        const double qe = 2e-4, qT = -0.7;
+        double rq0[2], rq1[2];
+        smc_sma_state z = {0, 0};
+        smc_sma_point p0 = pt, p1 = pt;
+        p0.eps_dot = 0;
+        p0.T_dot = 0;
+        p1.eps_dot = qe;
+        p1.T_dot = qT;
+        smc_sma_rates(&a, cs[c].mode, &s, &z, &p0, rq0);
+        smc_sma_rates(&a, cs[c].mode, &s, &q, &p1, rq1);
+        cr_expect(fabs(rq0[0]) < 1e-12 && fabs(rq0[1]) < 1e-12, "r(0) = %.3g %.3g (not linear)", rq0[0], rq0[1]);
+        const double as[4] = {-1.5, 0.5, 2.0, 3.7};
+        for (int k = 0; k < 4; k++) {
+            smc_sma_state qa = {as[k] * q.xi, as[k] * q.eps_t};
+            smc_sma_point pa = pt;
+            pa.eps_dot = as[k] * qe;
+            pa.T_dot = as[k] * qT;
+            double ra[2];
+            smc_sma_rates(&a, cs[c].mode, &s, &qa, &pa, ra);
+            for (int m = 0; m < 2; m++) {
+                double lin = rq0[m] + as[k] * (rq1[m] - rq0[m]);
+                cr_expect(fabs(ra[m] - lin) < 1e-12 * (1 + fabs(lin)), "mode %d a=%g r[%d]: %.15g vs affine %.15g",
+                          cs[c].mode, as[k], m, ra[m], lin);
+            }
+        }
+    }
+}
+
+/* ---------- convergence in the temperature step ---------- */
+
+/* One load-biased actuation cycle with stress varying with temperature, sigma(T) =
+ * 100 + 3 (T - 60) MPa, H_cur(sigma) model (sigma_crit 20 MPa), so the transformation
+ * strain depends on the path.  Cool 100 -> 45 C, reheat 45 -> 82 C (mid reverse band)
+ * and -> 100 C (full recovery).  Returns strains at the cold end, at 82 C, at 100 C. */
+static void biased_cycle(const smc_sma_params *a, double h, double e[3])
+{
+    smc_sma_state s = {0.0, 0.0};
+    smc_sma_result out;
+    const double Ta = 100.0, Tb = 45.0, Tc = 82.0, Td = 100.0;
+    int n1 = (int)lround((Ta - Tb) / h), n2 = (int)lround((Tc - Tb) / h), n3 = (int)lround((Td - Tc) / h);
+#define SIG(T) (100.0 + 3.0 * ((T) - 60.0))
+    upd_stress(a, &s, SIG(Ta), Ta, &out);
+    for (int i = 1; i <= n1; i++) {
+        double T = Ta + (Tb - Ta) * i / n1;
+        upd_stress(a, &s, SIG(T), T, &out);
+    }
+    e[0] = out.eps;
+    for (int i = 1; i <= n2; i++) {
+        double T = Tb + (Tc - Tb) * i / n2;
+        upd_stress(a, &s, SIG(T), T, &out);
+    }
+    e[1] = out.eps;
+    for (int i = 1; i <= n3; i++) {
+        double T = Tc + (Td - Tc) * i / n3;
+        upd_stress(a, &s, SIG(T), T, &out);
+    }
+    e[2] = out.eps;
+#undef SIG
+}
+
+/* Convergence of the incremental update in dT = 0.4, 0.2, 0.1, 0.05, 0.025 against
+ * dT = 0.003125.  Tolerance: the error must drop by >= 1.8 per halving (order ~1 or
+ * better), or already be at round-off (< 1e-12). */
+Test(sma, actuation_cycle_strain_converges_with_temperature_step)
+{
+    smc_sma_params a = sma_defaults();
+    a.H_model = SMC_H_STRESS;
+    a.H_min = 0.0;
+    a.H_sat = 0.056;
+    a.k_t_per_MPa = 0.01;
+    a.sigma_crit_MPa = 20.0;
+    const double hs[5] = {0.4, 0.2, 0.1, 0.05, 0.025};
+    double ref[3], e[5][3];
+    biased_cycle(&a, 0.003125, ref);
+    for (int k = 0; k < 5; k++) biased_cycle(&a, hs[k], e[k]);
+    const char *nm[3] = {"cold end (45 C)", "partial reheat (82 C)", "full cycle end (100 C)"};
+    for (int q = 0; q < 3; q++) {
+        char line[512];
+        int pos = snprintf(line, sizeof line, "%s: strain ref %.10f; err", nm[q], ref[q]);
+        for (int k = 0; k < 5; k++) pos += snprintf(line + pos, sizeof line - pos, " %.3g", fabs(e[k][q] - ref[q]));
+        pos += snprintf(line + pos, sizeof line - pos, "; observed orders");
+        for (int k = 0; k + 1 < 5; k++) {
+            double e0 = fabs(e[k][q] - ref[q]), e1 = fabs(e[k + 1][q] - ref[q]);
+            pos += snprintf(line + pos, sizeof line - pos, " %.2f", (e0 > 0 && e1 > 0) ? log2(e0 / e1) : NAN);
+        }
+        cr_log_info("%s", line);
+        for (int k = 0; k + 1 < 5; k++) {
+            double e0 = fabs(e[k][q] - ref[q]), e1 = fabs(e[k + 1][q] - ref[q]);
+            cr_expect(e1 < 1e-12 || e0 >= 1.8 * e1, "%s: error %.3g (dT %g) -> %.3g (dT %g), ratio < 1.8", nm[q], e0,
+                      hs[k], e1, hs[k + 1]);
+        }
+    }
+}
+
+/* Header: out.tangent is d sigma/d eps at fixed T of the strain-controlled update (the
+ * Newton tangent of the section solve).  Central difference (h = 1e-9) of
+ * smc_sma_update_strain from one start state, on increments that stay in one mode:
+ * elastic austenite, forward band (xi 0.3, 100 MPa, increment +1e-5 at fixed T) and
+ * reverse band (xi 0.6, 80 MPa, increment -1e-5).  Tolerance rel 1e-4 (FD truncation
+ * ~h * curvature, round-off ~1e-16/h relative to sigma ~ 1e-7 of the tangent). */
+Test(sma, tangent_matches_finite_difference_of_update_strain)
+{
+    smc_sma_params a = sma_defaults();
+    struct { double xi, sig, T, de; const char *nm; } cs[3] = {
+        {0.0, 50.0, 90.0, 1e-5, "elastic austenite"},
+        {0.3, 100.0, 0.0, 1e-5, "forward band"},
+        {0.6, 80.0, 0.0, -1e-5, "reverse band"},
+    };
+    cs[1].T = surf_fwd_ref(&a, 0.3) + 100.0 / a.CM_MPa_per_C;
+    cs[2].T = surf_rev_ref(&a, 0.6) + 80.0 / a.CA_MPa_per_C;
+    const double h = 1e-9;
+    for (int k = 0; k < 3; k++) {
+        smc_sma_state s0 = {cs[k].xi, cs[k].xi * a.H}, s;
+        smc_sma_result out, op, om;
+        double e = S_ref(&a, s0.xi) * cs[k].sig + s0.eps_t + cs[k].de;
+        s = s0;
+        upd_strain(&a, &s, e, 0.0, cs[k].T, &out);
+        int mode = out.mode;
+        s = s0;
+        upd_strain(&a, &s, e + h, 0.0, cs[k].T, &op);
+        s = s0;
+        upd_strain(&a, &s, e - h, 0.0, cs[k].T, &om);
+        double fd = (op.sigma - om.sigma) / (2 * h);
+        cr_log_info("SMA tangent, %s (mode %d): %.8g MPa, central difference %.8g", cs[k].nm, mode, out.tangent, fd);
+        cr_expect(op.mode == mode && om.mode == mode, "%s: mode changed within the FD stencil", cs[k].nm);
+        cr_expect(fabs(out.tangent - fd) <= 1e-4 * fabs(fd), "%s: tangent %.8g vs FD %.8g", cs[k].nm, out.tangent, fd);
+    }
+}
