@@ -53,7 +53,7 @@ static const smc_param_info table[] = {
     D("sma", "n4", sma.n4, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse finish"),
     B("sma", "stress_dependent_temps", sma.stress_dependent_temps, "on", "transformation temperatures shift by |sigma|/C_A, |sigma|/C_M"),
     E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),
-    D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of |sigma| ~ sqrt(sigma^2 + w^2) - w (regularises sign(sigma) at sigma = 0)"),
+    D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (regularises sign(sigma) at sigma = 0)"),
     D("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)"),
 
     D("smp", "E_g_MPa", smp.E_g_MPa, "MPa", "1668.1", 1e-3, 1e6, "glassy Young's modulus (Table 1)"),

@@ -62,6 +62,7 @@ double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma)
 /* Lagoudas 2012 hardening shape g(xi) = (1 + xi^a - (1-xi)^b)/2, increasing 0 -> 1. */
 static double hard_g(double xi, double a, double b)
 {
+    xi = xi < 0 ? 0 : (xi > 1 ? 1 : xi); /* integration drift may leave [0,1] slightly */
     return 0.5 * (1.0 + pow(xi, a) - pow(1.0 - xi, b));
 }
 

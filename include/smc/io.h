@@ -1,0 +1,49 @@
+/* smc file helpers: atomic output files, directories, numeric CSV tables.
+ *
+ * Outputs are written to a temporary file in the destination's directory and
+ * renamed over the destination on commit, so a reader never sees a partial
+ * file and a failed run leaves nothing behind. */
+#ifndef SMC_IO_H
+#define SMC_IO_H
+
+#include <stddef.h>
+#include <stdio.h>
+#include "smc/common.h"
+
+typedef struct smc_atomic_file smc_atomic_file;
+
+/* Create "path.tmp.XXXXXX" (mode 0644) and return it open for writing in *fp.
+ * The directory of path must exist. */
+int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err);
+
+/* Flush, fsync, close and rename the temporary file over path; frees af
+ * (also on failure, when the temporary file is removed). */
+int smc_atomic_commit(smc_atomic_file *af, smc_error *err);
+
+/* Close and remove the temporary file; frees af.  NULL is a no-op. */
+void smc_atomic_abort(smc_atomic_file *af);
+
+/* mkdir -p: create dir and its missing parents (mode 0777 & ~umask). */
+int smc_mkdir_p(const char *dir, smc_error *err);
+
+/* A numeric table read from CSV: columns by header name. */
+typedef struct smc_table smc_table;
+
+/* Read a comma-separated file with a header line.  Blank lines and lines
+ * starting with '#' are skipped; every cell must be a finite number; each
+ * name of required_cols (ncols of them) must be in the header.  Errors name
+ * the file, the line and the column. */
+int smc_csv_read(const char *path, const char *const *required_cols, size_t ncols,
+                 smc_table **out, smc_error *err);
+
+void smc_table_free(smc_table *t);
+
+/* The column called name (rows values), or NULL if the header has none. */
+const double *smc_table_col(const smc_table *t, const char *name);
+
+size_t smc_table_rows(const smc_table *t);
+size_t smc_table_ncols(const smc_table *t);
+/* Header name of column i (NULL if out of range). */
+const char *smc_table_col_name(const smc_table *t, size_t i);
+
+#endif

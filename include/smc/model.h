@@ -1,0 +1,76 @@
+/* The DAE of the actuator: layout, residual F(t, y, y') = 0, its sparse
+ * Jacobian, root functions of the material mode switches, and the discrete
+ * mode flags (changed only between integration segments, never inside a
+ * residual call).
+ *
+ * Layout (see beam.h): per node [theta, n_x, n_y, x, y]; per element
+ * [eps0, SMA (xi, eps_t) per SMA fibre, SMP eps_in per SMP fibre].  Beam
+ * unknowns are algebraic; fibre states differential. */
+#ifndef SMC_MODEL_H
+#define SMC_MODEL_H
+
+#include <stddef.h>
+#include "smc/beam.h"
+#include "smc/common.h"
+#include "smc/params.h"
+#include "smc/protocol.h"
+#include "smc/section.h"
+
+typedef struct smc_model smc_model;
+
+/* The composite actuator described by p. */
+int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err);
+/* A homogeneous linear-elastic strip (beam verification): geometry, beam and
+ * solver settings from p, modulus E, nz layers. */
+int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model **out,
+                            smc_error *err);
+void smc_model_free(smc_model *m);
+
+const smc_params *smc_model_params(const smc_model *m);
+const smc_beam *smc_model_beam(const smc_model *m);
+const smc_section *smc_model_section(const smc_model *m);
+size_t smc_model_size(const smc_model *m);
+
+/* Loads are scaled by scale (load continuation). */
+void smc_model_set_loads(smc_model *m, const smc_beam_loads *ld, double scale);
+void smc_model_get_loads(const smc_model *m, smc_beam_loads *ld);
+/* Temperature source: the protocol (not owned), or a constant when pr is NULL. */
+void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_const_C);
+double smc_model_temperature(const smc_model *m, double t, double *T_dot);
+
+/* Stress-free flat start (prestrained SMA, SMP memorised flat). */
+void smc_model_initial_state(const smc_model *m, double *y);
+/* 1 for differential components, 0 for algebraic. */
+void smc_model_id(const smc_model *m, double *id);
+
+/* Residual; returns SMC_ENUMERIC if any component is not finite. */
+int smc_model_residual(smc_model *m, double t, const double *y, const double *yp, double *F);
+
+/* Jacobian a_diff dF/dy + b dF/dy' on the differential rows and dF/dy on the
+ * algebraic rows, accumulated into J (pattern mode records the structure). */
+void smc_model_jacobian(smc_model *m, double t, const double *y, const double *yp,
+                        double a_diff, double b, smc_jac *J);
+
+/* Root functions: 2 per SMA fibre; every event is a crossing from + to -. */
+size_t smc_model_nroots(const smc_model *m);
+void smc_model_roots(const smc_model *m, double t, const double *y, const double *yp, double *g);
+
+/* Re-decide the mode of every fibre from the current values and rates
+ * (active-set step); returns the number of fibres whose mode changed and adds
+ * to *entered those that entered a transformation branch. */
+int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
+                           int *entered);
+
+/* Time over which the drive sweeps the narrower SMA band (s); a restart that
+ * enters a band starts with a fraction of it, since the branch rate is zero
+ * at the band edge and a large first step would jump the whole band. */
+double smc_model_band_time(const smc_model *m, double t);
+
+/* Number of SMA fibres (all elements) in each enum smc_sma_mode. */
+void smc_model_mode_counts(const smc_model *m, long counts[3]);
+
+/* Area-weighted means over all sections. */
+void smc_model_means(const smc_model *m, double t, const double *y, double *xi_mean,
+                     double *zeta_mean);
+
+#endif

@@ -1,0 +1,53 @@
+/* IDA glue: consistent initial rates, KLU on the model's fixed sparsity
+ * pattern, root events and protocol breakpoints as restarts, output sampling.
+ *
+ * At t0, at every protocol breakpoint (a jump of T') and at every root event
+ * the fibre modes are re-decided (active-set iteration) and consistent rates
+ * y' are obtained by one sparse solve: differential rows of F are linear in
+ * y', and the algebraic rows give d/dt g = g_y y' + g_t = 0.  IDA is then
+ * restarted (IDAReInit) with the previous step size. */
+#ifndef SMC_SOLVER_H
+#define SMC_SOLVER_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/model.h"
+#include "smc/protocol.h"
+
+typedef struct smc_sample {
+    double t_s, T_C, deflection_mm, kappa_mid_per_mm, xi_mean, zeta_mean;
+} smc_sample;
+
+typedef struct smc_solver_stats {
+    long steps, res_evals, jac_evals, nonlin_iters, nonlin_fails, err_fails;
+    long root_events, breakpoints, mode_changes;
+    double wall_s;
+} smc_solver_stats;
+
+typedef struct smc_trajectory {
+    size_t n;            /* samples */
+    smc_sample *s;
+    size_t nshape, npts; /* shapes and points per shape */
+    double *shape_t, *shape_s, *shape_x, *shape_y; /* shape_x[k*npts + j] */
+    smc_solver_stats stats;
+    size_t nstates;      /* unknowns of the DAE */
+} smc_trajectory;
+
+typedef struct smc_solve_opts {
+    size_t samples;            /* uniform samples over the protocol (>= 2) */
+    const double *shape_times; /* extra sample times whose shapes are kept */
+    size_t nshape_times;
+    const smc_logger *log;     /* progress and warnings (may be NULL) */
+} smc_solve_opts;
+
+/* Integrate the model over the whole protocol. */
+int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
+              smc_trajectory **out, smc_error *err);
+void smc_trajectory_free(smc_trajectory *tr);
+
+/* Static equilibrium of a model without differential states (elastic beam
+ * verification) by Newton with load continuation 0 -> 1 in nsteps; y holds
+ * the start and returns the solution. */
+int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err);
+
+#endif

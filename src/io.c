@@ -1,0 +1,340 @@
+/* Atomic output files, mkdir -p and a numeric CSV table reader. */
+#include "smc/io.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+/* ---- atomic files ------------------------------------------------------ */
+
+struct smc_atomic_file {
+    char *path; /* destination */
+    char *tmp;  /* temporary file in the same directory (rename is atomic there) */
+    FILE *fp;
+};
+
+static void atomic_free(smc_atomic_file *af)
+{
+    free(af->path);
+    free(af->tmp);
+    free(af);
+}
+
+int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err)
+{
+    smc_atomic_file *a = calloc(1, sizeof *a);
+    size_t l = strlen(path);
+    *af = NULL;
+    *fp = NULL;
+    if (!a || !(a->path = strdup(path)) || !(a->tmp = malloc(l + 12))) {
+        if (a)
+            atomic_free(a);
+        return smc_error_set(err, SMC_ENOMEM, "out of memory opening '%s'", path);
+    }
+    snprintf(a->tmp, l + 12, "%s.tmp.XXXXXX", path);
+    int fd = mkstemp(a->tmp);
+    if (fd < 0) {
+        int e = errno;
+        atomic_free(a);
+        return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(e));
+    }
+    /* mkstemp makes 0600; outputs are ordinary files others may read. */
+    if (fchmod(fd, 0644) != 0 || !(a->fp = fdopen(fd, "w"))) {
+        int e = errno;
+        close(fd);
+        unlink(a->tmp);
+        atomic_free(a);
+        return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(e));
+    }
+    *af = a;
+    *fp = a->fp;
+    return SMC_OK;
+}
+
+int smc_atomic_commit(smc_atomic_file *af, smc_error *err)
+{
+    int e = 0;
+    if (fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0)
+        e = errno ? errno : EIO;
+    if (fclose(af->fp) != 0 && !e)
+        e = errno;
+    if (!e && rename(af->tmp, af->path) != 0)
+        e = errno;
+    if (e)
+        unlink(af->tmp);
+    int rc = e ? smc_error_set(err, SMC_EIO, "cannot write '%s': %s", af->path, strerror(e)) : SMC_OK;
+    atomic_free(af);
+    return rc;
+}
+
+void smc_atomic_abort(smc_atomic_file *af)
+{
+    if (!af)
+        return;
+    fclose(af->fp);
+    unlink(af->tmp);
+    atomic_free(af);
+}
+
+/* ---- directories ------------------------------------------------------- */
+
+static int mkdir_one(const char *dir, const char *whole, smc_error *err)
+{
+    struct stat st;
+    if (mkdir(dir, 0777) == 0)
+        return SMC_OK;
+    int e = errno;
+    if (e == EEXIST && stat(dir, &st) == 0 && S_ISDIR(st.st_mode))
+        return SMC_OK;
+    return smc_error_set(err, SMC_EIO, "cannot create directory '%s' (for '%s'): %s", dir, whole,
+                         e == EEXIST ? "exists and is not a directory" : strerror(e));
+}
+
+int smc_mkdir_p(const char *dir, smc_error *err)
+{
+    if (!dir[0])
+        return smc_error_set(err, SMC_EINVAL, "empty directory name");
+    char *buf = strdup(dir);
+    if (!buf)
+        return smc_error_set(err, SMC_ENOMEM, "out of memory creating '%s'", dir);
+    int rc = SMC_OK;
+    for (char *s = buf + 1; rc == SMC_OK && *s; s++)
+        if (*s == '/' && s[-1] != '/') {
+            *s = '\0';
+            rc = mkdir_one(buf, dir, err);
+            *s = '/';
+        }
+    if (rc == SMC_OK)
+        rc = mkdir_one(buf, dir, err);
+    free(buf);
+    return rc;
+}
+
+/* ---- CSV tables -------------------------------------------------------- */
+
+struct smc_table {
+    size_t nrows, ncols, cap;
+    char **names;
+    double **cols;
+};
+
+void smc_table_free(smc_table *t)
+{
+    if (!t)
+        return;
+    for (size_t j = 0; j < t->ncols; j++) {
+        free(t->names[j]);
+        free(t->cols[j]);
+    }
+    free(t->names);
+    free(t->cols);
+    free(t);
+}
+
+const double *smc_table_col(const smc_table *t, const char *name)
+{
+    for (size_t j = 0; j < t->ncols; j++)
+        if (!strcmp(t->names[j], name))
+            return t->cols[j];
+    return NULL;
+}
+
+size_t smc_table_rows(const smc_table *t) { return t->nrows; }
+size_t smc_table_ncols(const smc_table *t) { return t->ncols; }
+
+const char *smc_table_col_name(const smc_table *t, size_t i)
+{
+    return i < t->ncols ? t->names[i] : NULL;
+}
+
+typedef struct csv_reader {
+    const char *path;
+    FILE *f;
+    char *buf;
+    size_t cap;
+    int lineno;
+} csv_reader;
+
+/* Next line that is neither blank nor a '#' comment, end of line stripped. */
+static char *next_line(csv_reader *r)
+{
+    while (getline(&r->buf, &r->cap, r->f) >= 0) {
+        r->lineno++;
+        r->buf[strcspn(r->buf, "\r\n")] = '\0';
+        const char *s = r->buf + strspn(r->buf, " \t");
+        if (*s && *s != '#')
+            return r->buf;
+    }
+    return NULL;
+}
+
+static char *trim(char *s)
+{
+    while (isspace((unsigned char)*s))
+        s++;
+    size_t l = strlen(s);
+    while (l && isspace((unsigned char)s[l - 1]))
+        s[--l] = '\0';
+    return s;
+}
+
+/* Split line in place at commas into at most max trimmed fields; returns
+ * the number of fields present (which may exceed max). */
+static size_t split(char *line, char **fields, size_t max)
+{
+    size_t n = 0;
+    for (char *s = line;; s++) {
+        char *comma = strchr(s, ',');
+        if (comma)
+            *comma = '\0';
+        if (n < max)
+            fields[n] = trim(s);
+        n++;
+        if (!comma)
+            return n;
+        s = comma;
+    }
+}
+
+static size_t count_fields(const char *line)
+{
+    size_t n = 1;
+    for (; *line; line++)
+        n += *line == ',';
+    return n;
+}
+
+/* Header names, unquoted, must be non-empty and distinct. */
+static int read_header(csv_reader *r, smc_table *t, smc_error *err)
+{
+    char *line = next_line(r);
+    if (!line)
+        return smc_error_set(err, SMC_EPARSE, "%s: no header line", r->path);
+    t->ncols = 0;
+    size_t n = count_fields(line);
+    char **f = calloc(n, sizeof *f);
+    t->names = calloc(n, sizeof *t->names);
+    t->cols = calloc(n, sizeof *t->cols);
+    if (!f || !t->names || !t->cols) {
+        free(f);
+        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
+    }
+    split(line, f, n);
+    int rc = SMC_OK;
+    for (size_t j = 0; j < n && rc == SMC_OK; j++) {
+        size_t l = strlen(f[j]);
+        if (l >= 2 && f[j][0] == '"' && f[j][l - 1] == '"') {
+            f[j][l - 1] = '\0';
+            f[j]++;
+        }
+        if (!f[j][0])
+            rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column %zu has no name", r->path, r->lineno, j + 1);
+        else if (smc_table_col(t, f[j]))
+            rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column '%s' appears twice", r->path, r->lineno, f[j]);
+        else if (!(t->names[j] = strdup(f[j])))
+            rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
+        else
+            t->ncols++;
+    }
+    free(f);
+    return rc;
+}
+
+static int check_required(const csv_reader *r, const smc_table *t, const char *const *req,
+                          size_t nreq, smc_error *err)
+{
+    for (size_t i = 0; i < nreq; i++) {
+        if (smc_table_col(t, req[i]))
+            continue;
+        char have[512] = "";
+        size_t used = 0;
+        for (size_t j = 0; j < t->ncols && used < sizeof have; j++) {
+            int k = snprintf(have + used, sizeof have - used, "%s%s", j ? "," : "", t->names[j]);
+            used += k > 0 ? (size_t)k : 0;
+        }
+        return smc_error_set(err, SMC_EPARSE, "%s:%d: missing column '%s' (header: %s)", r->path,
+                             r->lineno, req[i], have);
+    }
+    return SMC_OK;
+}
+
+static int grow(smc_table *t, const char *path, smc_error *err)
+{
+    size_t cap = t->cap ? 2 * t->cap : 64;
+    for (size_t j = 0; j < t->ncols; j++) {
+        double *c = realloc(t->cols[j], cap * sizeof *c);
+        if (!c)
+            return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+        t->cols[j] = c;
+    }
+    t->cap = cap;
+    return SMC_OK;
+}
+
+static int parse_row(const csv_reader *r, smc_table *t, char *line, char **f, smc_error *err)
+{
+    size_t n = split(line, f, t->ncols);
+    if (n != t->ncols)
+        return smc_error_set(err, SMC_EPARSE, "%s:%d: %zu fields, the header has %zu", r->path,
+                             r->lineno, n, t->ncols);
+    if (t->nrows == t->cap && grow(t, r->path, err))
+        return SMC_ENOMEM;
+    for (size_t j = 0; j < n; j++) {
+        char *end;
+        double v = strtod(f[j], &end);
+        if (end == f[j] || *end || !isfinite(v))
+            return smc_error_set(err, SMC_EPARSE, "%s:%d: column '%s' (column %zu): '%s' is not %s",
+                                 r->path, r->lineno, t->names[j], j + 1, f[j],
+                                 end == f[j] || *end ? "a number" : "a finite number");
+        t->cols[j][t->nrows] = v;
+    }
+    t->nrows++;
+    return SMC_OK;
+}
+
+static int read_table(csv_reader *r, const char *const *req, size_t nreq, smc_table *t,
+                      smc_error *err)
+{
+    int rc = read_header(r, t, err);
+    if (rc == SMC_OK)
+        rc = check_required(r, t, req, nreq, err);
+    if (rc != SMC_OK)
+        return rc;
+    char **f = calloc(t->ncols, sizeof *f);
+    if (!f)
+        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
+    char *line;
+    while (rc == SMC_OK && (line = next_line(r)))
+        rc = parse_row(r, t, line, f, err);
+    free(f);
+    if (rc == SMC_OK && ferror(r->f))
+        rc = smc_error_set(err, SMC_EIO, "%s: read error", r->path);
+    if (rc == SMC_OK && t->nrows == 0)
+        rc = smc_error_set(err, SMC_EPARSE, "%s: no data rows", r->path);
+    return rc;
+}
+
+int smc_csv_read(const char *path, const char *const *required_cols, size_t ncols,
+                 smc_table **out, smc_error *err)
+{
+    csv_reader r = {path, fopen(path, "r"), NULL, 0, 0};
+    *out = NULL;
+    if (!r.f)
+        return smc_error_set(err, SMC_EIO, "cannot open '%s': %s", path, strerror(errno));
+    smc_table *t = calloc(1, sizeof *t);
+    int rc = t ? read_table(&r, required_cols, ncols, t, err)
+               : smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+    fclose(r.f);
+    free(r.buf);
+    if (rc == SMC_OK)
+        *out = t;
+    else
+        smc_table_free(t);
+    return rc;
+}

@@ -1,0 +1,168 @@
+/* Piecewise-linear temperature protocols. */
+#include "smc/protocol.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "smc/io.h"
+
+static int alloc_arrays(smc_protocol *pr, size_t n, int cycles)
+{
+    pr->t = malloc(n * sizeof *pr->t);
+    pr->T = malloc(n * sizeof *pr->T);
+    pr->cycle_start = malloc((size_t)cycles * sizeof(double));
+    pr->cycle_heat_end = malloc((size_t)cycles * sizeof(double));
+    pr->cycles = cycles;
+    return pr->t && pr->T && pr->cycle_start && pr->cycle_heat_end ? SMC_OK : SMC_ENOMEM;
+}
+
+/* Knot list with zero-length segments dropped. */
+static void push(smc_protocol *pr, double t, double T)
+{
+    if (pr->n > 0 && t <= pr->t[pr->n - 1])
+        return;
+    pr->t[pr->n] = t;
+    pr->T[pr->n] = T;
+    pr->n++;
+}
+
+static int alloc_ramp(const smc_params *p, smc_protocol *pr)
+{
+    int nc = p->protocol.cycles;
+    if (alloc_arrays(pr, 4 * (size_t)nc + 1, nc))
+        return SMC_ENOMEM;
+    double Tr = p->protocol.room_temperature_C, Tm = p->protocol.T_max_C, t = 0;
+    push(pr, 0, Tr);
+    for (int c = 0; c < nc; c++) {
+        pr->cycle_start[c] = t;
+        t += p->protocol.heat_time_s;
+        push(pr, t, Tm);
+        t += p->protocol.hold_hot_s;
+        push(pr, t, Tm);
+        pr->cycle_heat_end[c] = t;
+        t += p->protocol.cool_time_s;
+        push(pr, t, Tr);
+        t += p->protocol.hold_cold_s;
+        push(pr, t, Tr);
+    }
+    return SMC_OK;
+}
+
+static int fill_knots(smc_protocol *pr, const double *t, const double *T, size_t n, smc_error *err)
+{
+    if (n < 2)
+        return smc_error_set(err, SMC_EINVAL, "temperature table needs at least 2 rows, got %zu", n);
+    if (alloc_arrays(pr, n, 1))
+        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
+    for (size_t i = 0; i < n; i++) {
+        if (!isfinite(t[i]) || !isfinite(T[i]))
+            return smc_error_set(err, SMC_EINVAL, "temperature table row %zu: non-finite value", i + 1);
+        if (i > 0 && t[i] <= t[i - 1])
+            return smc_error_set(err, SMC_EINVAL, "temperature table row %zu: time_s %g not after %g",
+                                 i + 1, t[i], t[i - 1]);
+        push(pr, t[i], T[i]);
+    }
+    pr->cycle_start[0] = t[0];
+    size_t imax = 0; /* heating ends at the hottest knot */
+    for (size_t i = 1; i < n; i++)
+        if (T[i] > T[imax])
+            imax = i;
+    pr->cycle_heat_end[0] = t[imax];
+    return SMC_OK;
+}
+
+int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_protocol **out,
+                             smc_error *err)
+{
+    smc_protocol *pr = calloc(1, sizeof *pr);
+    if (!pr)
+        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
+    int rc = fill_knots(pr, t, T, n, err);
+    if (rc) {
+        smc_protocol_free(pr);
+        return rc;
+    }
+    *out = pr;
+    return SMC_OK;
+}
+
+static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
+{
+    static const char *const cols[] = {"time_s", "temperature_C"};
+    smc_table *tab = NULL;
+    int rc = smc_csv_read(p->protocol.table_file, cols, 2, &tab, err);
+    if (rc)
+        return rc;
+    rc = smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, "temperature_C"),
+                                  smc_table_rows(tab), out, err);
+    if (rc)
+        smc_error_set(err, rc, "%s: %s", p->protocol.table_file, err ? err->msg : "");
+    smc_table_free(tab);
+    return rc;
+}
+
+int smc_protocol_alloc(const smc_params *p, smc_protocol **out, smc_error *err)
+{
+    if (p->protocol.kind == SMC_PROTOCOL_TABLE)
+        return alloc_table(p, out, err);
+    smc_protocol *pr = calloc(1, sizeof *pr);
+    if (!pr || alloc_ramp(p, pr)) {
+        smc_protocol_free(pr);
+        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
+    }
+    *out = pr;
+    return SMC_OK;
+}
+
+void smc_protocol_free(smc_protocol *pr)
+{
+    if (!pr)
+        return;
+    free(pr->t);
+    free(pr->T);
+    free(pr->cycle_start);
+    free(pr->cycle_heat_end);
+    free(pr);
+}
+
+/* Segment k with t[k] <= t < t[k+1] (clamped to the ends). */
+static size_t segment(const smc_protocol *pr, double t)
+{
+    size_t lo = 0, hi = pr->n - 1;
+    if (t >= pr->t[hi])
+        return hi - 1;
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (pr->t[mid] <= t)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot)
+{
+    size_t k = segment(pr, t);
+    double rate = (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
+    if (t >= pr->t[pr->n - 1])
+        rate = 0; /* after the end the temperature holds */
+    if (T_dot)
+        *T_dot = rate;
+    double tc = t < pr->t[0] ? pr->t[0] : (t > pr->t[pr->n - 1] ? pr->t[pr->n - 1] : t);
+    return pr->T[k] + (tc - pr->t[k]) * (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
+}
+
+double smc_protocol_t_end(const smc_protocol *pr)
+{
+    return pr->t[pr->n - 1];
+}
+
+double smc_protocol_next_break(const smc_protocol *pr, double t)
+{
+    for (size_t i = 0; i < pr->n; i++)
+        if (pr->t[i] > t)
+            return pr->t[i];
+    return pr->t[pr->n - 1];
+}

@@ -1,0 +1,462 @@
+/* SUNDIALS IDA driver for the actuator DAE. */
+#include "smc/solver.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <ida/ida.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include "jac.h"
+
+#define MAX_MODE_ITERS 8
+#define MAX_EVENTS_SAME_T 200
+
+typedef struct ws {
+    smc_model *m;
+    const smc_protocol *pr;
+    struct smc_jac J;
+    SUNContext ctx;
+    void *ida;
+    N_Vector y, yp, id, x, rhs;
+    double *F0, *F1;
+    SUNMatrix A, Ap;
+    SUNLinearSolver LS, LSp;
+    char idamsg[512];
+    smc_solver_stats st;
+} ws;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static int res_fn(realtype t, N_Vector y, N_Vector yp, N_Vector r, void *ud)
+{
+    ws *w = ud;
+    return smc_model_residual(w->m, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                              N_VGetArrayPointer(r)) ? 1 : 0; /* NaN: recoverable, IDA cuts h */
+}
+
+/* Assemble a_diff dF/dy + b dF/dy' into the CSR matrix A. */
+static int assemble(ws *w, double t, const double *y, const double *yp, double a, double b, SUNMatrix A)
+{
+    smc_jac_zero(&w->J);
+    smc_model_jacobian(w->m, t, y, yp, a, b, &w->J);
+    if (w->J.miss)
+        return -1;
+    sunindextype *rp = SM_INDEXPTRS_S(A), *ci = SM_INDEXVALS_S(A);
+    realtype *v = SM_DATA_S(A);
+    for (size_t i = 0; i <= w->J.n; i++)
+        rp[i] = (sunindextype)w->J.rowptr[i];
+    for (size_t k = 0; k < w->J.nnz; k++) {
+        ci[k] = (sunindextype)w->J.col[k];
+        v[k] = w->J.val[k];
+    }
+    return 0;
+}
+
+static int jac_fn(realtype t, realtype cj, N_Vector y, N_Vector yp, N_Vector r, SUNMatrix J,
+                  void *ud, N_Vector t1, N_Vector t2, N_Vector t3)
+{
+    (void)r, (void)t1, (void)t2, (void)t3;
+    ws *w = ud;
+    return assemble(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), 1.0, cj, J);
+}
+
+static int root_fn(realtype t, N_Vector y, N_Vector yp, realtype *g, void *ud)
+{
+    ws *w = ud;
+    smc_model_roots(w->m, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), g);
+    return 0;
+}
+
+static void err_fn(int code, const char *module, const char *function, char *msg, void *ud)
+{
+    ws *w = ud;
+    snprintf(w->idamsg, sizeof w->idamsg, "%s/%s (%d): %s", module, function, code, msg);
+}
+
+static void ws_free(ws *w)
+{
+    if (w->ida)
+        IDAFree(&w->ida);
+    if (w->LS)
+        SUNLinSolFree(w->LS);
+    if (w->LSp)
+        SUNLinSolFree(w->LSp);
+    if (w->A)
+        SUNMatDestroy(w->A);
+    if (w->Ap)
+        SUNMatDestroy(w->Ap);
+    N_Vector v[5] = {w->y, w->yp, w->id, w->x, w->rhs};
+    for (int i = 0; i < 5; i++)
+        if (v[i])
+            N_VDestroy(v[i]);
+    free(w->F0);
+    free(w->F1);
+    smc_jac_release(&w->J);
+    if (w->ctx)
+        SUNContext_Free(&w->ctx);
+}
+
+/* Vectors, the sparsity pattern (recorded once), matrices and KLU (AMD ordering). */
+static int ws_init(ws *w, smc_model *m, smc_error *err)
+{
+    memset(w, 0, sizeof *w);
+    w->m = m;
+    size_t n = smc_model_size(m);
+    if (SUNContext_Create(NULL, &w->ctx))
+        return smc_error_set(err, SMC_ENOMEM, "SUNContext_Create failed");
+    w->y = N_VNew_Serial((sunindextype)n, w->ctx);
+    w->yp = N_VNew_Serial((sunindextype)n, w->ctx);
+    w->id = N_VNew_Serial((sunindextype)n, w->ctx);
+    w->x = N_VNew_Serial((sunindextype)n, w->ctx);
+    w->rhs = N_VNew_Serial((sunindextype)n, w->ctx);
+    w->F0 = malloc(n * sizeof *w->F0);
+    w->F1 = malloc(n * sizeof *w->F1);
+    if (!w->y || !w->yp || !w->id || !w->x || !w->rhs || !w->F0 || !w->F1)
+        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory (%zu unknowns)", n);
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
+    smc_model_initial_state(m, y);
+    N_VConst(0.0, w->yp);
+    smc_jac_begin_pattern(&w->J, n);
+    smc_model_jacobian(m, 0.0, y, yp, 1.0, 1.0, &w->J);
+    if (smc_jac_finish_pattern(&w->J))
+        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for the Jacobian pattern");
+    w->A = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
+    w->Ap = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
+    if (!w->A || !w->Ap)
+        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
+    w->LS = SUNLinSol_KLU(w->y, w->A, w->ctx);
+    w->LSp = SUNLinSol_KLU(w->y, w->Ap, w->ctx);
+    if (!w->LS || !w->LSp)
+        return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
+    SUNLinSol_KLUSetOrdering(w->LS, 0); /* AMD: COLAMD fills the arrow-shaped blocks */
+    SUNLinSol_KLUSetOrdering(w->LSp, 0);
+    return SMC_OK;
+}
+
+/* Solve Ap x = rhs with a freshly assembled matrix. */
+static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b)
+{
+    if (assemble(w, t, y, yp, a, b, w->Ap))
+        return SMC_EINVAL;
+    if (SUNLinSolSetup(w->LSp, w->Ap) || SUNLinSolSolve(w->LSp, w->Ap, w->x, w->rhs, 0.0))
+        return SMC_ESOLVER;
+    return SMC_OK;
+}
+
+/* Consistent rates for the current modes (see solver.h). */
+static int project_rates(ws *w, double t, smc_error *err)
+{
+    size_t n = smc_model_size(w->m);
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
+    double *id = N_VGetArrayPointer(w->id), *rhs = N_VGetArrayPointer(w->rhs);
+    double dt = 1e-7 * fmax(1.0, fabs(t));
+    N_VConst(0.0, w->x);
+    double *zero = N_VGetArrayPointer(w->x);
+    if (smc_model_residual(w->m, t, y, zero, w->F0) || smc_model_residual(w->m, t + dt, y, zero, w->F1))
+        return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (restart)", t);
+    for (size_t k = 0; k < n; k++)
+        rhs[k] = id[k] > 0 ? -w->F0[k] : -(w->F1[k] - w->F0[k]) / dt;
+    if (sparse_solve(w, t, y, yp, 0.0, 1.0))
+        return smc_error_set(err, SMC_ESOLVER, "consistent-rate solve failed at t = %.6g s (singular tangent?)", t);
+    N_VScale(1.0, w->x, w->yp);
+    return SMC_OK;
+}
+
+/* Active-set iteration: modes from rates, rates from modes, until they agree. */
+static int select_modes(ws *w, double t, int *entered, smc_error *err)
+{
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
+    for (int it = 0; it < MAX_MODE_ITERS; it++) {
+        int rc = project_rates(w, t, err);
+        if (rc)
+            return rc;
+        int ch = smc_model_update_modes(w->m, t, y, yp, entered);
+        w->st.mode_changes += ch;
+        if (!ch)
+            return SMC_OK;
+    }
+    return project_rates(w, t, err);
+}
+
+static int ida_setup(ws *w, const smc_params *p, smc_error *err)
+{
+    smc_model_id(w->m, N_VGetArrayPointer(w->id));
+    w->ida = IDACreate(w->ctx);
+    if (!w->ida)
+        return smc_error_set(err, SMC_ENOMEM, "IDACreate failed");
+    int bad = IDASetErrHandlerFn(w->ida, err_fn, w) || IDAInit(w->ida, res_fn, 0.0, w->y, w->yp) ||
+              IDASStolerances(w->ida, p->solver.rtol, p->solver.atol) || IDASetUserData(w->ida, w) ||
+              IDASetLinearSolver(w->ida, w->LS, w->A) || IDASetJacFn(w->ida, jac_fn) ||
+              IDASetId(w->ida, w->id) || IDASetSuppressAlg(w->ida, SUNTRUE) ||
+              IDASetMaxNumSteps(w->ida, p->solver.max_steps);
+    if (!bad && p->solver.max_step_s > 0)
+        bad = IDASetMaxStep(w->ida, p->solver.max_step_s);
+    size_t nr = smc_model_nroots(w->m);
+    if (!bad && nr) {
+        int *dir = malloc(nr * sizeof *dir);
+        if (!dir)
+            return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+        for (size_t k = 0; k < nr; k++)
+            dir[k] = -1;
+        bad = IDARootInit(w->ida, (int)nr, root_fn) || IDASetRootDirection(w->ida, dir);
+        free(dir);
+    }
+    if (bad)
+        return smc_error_set(err, SMC_ESOLVER, "IDA set-up failed: %s", w->idamsg);
+    return SMC_OK;
+}
+
+static void add_stats(ws *w)
+{
+    long v;
+    if (!IDAGetNumSteps(w->ida, &v)) w->st.steps += v;
+    if (!IDAGetNumResEvals(w->ida, &v)) w->st.res_evals += v;
+    if (!IDAGetNumJacEvals(w->ida, &v)) w->st.jac_evals += v;
+    if (!IDAGetNumNonlinSolvIters(w->ida, &v)) w->st.nonlin_iters += v;
+    if (!IDAGetNumNonlinSolvConvFails(w->ida, &v)) w->st.nonlin_fails += v;
+    if (!IDAGetNumErrTestFails(w->ida, &v)) w->st.err_fails += v;
+}
+
+/* Re-decide modes and restart IDA with the last step size. */
+static int restart(ws *w, double t, smc_error *err)
+{
+    realtype h = 0;
+    IDAGetLastStep(w->ida, &h);
+    add_stats(w);
+    int entered = 0, rc = select_modes(w, t, &entered, err);
+    if (rc)
+        return rc;
+    if (IDAReInit(w->ida, t, w->y, w->yp))
+        return smc_error_set(err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t, w->idamsg);
+    if (entered)
+        h = fmin(h > 0 ? h : INFINITY, 1e-3 * smc_model_band_time(w->m, t));
+    if (h > 0)
+        IDASetInitStep(w->ida, h);
+    return SMC_OK;
+}
+
+/* ---- output ---------------------------------------------------------------- */
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Uniform samples plus the shape times, sorted, de-duplicated, inside [0, t_end]. */
+static int output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n)
+{
+    double te = smc_protocol_t_end(pr), t0 = pr->t[0];
+    size_t ns = o->samples < 2 ? 2 : o->samples, k = 0;
+    double *t = malloc((ns + 1 + o->nshape_times) * sizeof *t);
+    if (!t)
+        return SMC_ENOMEM;
+    for (size_t i = 0; i <= ns; i++)
+        t[k++] = t0 + (te - t0) * (double)i / ns;
+    for (size_t i = 0; i < o->nshape_times; i++)
+        if (o->shape_times[i] >= t0 && o->shape_times[i] <= te)
+            t[k++] = o->shape_times[i];
+    qsort(t, k, sizeof *t, cmp_double);
+    size_t u = 0;
+    for (size_t i = 0; i < k; i++)
+        if (u == 0 || t[i] - t[u - 1] > 1e-9 * (1 + fabs(t[i])))
+            t[u++] = t[i];
+    *out = t;
+    *n = u;
+    return SMC_OK;
+}
+
+static int traj_alloc(smc_trajectory *tr, size_t nsamp, size_t nshape, size_t npts)
+{
+    tr->s = calloc(nsamp, sizeof *tr->s);
+    tr->shape_t = calloc(nshape + 1, sizeof(double));
+    tr->shape_s = calloc(npts, sizeof(double));
+    tr->shape_x = calloc(nshape * npts + 1, sizeof(double));
+    tr->shape_y = calloc(nshape * npts + 1, sizeof(double));
+    tr->npts = npts;
+    return tr->s && tr->shape_t && tr->shape_s && tr->shape_x && tr->shape_y ? SMC_OK : SMC_ENOMEM;
+}
+
+void smc_trajectory_free(smc_trajectory *tr)
+{
+    if (!tr)
+        return;
+    free(tr->s);
+    free(tr->shape_t);
+    free(tr->shape_s);
+    free(tr->shape_x);
+    free(tr->shape_y);
+    free(tr);
+}
+
+static int is_shape_time(const smc_solve_opts *o, double t)
+{
+    for (size_t i = 0; i < o->nshape_times; i++)
+        if (fabs(o->shape_times[i] - t) <= 1e-9 * (1 + fabs(t)))
+            return 1;
+    return 0;
+}
+
+static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
+{
+    const smc_beam *b = smc_model_beam(w->m);
+    const double *y = N_VGetArrayPointer(w->y);
+    smc_sample *s = &tr->s[tr->n++];
+    s->t_s = t;
+    s->T_C = smc_model_temperature(w->m, t, NULL);
+    s->deflection_mm = smc_beam_deflection(b, y);
+    s->kappa_mid_per_mm = smc_beam_kappa(b, y, b->ne / 2);
+    smc_model_means(w->m, t, y, &s->xi_mean, &s->zeta_mean);
+    if (!is_shape_time(o, t))
+        return;
+    size_t k = tr->nshape++;
+    tr->shape_t[k] = t;
+    for (size_t j = 0; j < tr->npts; j++) {
+        tr->shape_s[j] = b->L * j / (tr->npts - 1);
+        smc_beam_point(b, y, tr->shape_s[j], &tr->shape_x[k * tr->npts + j], &tr->shape_y[k * tr->npts + j]);
+    }
+}
+
+/* ---- main loop ---------------------------------------------------------------- */
+
+static int ida_fail(ws *w, int flag, double t, smc_error *err)
+{
+    return smc_error_set(err, SMC_ESOLVER, "IDA failed at t = %.6g s (%s): %s", t,
+                         IDAGetReturnFlagName(flag), w->idamsg[0] ? w->idamsg : "no detail");
+}
+
+static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const double *tout,
+                     size_t nout, smc_error *err)
+{
+    double t = tout[0], te = smc_protocol_t_end(w->pr), last_event_t = -INFINITY;
+    int same_t = 0;
+    record(w, tr, o, t);
+    size_t k = 1;
+    while (k < nout) {
+        double tb = smc_protocol_next_break(w->pr, t);
+        IDASetStopTime(w->ida, tb);
+        realtype tret = t;
+        int flag = IDASolve(w->ida, fmin(tout[k], tb), &tret, w->y, w->yp, IDA_NORMAL);
+        if (flag < 0)
+            return ida_fail(w, flag, tret, err);
+        t = tret;
+        while (k < nout && tout[k] <= t + 1e-9 * (1 + fabs(t)))
+            record(w, tr, o, tout[k++]);
+        int at_break = fabs(t - tb) <= 1e-9 * (1 + fabs(t)) && t < te;
+        if (flag != IDA_ROOT_RETURN && !at_break)
+            continue;
+        w->st.root_events += flag == IDA_ROOT_RETURN;
+        w->st.breakpoints += at_break;
+        same_t = (t - last_event_t <= 1e-9 * (1 + fabs(t))) ? same_t + 1 : 0;
+        last_event_t = t;
+        if (same_t > MAX_EVENTS_SAME_T)
+            return smc_error_set(err, SMC_ESOLVER, "mode switches chatter at t = %.6g s", t);
+        int rc = restart(w, t, err);
+        if (rc)
+            return rc;
+        if (o->log) {
+            long c[3];
+            smc_model_mode_counts(w->m, c);
+            smc_log(o->log, SMC_LOG_DEBUG, "event at t = %.6f s (%s): SMA fibres elastic %ld, forward %ld, reverse %ld",
+                    t, at_break ? "breakpoint" : "root", c[0], c[1], c[2]);
+        }
+    }
+    return SMC_OK;
+}
+
+int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
+              smc_trajectory **out, smc_error *err)
+{
+    double t_start = now_s(), *tout = NULL;
+    size_t nout = 0;
+    ws w;
+    smc_trajectory *tr = calloc(1, sizeof *tr);
+    int rc = tr ? ws_init(&w, m, err) : smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!tr)
+        return rc;
+    w.pr = pr;
+    smc_model_set_temperature(m, pr, 0.0);
+    if (!rc && output_times(pr, o, &tout, &nout))
+        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!rc && traj_alloc(tr, nout, o->nshape_times, 4 * (size_t)smc_model_beam(m)->ne + 1))
+        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!rc) {
+        int entered = 0;
+        smc_model_update_modes(m, tout[0], N_VGetArrayPointer(w.y), N_VGetArrayPointer(w.yp), &entered);
+        rc = select_modes(&w, tout[0], &entered, err);
+    }
+    if (!rc)
+        rc = ida_setup(&w, smc_model_params(m), err);
+    if (!rc)
+        rc = integrate(&w, tr, o, tout, nout, err);
+    if (w.ida)
+        add_stats(&w);
+    w.st.wall_s = now_s() - t_start;
+    tr->stats = w.st;
+    tr->nstates = smc_model_size(m);
+    free(tout);
+    ws_free(&w);
+    if (rc) {
+        smc_trajectory_free(tr);
+        return rc;
+    }
+    *out = tr;
+    return SMC_OK;
+}
+
+/* ---- statics ------------------------------------------------------------------ */
+
+static double max_abs(const double *v, size_t n)
+{
+    double a = 0;
+    for (size_t k = 0; k < n; k++)
+        a = fmax(a, fabs(v[k]));
+    return a;
+}
+
+static int newton(ws *w, double *y, smc_error *err)
+{
+    size_t n = smc_model_size(w->m);
+    double *zero = N_VGetArrayPointer(w->yp), *rhs = N_VGetArrayPointer(w->rhs);
+    double *dx = N_VGetArrayPointer(w->x);
+    for (int it = 0; it < 50; it++) {
+        if (smc_model_residual(w->m, 0.0, y, zero, w->F0))
+            return smc_error_set(err, SMC_ENUMERIC, "static solve: non-finite residual");
+        for (size_t k = 0; k < n; k++)
+            rhs[k] = -w->F0[k];
+        if (max_abs(rhs, n) < 1e-11)
+            return SMC_OK;
+        if (sparse_solve(w, 0.0, y, zero, 1.0, 0.0))
+            return smc_error_set(err, SMC_ESOLVER, "static solve: singular tangent");
+        for (size_t k = 0; k < n; k++)
+            y[k] += dx[k];
+        if (max_abs(dx, n) < 1e-13 * (1 + max_abs(y, n)))
+            return SMC_OK;
+    }
+    return smc_error_set(err, SMC_ESOLVER, "static solve: Newton did not converge in 50 iterations");
+}
+
+int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err)
+{
+    ws w;
+    int rc = ws_init(&w, m, err);
+    smc_beam_loads ld;
+    smc_model_get_loads(m, &ld);
+    for (int k = 1; !rc && k <= nsteps; k++) {
+        smc_model_set_loads(m, &ld, (double)k / nsteps);
+        rc = newton(&w, y, err);
+    }
+    ws_free(&w);
+    return rc;
+}
