@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <ini.h>
 #include <limits.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,7 +113,7 @@ static void suggest_key(const char *section, const char *key, char *buf, size_t 
         }
     }
     buf[0] = '\0';
-    if (best && close_enough(best_d, key))
+    if (best && close_enough(best_d, full))
         snprintf(buf, len, "; did you mean '%s.%s'?", best->section, best->key);
 }
 
@@ -486,10 +487,12 @@ int smc_config_finish(const smc_params *p, smc_error *err)
 
 /* ---- writing ----------------------------------------------------------- */
 
-/* Shortest %g text that reads back to exactly v. */
+/* Shortest %g text that reads back to exactly v, without an exponent for
+ * numbers >= 1 that have one to 17 integer digits (100, not 1e+02). */
 static void format_double(double v, char *buf, size_t len)
 {
-    for (int prec = 1; prec <= 17; prec++) {
+    int digits = fabs(v) >= 1 ? (int)floor(log10(fabs(v))) + 1 : 1;
+    for (int prec = digits < 17 ? digits : 17; prec <= 17; prec++) {
         snprintf(buf, len, "%.*g", prec, v);
         if (strtod(buf, NULL) == v)
             return;

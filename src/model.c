@@ -99,6 +99,15 @@ void smc_model_free(smc_model *m)
     free(m);
 }
 
+int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error *err)
+{
+    if (m->sec->n_el != m->sec->n)
+        return smc_error_set(err, SMC_EINVAL, "natural curvature: only for elastic models");
+    for (size_t i = 0; i < m->sec->n; i++)
+        m->sec->fib[i].eps_mem_full = -kappa_per_mm * m->sec->fib[i].z_mm;
+    return SMC_OK;
+}
+
 void smc_model_set_loads(smc_model *m, const smc_beam_loads *ld, double scale)
 {
     m->loads = *ld;
@@ -170,7 +179,7 @@ static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, const
         return smc_smp_rates(&m->p.smp, m->mode_smp, &st, &sdt, eps, d->T, d->T_dot, r);
     }
     *nr = 0;
-    return f->E_MPa * eps;
+    return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
 }
 
 static int fibre_mode(const smc_model *m, int e, size_t i)

@@ -26,6 +26,10 @@ int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model
                             smc_error *err);
 void smc_model_free(smc_model *m);
 
+/* Elastic models only: a stress-free natural curvature kappa (1/mm), i.e. the
+ * eigenstrain -kappa z in every fibre (pin-roller sagitta check). */
+int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error *err);
+
 const smc_params *smc_model_params(const smc_model *m);
 const smc_beam *smc_model_beam(const smc_model *m);
 const smc_section *smc_model_section(const smc_model *m);

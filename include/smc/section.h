@@ -18,7 +18,7 @@ typedef struct smc_fibre {
     int wire;            /* wire index for SMA fibres, -1 otherwise */
     double y_mm, z_mm;   /* centroid across width and above the reference line */
     double area_mm2;
-    double eps_mem_full; /* SMA: shape-set strain -kappa_0 (z - z_wire) */
+    double eps_mem_full; /* SMA: shape-set strain -kappa_0 (z - z_wire); elastic: eigenstrain */
     double E_MPa;        /* elastic fibres only */
     size_t state;        /* offset of this fibre's state in the section block */
 } smc_fibre;
