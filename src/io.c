@@ -137,12 +137,19 @@ void smc_table_free(smc_table *t)
     free(t);
 }
 
+/* Index of column name, or ncols (also usable before any row is stored). */
+static size_t col_index(const smc_table *t, const char *name)
+{
+    size_t j = 0;
+    while (j < t->ncols && strcmp(t->names[j], name))
+        j++;
+    return j;
+}
+
 const double *smc_table_col(const smc_table *t, const char *name)
 {
-    for (size_t j = 0; j < t->ncols; j++)
-        if (!strcmp(t->names[j], name))
-            return t->cols[j];
-    return NULL;
+    size_t j = col_index(t, name);
+    return j < t->ncols ? t->cols[j] : NULL;
 }
 
 size_t smc_table_rows(const smc_table *t) { return t->nrows; }
@@ -235,7 +242,7 @@ static int read_header(csv_reader *r, smc_table *t, smc_error *err)
         }
         if (!f[j][0])
             rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column %zu has no name", r->path, r->lineno, j + 1);
-        else if (smc_table_col(t, f[j]))
+        else if (col_index(t, f[j]) < t->ncols)
             rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column '%s' appears twice", r->path, r->lineno, f[j]);
         else if (!(t->names[j] = strdup(f[j])))
             rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
@@ -250,7 +257,7 @@ static int check_required(const csv_reader *r, const smc_table *t, const char *c
                           size_t nreq, smc_error *err)
 {
     for (size_t i = 0; i < nreq; i++) {
-        if (smc_table_col(t, req[i]))
+        if (col_index(t, req[i]) < t->ncols)
             continue;
         char have[512] = "";
         size_t used = 0;

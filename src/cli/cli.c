@@ -1,0 +1,220 @@
+/* Helpers shared by the smc commands. */
+#include "cli.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "commands.h"
+#include "smc/config.h"
+
+int smc_cli_usage(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "smc %s: ", cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\nTry 'smc help %s'.\n", cmd);
+    return SMC_EXIT_USAGE;
+}
+
+int smc_cli_fail(const char *cmd, const smc_error *err, int exit_code)
+{
+    fprintf(stderr, "smc %s: %s\n", cmd, err->msg);
+    return exit_code;
+}
+
+int smc_cli_exit_code(int status)
+{
+    switch (status) {
+    case SMC_OK: return SMC_EXIT_OK;
+    case SMC_EIO: return SMC_EXIT_IO;
+    case SMC_EINVAL:
+    case SMC_ERANGE:
+    case SMC_EPARSE:
+    case SMC_EKEY: return SMC_EXIT_USAGE;
+    default: return SMC_EXIT_RUNTIME;
+    }
+}
+
+/* ---- arguments --------------------------------------------------------- */
+
+static int unknown_option(const char *cmd, const char *arg, unsigned common,
+                          const smc_cli_opt *opts, size_t nopts)
+{
+    const char *names[SMC_CLI_MAX_POS + 16];
+    size_t n = 0;
+    for (size_t i = 0; i < nopts && n < sizeof names / sizeof names[0] - 3; i++)
+        names[n++] = opts[i].name;
+    if (common & SMC_CLI_SET)
+        names[n++] = "--set";
+    if (common & SMC_CLI_OUT)
+        names[n++] = "--out";
+    names[n++] = "--help";
+    char word[64];
+    snprintf(word, sizeof word, "%.*s", (int)strcspn(arg, "="), arg);
+    int i = smc_config_nearest(word, names, n);
+    if (i >= 0)
+        return smc_cli_usage(cmd, "unknown option '%s'; did you mean '%s'?", word, names[i]);
+    return smc_cli_usage(cmd, "unknown option '%s'", word);
+}
+
+/* The option arg names (exactly, or as "name=value"), or NULL. */
+static const char *match(const char *arg, const char *name)
+{
+    size_t l = strlen(name);
+    if (strncmp(arg, name, l))
+        return NULL;
+    return arg[l] == '\0' ? arg + l : arg[l] == '=' ? arg + l + 1 : NULL;
+}
+
+/* Value of option name at argv[*i] (inline after '=' or the next argument). */
+static int take_value(int argc, char **argv, int *i, const char *name, const char *cmd,
+                      const char **value)
+{
+    const char *v = match(argv[*i], name);
+    if (*v) {
+        *value = v;
+        return SMC_EXIT_OK;
+    }
+    if (argv[*i][strlen(name)] == '=') /* "--opt=" */
+        return smc_cli_usage(cmd, "%s needs a value", name);
+    if (*i + 1 >= argc)
+        return smc_cli_usage(cmd, "%s needs a value", name);
+    *value = argv[++*i];
+    return SMC_EXIT_OK;
+}
+
+static int parse_option(int argc, char **argv, int *i, unsigned common, const smc_cli_opt *opts,
+                        size_t nopts, smc_cli_args *a)
+{
+    const char *arg = argv[*i];
+    if ((common & SMC_CLI_SET) && match(arg, "--set")) {
+        if (a->nsets == SMC_CLI_MAX_SETS)
+            return smc_cli_usage(a->cmd, "more than %d --set options", SMC_CLI_MAX_SETS);
+        return take_value(argc, argv, i, "--set", a->cmd, &a->sets[a->nsets++]);
+    }
+    if ((common & SMC_CLI_OUT) && match(arg, "--out"))
+        return take_value(argc, argv, i, "--out", a->cmd, &a->out);
+    for (size_t k = 0; k < nopts; k++) {
+        const char *m = match(arg, opts[k].name);
+        if (!m)
+            continue;
+        if (opts[k].has_value)
+            return take_value(argc, argv, i, opts[k].name, a->cmd, opts[k].value);
+        if (*m || arg[strlen(opts[k].name)] == '=')
+            return smc_cli_usage(a->cmd, "%s takes no value", opts[k].name);
+        *opts[k].value = "on";
+        return SMC_EXIT_OK;
+    }
+    return unknown_option(a->cmd, arg, common, opts, nopts);
+}
+
+int smc_cli_parse(int argc, char **argv, unsigned common, const smc_cli_opt *opts,
+                  size_t nopts, smc_cli_args *a)
+{
+    int only_pos = 0;
+    memset(a, 0, sizeof *a);
+    a->cmd = argv[0];
+    for (int i = 1; i < argc; i++) {
+        int rc = SMC_EXIT_OK;
+        if (!only_pos && !strcmp(argv[i], "--"))
+            only_pos = 1;
+        else if (!only_pos && argv[i][0] == '-' && argv[i][1])
+            rc = parse_option(argc, argv, &i, common, opts, nopts, a);
+        else if (a->npos == SMC_CLI_MAX_POS)
+            rc = smc_cli_usage(a->cmd, "too many arguments");
+        else
+            a->pos[a->npos++] = argv[i];
+        if (rc)
+            return rc;
+    }
+    return SMC_EXIT_OK;
+}
+
+int smc_cli_number(const char *cmd, const char *opt, const char *text, double lo, double hi,
+                   double *v)
+{
+    char *end;
+    *v = strtod(text, &end);
+    if (end == text || *end || !isfinite(*v))
+        return smc_cli_usage(cmd, "%s '%s' is not a number", opt, text);
+    if (*v < lo || *v > hi)
+        return smc_cli_usage(cmd, "%s %s is out of range; allowed: [%g, %g]", opt, text, lo, hi);
+    return SMC_EXIT_OK;
+}
+
+/* ---- parameters -------------------------------------------------------- */
+
+int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p)
+{
+    smc_error err = {0, ""};
+    int rc = smc_config_load(config, p, &err);
+    for (int i = 0; rc == SMC_OK && i < a->nsets; i++)
+        rc = smc_config_apply_set(p, a->sets[i], &err);
+    if (rc == SMC_OK && a->nsets && smc_config_finish(p, &err) != SMC_OK) {
+        /* the file alone was valid: blame the --set options */
+        smc_error e = err;
+        rc = smc_error_set(&err, e.code, "%s with --set: %s", config, e.msg);
+    }
+    return rc == SMC_OK ? SMC_EXIT_OK : smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc));
+}
+
+/* ---- outputs ----------------------------------------------------------- */
+
+int smc_cli_out_open(const char *cmd, const char *path, smc_cli_out *o)
+{
+    smc_error err = {0, ""};
+    memset(o, 0, sizeof *o);
+    o->path = path;
+    if (!path) {
+        o->fp = stdout;
+        return SMC_EXIT_OK;
+    }
+    const char *slash = strrchr(path, '/');
+    if (slash && slash != path) {
+        char dir[SMC_PATH_LEN];
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+        if (smc_mkdir_p(dir, &err))
+            return smc_cli_fail(cmd, &err, SMC_EXIT_IO);
+    }
+    if (smc_atomic_open(path, &o->af, &o->fp, &err))
+        return smc_cli_fail(cmd, &err, SMC_EXIT_IO);
+    return SMC_EXIT_OK;
+}
+
+int smc_cli_out_close(const char *cmd, smc_cli_out *o, int ok)
+{
+    smc_error err = {0, ""};
+    if (!o->af) {
+        if (ok && (fflush(stdout) != 0 || ferror(stdout))) {
+            smc_error_set(&err, SMC_EIO, "cannot write to standard output");
+            return smc_cli_fail(cmd, &err, SMC_EXIT_IO);
+        }
+        return SMC_EXIT_OK;
+    }
+    if (!ok) {
+        smc_atomic_abort(o->af);
+        return SMC_EXIT_OK;
+    }
+    if (smc_atomic_commit(o->af, &err))
+        return smc_cli_fail(cmd, &err, SMC_EXIT_IO);
+    return SMC_EXIT_OK;
+}
+
+/* ---- logging ----------------------------------------------------------- */
+
+void smc_cli_log(void *user, int level, const char *msg)
+{
+    static const char *const names[] = {"error", "warning", "info", "debug"};
+    const char *lv = level >= 0 && level <= SMC_LOG_DEBUG ? names[level] : "log";
+    fprintf(stderr, "smc %s: %s: %s\n", user ? (const char *)user : "", lv, msg);
+}
+
+smc_logger smc_cli_logger(const char *cmd, int level)
+{
+    smc_logger lg = {smc_cli_log, (void *)cmd, level};
+    return lg;
+}

@@ -1,0 +1,132 @@
+/* smc: the command table, top-level help and dispatch. */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "smc/config.h"
+
+typedef struct command {
+    const char *name;
+    int (*fn)(int argc, char **argv);
+    const char *summary;
+    const char *help; /* printed by "smc help NAME" and "smc NAME --help" */
+} command;
+
+static const command commands[] = {
+    {"run", smc_cmd_run, "simulate the actuator over the protocol of a config",
+     "usage: smc run CONFIG [--set section.key=value ...] [--out DIR]\n"
+     "\n"
+     "Simulate the composite strip of CONFIG over its protocol and write the\n"
+     "results into DIR.\n"},
+    {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
+     "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
+     "                    [--out FILE.csv]\n"
+     "\n"
+     "Drive one fibre of the SMA or SMP law of CONFIG through a standard test and\n"
+     "print the path as CSV (units in the column names) to stdout, or write it to\n"
+     "FILE.csv (atomically; nothing is written on failure).\n"
+     "\n"
+     "Tests (the SMA wire is straight: its memorised shape is the reference):\n"
+     "  sma dsc            stress-free (or --stress-MPa) cooling from austenite\n"
+     "                     20 degC above the band to 20 degC below it, then heating\n"
+     "                     back; columns step,temperature_C,stress_MPa,strain,xi,eps_t\n"
+     "  sma actuation      the same loop at constant stress (default 100 MPa)\n"
+     "  sma pseudoelastic  isothermal at --temperature-C (default A_f + 20): load to\n"
+     "                     --strain (default 0.06) under strain control, unload to\n"
+     "                     zero stress under stress control\n"
+     "  smp shape-memory   at T_h load to --strain (default 0.05), cool to T_l holding\n"
+     "                     the strain, unload, reheat free to T_h; columns\n"
+     "                     step,stage,temperature_C,stress_MPa,strain,eps_in,zeta_g;\n"
+     "                     shape fixity and recovery are printed to stderr\n"
+     "\n"
+     "Options:\n"
+     "  --test TEST           one of the tests above\n"
+     "  --stress-MPa S        stress of dsc (default 0) and actuation (default 100)\n"
+     "  --temperature-C T     temperature of pseudoelastic\n"
+     "  --strain E            peak strain of pseudoelastic and shape-memory\n"
+     "  --step-C DT           temperature step of sweeps (default 0.1)\n"
+     "  --set section.key=v   override a config key (repeatable)\n"
+     "  --out FILE.csv        write the CSV to FILE.csv instead of stdout\n"},
+    {"params", smc_cmd_params, "list every config key with unit, default, range and doc",
+     "usage: smc params [--markdown]\n"
+     "\n"
+     "List every key of the parameter registry: section, key, unit, default,\n"
+     "allowed range and a doc line.  --markdown prints a Markdown table (the key\n"
+     "table of configs/README.md is generated this way).\n"},
+};
+
+#define NCOMMANDS (sizeof commands / sizeof commands[0])
+
+static void general_help(FILE *f)
+{
+    fprintf(f, "usage: smc COMMAND [ARGS]   (smc help COMMAND for details)\n"
+               "       smc --help | --version\n\n"
+               "Shape-memory composite actuator simulator.\n\nCommands:\n");
+    for (size_t i = 0; i < NCOMMANDS; i++)
+        fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(f, "\nExit status: 0 ok, 1 runtime failure, 2 bad usage/config/data, 3 i/o error.\n");
+}
+
+/* The named command, or NULL after "unknown command ...; did you mean ...". */
+static const command *find_command(const char *name)
+{
+    const char *names[NCOMMANDS];
+    for (size_t i = 0; i < NCOMMANDS; i++) {
+        if (!strcmp(commands[i].name, name))
+            return &commands[i];
+        names[i] = commands[i].name;
+    }
+    int near = smc_config_nearest(name, names, NCOMMANDS);
+    fprintf(stderr, "smc: unknown command '%s'", name);
+    if (near >= 0)
+        fprintf(stderr, "; did you mean '%s'?", names[near]);
+    fprintf(stderr, "\nTry 'smc --help'.\n");
+    return NULL;
+}
+
+static int wants_help(int argc, char **argv)
+{
+    for (int i = 1; i < argc && strcmp(argv[i], "--"); i++)
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h"))
+            return 1;
+    return 0;
+}
+
+static int help_command(int argc, char **argv)
+{
+    if (argc < 3) {
+        general_help(stdout);
+        return SMC_EXIT_OK;
+    }
+    const command *c = find_command(argv[2]);
+    if (!c)
+        return SMC_EXIT_USAGE;
+    fputs(c->help, stdout);
+    return SMC_EXIT_OK;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        general_help(stderr);
+        return SMC_EXIT_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+        general_help(stdout);
+        return SMC_EXIT_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("smc %s\n", SMC_VERSION);
+        return SMC_EXIT_OK;
+    }
+    if (!strcmp(argv[1], "help"))
+        return help_command(argc, argv);
+    const command *c = find_command(argv[1]);
+    if (!c)
+        return SMC_EXIT_USAGE;
+    if (wants_help(argc - 1, argv + 1)) {
+        fputs(c->help, stdout);
+        return SMC_EXIT_OK;
+    }
+    return c->fn(argc - 1, argv + 1);
+}
