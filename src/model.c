@@ -160,7 +160,14 @@ void smc_model_id(const smc_model *m, double *id)
 /* Everything a fibre evaluation needs, gathered once per call. */
 typedef struct {
     double T, T_dot;
+    smc_smp_thermo smp; /* uniform temperature: one evaluation per call */
 } drive;
+
+static void drive_eval(const smc_model *m, double t, drive *d)
+{
+    d->T = smc_model_temperature(m, t, &d->T_dot);
+    smc_smp_thermo_eval(&m->p.smp, d->T, &d->smp);
+}
 
 /* Fibre rows r[] (count returned through *nr) and stress. */
 static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, const double *s,
@@ -176,7 +183,7 @@ static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, const
     if (f->material == SMC_MAT_SMP) {
         smc_smp_state st = {s[0]}, sdt = {sd[0]};
         *nr = 1;
-        return smc_smp_rates(&m->p.smp, m->mode_smp, &st, &sdt, eps, d->T, d->T_dot, r);
+        return smc_smp_rates_th(&m->p.smp, m->mode_smp, &st, &sdt, eps, &d->smp, d->T_dot, r);
     }
     *nr = 0;
     return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
@@ -191,7 +198,7 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
 {
     const smc_beam *b = &m->beam;
     drive d;
-    d.T = smc_model_temperature(m, t, &d.T_dot);
+    drive_eval(m, t, &d);
     for (int e = 0; e < b->ne; e++) {
         size_t base = smc_beam_sec(b, e);
         double k = smc_beam_kappa(b, y, e), kd = smc_beam_kappa(b, yp, e), N = 0, M = 0;
@@ -216,20 +223,19 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
 
 /* d sigma / d eps and d sigma / d state_j at fixed temperature. */
 static double stress_derivs(const smc_model *m, const smc_fibre *f, const double *s, double eps,
-                            double T, double dsig_ds[2])
+                            const drive *d, double dsig_ds[2])
 {
     if (f->material == SMC_MAT_SMA) {
         const smc_sma_params *p = &m->p.sma;
         double S = smc_sma_compliance(p, s[0]);
-        double sig = (eps - smc_sma_eps_mem(p, f->eps_mem_full, T) - s[1]) / S;
+        double sig = (eps - smc_sma_eps_mem(p, f->eps_mem_full, d->T) - s[1]) / S;
         dsig_ds[0] = -sig * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa) / S;
         dsig_ds[1] = -1.0 / S;
         return 1.0 / S;
     }
     if (f->material == SMC_MAT_SMP) {
-        double C = smc_smp_modulus(&m->p.smp, smc_smp_zeta(&m->p.smp, T));
-        dsig_ds[0] = -C;
-        return C;
+        dsig_ds[0] = -d->smp.C;
+        return d->smp.C;
     }
     return f->E_MPa;
 }
@@ -279,7 +285,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
 {
     const smc_beam *bm = &m->beam;
     drive d;
-    d.T = smc_model_temperature(m, t, &d.T_dot);
+    drive_eval(m, t, &d);
     for (int e = 0; e < bm->ne; e++) {
         size_t base = smc_beam_sec(bm, e), mrows[2];
         double k = smc_beam_kappa(bm, y, e), mcoef[2], dNe = 0, dNk = 0, dMk = 0;
@@ -288,7 +294,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state;
             double ds[2], z = f->z_mm, A = f->area_mm2;
-            double de = stress_derivs(m, f, y + o, y[base] - k * z, d.T, ds);
+            double de = stress_derivs(m, f, y + o, y[base] - k * z, &d, ds);
             dNe += A * de;
             dNk -= z * A * de;
             dMk += z * z * A * de;
@@ -315,7 +321,7 @@ size_t smc_model_nroots(const smc_model *m)
 }
 
 /* Values (and rates) of SMA fibre i of element e. */
-static void sma_point(const smc_model *m, int e, size_t i, double t, const double *y,
+static void sma_point(const smc_model *m, int e, size_t i, const drive *d, const double *y,
                       const double *yp, smc_sma_state *s, smc_sma_state *sd, smc_sma_point *pt)
 {
     const smc_beam *b = &m->beam;
@@ -325,7 +331,8 @@ static void sma_point(const smc_model *m, int e, size_t i, double t, const doubl
     s->eps_t = y[o + 1];
     sd->xi = yp[o];
     sd->eps_t = yp[o + 1];
-    pt->T = smc_model_temperature(m, t, &pt->T_dot);
+    pt->T = d->T;
+    pt->T_dot = d->T_dot;
     pt->eps = y[base] - smc_beam_kappa(b, y, e) * f->z_mm;
     pt->eps_dot = yp[base] - smc_beam_kappa(b, yp, e) * f->z_mm;
     pt->eps_mem_full = f->eps_mem_full;
@@ -334,12 +341,14 @@ static void sma_point(const smc_model *m, int e, size_t i, double t, const doubl
 void smc_model_roots(const smc_model *m, double t, const double *y, const double *yp, double *g)
 {
     const smc_sma_params *p = &m->p.sma;
+    drive d;
+    d.T = smc_model_temperature(m, t, &d.T_dot);
     for (int e = 0; e < m->beam.ne; e++)
         for (size_t i = 0; i < m->sec->n_sma; i++) {
             size_t q = (size_t)e * m->sec->n_sma + i;
             smc_sma_state s, sd;
             smc_sma_point pt;
-            sma_point(m, e, i, t, y, yp, &s, &sd, &pt);
+            sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
             int mode = m->mode[q];
             double *gq = g + 2 * q;
             gq[1] = 1.0;
@@ -372,9 +381,9 @@ static int decide_sma(const smc_sma_params *p, const smc_sma_state *s, const smc
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered)
 {
-    double T_dot;
-    smc_model_temperature(m, t, &T_dot);
-    int changed = 0, smp = T_dot > 0 ? SMC_SMP_HEATING : (T_dot < 0 ? SMC_SMP_COOLING : SMC_SMP_HOLD);
+    drive d;
+    d.T = smc_model_temperature(m, t, &d.T_dot);
+    int changed = 0, smp = d.T_dot > 0 ? SMC_SMP_HEATING : (d.T_dot < 0 ? SMC_SMP_COOLING : SMC_SMP_HOLD);
     if (smp != m->mode_smp && m->sec->n_smp) {
         m->mode_smp = smp;
         changed++;
@@ -384,7 +393,7 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
             size_t q = (size_t)e * m->sec->n_sma + i;
             smc_sma_state s, sd;
             smc_sma_point pt;
-            sma_point(m, e, i, t, y, yp, &s, &sd, &pt);
+            sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
             int want = decide_sma(&m->p.sma, &s, &sd, &pt);
             m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
             if (want != m->mode[q]) {

@@ -71,7 +71,7 @@ static const smc_param_info table[] = {
     I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
     I("section", "sma_cells", section.sma_cells, "16", 2, 200, "fibre layers across each wire's thickness"),
 
-    I("beam", "elements", beam.elements, "8", 1, 4096, "beam elements along the arc length"),
+    I("beam", "elements", beam.elements, "4", 1, 4096, "beam elements along the arc length"),
     E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever", "pin at s = 0 and roller at s = L (paper), or clamp at s = 0"),
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),

@@ -8,16 +8,23 @@
 
 #define XI_TINY 1e-12
 
+/* tanh(sigma/w), exact +-1 beyond |x| = 20 (saves the exp on most fibres). */
+static double smooth_sign(const smc_sma_params *p, double sigma)
+{
+    double x = sigma / p->abs_smoothing_MPa;
+    return x > 20 ? 1.0 : (x < -20 ? -1.0 : tanh(x));
+}
+
 double smc_sma_abs(const smc_sma_params *p, double sigma)
 {
     /* sigma*tanh(sigma/w): smooth at 0, equal to |sigma| to round-off for |sigma| >> w,
      * so surface shifts are exactly |sigma|/C at realistic stresses. */
-    return sigma * tanh(sigma / p->abs_smoothing_MPa);
+    return sigma * smooth_sign(p, sigma);
 }
 
 double smc_sma_dabs(const smc_sma_params *p, double sigma)
 {
-    double x = sigma / p->abs_smoothing_MPa, t = tanh(x);
+    double x = sigma / p->abs_smoothing_MPa, t = smooth_sign(p, sigma);
     return t + x * (1.0 - t * t);
 }
 
@@ -63,14 +70,21 @@ double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma)
 static double hard_g(double xi, double a, double b)
 {
     xi = xi < 0 ? 0 : (xi > 1 ? 1 : xi); /* integration drift may leave [0,1] slightly */
-    return 0.5 * (1.0 + pow(xi, a) - pow(1.0 - xi, b));
+    double pa = a == 0.5 ? sqrt(xi) : pow(xi, a), pb = b == 0.5 ? sqrt(1.0 - xi) : pow(1.0 - xi, b);
+    return 0.5 * (1.0 + pa - pb);
+}
+
+/* xi^(a-1), with the common a = 1/2 without pow. */
+static double pow_m1(double xi, double a)
+{
+    return a == 0.5 ? 1.0 / sqrt(xi) : pow(xi, a - 1.0);
 }
 
 static double hard_dg(double xi, double a, double b)
 {
     /* Infinite at an edge when the exponent is below 1: the band edge has zero rate. */
-    double d1 = xi > 0 ? a * pow(xi, a - 1.0) : (a < 1 ? INFINITY : (a == 1 ? 1.0 : 0.0));
-    double d2 = xi < 1 ? b * pow(1.0 - xi, b - 1.0) : (b < 1 ? INFINITY : (b == 1 ? 1.0 : 0.0));
+    double d1 = xi > 0 ? a * pow_m1(xi, a) : (a < 1 ? INFINITY : (a == 1 ? 1.0 : 0.0));
+    double d2 = xi < 1 ? b * pow_m1(1.0 - xi, b) : (b < 1 ? INFINITY : (b == 1 ? 1.0 : 0.0));
     return 0.5 * (d1 + d2);
 }
 
@@ -157,7 +171,7 @@ double smc_sma_hcur(const smc_sma_params *p, double sigma)
 /* Forward transformation direction: d eps_t / d xi = H_cur sgn(sigma). */
 static double fwd_direction(const smc_sma_params *p, double sigma)
 {
-    return smc_sma_hcur(p, sigma) * tanh(sigma / p->abs_smoothing_MPa);
+    return smc_sma_hcur(p, sigma) * smooth_sign(p, sigma);
 }
 
 static double hmax(const smc_sma_params *p)

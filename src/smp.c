@@ -103,16 +103,34 @@ int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigm
     return finite_or_error(s, out, err);
 }
 
+void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th)
+{
+    th->T = T;
+    th->zeta = smc_smp_zeta(p, T);
+    th->dzeta_dT = smc_smp_dzeta_dT(p, T);
+    th->dlogzeta_dT = dlogzeta_dT(p, T);
+    th->C = smc_smp_modulus(p, th->zeta);
+}
+
+double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *s,
+                        const smc_smp_state *s_dot, double eps, const smc_smp_thermo *th,
+                        double T_dot, double *r)
+{
+    double sig = th->C * (eps - s->eps_in);
+    if (mode == SMC_SMP_COOLING)
+        *r = s_dot->eps_in - th->dzeta_dT * T_dot * sig / p->E_r_MPa;
+    else if (mode == SMC_SMP_HEATING)
+        *r = s_dot->eps_in - th->dlogzeta_dT * T_dot * s->eps_in;
+    else
+        *r = s_dot->eps_in;
+    return sig;
+}
+
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
                      double *r)
 {
-    double C = smc_smp_modulus(p, smc_smp_zeta(p, T)), sig = C * (eps - s->eps_in);
-    if (mode == SMC_SMP_COOLING)
-        *r = s_dot->eps_in - smc_smp_dzeta_dT(p, T) * T_dot * sig / p->E_r_MPa;
-    else if (mode == SMC_SMP_HEATING)
-        *r = s_dot->eps_in - dlogzeta_dT(p, T) * T_dot * s->eps_in;
-    else
-        *r = s_dot->eps_in;
-    return sig;
+    smc_smp_thermo th;
+    smc_smp_thermo_eval(p, T, &th);
+    return smc_smp_rates_th(p, mode, s, s_dot, eps, &th, T_dot, r);
 }

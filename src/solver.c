@@ -368,8 +368,8 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         if (o->log) {
             long c[3];
             smc_model_mode_counts(w->m, c);
-            smc_log(o->log, SMC_LOG_DEBUG, "event at t = %.6f s (%s): SMA fibres elastic %ld, forward %ld, reverse %ld",
-                    t, at_break ? "breakpoint" : "root", c[0], c[1], c[2]);
+            smc_log(o->log, SMC_LOG_DEBUG, "event at t = %.6f s (%s): SMA fibres elastic %ld, forward %ld, reverse %ld; %ld steps so far",
+                    t, at_break ? "breakpoint" : "root", c[0], c[1], c[2], w->st.steps);
         }
     }
     return SMC_OK;

@@ -39,6 +39,19 @@ int smc_smp_update_strain(const smc_smp_params *p, smc_smp_state *s, double eps,
 int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigma,
                           double T_old, double T, smc_smp_result *out, smc_error *err);
 
+/* Temperature-only quantities, evaluated once per temperature (the residual
+ * reuses them across fibres that share a temperature). */
+typedef struct smc_smp_thermo {
+    double T, zeta, dzeta_dT, dlogzeta_dT, C;
+} smc_smp_thermo;
+
+void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th);
+
+/* Rate-form residual with precomputed temperature quantities. */
+double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *s,
+                        const smc_smp_state *s_dot, double eps, const smc_smp_thermo *th,
+                        double T_dot, double *r);
+
 /* Rate-form residual r = eps_in' - rate(mode); returns sigma. */
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
