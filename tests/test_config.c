@@ -421,3 +421,34 @@ Test(config, readme_key_table_lists_every_registry_key)
     }
     free(text);
 }
+
+/* Lines of a shipped config whose comment says "registry default" must hold
+ * the registry's current default (the comment would lie otherwise). */
+static void assert_registry_default_comments_hold(const char *path)
+{
+    char *text = fx_slurp(path), section[64] = "", key[64], value[256];
+    smc_params def, p;
+    cr_assert(text, "%s missing", path);
+    smc_params_default(&def);
+    for (char *sp, *line = strtok_r(text, "\n", &sp); line; line = strtok_r(NULL, "\n", &sp)) {
+        if (sscanf(line, "[%63[^]]]", section) == 1 || !strstr(line, "registry default"))
+            continue;
+        cr_assert_eq(sscanf(line, "%63s = %255s", key, value), 2, "%s: cannot read '%s'", path, line);
+        const smc_param_info *info = smc_param_find(section, key);
+        cr_assert(info, "%s: unknown %s.%s", path, section, key);
+        char want[SMC_PATH_LEN], got[SMC_PATH_LEN];
+        p = def;
+        cr_assert_eq(smc_param_set_text(&p, info, value, NULL), SMC_OK);
+        smc_param_get_text(&def, info, want, sizeof want);
+        smc_param_get_text(&p, info, got, sizeof got);
+        cr_assert_str_eq(got, want, "%s: %s.%s = %s is commented 'registry default' but the default is %s",
+                         path, section, key, value, want);
+    }
+    free(text);
+}
+
+Test(config, paper_ini_registry_default_comments_match_the_registry)
+{
+    assert_registry_default_comments_hold("configs/paper.ini");
+    assert_registry_default_comments_hold("configs/paper-1.2mm.ini");
+}
