@@ -353,6 +353,8 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         t = tret;
         while (k < nout && tout[k] <= t + 1e-9 * (1 + fabs(t)))
             record(w, tr, o, tout[k++]);
+        if (o->progress)
+            o->progress(o->progress_user, t, te);
         int at_break = fabs(t - tb) <= 1e-9 * (1 + fabs(t)) && t < te;
         if (flag != IDA_ROOT_RETURN && !at_break)
             continue;

@@ -37,7 +37,9 @@ typedef struct smc_solve_opts {
     size_t samples;            /* uniform samples over the protocol (>= 2) */
     const double *shape_times; /* extra sample times whose shapes are kept */
     size_t nshape_times;
-    const smc_logger *log;     /* progress and warnings (may be NULL) */
+    const smc_logger *log;     /* event diagnostics at debug level (may be NULL) */
+    void (*progress)(void *user, double t_s, double t_end_s); /* per sample (may be NULL) */
+    void *progress_user;
 } smc_solve_opts;
 
 /* Integrate the model over the whole protocol. */

@@ -1,11 +1,142 @@
-/* smc run: placeholder until the beam + IDA issue lands (owned by the lead). */
+/* smc run CONFIG [--out DIR] [--set k=v ...]: simulate the protocol, write
+ * timeseries.csv, shapes.csv, summary.json and PNG plots into DIR. */
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
 #include "commands.h"
+#include "smc/metrics.h"
+#include "smc/model.h"
+#include "smc/protocol.h"
+#include "smc/report.h"
+#include "smc/solver.h"
+
+#define MAX_SHAPES 64
+
+/* "auto": start, mid-heating, end of heating and end of each cycle. */
+static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, size_t *n)
+{
+    *n = 0;
+    if (strcmp(p->output.shape_times_s, "auto")) {
+        char buf[SMC_PATH_LEN], *save = NULL;
+        snprintf(buf, sizeof buf, "%s", p->output.shape_times_s);
+        for (char *tok = strtok_r(buf, ", ", &save); tok; tok = strtok_r(NULL, ", ", &save)) {
+            char *end;
+            double v = strtod(tok, &end);
+            if (*end || !isfinite(v) || *n == MAX_SHAPES)
+                return smc_cli_usage("run", "output.shape_times_s = '%s': expected 'auto' or up to %d "
+                                     "comma-separated times in s", p->output.shape_times_s, MAX_SHAPES);
+            t[(*n)++] = v;
+        }
+        return SMC_EXIT_OK;
+    }
+    t[(*n)++] = pr->t[0];
+    for (int c = 0; c < pr->cycles && *n + 3 <= MAX_SHAPES; c++) {
+        double t0 = pr->cycle_start[c], th = pr->cycle_heat_end[c];
+        double t1 = c + 1 < pr->cycles ? pr->cycle_start[c + 1] : smc_protocol_t_end(pr);
+        t[(*n)++] = 0.5 * (t0 + th);
+        t[(*n)++] = th;
+        t[(*n)++] = t1;
+    }
+    return SMC_EXIT_OK;
+}
+
+static void progress(void *user, double t, double te)
+{
+    int *last = user;
+    int pct = te > 0 ? (int)(100.0 * t / te) : 100;
+    if (pct / 5 != *last / 5 || pct == 100) {
+        fprintf(stderr, "\rsmc run: t = %.1f / %.1f s (%d %%)%s", t, te, pct, pct >= 100 ? "\n" : "");
+        *last = pct;
+    }
+}
+
+/* The plots directory: $SMC_PLOTS_DIR, else next to the program (build/../plots
+ * or PREFIX/share/smc/plots). */
+static void plots_dir(char *dir, size_t len)
+{
+    const char *env = getenv("SMC_PLOTS_DIR");
+    if (env) {
+        snprintf(dir, len, "%s", env);
+        return;
+    }
+    char exe[SMC_PATH_LEN] = "";
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    exe[n > 0 ? n : 0] = '\0';
+    char *slash = strrchr(exe, '/');
+    if (slash)
+        *slash = '\0';
+    snprintf(dir, len, "%s/../plots", exe);
+    if (access(dir, R_OK))
+        snprintf(dir, len, "%s/../share/smc/plots", exe);
+}
+
+/* Render DIR/name.png from plots/name.gp atomically; a missing gnuplot is a warning. */
+static void plot(const char *dir, const char *name)
+{
+    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 64], png[SMC_PATH_LEN + 64];
+    plots_dir(pd, sizeof pd);
+    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, name);
+    snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'\" '%s/%s.gp' 2>/dev/null", dir, tmp, pd, name);
+    if (system(cmd) != 0 || rename(tmp, png) != 0) {
+        unlink(tmp);
+        fprintf(stderr, "smc run: warning: could not render %s (is gnuplot installed? plots dir %s)\n", png, pd);
+    }
+}
+
+static int simulate(const char *config, const smc_params *p, const char *out)
+{
+    smc_error err = {0, ""};
+    smc_model *m = NULL;
+    smc_protocol *pr = NULL;
+    smc_trajectory *tr = NULL;
+    smc_metrics mt = {0};
+    double st[MAX_SHAPES];
+    size_t ns;
+    int last = -1, rc = smc_protocol_alloc(p, &pr, &err);
+    if (rc)
+        return smc_cli_fail("run", &err, smc_cli_exit_code(rc));
+    int ex = shape_times(p, pr, st, &ns);
+    if (!ex && (rc = smc_model_alloc(p, &m, &err)) == SMC_OK) {
+        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * (size_t)pr->cycles, st, ns, NULL,
+                            isatty(2) ? progress : NULL, &last};
+        rc = smc_solve(m, pr, &o, &tr, &err);
+    }
+    if (!ex && !rc)
+        rc = smc_metrics_compute(tr, pr, &mt, &err);
+    if (!ex && !rc) {
+        smc_report_info info = {config, p};
+        rc = smc_report_write(out, tr, &mt, &info, &err);
+    }
+    if (!ex && rc)
+        ex = smc_cli_fail("run", &err, smc_cli_exit_code(rc));
+    if (!ex) {
+        plot(out, "deflection");
+        plot(out, "shapes");
+        printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\nwall_time_s = %.4f\nout = %s\n",
+               mt.max_deflection_mm, mt.settled_deflection_mm, tr->stats.wall_s, out);
+    }
+    smc_metrics_release(&mt);
+    smc_trajectory_free(tr);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return ex;
+}
 
 int smc_cmd_run(int argc, char **argv)
 {
-    (void)argc;
-    (void)argv;
-    fprintf(stderr, "smc run: not built yet\n");
-    return SMC_EXIT_RUNTIME;
+    smc_cli_args a;
+    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, NULL, 0, &a);
+    if (rc)
+        return rc;
+    if (a.npos != 1)
+        return smc_cli_usage("run", "expected one CONFIG file, got %d arguments", a.npos);
+    smc_params p;
+    if ((rc = smc_cli_load(&a, a.pos[0], &p)))
+        return rc;
+    return simulate(a.pos[0], &p, a.out ? a.out : "out/run");
 }

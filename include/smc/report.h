@@ -1,0 +1,20 @@
+/* Result files of a run: timeseries.csv, shapes.csv and summary.json, all
+ * written through atomic files and committed together only when every one
+ * was written completely. */
+#ifndef SMC_REPORT_H
+#define SMC_REPORT_H
+
+#include "smc/common.h"
+#include "smc/metrics.h"
+#include "smc/params.h"
+#include "smc/solver.h"
+
+typedef struct smc_report_info {
+    const char *config_path; /* recorded in summary.json */
+    const smc_params *params;
+} smc_report_info;
+
+int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
+                     const smc_report_info *info, smc_error *err);
+
+#endif

@@ -1,0 +1,13 @@
+# Mid-span deflection and temperature vs time (reads dir/timeseries.csv, writes out).
+set terminal pngcairo size 900,520 font ",11"
+set output out
+set datafile separator ","
+set key top left
+set xlabel "time (s)"
+set ylabel "mid-span deflection (mm)"
+set y2label "temperature (°C)"
+set ytics nomirror
+set y2tics
+set grid
+plot dir."/timeseries.csv" using 1:3 with lines lw 2 title "deflection", \
+     "" using 1:2 axes x1y2 with lines dt 2 lc rgb "gray40" title "temperature"

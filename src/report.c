@@ -1,0 +1,117 @@
+/* CSV and JSON result files of a run. */
+#include "smc/report.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "smc/io.h"
+
+static void write_timeseries(FILE *f, const smc_trajectory *tr)
+{
+    fputs("time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean\n", f);
+    for (size_t k = 0; k < tr->n; k++) {
+        const smc_sample *s = &tr->s[k];
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s->t_s, s->T_C, s->deflection_mm,
+                s->kappa_mid_per_mm, s->xi_mean, s->zeta_mean);
+    }
+}
+
+static void write_shapes(FILE *f, const smc_trajectory *tr)
+{
+    fputs("time_s,s_mm,x_mm,y_mm\n", f);
+    for (size_t k = 0; k < tr->nshape; k++) {
+        if (k > 0)
+            fputs("\n\n", f); /* two blank lines: one gnuplot data set (index) per shape */
+        for (size_t j = 0; j < tr->npts; j++)
+            fprintf(f, "%.9g,%.9g,%.9g,%.9g\n", tr->shape_t[k], tr->shape_s[j],
+                    tr->shape_x[k * tr->npts + j], tr->shape_y[k * tr->npts + j]);
+    }
+}
+
+static void json_array(FILE *f, const char *key, const double *v, int n, int last)
+{
+    fprintf(f, "  \"%s\": [", key);
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%s%.9g", i ? ", " : "", v[i]);
+    fprintf(f, "]%s\n", last ? "" : ",");
+}
+
+/* Minimal JSON string escaping for paths. */
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; s && *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fputc('\\', f);
+        if ((unsigned char)*s >= 0x20)
+            fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static void write_summary(FILE *f, const smc_trajectory *tr, const smc_metrics *mt,
+                          const smc_report_info *info)
+{
+    const smc_solver_stats *st = &tr->stats;
+    const smc_params *p = info->params;
+    fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
+    json_string(f, info->config_path);
+    fprintf(f, ",\n  \"max_deflection_mm\": %.9g,\n  \"settled_deflection_mm\": %.9g,\n",
+            mt->max_deflection_mm, mt->settled_deflection_mm);
+    fprintf(f, "  \"cycles\": %d,\n", mt->cycles);
+    json_array(f, "cycle_max_deflection_mm", mt->cycle_max_mm, mt->cycles, 0);
+    json_array(f, "cycle_settled_deflection_mm", mt->cycle_settled_mm, mt->cycles, 0);
+    json_array(f, "cycle_stroke_mm", mt->cycle_stroke_mm, mt->cycles, 0);
+    fprintf(f, "  \"discretisation\": {\"elements\": %d, \"sma_cells\": %d, \"smp_width_cells\": %d, "
+               "\"smp_thickness_cells\": %d, \"states\": %zu},\n",
+            p->beam.elements, p->section.sma_cells, p->section.smp_width_cells,
+            p->section.smp_thickness_cells, tr->nstates);
+    fprintf(f, "  \"solver\": {\"rtol\": %g, \"atol\": %g, \"steps\": %ld, \"residual_evals\": %ld, "
+               "\"jacobian_evals\": %ld, \"nonlinear_iterations\": %ld, \"nonlinear_failures\": %ld, "
+               "\"error_test_failures\": %ld, \"root_events\": %ld, \"breakpoints\": %ld, "
+               "\"mode_changes\": %ld},\n",
+            p->solver.rtol, p->solver.atol, st->steps, st->res_evals, st->jac_evals, st->nonlin_iters,
+            st->nonlin_fails, st->err_fails, st->root_events, st->breakpoints, st->mode_changes);
+    fprintf(f, "  \"wall_time_s\": %.6f\n}\n", st->wall_s);
+}
+
+typedef void (*writer_fn)(FILE *, const smc_trajectory *, const smc_metrics *, const smc_report_info *);
+
+static void w_ts(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
+{
+    (void)m, (void)i;
+    write_timeseries(f, t);
+}
+
+static void w_sh(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
+{
+    (void)m, (void)i;
+    write_shapes(f, t);
+}
+
+int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
+                     const smc_report_info *info, smc_error *err)
+{
+    static const char *const names[3] = {"timeseries.csv", "shapes.csv", "summary.json"};
+    const writer_fn fns[3] = {w_ts, w_sh, write_summary};
+    smc_atomic_file *af[3] = {NULL, NULL, NULL};
+    int rc = smc_mkdir_p(dir, err), k;
+    for (k = 0; !rc && k < 3; k++) {
+        char path[SMC_PATH_LEN + 32];
+        FILE *fp;
+        snprintf(path, sizeof path, "%s/%s", dir, names[k]);
+        rc = smc_atomic_open(path, &af[k], &fp, err);
+        if (!rc) {
+            fns[k](fp, tr, mt, info);
+            if (ferror(fp))
+                rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
+        }
+    }
+    for (k = 0; k < 3; k++) { /* all or nothing */
+        if (af[k] && !rc)
+            rc = smc_atomic_commit(af[k], err);
+        else if (af[k])
+            smc_atomic_abort(af[k]);
+    }
+    return rc;
+}
