@@ -5,7 +5,8 @@ VERSION := 0.1.0
 
 CPPFLAGS += -Iinclude -I/usr/include/suitesparse -DSMC_VERSION=\"$(VERSION)\" -D_POSIX_C_SOURCE=200809L
 CFLAGS   ?= -O2 -g
-CFLAGS   += -std=c11 -Wall -Wextra -Werror -fPIC
+# Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
+SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC
 LDLIBS   += -lsundials_ida -lsundials_nvecserial -lsundials_sunlinsolklu \
             -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
 
@@ -23,9 +24,9 @@ all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 deps:
 	@sh scripts/deps.sh
 
-$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h)
+$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h) $(wildcard tests/*.h)
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -c $< -o $@
 
 $(BUILD)/libsmc.a: $(LIB_OBJ)
 	@rm -f $@

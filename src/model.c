@@ -320,6 +320,14 @@ size_t smc_model_nroots(const smc_model *m)
     return 2 * (size_t)m->beam.ne * m->sec->n_sma;
 }
 
+/* Hysteresis on leaving a branch: a fibre whose own transformation nearly
+ * cancels its driving rate (T_eff' ~ 0) would otherwise switch on and off at
+ * round-off level; it leaves only once T_eff' reverses by more than this. */
+static double rate_slack(const drive *d)
+{
+    return 1e-3 * fabs(d->T_dot) + 1e-9;
+}
+
 /* Values (and rates) of SMA fibre i of element e. */
 static void sma_point(const smc_model *m, int e, size_t i, const drive *d, const double *y,
                       const double *yp, smc_sma_state *s, smc_sma_state *sd, smc_sma_point *pt)
@@ -353,27 +361,29 @@ void smc_model_roots(const smc_model *m, double t, const double *y, const double
             double *gq = g + 2 * q;
             gq[1] = 1.0;
             if (mode == SMC_SMA_FORWARD) {
-                gq[0] = -smc_sma_teff_rate(p, mode, &s, &sd, &pt);
+                gq[0] = rate_slack(&d) - smc_sma_teff_rate(p, mode, &s, &sd, &pt);
             } else if (mode == SMC_SMA_REVERSE) {
-                gq[0] = smc_sma_teff_rate(p, mode, &s, &sd, &pt);
+                gq[0] = rate_slack(&d) + smc_sma_teff_rate(p, mode, &s, &sd, &pt);
             } else {
                 double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
                 gq[0] = (m->pin[q] & 1) ? 1.0 : smc_sma_teff_fwd(p, pt.T, sig) - smc_sma_surface_fwd(p, s.xi);
-                gq[1] = (m->pin[q] & 2) ? 1.0 : smc_sma_surface_rev(p, s.xi) - smc_sma_teff_rev(p, pt.T, sig);
+                gq[1] = (m->pin[q] & 2) ? 1.0 : smc_sma_surface_rev(p, s.xi) - smc_sma_teff_rev(p, pt.T, sig, &s);
             }
         }
 }
 
-/* Active-set decision for one SMA fibre from values and rates. */
-static int decide_sma(const smc_sma_params *p, const smc_sma_state *s, const smc_sma_state *sd,
-                      const smc_sma_point *pt)
+/* Active-set decision for one SMA fibre from values and rates (with the
+ * exit hysteresis of rate_slack for a fibre already on a branch). */
+static int decide_sma(const smc_sma_params *p, int mode, double slack, const smc_sma_state *s,
+                      const smc_sma_state *sd, const smc_sma_point *pt)
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
     int on_fwd = s->xi < 1 - XI_PIN && smc_sma_teff_fwd(p, pt->T, sig) <= smc_sma_surface_fwd(p, s->xi) + T_ON;
-    int on_rev = s->xi > XI_PIN && smc_sma_teff_rev(p, pt->T, sig) >= smc_sma_surface_rev(p, s->xi) - T_ON;
-    if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < 0)
+    int on_rev = s->xi > XI_PIN && smc_sma_teff_rev(p, pt->T, sig, s) >= smc_sma_surface_rev(p, s->xi) - T_ON;
+    double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
+    if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)
         return SMC_SMA_FORWARD;
-    if (on_rev && smc_sma_teff_rate(p, SMC_SMA_REVERSE, s, sd, pt) > 0)
+    if (on_rev && smc_sma_teff_rate(p, SMC_SMA_REVERSE, s, sd, pt) > -sr)
         return SMC_SMA_REVERSE;
     return SMC_SMA_ELASTIC;
 }
@@ -394,7 +404,7 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
             smc_sma_state s, sd;
             smc_sma_point pt;
             sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
-            int want = decide_sma(&m->p.sma, &s, &sd, &pt);
+            int want = decide_sma(&m->p.sma, m->mode[q], rate_slack(&d), &s, &sd, &pt);
             m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
             if (want != m->mode[q]) {
                 *entered += want != SMC_SMA_ELASTIC;

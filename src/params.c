@@ -52,6 +52,7 @@ static const smc_param_info table[] = {
     D("sma", "n3", sma.n3, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse start"),
     D("sma", "n4", sma.n4, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse finish"),
     B("sma", "stress_dependent_temps", sma.stress_dependent_temps, "on", "transformation temperatures shift by |sigma|/C_A, |sigma|/C_M"),
+    E("sma", "reverse_shift", sma.reverse_shift, "directional", "directional|abs", "reverse-surface stress shift: sigma (eps_t/xi)/(H C_A) as Lagoudas/COMSOL, or |sigma|/C_A"),
     E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),
     D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (regularises sign(sigma) at sigma = 0)"),
     D("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)"),
@@ -123,7 +124,7 @@ void smc_params_default(smc_params *p)
     memset(p, 0, sizeof *p);
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++) {
         int rc = smc_param_set_text(p, &table[i], table[i].def, NULL);
-        (void)rc; /* defaults are within bounds: tested in test_params.c */
+        (void)rc; /* defaults are within bounds: tested in test_config.c */
     }
 }
 

@@ -61,9 +61,24 @@ double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma)
     return p->stress_dependent_temps ? T - smc_sma_abs(p, sigma) / p->CM_MPa_per_C : T;
 }
 
-double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma)
+static double hmax(const smc_sma_params *p);
+
+/* Direction of the stored transformation strain, eps_t/xi (what reverse
+ * transformation recovers). */
+static double rev_direction(const smc_sma_state *s)
 {
-    return p->stress_dependent_temps ? T - smc_sma_abs(p, sigma) / p->CA_MPa_per_C : T;
+    return s->xi > 1e-12 ? s->eps_t / s->xi : 0.0;
+}
+
+double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma, const smc_sma_state *s)
+{
+    if (!p->stress_dependent_temps)
+        return T;
+    if (!s || p->reverse_shift == SMC_REVERSE_ABS)
+        return T - smc_sma_abs(p, sigma) / p->CA_MPa_per_C;
+    /* Lagoudas: the reverse driving force is sigma . Lambda_r with Lambda_r = eps_t/xi,
+     * scaled so that fully oriented martensite (eps_t = H xi sgn sigma) shifts by |sigma|/C_A */
+    return T - sigma * rev_direction(s) / (hmax(p) * p->CA_MPa_per_C);
 }
 
 /* Lagoudas 2012 hardening shape g(xi) = (1 + xi^a - (1-xi)^b)/2, increasing 0 -> 1. */
@@ -250,7 +265,8 @@ static double rev_sigma(const sma_ctx *c, double xi)
 static double rev_residual(double xi, void *vc)
 {
     sma_ctx *c = vc;
-    return xi - smc_sma_xi_rev(c->p, smc_sma_teff_rev(c->p, c->T, rev_sigma(c, xi)));
+    smc_sma_state dir = {c->xi0, c->et0}; /* eps_t/xi is constant along the reverse branch */
+    return xi - smc_sma_xi_rev(c->p, smc_sma_teff_rev(c->p, c->T, rev_sigma(c, xi), &dir));
 }
 
 /* One strain-controlled increment without the tangent. */
@@ -266,7 +282,7 @@ static void sma_strain_step(const smc_sma_params *p, smc_sma_state *s, double ep
         s->eps_t = c.et0 + fwd_direction(p, sig) * (xi - c.xi0);
         s->xi = xi;
         *mode = SMC_SMA_FORWARD;
-    } else if (smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sig)) < s->xi - XI_TINY) {
+    } else if (smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sig, s)) < s->xi - XI_TINY) {
         double xi = brent(rev_residual, &c, 0.0, s->xi);
         sig = rev_sigma(&c, xi);
         s->eps_t = c.xi0 > XI_TINY ? c.et0 * xi / c.xi0 : 0.0;
@@ -306,7 +322,7 @@ int smc_sma_update_stress(const smc_sma_params *p, smc_sma_state *s, double sigm
     if (!isfinite(sigma) || !isfinite(T))
         return smc_error_set(err, SMC_EINVAL, "SMA update: non-finite stress or temperature");
     double xf = smc_sma_xi_fwd(p, smc_sma_teff_fwd(p, T, sigma));
-    double xr = smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sigma));
+    double xr = smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sigma, s));
     out->mode = SMC_SMA_ELASTIC;
     if (xf > s->xi + XI_TINY) {
         s->eps_t += fwd_direction(p, sigma) * (xf - s->xi);
@@ -337,9 +353,18 @@ static void stress_and_rate(const smc_sma_params *p, const smc_sma_state *s,
     *sig_dot = (pt->eps_dot - em_dot - sd->eps_t - *sig * dS * sd->xi) / S;
 }
 
-static double teff_rate(const smc_sma_params *p, double C, double sig, double sig_dot, double T_dot)
+/* d/dt of T_eff on the forward (|sigma|) or reverse (directional or |sigma|)
+ * surface; eps_t/xi is constant on the reverse branch and in elastic states. */
+static double teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s, double sig,
+                        double sig_dot, double T_dot)
 {
-    return p->stress_dependent_temps ? T_dot - smc_sma_dabs(p, sig) * sig_dot / C : T_dot;
+    if (!p->stress_dependent_temps)
+        return T_dot;
+    if (mode != SMC_SMA_REVERSE)
+        return T_dot - smc_sma_dabs(p, sig) * sig_dot / p->CM_MPa_per_C;
+    if (p->reverse_shift == SMC_REVERSE_ABS)
+        return T_dot - smc_sma_dabs(p, sig) * sig_dot / p->CA_MPa_per_C;
+    return T_dot - sig_dot * rev_direction(s) / (hmax(p) * p->CA_MPa_per_C);
 }
 
 double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
@@ -347,8 +372,7 @@ double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state 
 {
     double sig, sig_dot;
     stress_and_rate(p, s, s_dot, pt, &sig, &sig_dot);
-    double C = mode == SMC_SMA_REVERSE ? p->CA_MPa_per_C : p->CM_MPa_per_C;
-    return teff_rate(p, C, sig, sig_dot, pt->T_dot);
+    return teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
 }
 
 double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
@@ -358,12 +382,12 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
     stress_and_rate(p, s, sd, pt, &sig, &sig_dot);
     if (mode == SMC_SMA_FORWARD) {
         double te = smc_sma_teff_fwd(p, pt->T, sig);
-        double ted = teff_rate(p, p->CM_MPa_per_C, sig, sig_dot, pt->T_dot);
+        double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
         r[0] = sd->xi - smc_sma_dxi_fwd(p, te) * ted;
         r[1] = sd->eps_t - fwd_direction(p, sig) * sd->xi;
     } else if (mode == SMC_SMA_REVERSE) {
-        double te = smc_sma_teff_rev(p, pt->T, sig);
-        double ted = teff_rate(p, p->CA_MPa_per_C, sig, sig_dot, pt->T_dot);
+        double te = smc_sma_teff_rev(p, pt->T, sig, s);
+        double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
         r[0] = sd->xi - smc_sma_dxi_rev(p, te) * ted;
         r[1] = sd->eps_t - (s->xi > XI_TINY ? s->eps_t / s->xi : 0.0) * sd->xi;
     } else {

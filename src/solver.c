@@ -364,6 +364,16 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         last_event_t = t;
         if (same_t > MAX_EVENTS_SAME_T)
             return smc_error_set(err, SMC_ESOLVER, "mode switches chatter at t = %.6g s", t);
+        if (o->log && flag == IDA_ROOT_RETURN) {
+            int nr = (int)smc_model_nroots(w->m), *info = malloc((size_t)nr * sizeof *info), k0 = 0, k1 = 0;
+            if (info && !IDAGetRootInfo(w->ida, info))
+                for (int r = 0; r < nr; r++)
+                    if (info[r]) {
+                        if (r % 2) k1++; else k0++;
+                    }
+            smc_log(o->log, SMC_LOG_DEBUG, "roots: %d of kind 0 (forward entry / exit), %d of kind 1 (reverse entry)", k0, k1);
+            free(info);
+        }
         int rc = restart(w, t, err);
         if (rc)
             return rc;

@@ -566,9 +566,19 @@ Test(sma, rate_form_integrates_to_incremental_path_header)
     d = rate_vs_incremental(&b, SMC_SMA_FORWARD, (smc_sma_state){0.0, 0.0}, 150.0 / b.E_A_MPa, 100.0, 30.0, &xe);
     cr_log_info("rate vs incremental, constant-strain cooling FORWARD: max |dxi| %.3g (xi end %g)", d, xe);
     cr_expect(d <= 1e-3 && xe > 0.99, "constant-strain cooling: max |dxi| %.3g, xi end %g", d, xe);
-    d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 95.0, &xe);
-    cr_log_info("rate vs incremental, constrained heating REVERSE: max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating: max |dxi| %.3g, xi end %g", d, xe);
+    /* constrained recovery: with the |sigma| reverse shift the surfaces keep their gap at any
+     * stress, so the whole heating stays on the reverse branch */
+    smc_sma_params c = a;
+    c.reverse_shift = SMC_REVERSE_ABS;
+    d = rate_vs_incremental(&c, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 95.0, &xe);
+    cr_log_info("rate vs incremental, constrained heating REVERSE (abs shift): max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating (abs): max |dxi| %.3g, xi end %g", d, xe);
+    /* directional shift sigma (eps_t/xi)/(H C_A): the recovery stress (eps_t/xi = 0.01 << H)
+     * reaches the forward surface M_s + |sigma|/C_M near 66 C, where stress-induced martensite
+     * competes (a different branch); compare up to 64 C */
+    d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 64.0, &xe);
+    cr_log_info("rate vs incremental, constrained heating REVERSE (directional): max |dxi| %.3g (xi end %g)", d, xe);
+    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating (directional): max |dxi| %.3g, xi end %g", d, xe);
 }
 
 /* Header: smc_sma_rates is linear in the rates (s_dot, eps_dot, T_dot) at fixed values,

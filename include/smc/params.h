@@ -15,6 +15,7 @@
 
 enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
 enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
+enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
 enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1 };
 enum smc_protocol_kind { SMC_PROTOCOL_RAMP = 0, SMC_PROTOCOL_TABLE = 1 };
@@ -33,6 +34,7 @@ typedef struct smc_sma_params {
     double E_A_MPa, E_M_MPa, nu;
     double n1, n2, n3, n4;      /* Lagoudas 2012 smooth-hardening exponents */
     int stress_dependent_temps; /* bool */
+    int reverse_shift;          /* enum smc_reverse_shift */
     int memory;                 /* enum smc_sma_memory */
     double abs_smoothing_MPa;   /* width of the smoothed |sigma| (regularises sign(sigma)) */
     double density_g_per_cm3;

@@ -48,9 +48,14 @@ double smc_sma_deps_mem_dT(const smc_sma_params *p, double eps_mem_full, double 
 /* Stress of a fibre with total strain eps. */
 double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double eps, double eps_mem);
 
-/* Effective temperatures T - |sigma|/C (T itself when stress_dependent_temps is off). */
+/* Effective temperatures (T itself when stress_dependent_temps is off).
+ * Forward: T - |sigma|/C_M.  Reverse (reverse_shift = directional, default):
+ * T - sigma (eps_t/xi)/(H C_A), the Lagoudas reverse driving force, which is
+ * T - |sigma|/C_A for fully oriented martensite (eps_t = H xi sgn sigma) and
+ * keeps reverse transformation self-limiting when sigma opposes eps_t;
+ * reverse_shift = abs: T - |sigma|/C_A.  s may be NULL (then |sigma|). */
 double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma);
-double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma);
+double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma, const smc_sma_state *s);
 
 /* Surface temperatures for a given xi, and their inverses X(T_eff) in [0,1]. */
 double smc_sma_surface_fwd(const smc_sma_params *p, double xi);

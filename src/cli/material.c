@@ -139,7 +139,7 @@ static int sma_loop(mpoint *m, const mopts *o, double stress_default, smc_error 
     const smc_sma_params *a = &m->p->sma;
     double sigma = o->has_stress ? o->stress : stress_default;
     /* the band moves with stress by |sigma|/C (or not, per the switch) */
-    double dM = -smc_sma_teff_fwd(a, 0.0, sigma), dA = -smc_sma_teff_rev(a, 0.0, sigma);
+    double dM = -smc_sma_teff_fwd(a, 0.0, sigma), dA = -smc_sma_teff_rev(a, 0.0, sigma, NULL);
     double hi = fmax(a->Af_C + dA, a->Ms_C + dM) + MARGIN_C;
     double lo = fmin(a->Mf_C + dM, a->As_C + dA) - MARGIN_C;
     int n = sweep_steps(lo, hi, o->step);
