@@ -4,12 +4,6 @@
 #include <math.h>
 #include <stdlib.h>
 
-/* Chord half-width of the circle at height t. */
-static double half_chord(double r, double t)
-{
-    return t > -r && t < r ? sqrt(r * r - t * t) : 0.0;
-}
-
 /* Overlap of [-w, w] with [y1, y2]. */
 static double overlap(double w, double y1, double y2)
 {
@@ -20,24 +14,24 @@ static double overlap(double w, double y1, double y2)
 void smc_circle_rect(double r, double y1, double y2, double z1, double z2, double *area,
                      double *zmoment)
 {
-    /* Gauss-Legendre on sub-intervals in z: the integrand (chord overlap) is smooth
-     * except where it kinks at the rectangle's sides; 64 panels x 8 points are far
-     * below the 1e-6 relative error the layer stiffness needs. */
+    /* Substituting t = r sin(phi) removes the square-root edge of the chord, so
+     * Gauss-Legendre panels in phi converge fast (kinks remain only where the
+     * chord meets y1 or y2). */
     static const double gx[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
                                  0.9602898564975363};
     static const double gw[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
                                  0.1012285362903763};
     double a = fmax(z1, -r), b = fmin(z2, r), A = 0, Q = 0;
     if (b > a) {
-        int np = 64;
-        double h = (b - a) / np;
-        for (int k = 0; k < np; k++) {
-            double c = a + (k + 0.5) * h;
+        double pa = asin(fmax(-1.0, a / r)), pb = asin(fmin(1.0, b / r)), h = (pb - pa) / 64;
+        for (int k = 0; k < 64; k++) {
+            double c = pa + (k + 0.5) * h;
             for (int g = 0; g < 4; g++)
                 for (int sgn = -1; sgn <= 1; sgn += 2) {
-                    double t = c + sgn * gx[g] * 0.5 * h, f = overlap(half_chord(r, t), y1, y2);
-                    A += gw[g] * 0.5 * h * f;
-                    Q += gw[g] * 0.5 * h * f * t;
+                    double ph = c + sgn * gx[g] * 0.5 * h, t = r * sin(ph), dt = r * cos(ph);
+                    double f = overlap(r * cos(ph), y1, y2) * dt * gw[g] * 0.5 * h;
+                    A += f;
+                    Q += f * t;
                 }
         }
     }

@@ -15,13 +15,11 @@
  * default 10 x 2 mm strip the axial strain is at most lambda h^2/(12 L^2)
  * = 5e-4 at lambda = 10, far below the 0.5 % tolerances.
  *
- * FINDING (see the report): the default mesh (beam.elements from
- * smc_params_default: 4 since commit 46817fd, 8 before) does NOT meet 0.5 %
- * against the tables.  Worst errors: 4 elements 3.8 % (tip load, (L - x)/L at
- * lambda = 10) and 11 % (uniform load, (L - x)/L at beta = 1); 8 elements 0.96 %
- * and 2.9 %.  The smallest mesh of 8/16/32/64 that meets 0.5 % is 16 elements for
- * the tip loads and 32 for the uniform loads; the table tests below use those
- * meshes and log the errors of 4, 8, 16, 32 and 64 elements. */
+ * Mesh: the table tests run at the default beam.elements (32).  Measured worst
+ * errors on the way there: 4 elements 3.8 % (tip load, (L - x)/L at lambda = 10)
+ * and 11 % (uniform load, (L - x)/L at beta = 1); 8 elements 0.96 % and 2.9 %;
+ * 16 elements 0.25 % and 0.74 %; 32 elements 0.07 % and 0.21 %.  The errors of
+ * 4..64 elements are logged. */
 #include <criterion/criterion.h>
 #include <criterion/logging.h>
 #include <gsl/gsl_sf_ellint.h>
@@ -41,8 +39,14 @@
 
 #define E_MOD 1000.0 /* MPa; any value: loads are formed from the discrete EI */
 #define NZ 8         /* layers of the elastic section */
-#define TIP_MESH 16  /* smallest of 8/16/32/64 meeting 0.5 % for the tip-load table */
-#define UDL_MESH 32  /* same for the uniform-load table */
+static int default_mesh(void)
+{
+    smc_params p;
+    smc_params_default(&p);
+    return p.beam.elements;
+}
+#define TIP_MESH default_mesh()
+#define UDL_MESH default_mesh()
 
 typedef struct {
     double L, EI, v, x, theta; /* tip deflection, tip x, tip angle */
@@ -149,7 +153,7 @@ static void table_test(const row *tab, int nrow, int is_tip, int mesh)
 
 /* Tip load, lambda = 1, 2, 3, 5, 10 vs the Bisshopp-Drucker/Mattiasson table of
  * spec sec. 8.  Tolerance 0.5 % relative on each of v/L, (L - x)/L, theta_tip.
- * Mesh: TIP_MESH = 16, NOT the default (4; it fails, as does 8: see the file comment). */
+ * Mesh: the default beam.elements. */
 Test(beam, cantilever_tip_load_mattiasson_table_spec8)
 {
     smc_params p;
@@ -159,8 +163,8 @@ Test(beam, cantilever_tip_load_mattiasson_table_spec8)
 }
 
 /* Uniform dead load q_y, beta = 1, 2, 5, 10 vs the spec sec. 8 table; 0.5 %
- * relative on each quantity.  Mesh: UDL_MESH = 32 (16 fails (L - x)/L at
- * beta = 2 by 0.74 %; 8 elements by 2.9 %, the default 4 by 11 %). */
+ * relative on each quantity.  Mesh: the default beam.elements (16 would fail
+ * (L - x)/L at beta = 2 by 0.74 %). */
 Test(beam, cantilever_uniform_load_table_spec8)
 {
     table_test(UDL, 4, 0, UDL_MESH);

@@ -47,7 +47,7 @@ static double fibre_area(const smc_section *s, int material)
     return a;
 }
 
-/* Wire alone, square 0.31 mm, default sma_cells (16): martensite 21.549 and
+/* Wire alone, square 0.31 mm, default sma_cells (20): martensite 21.549 and
  * austenite 60.029 N mm^2 (spec sec. 5).  Tolerance 0.5 % (the brief): the
  * midpoint rule over 16 layers is 1/256 = 0.39 % low. */
 Test(section, wire_alone_EI_square_spec5)
@@ -92,11 +92,9 @@ Test(section, strip_alone_EI_spec5)
 }
 
 /* Round wire: EI = E pi d^4/64 within 0.5 %, area = pi d^2/4 within 1e-4 relative.
- * FINDING: with the default sma_cells = 16 the layer-centroid rule sum A_i z_i^2
- * (it drops each layer's own second moment) is 0.515 % low for a round wire,
- * just outside 0.5 % (error ~ 1.32/m^2, so 17 layers would do).  The 0.5 % check
- * therefore runs at 32 layers (0.13 %); the default-mesh error is asserted
- * separately below 0.6 % so that a change is noticed. */
+ * The layer-centroid rule sum A_i z_i^2 drops each layer's own second moment:
+ * the round wire's error is ~1.32/m^2 (0.515 % at 16 layers, 0.33 % at the default
+ * 20, 0.13 % at 32); both the default and 32 layers are held to 0.5 %. */
 Test(section, round_wire_EI_and_area_closed_form)
 {
     smc_params p;
@@ -114,7 +112,7 @@ Test(section, round_wire_EI_and_area_closed_form)
             cr_log_info("round wire d = %.2f, %d layers: EI_A %.6g (exact %.6g, err %.3f %%), area %.9g (exact %.9g, rel err %.2e)",
                         d, p.section.sma_cells, EI, 78000 * I, 100 * rel(EI, 78000 * I), s->area_sma_mm2, A,
                         rel(s->area_sma_mm2, A));
-            cr_expect_lt(rel(EI, 78000 * I), c ? 5e-3 : 6e-3, "d = %g, %d layers: EI %.6g vs %.6g", d,
+            cr_expect_lt(rel(EI, 78000 * I), 5e-3, "d = %g, %d layers: EI %.6g vs %.6g", d,
                          p.section.sma_cells, EI, 78000 * I);
             cr_expect_lt(rel(s->area_sma_mm2, A), 1e-4, "d = %g: area %.9g vs %.9g", d, s->area_sma_mm2, A);
             cr_expect_lt(rel(fibre_area(s, SMC_MAT_SMA), A), 1e-4);

@@ -1,0 +1,160 @@
+/* The paper's actuator (configs/paper.ini), isothermal 26 -> 100 -> 26 degC:
+ * phases of the cycle asserted against the model's own analytic limits, the
+ * settled-deflection sensitivity of spec sec. 3, and convergence under 4x
+ * refinement of arc length, fibres and tolerances. */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <stdlib.h>
+
+#include "smc/config.h"
+#include "smc/metrics.h"
+#include "smc/model.h"
+#include "smc/smp.h"
+#include "smc/solver.h"
+
+typedef struct run {
+    smc_trajectory *tr;
+    smc_metrics mt;
+    double hot_mm, cold_mm; /* analytic limits from the discrete section */
+} run;
+
+static double sagitta(double kappa, double L)
+{
+    return (1.0 - cos(0.5 * kappa * L)) / kappa;
+}
+
+static smc_params paper(void)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK, "%s", e.msg);
+    return p;
+}
+
+/* Bending equilibrium of the U-memory wire with a soft SMP: kappa = kappa0 EI_w / (EI_w + EI_p). */
+static double limit_mm(const smc_params *p, const smc_section *s, double E_wire, double E_smp)
+{
+    double eiw = smc_section_EI(s, SMC_MAT_SMA, E_wire), eip = smc_section_EI(s, SMC_MAT_SMP, E_smp);
+    return sagitta(eiw / (eiw + eip) / p->sma.shape_set_radius_mm, p->geometry.length_mm);
+}
+
+static run simulate(const smc_params *p)
+{
+    run r = {0};
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {(size_t)p->output.samples_per_cycle * p->protocol.cycles, NULL, 0, NULL, NULL, NULL};
+    cr_assert_eq(smc_solve(m, pr, &o, &r.tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_metrics_compute(r.tr, pr, &r.mt, &e), SMC_OK, "%s", e.msg);
+    smc_smp_thermo hot;
+    smc_smp_thermo_eval(&p->smp, p->protocol.T_max_C, &hot);
+    r.hot_mm = limit_mm(p, smc_model_section(m), p->sma.E_A_MPa, hot.C);
+    r.cold_mm = limit_mm(p, smc_model_section(m), p->sma.E_M_MPa, p->smp.E_r_MPa);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return r;
+}
+
+static void release(run *r)
+{
+    smc_metrics_release(&r->mt);
+    smc_trajectory_free(r->tr);
+}
+
+/* Phases (tolerances in the asserts): flat below A_s; monotone rise through
+ * the reverse band; the hot equilibrium kappa0 EI_A/(EI_A + EI_r) of the
+ * discrete section (to 1e-4) while T stays above M_s + shift; recovery on
+ * cooling between M_s and M_f to the settled value. */
+Test(paper, cycle_phases_flat_rise_hot_hold_recovery)
+{
+    smc_params p = paper();
+    run r = simulate(&p);
+    const smc_trajectory *tr = r.tr;
+    double prev = 0, hot = r.hot_mm, dmax = r.mt.max_deflection_mm;
+    int heating = 1;
+    for (size_t k = 0; k < tr->n; k++) {
+        const smc_sample *s = &tr->s[k];
+        double T = s->T_C, d = s->deflection_mm;
+        if (s->t_s > p.protocol.heat_time_s)
+            heating = 0;
+        if (heating && T < p.sma.As_C - 0.5)
+            cr_expect(fabs(d) < 1e-6, "t = %g s, T = %g: deflection %g before A_s", s->t_s, T, d);
+        if (heating)
+            cr_expect(d >= prev - 1e-6, "t = %g s: deflection falls while heating (%g < %g)", s->t_s, d, prev);
+        if ((heating && T >= 90) || (!heating && T >= p.sma.Ms_C + 10))
+            cr_expect(fabs(d - hot) < 1e-4 * hot, "t = %g s, T = %g: %g vs hot equilibrium %g", s->t_s, T, d, hot);
+        if (!heating && T <= p.sma.Mf_C - 5)
+            cr_expect(fabs(d - r.mt.settled_deflection_mm) < 0.01 * dmax,
+                      "t = %g s, T = %g: %g not yet settled at %g", s->t_s, T, d, r.mt.settled_deflection_mm);
+        prev = d;
+    }
+    cr_expect(fabs(dmax - hot) < 1e-4 * hot, "max %g vs hot equilibrium %g", dmax, hot);
+    /* spec sec. 5 first estimate 17.87 mm ignores the wire's hole in the SMP and the
+     * layer quadrature; our discrete value must stay within 0.5 % of it */
+    cr_expect(fabs(hot - 17.87) < 0.005 * 17.87, "hot equilibrium %g vs spec estimate 17.87", hot);
+    cr_log_info("paper cycle: max %.4f mm (hot equilibrium %.4f, spec estimate 17.87), settled %.4f mm",
+                dmax, hot, r.mt.settled_deflection_mm);
+    release(&r);
+}
+
+/* Spec sec. 3 "known sensitivity": detwinned martensite on cooling (constant H, or
+ * H_cur with sigma_crit = 0) lets the rubbery SMP push the strip nearly flat (< 2 % of
+ * max); self-accommodated martensite (sigma_crit above the wire stress) keeps the U and
+ * the strip settles at kappa0 EI_M/(EI_M + EI_r) (within 1 %). */
+Test(paper, settled_deflection_depends_on_martensite_orientation, .timeout = 60)
+{
+    smc_params p = paper();
+    run c = simulate(&p);
+    p.sma.H_model = SMC_H_STRESS;
+    p.sma.sigma_crit_MPa = 0;
+    run h0 = simulate(&p);
+    p.sma.sigma_crit_MPa = 300;
+    run hs = simulate(&p);
+    cr_log_info("settled deflection: constant H %.4f mm, H_cur sigma_crit 0: %.4f mm, sigma_crit 300 MPa: "
+                "%.4f mm (kappa0 EI_M/(EI_M+EI_r): %.4f mm); max %.4f mm",
+                c.mt.settled_deflection_mm, h0.mt.settled_deflection_mm, hs.mt.settled_deflection_mm,
+                hs.cold_mm, c.mt.max_deflection_mm);
+    cr_expect(fabs(c.mt.settled_deflection_mm) < 0.02 * c.mt.max_deflection_mm);
+    cr_expect(fabs(h0.mt.settled_deflection_mm) < 0.02 * h0.mt.max_deflection_mm);
+    cr_expect(fabs(hs.mt.settled_deflection_mm - hs.cold_mm) < 0.01 * hs.cold_mm);
+    release(&c);
+    release(&h0);
+    release(&hs);
+}
+
+/* Default settings vs 4x finer arc length, fibres and tolerances: max and settled
+ * deflection within 1 % (settled measured against max where it is ~0). */
+static void converged(smc_params p)
+{
+    run a = simulate(&p);
+    p.beam.elements *= 4;
+    p.section.sma_cells *= 4;
+    p.section.smp_thickness_cells *= 4;
+    p.solver.rtol /= 4;
+    p.solver.atol /= 4;
+    run b = simulate(&p);
+    double ref = b.mt.max_deflection_mm;
+    cr_log_info("convergence: max %.5f vs %.5f mm, settled %.5f vs %.5f mm", a.mt.max_deflection_mm,
+                ref, a.mt.settled_deflection_mm, b.mt.settled_deflection_mm);
+    cr_expect(fabs(a.mt.max_deflection_mm - ref) < 0.01 * ref);
+    cr_expect(fabs(a.mt.settled_deflection_mm - b.mt.settled_deflection_mm) <
+              0.01 * fmax(fabs(b.mt.settled_deflection_mm), 0.01 * ref) + 1e-9);
+    release(&a);
+    release(&b);
+}
+
+Test(paper, max_and_settled_converge_under_4x_refinement, .timeout = 120)
+{
+    converged(paper());
+}
+
+Test(paper, self_accommodated_variant_converges_under_4x_refinement, .timeout = 120)
+{
+    smc_params p = paper();
+    p.sma.H_model = SMC_H_STRESS;
+    p.sma.sigma_crit_MPa = 300;
+    converged(p);
+}
