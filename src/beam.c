@@ -71,13 +71,18 @@ void smc_beam_residual(const smc_beam *b, const smc_beam_loads *ld, double scale
     for (int i = 0; i <= ne; i++) {
         size_t r = smc_beam_node(b, i);
         double c = node_stretch(b, y, i) * couple(b, y, i);
-        /* moment balance, or the support condition, at node i */
-        if (i == 0)
-            F[r] = b->supports == SMC_SUPPORT_CANTILEVER ? TH(0) : M[0] + 0.5 * ds * c;
-        else if (i == ne)
-            F[r] = M[ne - 1] - 0.5 * ds * c - scale * ld->tip_M_Nmm;
-        else
+        /* moment balance, or the support condition, at node i; the end moments
+         * integrate m' = -c over the half element with c linear (trapezoid), which is
+         * exact for dead loads in the small-rotation limit */
+        if (i == 0) {
+            double c1 = node_stretch(b, y, 1) * couple(b, y, 1);
+            F[r] = b->supports == SMC_SUPPORT_CANTILEVER ? TH(0) : M[0] + ds * (3 * c + c1) / 8;
+        } else if (i == ne) {
+            double c1 = node_stretch(b, y, ne - 1) * couple(b, y, ne - 1);
+            F[r] = M[ne - 1] - ds * (3 * c + c1) / 8 - scale * ld->tip_M_Nmm;
+        } else {
             F[r] = M[i] - M[i - 1] + ds * c;
+        }
         /* force balance over element i, or the end condition at s = L */
         if (i < ne) {
             F[r + 1] = NX(i + 1) - NX(i) + scale * ld->q_x_N_per_mm * ds;
@@ -152,10 +157,15 @@ static void jac_moment_rows(const smc_beam *b, const double *y, const double *dM
     }
     for (int i = 0; i <= b->ne; i++) {
         size_t r = smc_beam_node(b, i);
-        if (i == 0 && b->supports == SMC_SUPPORT_CANTILEVER)
+        if (i == 0 && b->supports == SMC_SUPPORT_CANTILEVER) {
             smc_jac_add(J, r, r + SMC_BEAM_THETA, 1.0);
-        else
-            add_couple(b, y, J, r, i, i == 0 ? 0.5 * ds : (i == b->ne ? -0.5 * ds : ds));
+        } else if (i == 0 || i == b->ne) { /* end rows: (3 c_end + c_next) ds/8 */
+            double sg = i == 0 ? 1.0 : -1.0;
+            add_couple(b, y, J, r, i, sg * 3 * ds / 8);
+            add_couple(b, y, J, r, i == 0 ? 1 : b->ne - 1, sg * ds / 8);
+        } else {
+            add_couple(b, y, J, r, i, ds);
+        }
     }
 }
 

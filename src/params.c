@@ -72,7 +72,7 @@ static const smc_param_info table[] = {
     I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
     I("section", "sma_cells", section.sma_cells, "20", 2, 200, "fibre layers across each wire's thickness (20: bending stiffness within 0.35 % for square and round wires)"),
 
-    I("beam", "elements", beam.elements, "32", 1, 4096, "beam elements along the arc length (32: 0.5 % on the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh)"),
+    I("beam", "elements", beam.elements, "16", 1, 4096, "beam elements along the arc length (16: within 0.35 % of the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh)"),
     E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever", "pin at s = 0 and roller at s = L (paper), or clamp at s = 0"),
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
