@@ -50,15 +50,18 @@ test: deps all $(TEST_BINS)
 run: deps all
 	$(BUILD)/smc run configs/paper.ini --out out/paper
 
-bench: deps all
-	@sh bench/run.sh $(BUILD)/smc
+$(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
+
+bench: deps all $(BUILD)/bench_cycle
+	$(BUILD)/bench_cycle configs/paper.ini
 
 plots: all
 	@sh plots/make-plots.sh out/paper
 
 # Whole test suite under ASan + UBSan in a separate build tree.
 check-mem: deps
-	$(MAKE) BUILD=build-asan CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
+	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 $(MAKE) BUILD=build-asan CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	        LDFLAGS="-fsanitize=address,undefined" test
 
 install: all

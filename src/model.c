@@ -415,6 +415,21 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
     return changed;
 }
 
+int smc_model_apply_roots(smc_model *m, const int *rootsfound)
+{
+    int n = 0;
+    for (size_t q = 0; q < (size_t)m->beam.ne * m->sec->n_sma; q++) {
+        int *md = &m->mode[q];
+        if (rootsfound[2 * q] && *md != SMC_SMA_ELASTIC)
+            *md = SMC_SMA_ELASTIC, n++;
+        else if (rootsfound[2 * q] && !(m->pin[q] & 1))
+            *md = SMC_SMA_FORWARD, n++;
+        else if (rootsfound[2 * q + 1] && *md == SMC_SMA_ELASTIC && !(m->pin[q] & 2))
+            *md = SMC_SMA_REVERSE, n++;
+    }
+    return n;
+}
+
 double smc_model_band_time(const smc_model *m, double t)
 {
     double T_dot, band = fmin(m->p.sma.Af_C - m->p.sma.As_C, m->p.sma.Ms_C - m->p.sma.Mf_C);

@@ -228,13 +228,32 @@ static void add_stats(ws *w)
     if (!IDAGetNumErrTestFails(w->ida, &v)) w->st.err_fails += v;
 }
 
+/* A root IDA located but the active-set step did not act on would be found
+ * again at once: apply the switch it stands for. */
+static int honour_roots(ws *w, double t, int *entered, smc_error *err)
+{
+    size_t nr = smc_model_nroots(w->m);
+    int *info = malloc(nr * sizeof *info), n = 0;
+    if (!info)
+        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!IDAGetRootInfo(w->ida, info))
+        n = smc_model_apply_roots(w->m, info);
+    free(info);
+    *entered += n;
+    w->st.mode_changes += n;
+    return n ? project_rates(w, t, err) : SMC_OK;
+}
+
 /* Re-decide modes and restart IDA with the last step size. */
-static int restart(ws *w, double t, smc_error *err)
+static int restart(ws *w, double t, int at_root, smc_error *err)
 {
     realtype h = 0;
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
+    long before = w->st.mode_changes;
     int entered = 0, rc = select_modes(w, t, &entered, err);
+    if (!rc && at_root && w->st.mode_changes == before)
+        rc = honour_roots(w, t, &entered, err);
     if (rc)
         return rc;
     if (IDAReInit(w->ida, t, w->y, w->yp))
@@ -374,7 +393,7 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
             smc_log(o->log, SMC_LOG_DEBUG, "roots: %d of kind 0 (forward entry / exit), %d of kind 1 (reverse entry)", k0, k1);
             free(info);
         }
-        int rc = restart(w, t, err);
+        int rc = restart(w, t, flag == IDA_ROOT_RETURN, err);
         if (rc)
             return rc;
         if (o->log) {

@@ -65,6 +65,12 @@ void smc_model_roots(const smc_model *m, double t, const double *y, const double
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered);
 
+/* Apply the switch a fired root stands for (entry -> branch, exit -> elastic)
+ * to each fibre whose root fired; used when the active-set step kept every
+ * mode although IDA located a crossing, which would otherwise be found again
+ * at once.  Returns the number of fibres switched. */
+int smc_model_apply_roots(smc_model *m, const int *rootsfound);
+
 /* Time over which the drive sweeps the narrower SMA band (s); a restart that
  * enters a band starts with a fraction of it, since the branch rate is zero
  * at the band edge and a large first step would jump the whole band. */

@@ -14,10 +14,21 @@ typedef struct command {
 
 static const command commands[] = {
     {"run", smc_cmd_run, "simulate the actuator over the protocol of a config",
-     "usage: smc run CONFIG [--set section.key=value ...] [--out DIR]\n"
+     "usage: smc run CONFIG [--set section.key=value ...] [--out DIR] [--verbose]\n"
      "\n"
-     "Simulate the composite strip of CONFIG over its protocol and write the\n"
-     "results into DIR.\n"},
+     "Simulate the composite strip of CONFIG over its protocol (geometrically exact\n"
+     "beam, layered SMA/SMP section, SUNDIALS IDA) and write into DIR (default\n"
+     "out/run), each file atomically and only if the whole run succeeded:\n"
+     "  timeseries.csv   time_s,temperature_C,deflection_mm,curvature_mid_per_mm,\n"
+     "                   sma_xi_mean,smp_zeta_g_mean\n"
+     "  shapes.csv       time_s,s_mm,x_mm,y_mm (one block per output.shape_times_s)\n"
+     "  summary.json     max/settled deflection, per-cycle arrays, solver statistics\n"
+     "  deflection.png, shapes.png (gnuplot, plots/*.gp; skipped with a warning\n"
+     "                   when gnuplot is missing)\n"
+     "A progress line goes to stderr when it is a terminal.  --verbose logs every\n"
+     "solver event (mode switches, restarts) to stderr instead.\n"
+     "Exit status: 0 ok, 1 solver or model failure, 2 bad config or arguments,\n"
+     "3 file i/o.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv]\n"

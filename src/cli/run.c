@@ -69,9 +69,9 @@ static void plots_dir(char *dir, size_t len)
     char *slash = strrchr(exe, '/');
     if (slash)
         *slash = '\0';
-    snprintf(dir, len, "%s/../plots", exe);
+    snprintf(dir, len, "%.400s/../plots", exe);
     if (access(dir, R_OK))
-        snprintf(dir, len, "%s/../share/smc/plots", exe);
+        snprintf(dir, len, "%.400s/../share/smc/plots", exe);
 }
 
 /* Render DIR/name.png from plots/name.gp atomically; a missing gnuplot is a warning. */
@@ -88,7 +88,7 @@ static void plot(const char *dir, const char *name)
     }
 }
 
-static int simulate(const char *config, const smc_params *p, const char *out)
+static int simulate(const char *config, const smc_params *p, const char *out, int verbose)
 {
     smc_error err = {0, ""};
     smc_model *m = NULL;
@@ -102,8 +102,9 @@ static int simulate(const char *config, const smc_params *p, const char *out)
         return smc_cli_fail("run", &err, smc_cli_exit_code(rc));
     int ex = shape_times(p, pr, st, &ns);
     if (!ex && (rc = smc_model_alloc(p, &m, &err)) == SMC_OK) {
-        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * (size_t)pr->cycles, st, ns, NULL,
-                            isatty(2) ? progress : NULL, &last};
+        smc_logger lg = smc_cli_logger("run", SMC_LOG_DEBUG);
+        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * (size_t)pr->cycles, st, ns,
+                            verbose ? &lg : NULL, isatty(2) && !verbose ? progress : NULL, &last};
         rc = smc_solve(m, pr, &o, &tr, &err);
     }
     if (!ex && !rc)
@@ -130,7 +131,9 @@ static int simulate(const char *config, const smc_params *p, const char *out)
 int smc_cmd_run(int argc, char **argv)
 {
     smc_cli_args a;
-    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, NULL, 0, &a);
+    const char *verbose = NULL;
+    const smc_cli_opt opts[] = {{"--verbose", 0, &verbose}};
+    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 1, &a);
     if (rc)
         return rc;
     if (a.npos != 1)
@@ -138,5 +141,5 @@ int smc_cmd_run(int argc, char **argv)
     smc_params p;
     if ((rc = smc_cli_load(&a, a.pos[0], &p)))
         return rc;
-    return simulate(a.pos[0], &p, a.out ? a.out : "out/run");
+    return simulate(a.pos[0], &p, a.out ? a.out : "out/run", verbose != NULL);
 }

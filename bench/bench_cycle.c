@@ -1,0 +1,85 @@
+/* make bench: wall time of the paper cycle (median of repeated runs) with the
+ * solver statistics, and the scaling of one cycle with sections and fibres. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "smc/config.h"
+#include "smc/model.h"
+#include "smc/solver.h"
+
+#define REPEAT 7
+
+static int cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Median wall time of REPEAT solves; the statistics of the last. */
+static int timed(const smc_params *p, double *median, smc_trajectory **last)
+{
+    smc_error e = {0, ""};
+    double w[REPEAT];
+    for (int r = 0; r < REPEAT; r++) {
+        smc_model *m = NULL;
+        smc_protocol *pr = NULL;
+        smc_trajectory *tr = NULL;
+        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * p->protocol.cycles, NULL, 0, NULL, NULL, NULL};
+        int rc = smc_model_alloc(p, &m, &e) || smc_protocol_alloc(p, &pr, &e) || smc_solve(m, pr, &o, &tr, &e);
+        smc_model_free(m);
+        smc_protocol_free(pr);
+        if (rc) {
+            fprintf(stderr, "bench: %s\n", e.msg);
+            return 1;
+        }
+        w[r] = tr->stats.wall_s;
+        if (r + 1 < REPEAT)
+            smc_trajectory_free(tr);
+        else
+            *last = tr;
+    }
+    qsort(w, REPEAT, sizeof *w, cmp);
+    *median = w[REPEAT / 2];
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *cfg = argc > 1 ? argv[1] : "configs/paper.ini";
+    smc_params p;
+    smc_error e = {0, ""};
+    if (smc_config_load(cfg, &p, &e)) {
+        fprintf(stderr, "bench: %s\n", e.msg);
+        return 2;
+    }
+    double med;
+    smc_trajectory *tr;
+    if (timed(&p, &med, &tr))
+        return 1;
+    const smc_solver_stats *s = &tr->stats;
+    printf("paper cycle (%s), median of %d runs\n", cfg, REPEAT);
+    printf("  states %zu, steps %ld, residual evals %ld, jacobian evals %ld, nonlinear iters %ld,\n"
+           "  nonlinear fails %ld, error-test fails %ld, root events %ld, restarts %ld\n",
+           tr->nstates, s->steps, s->res_evals, s->jac_evals, s->nonlin_iters, s->nonlin_fails,
+           s->err_fails, s->root_events, s->root_events + s->breakpoints);
+    printf("  wall time per cycle: %.1f ms (target < 50 ms)\n\n", 1e3 * med);
+    smc_trajectory_free(tr);
+
+    printf("scaling of one cycle (median wall, ms): sections x fibres per section\n");
+    printf("%10s %12s %10s %8s %10s %12s\n", "elements", "fibres/sec", "states", "steps", "wall_ms", "us/step/state");
+    const int ne[3] = {4, 8, 16}, sc[3] = {10, 20, 40}, zc[3] = {12, 24, 48};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            smc_params q = p;
+            q.beam.elements = ne[i];
+            q.section.sma_cells = sc[j];
+            q.section.smp_thickness_cells = zc[j];
+            if (timed(&q, &med, &tr))
+                return 1;
+            printf("%10d %12d %10zu %8ld %10.1f %12.4f\n", ne[i], sc[j] + zc[j], tr->nstates,
+                   tr->stats.steps, 1e3 * med, 1e6 * med / (double)tr->stats.steps / (double)tr->nstates);
+            smc_trajectory_free(tr);
+        }
+    return 0;
+}
