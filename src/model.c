@@ -359,7 +359,11 @@ void smc_model_roots(const smc_model *m, double t, const double *y, const double
             sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
             int mode = m->mode[q];
             double *gq = g + 2 * q;
-            gq[1] = 1.0;
+            if (mode != SMC_SMA_ELASTIC) { /* g1: the band's far edge (M_f or A_f) */
+                double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
+                gq[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt.T, sig) - p->Mf_C
+                                                : p->Af_C - smc_sma_teff_rev(p, pt.T, sig, &s);
+            }
             if (mode == SMC_SMA_FORWARD) {
                 gq[0] = rate_slack(&d) - smc_sma_teff_rate(p, mode, &s, &sd, &pt);
             } else if (mode == SMC_SMA_REVERSE) {
@@ -420,8 +424,8 @@ int smc_model_apply_roots(smc_model *m, const int *rootsfound)
     int n = 0;
     for (size_t q = 0; q < (size_t)m->beam.ne * m->sec->n_sma; q++) {
         int *md = &m->mode[q];
-        if (rootsfound[2 * q] && *md != SMC_SMA_ELASTIC)
-            *md = SMC_SMA_ELASTIC, n++;
+        if ((rootsfound[2 * q] || rootsfound[2 * q + 1]) && *md != SMC_SMA_ELASTIC)
+            *md = SMC_SMA_ELASTIC, n++; /* exit, or the far edge of the band reached */
         else if (rootsfound[2 * q] && !(m->pin[q] & 1))
             *md = SMC_SMA_FORWARD, n++;
         else if (rootsfound[2 * q + 1] && *md == SMC_SMA_ELASTIC && !(m->pin[q] & 2))

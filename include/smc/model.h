@@ -55,7 +55,11 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
 void smc_model_jacobian(smc_model *m, double t, const double *y, const double *yp,
                         double a_diff, double b, smc_jac *J);
 
-/* Root functions: 2 per SMA fibre; every event is a crossing from + to -. */
+/* Root functions: 2 per SMA fibre; every event is a crossing from + to -.
+ * Elastic fibre: entry into the forward / reverse surface of its current xi.
+ * Transforming fibre: exit (the driving rate reverses) / the band's far edge
+ * (M_f or A_f shifted by stress), where the branch rate has a kink that IDA
+ * would otherwise resolve by step rejections. */
 size_t smc_model_nroots(const smc_model *m);
 void smc_model_roots(const smc_model *m, double t, const double *y, const double *yp, double *g);
 
