@@ -25,7 +25,7 @@ static int timed(const smc_params *p, double *median, smc_trajectory **last)
         smc_model *m = NULL;
         smc_protocol *pr = NULL;
         smc_trajectory *tr = NULL;
-        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * p->protocol.cycles, NULL, 0, NULL, NULL, NULL};
+        smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
         int rc = smc_model_alloc(p, &m, &e) || smc_protocol_alloc(p, &pr, &e) || smc_solve(m, pr, &o, &tr, &e);
         smc_model_free(m);
         smc_protocol_free(pr);

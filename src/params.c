@@ -76,7 +76,7 @@ static const smc_param_info table[] = {
     E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever", "pin at s = 0 and roller at s = L (paper), or clamp at s = 0"),
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
-    D("solver", "atol", solver.atol, "", "1e-9", 1e-16, 1, "IDA absolute tolerance (strain, rad, N, mm)"),
+    D("solver", "atol", solver.atol, "", "1e-8", 1e-16, 1, "IDA absolute tolerance, all components (strain, xi, rad, N, mm)"),
     I("solver", "max_steps", solver.max_steps, "100000", 10, 100000000, "maximum IDA steps per protocol segment"),
     D("solver", "max_step_s", solver.max_step_s, "s", "0", 0, 1e9, "largest IDA step (0 = no limit)"),
 

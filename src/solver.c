@@ -337,6 +337,8 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
     s->deflection_mm = smc_beam_deflection(b, y);
     s->kappa_mid_per_mm = smc_beam_kappa(b, y, b->ne / 2);
     smc_model_means(w->m, t, y, &s->xi_mean, &s->zeta_mean);
+    if (o->on_sample)
+        o->on_sample(o->progress_user, w->m, t, y, N_VGetArrayPointer(w->yp));
     if (!is_shape_time(o, t))
         return;
     size_t k = tr->nshape++;

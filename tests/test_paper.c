@@ -46,7 +46,7 @@ static run simulate(const smc_params *p)
     smc_protocol *pr;
     cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
-    smc_solve_opts o = {(size_t)p->output.samples_per_cycle * p->protocol.cycles, NULL, 0, NULL, NULL, NULL};
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
     cr_assert_eq(smc_solve(m, pr, &o, &r.tr, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_metrics_compute(r.tr, pr, &r.mt, &e), SMC_OK, "%s", e.msg);
     smc_smp_thermo hot;

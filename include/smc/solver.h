@@ -40,6 +40,8 @@ typedef struct smc_solve_opts {
     const smc_logger *log;     /* event diagnostics at debug level (may be NULL) */
     void (*progress)(void *user, double t_s, double t_end_s); /* per sample (may be NULL) */
     void *progress_user;
+    /* called at every sample with the full state (may be NULL); user = progress_user */
+    void (*on_sample)(void *user, const smc_model *m, double t_s, const double *y, const double *yp);
 } smc_solve_opts;
 
 /* Integrate the model over the whole protocol. */

@@ -103,8 +103,9 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     int ex = shape_times(p, pr, st, &ns);
     if (!ex && (rc = smc_model_alloc(p, &m, &err)) == SMC_OK) {
         smc_logger lg = smc_cli_logger("run", SMC_LOG_DEBUG);
-        smc_solve_opts o = {(size_t)p->output.samples_per_cycle * (size_t)pr->cycles, st, ns,
-                            verbose ? &lg : NULL, isatty(2) && !verbose ? progress : NULL, &last};
+        smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)pr->cycles,
+                            .shape_times = st, .nshape_times = ns, .log = verbose ? &lg : NULL,
+                            .progress = isatty(2) && !verbose ? progress : NULL, .progress_user = &last};
         rc = smc_solve(m, pr, &o, &tr, &err);
     }
     if (!ex && !rc)
