@@ -96,8 +96,10 @@ static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
         return rc;
     rc = smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, "temperature_C"),
                                   smc_table_rows(tab), out, err);
-    if (rc)
-        smc_error_set(err, rc, "%s: %s", p->protocol.table_file, err ? err->msg : "");
+    if (rc && err) {
+        smc_error inner = *err; /* the message is both source and target */
+        smc_error_set(err, rc, "%s: %s", p->protocol.table_file, inner.msg);
+    }
     smc_table_free(tab);
     return rc;
 }

@@ -35,7 +35,8 @@ static inline void fx_rmtree(const char *dir)
         return;
     while ((e = readdir(d)))
         if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
-            snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+            if (snprintf(p, sizeof p, "%s/%s", dir, e->d_name) >= (int)sizeof p)
+                continue; /* cannot be ours: our paths are short */
             if (lstat(p, &st) == 0 && S_ISDIR(st.st_mode))
                 fx_rmtree(p);
             else
