@@ -45,11 +45,16 @@ static int res_fn(realtype t, N_Vector y, N_Vector yp, N_Vector r, void *ud)
                               N_VGetArrayPointer(r)) ? 1 : 0; /* NaN: recoverable, IDA cuts h */
 }
 
-/* Assemble a_diff dF/dy + b dF/dy' into the CSR matrix A. */
-static int assemble(ws *w, double t, const double *y, const double *yp, double a, double b, SUNMatrix A)
+/* Assemble a_diff dF/dy + b dF/dy' into the CSR matrix A; where unit (not
+ * NULL) marks a differential unknown, add 1 on its diagonal. */
+static int assemble(ws *w, double t, const double *y, const double *yp, double a, double b,
+                    const double *unit, SUNMatrix A)
 {
     smc_jac_zero(&w->J);
     smc_model_jacobian(w->m, t, y, yp, a, b, &w->J);
+    for (size_t k = 0; unit && k < w->J.n; k++)
+        if (unit[k] > 0)
+            smc_jac_add(&w->J, k, k, 1.0);
     if (w->J.miss)
         return -1;
     sunindextype *rp = SM_INDEXPTRS_S(A), *ci = SM_INDEXVALS_S(A);
@@ -68,7 +73,7 @@ static int jac_fn(realtype t, realtype cj, N_Vector y, N_Vector yp, N_Vector r, 
 {
     (void)r, (void)t1, (void)t2, (void)t3;
     ws *w = ud;
-    return assemble(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), 1.0, cj, J);
+    return assemble(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), 1.0, cj, NULL, J);
 }
 
 static int root_fn(realtype t, N_Vector y, N_Vector yp, realtype *g, void *ud)
@@ -144,10 +149,12 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
     return SMC_OK;
 }
 
-/* Solve Ap x = rhs with a freshly assembled matrix. */
-static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b)
+/* Solve Ap x = rhs with a freshly assembled matrix; with pin_diff the
+ * differential rows become unit rows (their unknowns held fixed). */
+static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b,
+                        int pin_diff)
 {
-    if (assemble(w, t, y, yp, a, b, w->Ap))
+    if (assemble(w, t, y, yp, a, b, pin_diff ? N_VGetArrayPointer(w->id) : NULL, w->Ap))
         return SMC_EINVAL;
     if (SUNLinSolSetup(w->LSp, w->Ap) || SUNLinSolSolve(w->LSp, w->Ap, w->x, w->rhs, 0.0))
         return SMC_ESOLVER;
@@ -167,9 +174,35 @@ static int project_rates(ws *w, double t, smc_error *err)
         return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (restart)", t);
     for (size_t k = 0; k < n; k++)
         rhs[k] = id[k] > 0 ? -w->F0[k] : -(w->F1[k] - w->F0[k]) / dt;
-    if (sparse_solve(w, t, y, yp, 0.0, 1.0))
+    if (sparse_solve(w, t, y, yp, 0.0, 1.0, 0))
         return smc_error_set(err, SMC_ESOLVER, "consistent-rate solve failed at t = %.6g s (singular tangent?)", t);
     N_VScale(1.0, w->x, w->yp);
+    return SMC_OK;
+}
+
+/* Restore g(y) = 0 on the algebraic rows with the fibre states held: the
+ * state IDA interpolated at an event satisfies it only to its tolerance, and a
+ * restart with a tiny first step turns that defect into huge rates. */
+static int correct_algebraic(ws *w, double t, smc_error *err)
+{
+    size_t n = smc_model_size(w->m);
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
+    double *id = N_VGetArrayPointer(w->id), *rhs = N_VGetArrayPointer(w->rhs), *dx = N_VGetArrayPointer(w->x);
+    for (int it = 0; it < 4; it++) {
+        if (smc_model_residual(w->m, t, y, yp, w->F0))
+            return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (restart)", t);
+        double gmax = 0;
+        for (size_t k = 0; k < n; k++) {
+            rhs[k] = id[k] > 0 ? 0.0 : -w->F0[k];
+            gmax = fmax(gmax, fabs(rhs[k]));
+        }
+        if (gmax < 1e-12)
+            break;
+        if (sparse_solve(w, t, y, yp, 0.0, 0.0, 1))
+            return smc_error_set(err, SMC_ESOLVER, "equilibrium correction failed at t = %.6g s", t);
+        for (size_t k = 0; k < n; k++)
+            y[k] += dx[k];
+    }
     return SMC_OK;
 }
 
@@ -251,7 +284,9 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
     long before = w->st.mode_changes;
-    int entered = 0, rc = select_modes(w, t, &entered, err);
+    int entered = 0, rc = correct_algebraic(w, t, err);
+    if (!rc)
+        rc = select_modes(w, t, &entered, err);
     if (!rc && at_root && w->st.mode_changes == before)
         rc = honour_roots(w, t, &entered, err);
     if (rc)
@@ -470,7 +505,7 @@ static int newton(ws *w, double *y, smc_error *err)
             rhs[k] = -w->F0[k];
         if (max_abs(rhs, n) < 1e-11)
             return SMC_OK;
-        if (sparse_solve(w, 0.0, y, zero, 1.0, 0.0))
+        if (sparse_solve(w, 0.0, y, zero, 1.0, 0.0, 0))
             return smc_error_set(err, SMC_ESOLVER, "static solve: singular tangent");
         for (size_t k = 0; k < n; k++)
             y[k] += dx[k];

@@ -158,3 +158,26 @@ Test(paper, self_accommodated_variant_converges_under_4x_refinement, .timeout = 
     p.sma.sigma_crit_MPa = 300;
     converged(p);
 }
+
+/* Every SMA switch completes the paper cycle and reaches the same hot
+ * equilibrium (1e-3 relative): the austenite state does not depend on them. */
+Test(paper, every_sma_switch_completes_the_cycle, .timeout = 60)
+{
+    smc_params base = paper(), p;
+    for (int k = 0; k < 4; k++) {
+        p = base;
+        if (k == 0)
+            p.sma.memory = SMC_MEMORY_COMSOL_RAMP;
+        if (k == 1)
+            p.sma.reverse_shift = SMC_REVERSE_ABS;
+        if (k == 2)
+            p.sma.stress_dependent_temps = 0;
+        if (k == 3)
+            p.protocol.cycles = 3;
+        run r = simulate(&p);
+        cr_log_info("switch %d: max %.4f mm, settled %.4f mm, hot equilibrium %.4f mm", k,
+                    r.mt.max_deflection_mm, r.mt.settled_deflection_mm, r.hot_mm);
+        cr_expect(fabs(r.mt.max_deflection_mm - r.hot_mm) < 1e-3 * r.hot_mm, "switch %d", k);
+        release(&r);
+    }
+}
