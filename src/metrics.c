@@ -5,8 +5,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, smc_metrics *m,
-                        smc_error *err)
+/* First cycle from which every later stroke change is below tol (0: none). */
+static int periodic_from(const double *stroke, int n, double tol)
+{
+    if (n < 2 || !(fabs(stroke[n - 1] - stroke[n - 2]) < tol))
+        return 0;
+    int c = n - 1;
+    while (c > 1 && fabs(stroke[c - 1] - stroke[c - 2]) < tol)
+        c--;
+    return c;
+}
+
+int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double periodic_tol_mm,
+                        smc_metrics *m, smc_error *err)
 {
     memset(m, 0, sizeof *m);
     if (tr->n == 0)
@@ -35,6 +46,8 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, smc_me
     for (int j = 0; j < nc; j++)
         m->cycle_stroke_mm[j] = m->cycle_max_mm[j] - m->cycle_settled_mm[j];
     m->settled_deflection_mm = tr->s[tr->n - 1].deflection_mm;
+    m->limit_stroke_mm = m->cycle_stroke_mm[nc - 1];
+    m->periodic_from_cycle = periodic_from(m->cycle_stroke_mm, nc, periodic_tol_mm);
     return SMC_OK;
 }
 

@@ -91,6 +91,7 @@ static const smc_param_info table[] = {
     S("protocol", "table_file", protocol.table_file, "", "CSV with header time_s,temperature_C (kind = table); relative to the config file"),
 
     I("output", "samples_per_cycle", output.samples_per_cycle, "240", 2, 1000000, "rows of timeseries.csv per cycle"),
+    D("cycles", "periodic_tol_mm", cycles.periodic_tol_mm, "mm", "0.01", 0, 1e3, "a cycle study is periodic from the cycle after which every stroke changes by less than this"),
     S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, end of heating, end of cooling of each cycle)"),
 };
 

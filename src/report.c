@@ -28,6 +28,14 @@ static void write_shapes(FILE *f, const smc_trajectory *tr)
     }
 }
 
+static void write_cycles(FILE *f, const smc_metrics *mt)
+{
+    fputs("cycle,max_deflection_mm,settled_deflection_mm,stroke_mm\n", f);
+    for (int c = 0; c < mt->cycles; c++)
+        fprintf(f, "%d,%.9g,%.9g,%.9g\n", c + 1, mt->cycle_max_mm[c], mt->cycle_settled_mm[c],
+                mt->cycle_stroke_mm[c]);
+}
+
 static void json_array(FILE *f, const char *key, const double *v, int n, int last)
 {
     fprintf(f, "  \"%s\": [", key);
@@ -62,6 +70,10 @@ static void write_summary(FILE *f, const smc_trajectory *tr, const smc_metrics *
     json_array(f, "cycle_max_deflection_mm", mt->cycle_max_mm, mt->cycles, 0);
     json_array(f, "cycle_settled_deflection_mm", mt->cycle_settled_mm, mt->cycles, 0);
     json_array(f, "cycle_stroke_mm", mt->cycle_stroke_mm, mt->cycles, 0);
+    fprintf(f, "  \"periodic_tol_mm\": %g,\n  \"periodic_from_cycle\": %d,\n  \"periodic\": %s,\n"
+               "  \"limit_stroke_mm\": %.9g,\n",
+            p->cycles.periodic_tol_mm, mt->periodic_from_cycle, mt->periodic_from_cycle ? "true" : "false",
+            mt->limit_stroke_mm);
     fprintf(f, "  \"discretisation\": {\"elements\": %d, \"sma_cells\": %d, \"smp_width_cells\": %d, "
                "\"smp_thickness_cells\": %d, \"states\": %zu},\n",
             p->beam.elements, p->section.sma_cells, p->section.smp_width_cells,
@@ -89,14 +101,21 @@ static void w_sh(FILE *f, const smc_trajectory *t, const smc_metrics *m, const s
     write_shapes(f, t);
 }
 
+static void w_cy(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
+{
+    (void)t, (void)i;
+    write_cycles(f, m);
+}
+
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err)
 {
-    static const char *const names[3] = {"timeseries.csv", "shapes.csv", "summary.json"};
-    const writer_fn fns[3] = {w_ts, w_sh, write_summary};
-    smc_atomic_file *af[3] = {NULL, NULL, NULL};
+    enum { NF = 4 };
+    static const char *const names[NF] = {"timeseries.csv", "shapes.csv", "cycles.csv", "summary.json"};
+    const writer_fn fns[NF] = {w_ts, w_sh, w_cy, write_summary};
+    smc_atomic_file *af[NF] = {NULL, NULL, NULL, NULL};
     int rc = smc_mkdir_p(dir, err), k;
-    for (k = 0; !rc && k < 3; k++) {
+    for (k = 0; !rc && k < NF; k++) {
         char path[SMC_PATH_LEN + 32];
         FILE *fp;
         snprintf(path, sizeof path, "%s/%s", dir, names[k]);
@@ -107,7 +126,7 @@ int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metric
                 rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
         }
     }
-    for (k = 0; k < 3; k++) { /* all or nothing */
+    for (k = 0; k < NF; k++) { /* all or nothing */
         if (af[k] && !rc)
             rc = smc_atomic_commit(af[k], err);
         else if (af[k])

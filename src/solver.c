@@ -222,6 +222,10 @@ static int select_modes(ws *w, double t, int *entered, smc_error *err)
     return project_rates(w, t, err);
 }
 
+/* The algebraic unknowns stay in IDA's error test: with IDASetSuppressAlg
+ * their step-to-step history went unchecked and, where the SMP softens fast
+ * (zeta 0.4 -> 0.2 within 2 s, cycle 4 of a 5-cycle run), outputs interpolated
+ * from it jumped by several mm. */
 static int ida_setup(ws *w, const smc_params *p, smc_error *err)
 {
     smc_model_id(w->m, N_VGetArrayPointer(w->id));
@@ -231,7 +235,7 @@ static int ida_setup(ws *w, const smc_params *p, smc_error *err)
     int bad = IDASetErrHandlerFn(w->ida, err_fn, w) || IDAInit(w->ida, res_fn, 0.0, w->y, w->yp) ||
               IDASStolerances(w->ida, p->solver.rtol, p->solver.atol) || IDASetUserData(w->ida, w) ||
               IDASetLinearSolver(w->ida, w->LS, w->A) || IDASetJacFn(w->ida, jac_fn) ||
-              IDASetId(w->ida, w->id) || IDASetSuppressAlg(w->ida, SUNTRUE) ||
+              IDASetId(w->ida, w->id) ||
               IDASetMaxNumSteps(w->ida, p->solver.max_steps);
     if (!bad && p->solver.max_step_s > 0)
         bad = IDASetMaxStep(w->ida, p->solver.max_step_s);

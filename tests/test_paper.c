@@ -48,7 +48,7 @@ static run simulate(const smc_params *p)
     cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
     smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
     cr_assert_eq(smc_solve(m, pr, &o, &r.tr, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_metrics_compute(r.tr, pr, &r.mt, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_metrics_compute(r.tr, pr, p->cycles.periodic_tol_mm, &r.mt, &e), SMC_OK, "%s", e.msg);
     smc_smp_thermo hot;
     smc_smp_thermo_eval(&p->smp, p->protocol.T_max_C, &hot);
     r.hot_mm = limit_mm(p, smc_model_section(m), p->sma.E_A_MPa, hot.C);

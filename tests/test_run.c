@@ -80,7 +80,7 @@ Test(run, table_protocol_matches_the_ramp_it_samples, .timeout = 60)
         cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK, "%s", e.msg);
         smc_solve_opts o = {.samples = 240};
         cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
-        cr_assert_eq(smc_metrics_compute(tr, pr, &mt, &e), SMC_OK);
+        cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
         res[k][0] = mt.max_deflection_mm;
         res[k][1] = mt.settled_deflection_mm;
         smc_metrics_release(&mt);

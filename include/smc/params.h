@@ -62,6 +62,7 @@ typedef struct smc_params {
         char table_file[SMC_PATH_LEN];
     } protocol;
     struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
+    struct { double periodic_tol_mm; } cycles;
 } smc_params;
 
 enum smc_param_type { SMC_PT_DOUBLE, SMC_PT_INT, SMC_PT_BOOL, SMC_PT_ENUM, SMC_PT_STRING };

@@ -1,4 +1,5 @@
-/* Result files of a run: timeseries.csv, shapes.csv and summary.json, all
+/* Result files of a run: timeseries.csv, shapes.csv, cycles.csv
+ * (cycle,max_deflection_mm,settled_deflection_mm,stroke_mm) and summary.json, all
  * written through atomic files and committed together only when every one
  * was written completely. */
 #ifndef SMC_REPORT_H

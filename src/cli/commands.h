@@ -12,6 +12,8 @@ enum {
 
 /* Each takes argv after the command name (argv[0] is the command). */
 int smc_cmd_run(int argc, char **argv);
+int smc_cmd_cycles(int argc, char **argv);
+int smc_cmd_sweep(int argc, char **argv);
 int smc_cmd_material(int argc, char **argv);
 int smc_cmd_params(int argc, char **argv);
 

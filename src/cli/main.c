@@ -29,6 +29,31 @@ static const command commands[] = {
      "solver event (mode switches, restarts) to stderr instead.\n"
      "Exit status: 0 ok, 1 solver or model failure, 2 bad config or arguments,\n"
      "3 file i/o.\n"},
+    {"cycles", smc_cmd_cycles, "multi-cycle stability study: per-cycle max, settled, stroke",
+     "usage: smc cycles CONFIG [--cycles N] [--set section.key=value ...] [--out DIR] [--verbose]\n"
+     "\n"
+     "Run N heating/cooling cycles of CONFIG's protocol in one continuous\n"
+     "simulation (state carried over; default N = 5) and write into DIR (default\n"
+     "out/cycles) everything smc run writes plus cycles.csv\n"
+     "(cycle,max_deflection_mm,settled_deflection_mm,stroke_mm) and cycles.png.\n"
+     "summary.json gives periodic_from_cycle: the first cycle from which every later\n"
+     "stroke changes by less than cycles.periodic_tol_mm (0: not settled within N),\n"
+     "and limit_stroke_mm, the stroke of the last cycle.\n"},
+    {"sweep", smc_cmd_sweep, "parameter sweep over a base config (threads, resumable)",
+     "usage: smc sweep SWEEP.ini [--out DIR] [--threads N]\n"
+     "\n"
+     "SWEEP.ini has one [sweep] section: base = CONFIG (relative to the sweep\n"
+     "file), mode = factorial|zip|lhs, samples and seed (lhs), and one line per\n"
+     "axis: section.key = a:b | a:step:b | v1, v2, ...  Every point runs the base\n"
+     "protocol; DIR/sweep.csv (default out/sweep) has one row per point in a fixed\n"
+     "order: its inputs, sma_volume_ratio, max_deflection_mm,\n"
+     "settled_deflection_mm, stroke_mm, limit_stroke_mm, periodic_from_cycle,\n"
+     "status and error.  A failed point records its error and the sweep goes on.\n"
+     "Finished points are journaled in DIR/sweep.journal as they complete, so an\n"
+     "interrupted sweep (Ctrl-C, kill -9) resumes with the same command and\n"
+     "computes only the missing points.  --threads N (default: number of CPUs)\n"
+     "gives the same sweep.csv as --threads 1.  Progress (points done, failures,\n"
+     "ETA) goes to stderr when it is a terminal.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv]\n"

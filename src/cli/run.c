@@ -88,7 +88,8 @@ static void plot(const char *dir, const char *name)
     }
 }
 
-static int simulate(const char *config, const smc_params *p, const char *out, int verbose)
+static int simulate(const char *config, const smc_params *p, const char *out, int verbose,
+                    int cycle_plot)
 {
     smc_error err = {0, ""};
     smc_model *m = NULL;
@@ -109,7 +110,7 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
         rc = smc_solve(m, pr, &o, &tr, &err);
     }
     if (!ex && !rc)
-        rc = smc_metrics_compute(tr, pr, &mt, &err);
+        rc = smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, &mt, &err);
     if (!ex && !rc) {
         smc_report_info info = {config, p};
         rc = smc_report_write(out, tr, &mt, &info, &err);
@@ -119,8 +120,16 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     if (!ex) {
         plot(out, "deflection");
         plot(out, "shapes");
-        printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\nwall_time_s = %.4f\nout = %s\n",
-               mt.max_deflection_mm, mt.settled_deflection_mm, tr->stats.wall_s, out);
+        if (cycle_plot)
+            plot(out, "cycles");
+        printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt.max_deflection_mm,
+               mt.settled_deflection_mm);
+        if (cycle_plot && mt.periodic_from_cycle)
+            printf("periodic_from_cycle = %d\nlimit_stroke_mm = %.4f\n", mt.periodic_from_cycle, mt.limit_stroke_mm);
+        else if (cycle_plot)
+            printf("periodic_from_cycle = none (stroke still changes by >= %g mm after %d cycles)\n",
+                   p->cycles.periodic_tol_mm, mt.cycles);
+        printf("wall_time_s = %.4f\nout = %s\n", tr->stats.wall_s, out);
     }
     smc_metrics_release(&mt);
     smc_trajectory_free(tr);
@@ -129,18 +138,38 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     return ex;
 }
 
-int smc_cmd_run(int argc, char **argv)
+/* smc run and smc cycles: the same simulation; cycles sets the cycle count
+ * and adds the per-cycle plot and verdict. */
+static int run_or_cycles(int argc, char **argv, int cycles)
 {
     smc_cli_args a;
-    const char *verbose = NULL;
-    const smc_cli_opt opts[] = {{"--verbose", 0, &verbose}};
-    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 1, &a);
+    const char *verbose = NULL, *ncyc = NULL;
+    const smc_cli_opt opts[] = {{"--verbose", 0, &verbose}, {"--cycles", 1, &ncyc}};
+    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, cycles ? 2 : 1, &a);
     if (rc)
         return rc;
     if (a.npos != 1)
-        return smc_cli_usage("run", "expected one CONFIG file, got %d arguments", a.npos);
+        return smc_cli_usage(a.cmd, "expected one CONFIG file, got %d arguments", a.npos);
     smc_params p;
     if ((rc = smc_cli_load(&a, a.pos[0], &p)))
         return rc;
-    return simulate(a.pos[0], &p, a.out ? a.out : "out/run", verbose != NULL);
+    if (cycles) {
+        double n = 5;
+        if (ncyc && (rc = smc_cli_number(a.cmd, "--cycles", ncyc, 1, 100000, &n)))
+            return rc;
+        if (n != floor(n))
+            return smc_cli_usage(a.cmd, "--cycles %s is not a whole number", ncyc);
+        p.protocol.cycles = (int)n;
+    }
+    return simulate(a.pos[0], &p, a.out ? a.out : (cycles ? "out/cycles" : "out/run"), verbose != NULL, cycles);
+}
+
+int smc_cmd_run(int argc, char **argv)
+{
+    return run_or_cycles(argc, argv, 0);
+}
+
+int smc_cmd_cycles(int argc, char **argv)
+{
+    return run_or_cycles(argc, argv, 1);
 }

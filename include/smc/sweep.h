@@ -1,0 +1,104 @@
+/* Parameter sweeps: a sweep file names a base config and axes
+ *
+ *   [sweep]
+ *   base = paper.ini             ; relative to the sweep file
+ *   mode = factorial             ; factorial | zip | lhs
+ *   samples = 100                ; lhs only
+ *   seed = 1                     ; lhs only
+ *   sma.wire_count = 1:6         ; a:b (step 1), a:step:b, or a list v1, v2, ...
+ *   smp.Tg_C = 35, 40, 44.59
+ *
+ * Any registry key can be an axis; lhs takes a:b ranges and draws a Latin
+ * hypercube with GSL's MT19937.  Points are numbered 0..n-1 in a fixed order
+ * (factorial: last axis fastest), so results do not depend on who computes
+ * them.  Every point runs the base protocol (all its cycles) and reports the
+ * metrics of the cycle study. */
+#ifndef SMC_SWEEP_H
+#define SMC_SWEEP_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/params.h"
+
+enum smc_sweep_mode { SMC_SWEEP_FACTORIAL = 0, SMC_SWEEP_ZIP = 1, SMC_SWEEP_LHS = 2 };
+
+typedef struct smc_sweep_axis {
+    const smc_param_info *info;
+    size_t n;          /* values (factorial / zip) */
+    double *values;    /* numeric values (enum/bool as their index) */
+    double lo, hi;     /* lhs range */
+    int line;          /* line in the sweep file */
+} smc_sweep_axis;
+
+typedef struct smc_sweep {
+    char path[SMC_PATH_LEN], base_path[SMC_PATH_LEN];
+    smc_params base;
+    int mode;
+    size_t naxes, npoints;
+    smc_sweep_axis *axes;
+    double *lhs;       /* npoints x naxes, lhs only */
+    unsigned long seed;
+    double periodic_tol_mm;
+} smc_sweep;
+
+/* Parse and check the whole sweep (every point's parameter set is validated)
+ * before any work; errors name file, line and key. */
+int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err);
+void smc_sweep_free(smc_sweep *s);
+
+/* Parameters and axis values (naxes) of point i. */
+int smc_sweep_point(const smc_sweep *s, size_t i, smc_params *p, double *inputs, smc_error *err);
+
+/* Volume fraction of SMA in the strip (derived input reported by sweeps). */
+double smc_sma_volume_ratio(const smc_params *p);
+
+/* Metrics of one simulated design (thread-safe: all state is local). */
+typedef struct smc_point_result {
+    int status;                 /* SMC_OK or the error code */
+    char error[256];
+    double max_mm, settled_mm;  /* whole run */
+    double stroke_mm;           /* first cycle */
+    double limit_stroke_mm;     /* last cycle */
+    int periodic_from_cycle;    /* 0: did not settle */
+    double wall_s;
+} smc_point_result;
+
+void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r);
+
+/* Running a sweep: every point not yet in DIR/sweep.journal is computed on
+ * `threads` threads and appended to the journal (flushed and synced) as it
+ * finishes, so an interrupted sweep loses nothing and the next run computes
+ * only the missing points; then DIR/sweep.csv is written atomically, in point
+ * order, identical for any thread count. */
+typedef void (*smc_sweep_progress_fn)(void *user, size_t done, size_t failed, size_t total,
+                                      double eta_s);
+
+typedef struct smc_sweep_run_opts {
+    int threads;                    /* >= 1 */
+    smc_sweep_progress_fn progress; /* may be NULL */
+    void *user;
+} smc_sweep_run_opts;
+
+typedef struct smc_sweep_stats {
+    size_t points, computed, resumed, failed;
+    double wall_s;
+} smc_sweep_stats;
+
+int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
+                  smc_sweep_stats *st, smc_error *err);
+
+/* Journal of finished points (also used by smc-mpi). */
+typedef struct smc_sweep_journal smc_sweep_journal;
+/* Open DIR/sweep.journal for s, reading the points already there into res
+ * and done[] (n = npoints); refuses a journal of another sweep. */
+int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result *res,
+                           unsigned char *done, smc_sweep_journal **out, smc_error *err);
+int smc_sweep_journal_append(smc_sweep_journal *j, size_t i, const smc_point_result *r,
+                             smc_error *err);
+void smc_sweep_journal_close(smc_sweep_journal *j);
+
+/* DIR/sweep.csv from a complete result set (atomic). */
+int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const char *dir,
+                        smc_error *err);
+
+#endif
