@@ -100,6 +100,8 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
         }
         if (step == 0)
             return smc_error_set(err, SMC_EINVAL, "%s: step is zero", where);
+        if (n == 2 && b < a)
+            return smc_error_set(err, SMC_EINVAL, "%s: empty range (%g > %g; for a falling range write a:-step:b)", where, a, b);
         if ((b - a) * step < 0)
             return smc_error_set(err, SMC_EINVAL, "%s: step %g has the wrong sign for %g to %g", where, step, a, b);
         double cnt = floor((b - a) / step + 1e-9) + 1;

@@ -181,3 +181,25 @@ Test(paper, every_sma_switch_completes_the_cycle, .timeout = 60)
         release(&r);
     }
 }
+
+/* Five cycles, self-accommodated martensite: every cycle reaches the hot
+ * equilibrium (1e-3 relative; a sampling defect once showed 19.87 mm in cycle 4)
+ * and settles at the same deflection, so the study is periodic from cycle 1
+ * (stroke changes < cycles.periodic_tol_mm = 0.01 mm). */
+Test(paper, five_cycles_repeat_and_are_periodic, .timeout = 60)
+{
+    smc_params p = paper();
+    p.sma.H_model = SMC_H_STRESS;
+    p.sma.sigma_crit_MPa = 300;
+    p.protocol.cycles = 5;
+    run r = simulate(&p);
+    for (int c = 0; c < 5; c++) {
+        cr_log_info("cycle %d: max %.5f, settled %.5f, stroke %.5f mm", c + 1, r.mt.cycle_max_mm[c],
+                    r.mt.cycle_settled_mm[c], r.mt.cycle_stroke_mm[c]);
+        cr_expect(fabs(r.mt.cycle_max_mm[c] - r.hot_mm) < 1e-3 * r.hot_mm, "cycle %d max", c + 1);
+        cr_expect(fabs(r.mt.cycle_settled_mm[c] - r.mt.cycle_settled_mm[0]) < 0.01, "cycle %d settled", c + 1);
+    }
+    cr_expect_eq(r.mt.periodic_from_cycle, 1);
+    cr_expect(fabs(r.mt.limit_stroke_mm - r.mt.cycle_stroke_mm[4]) < 1e-12);
+    release(&r);
+}

@@ -109,3 +109,36 @@ Test(run, table_protocol_with_time_going_back_is_refused)
     cr_expect(strstr(e.msg, "row 3") && strstr(e.msg, "bad.csv"), "message: %s", e.msg);
     fx_rmtree(dir);
 }
+
+/* smc cycles: cycles.csv has one row per cycle with units in the header, and
+ * summary.json carries the periodic verdict. */
+Test(run, cycles_command_writes_cycles_csv_and_verdict, .timeout = 60)
+{
+    char dir[FX_DIR], out[FX_PATH], p[FX_PATH + 32];
+    fx_mkdtemp(dir);
+    snprintf(out, sizeof out, "%s/c", dir);
+    const char *args[] = {"cycles", "configs/paper.ini", "--cycles", "3", "--out", out, NULL};
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    snprintf(p, sizeof p, "%s/cycles.csv", out);
+    char *cy = fx_slurp(p);
+    cr_assert(cy && !strncmp(cy, "cycle,max_deflection_mm,settled_deflection_mm,stroke_mm\n1,", 58), "%s", cy ? cy : "");
+    int rows = 0;
+    for (char *c = cy; (c = strchr(c, '\n')); c++)
+        rows++;
+    cr_expect_eq(rows, 4);
+    snprintf(p, sizeof p, "%s/summary.json", out);
+    char *js = fx_slurp(p);
+    cr_expect(js && strstr(js, "\"periodic_from_cycle\": 1") && strstr(js, "\"limit_stroke_mm\""), "%s", js ? js : "");
+    free(cy);
+    free(js);
+    fx_rmtree(dir);
+}
+
+Test(run, cycles_rejects_a_fractional_cycle_count)
+{
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    const char *args[] = {"cycles", "configs/paper.ini", "--cycles", "2.5", NULL};
+    cr_expect_eq(fx_run_smc(dir, args), 2);
+    fx_rmtree(dir);
+}
