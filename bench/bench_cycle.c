@@ -1,12 +1,15 @@
 /* make bench: wall time of the paper cycle (median of repeated runs) with the
  * solver statistics, and the scaling of one cycle with sections and fibres. */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "smc/config.h"
 #include "smc/model.h"
 #include "smc/solver.h"
+#include "smc/sweep.h"
 
 #define REPEAT 7
 
@@ -44,6 +47,50 @@ static int timed(const smc_params *p, double *median, smc_trajectory **last)
     return 0;
 }
 
+/* 1000-point one-cycle Latin-hypercube sweep on 1 and on 2 threads. */
+static int bench_sweep(const char *cfg)
+{
+    char dir[] = "/tmp/smc-bench-XXXXXX", path[256], abs_cfg[512];
+    if (!mkdtemp(dir) || !realpath(cfg, abs_cfg))
+        return 1;
+    snprintf(path, sizeof path, "%s/s.ini", dir);
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return 1;
+    fprintf(f, "[sweep]\nbase = %s\nmode = lhs\nsamples = 1000\nseed = 3\n"
+               "smp.Tg_C = 38:46\ngeometry.thickness_mm = 1.2:2.4\n", abs_cfg);
+    fclose(f);
+    smc_error e = {0, ""};
+    smc_sweep *s;
+    if (smc_sweep_load(path, &s, &e)) {
+        fprintf(stderr, "bench: %s\n", e.msg);
+        return 1;
+    }
+    double w[2];
+    for (int k = 0; k < 2; k++) {
+        char out[300], cmd[400];
+        snprintf(out, sizeof out, "%s/out%d", dir, k + 1);
+        smc_sweep_run_opts o = {k + 1, NULL, NULL};
+        smc_sweep_stats st;
+        if (smc_sweep_run(s, out, &o, &st, &e)) {
+            fprintf(stderr, "bench: %s\n", e.msg);
+            smc_sweep_free(s);
+            return 1;
+        }
+        w[k] = st.wall_s;
+        printf("1000-point one-cycle sweep, %d thread%s: %.2f s (%zu failed; target < 30 s on 2 cores)\n", k + 1,
+               k ? "s" : "", st.wall_s, st.failed);
+        snprintf(cmd, sizeof cmd, "rm -rf '%s'", out);
+        if (system(cmd) != 0)
+            fprintf(stderr, "bench: could not remove %s\n", out);
+    }
+    printf("thread speed-up: %.2fx\n\n", w[0] / w[1]);
+    smc_sweep_free(s);
+    unlink(path);
+    rmdir(dir);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *cfg = argc > 1 ? argv[1] : "configs/paper.ini";
@@ -65,6 +112,15 @@ int main(int argc, char **argv)
            s->err_fails, s->root_events, s->root_events + s->breakpoints);
     printf("  wall time per cycle: %.1f ms (target < 50 ms)\n\n", 1e3 * med);
     smc_trajectory_free(tr);
+
+    smc_params five = p;
+    five.protocol.cycles = 5;
+    if (timed(&five, &med, &tr))
+        return 1;
+    printf("5-cycle study: %.1f ms (target < 200 ms), %ld steps\n\n", 1e3 * med, tr->stats.steps);
+    smc_trajectory_free(tr);
+    if (bench_sweep(cfg))
+        return 1;
 
     printf("scaling of one cycle (median wall, ms): sections x fibres per section\n");
     printf("%10s %12s %10s %8s %10s %12s\n", "elements", "fibres/sec", "states", "steps", "wall_ms", "us/step/state");

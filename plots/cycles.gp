@@ -2,7 +2,7 @@
 set terminal pngcairo size 900,520 font ",11"
 set output out
 set datafile separator ","
-set key top right
+set key center right
 set xlabel "cycle"
 set ylabel "deflection (mm)"
 set xtics 1

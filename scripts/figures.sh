@@ -22,3 +22,24 @@ plot o."/constH/timeseries.csv" using 1:3 with lines lw 2 title "constant H (pap
      o."/hcur300/timeseries.csv" using 1:3 with lines lw 2 title "H_{cur}({/Symbol s}), {/Symbol s}_{crit} = 300 MPa: self-accommodated"
 GP
 echo "figures written to docs/"
+# Figure 11 and 12 analogues
+$smc cycles configs/paper.ini --cycles 5 --out $out/cycles-constH >/dev/null
+$smc cycles configs/paper-self-accommodated.ini --cycles 5 --out $out/cycles-sa >/dev/null
+cp $out/cycles-sa/cycles.png docs/cycles-self-accommodated.png
+$smc sweep configs/sweep-volume-ratio.ini --out $out/sweep-vr >/dev/null
+$smc sweep configs/sweep-volume-ratio-self-accommodated.ini --out $out/sweep-vr-sa >/dev/null
+gnuplot -e "o='$out'" - <<'GP'
+set terminal pngcairo size 900,520 font ",11"
+set output "docs/sweep-volume-ratio.png"
+set datafile separator ","
+set datafile columnheaders
+set key bottom right
+set xlabel "SMA volume ratio"
+set ylabel "deflection after one cycle (mm)"
+set grid
+set yrange [0:22]
+plot o."/sweep-vr/sweep.csv" using (column("sma_volume_ratio")):(column("max_deflection_mm")) with linespoints lw 2 pt 7 title "max (both martensite models)", \
+     o."/sweep-vr/sweep.csv" using (column("sma_volume_ratio")):(column("settled_deflection_mm")) with linespoints lw 2 pt 5 title "settled, constant H (paper)", \
+     o."/sweep-vr-sa/sweep.csv" using (column("sma_volume_ratio")):(column("settled_deflection_mm")) with linespoints lw 2 pt 9 title "settled, self-accommodated"
+GP
+echo "cycle and sweep figures written to docs/"
