@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "commands.h"
 #include "smc/config.h"
@@ -217,4 +218,39 @@ smc_logger smc_cli_logger(const char *cmd, int level)
 {
     smc_logger lg = {smc_cli_log, (void *)cmd, level};
     return lg;
+}
+
+/* ---- plots ---------------------------------------------------------------- */
+
+/* The plots directory: $SMC_PLOTS_DIR, else next to the program (build/../plots
+ * or PREFIX/share/smc/plots). */
+static void plots_dir(char *dir, size_t len)
+{
+    const char *env = getenv("SMC_PLOTS_DIR");
+    if (env) {
+        snprintf(dir, len, "%s", env);
+        return;
+    }
+    char exe[SMC_PATH_LEN] = "";
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    exe[n > 0 ? n : 0] = '\0';
+    char *slash = strrchr(exe, '/');
+    if (slash)
+        *slash = '\0';
+    snprintf(dir, len, "%.400s/../plots", exe);
+    if (access(dir, R_OK))
+        snprintf(dir, len, "%.400s/../share/smc/plots", exe);
+}
+
+void smc_cli_plot(const char *cmd_name, const char *dir, const char *name, const char *vars)
+{
+    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 64], png[SMC_PATH_LEN + 64];
+    plots_dir(pd, sizeof pd);
+    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, name);
+    snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s/%s.gp' 2>/dev/null", dir, tmp, vars, pd, name);
+    if (system(cmd) != 0 || rename(tmp, png) != 0) {
+        unlink(tmp);
+        fprintf(stderr, "smc %s: warning: could not render %s (is gnuplot installed? plots dir %s)\n", cmd_name, png, pd);
+    }
 }

@@ -70,4 +70,9 @@ int smc_cli_out_close(const char *cmd, smc_cli_out *o, int ok);
 void smc_cli_log(void *user, int level, const char *msg);
 smc_logger smc_cli_logger(const char *cmd, int level);
 
+/* Render DIR/NAME.png from plots/NAME.gp (gnuplot, with dir and out set and
+ * the extra assignments vars, e.g. "xcol='a'"), atomically; a missing gnuplot
+ * is a warning. */
+void smc_cli_plot(const char *cmd, const char *dir, const char *name, const char *vars);
+
 #endif

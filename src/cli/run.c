@@ -54,40 +54,6 @@ static void progress(void *user, double t, double te)
     }
 }
 
-/* The plots directory: $SMC_PLOTS_DIR, else next to the program (build/../plots
- * or PREFIX/share/smc/plots). */
-static void plots_dir(char *dir, size_t len)
-{
-    const char *env = getenv("SMC_PLOTS_DIR");
-    if (env) {
-        snprintf(dir, len, "%s", env);
-        return;
-    }
-    char exe[SMC_PATH_LEN] = "";
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    exe[n > 0 ? n : 0] = '\0';
-    char *slash = strrchr(exe, '/');
-    if (slash)
-        *slash = '\0';
-    snprintf(dir, len, "%.400s/../plots", exe);
-    if (access(dir, R_OK))
-        snprintf(dir, len, "%.400s/../share/smc/plots", exe);
-}
-
-/* Render DIR/name.png from plots/name.gp atomically; a missing gnuplot is a warning. */
-static void plot(const char *dir, const char *name)
-{
-    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 64], png[SMC_PATH_LEN + 64];
-    plots_dir(pd, sizeof pd);
-    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, name);
-    snprintf(png, sizeof png, "%s/%s.png", dir, name);
-    snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'\" '%s/%s.gp' 2>/dev/null", dir, tmp, pd, name);
-    if (system(cmd) != 0 || rename(tmp, png) != 0) {
-        unlink(tmp);
-        fprintf(stderr, "smc run: warning: could not render %s (is gnuplot installed? plots dir %s)\n", png, pd);
-    }
-}
-
 static int simulate(const char *config, const smc_params *p, const char *out, int verbose,
                     int cycle_plot)
 {
@@ -118,10 +84,10 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     if (!ex && rc)
         ex = smc_cli_fail("run", &err, smc_cli_exit_code(rc));
     if (!ex) {
-        plot(out, "deflection");
-        plot(out, "shapes");
+        smc_cli_plot("run", out, "deflection", "");
+        smc_cli_plot("run", out, "shapes", "");
         if (cycle_plot)
-            plot(out, "cycles");
+            smc_cli_plot("run", out, "cycles", "");
         printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt.max_deflection_mm,
                mt.settled_deflection_mm);
         if (cycle_plot && mt.periodic_from_cycle)

@@ -31,19 +31,17 @@ static int write_summary(const char *dir, const smc_sweep *s, const smc_sweep_st
     return smc_cli_out_close("sweep", &o, 1);
 }
 
-/* sweep.png: max and settled deflection vs the first axis (or the volume ratio). */
+/* sweep.png: max and settled deflection vs the first axis (vs the SMA volume
+ * ratio when the wire count is swept: the paper's Figure 12). */
 static void plot(const char *dir, const smc_sweep *s)
 {
-    char cmd[4 * SMC_PATH_LEN], x[128];
+    char vars[160];
     int wire = !strcmp(s->axes[0].info->section, "sma") && !strcmp(s->axes[0].info->key, "wire_count");
-    snprintf(x, sizeof x, "%s", wire ? "sma_volume_ratio" : "");
-    if (!wire)
-        snprintf(x, sizeof x, "%s.%s", s->axes[0].info->section, s->axes[0].info->key);
-    const char *pd = getenv("SMC_PLOTS_DIR") ? getenv("SMC_PLOTS_DIR") : "plots";
-    snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s/.sweep.png.tmp'; xcol='%s'\" '%s/sweep.gp' 2>/dev/null && "
-             "mv '%s/.sweep.png.tmp' '%s/sweep.png'", dir, dir, x, pd, dir, dir);
-    if (system(cmd) != 0)
-        fprintf(stderr, "smc sweep: warning: could not render %s/sweep.png\n", dir);
+    if (wire)
+        snprintf(vars, sizeof vars, "xcol='sma_volume_ratio'");
+    else
+        snprintf(vars, sizeof vars, "xcol='%s.%s'", s->axes[0].info->section, s->axes[0].info->key);
+    smc_cli_plot("sweep", dir, "sweep", vars);
 }
 
 int smc_cmd_sweep(int argc, char **argv)
