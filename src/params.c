@@ -57,6 +57,7 @@ static const smc_param_info table[] = {
     D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (regularises sign(sigma) at sigma = 0)"),
     D("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)"),
 
+    E("smp", "mixture", smp.mixture, "reuss", "reuss|voigt", "phase mixture of the modulus: reuss = compliance mixture of Eq. (P5) (paper), voigt = stiffness mixture (a calibration option)"),
     D("smp", "E_g_MPa", smp.E_g_MPa, "MPa", "1668.1", 1e-3, 1e6, "glassy Young's modulus (Table 1)"),
     D("smp", "nu_g", smp.nu_g, "", "0.41", 0, 0.5, "glassy Poisson's ratio (recorded; unused in 1D)"),
     D("smp", "E_r_MPa", smp.E_r_MPa, "MPa", "1.64715", 1e-4, 1e6, "rubbery Young's modulus (Table 1)"),

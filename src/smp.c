@@ -47,6 +47,8 @@ static double dlogzeta_dT(const smc_smp_params *p, double T)
 
 double smc_smp_modulus(const smc_smp_params *p, double zeta)
 {
+    if (p->mixture == SMC_MIX_VOIGT)
+        return zeta * p->E_g_MPa + (1.0 - zeta) * p->E_r_MPa;
     return 1.0 / (zeta / p->E_g_MPa + (1.0 - zeta) / p->E_r_MPa);
 }
 

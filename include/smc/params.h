@@ -40,7 +40,10 @@ typedef struct smc_sma_params {
     double density_g_per_cm3;
 } smc_sma_params;
 
+enum smc_smp_mixture { SMC_MIX_REUSS = 0, SMC_MIX_VOIGT = 1 };
+
 typedef struct smc_smp_params {
+    int mixture;                /* enum smc_smp_mixture */
     double E_g_MPa, nu_g, E_r_MPa, nu_r;
     double Tg_C, u_per_C, v_per_C, Th_C, Tl_C;
     double density_g_per_cm3;

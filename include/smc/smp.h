@@ -23,7 +23,7 @@ enum smc_smp_mode { SMC_SMP_HOLD = 0, SMC_SMP_COOLING = 1, SMC_SMP_HEATING = 2 }
 double smc_smp_zeta(const smc_smp_params *p, double T);
 double smc_smp_dzeta_dT(const smc_smp_params *p, double T);
 
-/* Reuss modulus C_e(zeta) (MPa). */
+/* Modulus C_e(zeta) (MPa): Reuss (paper, default) or Voigt (smp.mixture). */
 double smc_smp_modulus(const smc_smp_params *p, double zeta);
 
 double smc_smp_stress(const smc_smp_params *p, const smc_smp_state *s, double eps, double T);
