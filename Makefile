@@ -50,6 +50,15 @@ test: deps all $(TEST_BINS)
 run: deps all
 	$(BUILD)/smc run configs/paper.ini --out out/paper
 
+# smc-mpi: the sweep over MPI ranks (Open MPI's mpicc); not part of `all`.
+MPICC   ?= mpicc
+MPI_SRC := $(sort $(wildcard src/mpi/*.c))
+.PHONY: mpi
+mpi: $(BUILD)/smc-mpi
+
+$(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
+	$(MPICC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) $(LDFLAGS) -o $@ $(MPI_SRC) $(BUILD)/libsmc.a $(LDLIBS)
+
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
