@@ -131,6 +131,7 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory (%zu unknowns)", n);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     smc_model_initial_state(m, y);
+    smc_model_id(m, N_VGetArrayPointer(w->id)); /* the t0 rate projection needs it */
     N_VConst(0.0, w->yp);
     smc_jac_begin_pattern(&w->J, n);
     smc_model_jacobian(m, 0.0, y, yp, 1.0, 1.0, &w->J);
@@ -228,7 +229,6 @@ static int select_modes(ws *w, double t, int *entered, smc_error *err)
  * from it jumped by several mm. */
 static int ida_setup(ws *w, const smc_params *p, smc_error *err)
 {
-    smc_model_id(w->m, N_VGetArrayPointer(w->id));
     w->ida = IDACreate(w->ctx);
     if (!w->ida)
         return smc_error_set(err, SMC_ENOMEM, "IDACreate failed");

@@ -15,7 +15,7 @@
 #include "smc/model.h"
 #include "smc/solver.h"
 
-#define MAX_AXES 32
+#define MAX_AXES SMC_SWEEP_MAX_AXES
 #define MAX_POINTS 10000000
 #define LINE_LEN 1024
 
@@ -436,4 +436,19 @@ void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_r
     smc_trajectory_free(tr);
     smc_model_free(m);
     smc_protocol_free(pr);
+}
+
+void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r)
+{
+    smc_params p;
+    double in[MAX_AXES];
+    smc_error e;
+    if (smc_sweep_point(s, i, &p, in, &e)) {
+        memset(r, 0, sizeof *r);
+        r->status = e.code;
+        snprintf(r->error, sizeof r->error, "%.250s", e.msg);
+        r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
+        return;
+    }
+    smc_point_evaluate(&p, s->periodic_tol_mm, r);
 }

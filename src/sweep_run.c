@@ -13,7 +13,7 @@
 #include "smc/io.h"
 #include "smc/sweep.h"
 
-#define MAX_AXES 32
+#define MAX_AXES SMC_SWEEP_MAX_AXES
 
 struct smc_sweep_journal {
     FILE *f;
@@ -262,18 +262,8 @@ static void *worker(void *arg)
 {
     pool *pl = arg;
     for (size_t i; (i = take(pl)) < pl->s->npoints;) {
-        smc_params p;
-        double in[MAX_AXES];
         smc_point_result r;
-        smc_error e;
-        if (smc_sweep_point(pl->s, i, &p, in, &e)) {
-            memset(&r, 0, sizeof r);
-            r.status = e.code;
-            snprintf(r.error, sizeof r.error, "%.250s", e.msg);
-            r.max_mm = r.settled_mm = r.stroke_mm = r.limit_stroke_mm = NAN;
-        } else {
-            smc_point_evaluate(&p, pl->s->periodic_tol_mm, &r);
-        }
+        smc_sweep_point_evaluate(pl->s, i, &r);
         finish(pl, i, &r);
     }
     return NULL;

@@ -20,6 +20,8 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#define SMC_SWEEP_MAX_AXES 32
+
 enum smc_sweep_mode { SMC_SWEEP_FACTORIAL = 0, SMC_SWEEP_ZIP = 1, SMC_SWEEP_LHS = 2 };
 
 typedef struct smc_sweep_axis {
@@ -64,6 +66,10 @@ typedef struct smc_point_result {
 } smc_point_result;
 
 void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r);
+
+/* Point i of s: its parameters, then smc_point_evaluate; a point whose set
+ * does not validate becomes a failed result carrying the message. */
+void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r);
 
 /* Running a sweep: every point not yet in DIR/sweep.journal is computed on
  * `threads` threads and appended to the journal (flushed and synced) as it

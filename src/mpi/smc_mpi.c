@@ -17,7 +17,6 @@
 
 #include "smc/sweep.h"
 
-#define MAX_AXES 32 /* as src/sweep.c: inputs of one point */
 
 enum { EXIT_OK = 0, EXIT_RUNTIME = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
 enum { TAG_WORK = 1, TAG_RESULT = 2 };
@@ -146,23 +145,6 @@ static void record_type(MPI_Datatype *t)
     MPI_Type_commit(t);
 }
 
-/* Point i's metrics; a point whose parameters do not validate is recorded
- * as failed, as smc sweep does (smc_sweep_load already checked them all). */
-static void evaluate(const smc_sweep *s, size_t i, smc_point_result *r)
-{
-    smc_params p;
-    double in[MAX_AXES];
-    smc_error e;
-    if (smc_sweep_point(s, i, &p, in, &e) == SMC_OK) {
-        smc_point_evaluate(&p, s->periodic_tol_mm, r);
-        return;
-    }
-    memset(r, 0, sizeof *r);
-    r->status = e.code;
-    snprintf(r->error, sizeof r->error, "%.250s", e.msg);
-    r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
-}
-
 /* Rank 0: keep a result and journal it at once, so a kill loses nothing. */
 static void store(mpi_run *m, const point_record *rec)
 {
@@ -196,7 +178,7 @@ static void coordinate(mpi_run *m)
     if (m->nranks == 1) {
         point_record rec;
         while ((rec.index = take(m)) < m->s->npoints) {
-            evaluate(m->s, (size_t)rec.index, &rec.r);
+            smc_sweep_point_evaluate(m->s, (size_t)rec.index, &rec.r);
             store(m, &rec);
         }
         return;
@@ -219,7 +201,7 @@ static void work(mpi_run *m)
         MPI_Recv(&rec.index, 1, MPI_UINT64_T, 0, TAG_WORK, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
         if (rec.index >= m->s->npoints)
             return;
-        evaluate(m->s, (size_t)rec.index, &rec.r);
+        smc_sweep_point_evaluate(m->s, (size_t)rec.index, &rec.r);
         MPI_Send(&rec, 1, m->rec_type, 0, TAG_RESULT, MPI_COMM_WORLD);
     }
 }
