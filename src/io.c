@@ -122,6 +122,8 @@ struct smc_table {
     size_t nrows, ncols, cap;
     char **names;
     double **cols;
+    int *lines;      /* source line of each row */
+    int header_line; /* source line of the header */
 };
 
 void smc_table_free(smc_table *t)
@@ -134,6 +136,7 @@ void smc_table_free(smc_table *t)
     }
     free(t->names);
     free(t->cols);
+    free(t->lines);
     free(t);
 }
 
@@ -153,6 +156,8 @@ const double *smc_table_col(const smc_table *t, const char *name)
 }
 
 size_t smc_table_rows(const smc_table *t) { return t->nrows; }
+int smc_table_line(const smc_table *t, size_t row) { return row < t->nrows ? t->lines[row] : 0; }
+int smc_table_header_line(const smc_table *t) { return t->header_line; }
 size_t smc_table_ncols(const smc_table *t) { return t->ncols; }
 
 const char *smc_table_col_name(const smc_table *t, size_t i)
@@ -224,6 +229,7 @@ static int read_header(csv_reader *r, smc_table *t, smc_error *err)
     if (!line)
         return smc_error_set(err, SMC_EPARSE, "%s: no header line", r->path);
     t->ncols = 0;
+    t->header_line = r->lineno;
     size_t n = count_fields(line);
     char **f = calloc(n, sizeof *f);
     t->names = calloc(n, sizeof *t->names);
@@ -280,6 +286,10 @@ static int grow(smc_table *t, const char *path, smc_error *err)
             return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
         t->cols[j] = c;
     }
+    int *l = realloc(t->lines, cap * sizeof *l);
+    if (!l)
+        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+    t->lines = l;
     t->cap = cap;
     return SMC_OK;
 }
@@ -301,6 +311,7 @@ static int parse_row(const csv_reader *r, smc_table *t, char *line, char **f, sm
                                  end == f[j] || *end ? "a number" : "a finite number");
         t->cols[j][t->nrows] = v;
     }
+    t->lines[t->nrows] = r->lineno;
     t->nrows++;
     return SMC_OK;
 }

@@ -8,6 +8,7 @@
 #include "jac.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
+#include "smc/thermal.h"
 
 #define XI_PIN 1e-6   /* xi this close to 0 or 1 is pinned: its entry root is off */
 #define T_ON 1e-4     /* degC: a fibre this close to a surface is on it */
@@ -22,14 +23,24 @@ struct smc_model {
     double T_const;
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
-    int mode_smp;  /* uniform temperature: one SMP mode for all fibres */
     double *N, *M, *dN, *dM; /* per element workspace */
+    smc_thermal *th;         /* NULL: isothermal (the protocol's uniform temperature) */
+    size_t toff, n;          /* first thermal unknown, all unknowns */
+    size_t nslot;            /* temperature slots: 1 (isothermal) or the thermal nodes */
+    size_t *slot;            /* [section fibres] the slot a fibre reads */
+    int *mode_slot;          /* SMP branch per slot (heating/cooling/hold) */
+    double *Ts, *Tds;        /* [nslot] per-call temperatures and rates */
+    smc_smp_thermo *thermo;  /* [nslot] */
+    double *xiw, *xiwd;      /* [wires] mean martensite fraction and rate */
+    double wire_rate;        /* |T'| of the hottest-moving wire at the last mode update */
+    double Ts0;              /* initial temperature (stored heat reference) */
+    int *snap, *snap_slot;   /* modes before the last active-set step */
 };
 
 const smc_params *smc_model_params(const smc_model *m) { return &m->p; }
 const smc_beam *smc_model_beam(const smc_model *m) { return &m->beam; }
 const smc_section *smc_model_section(const smc_model *m) { return m->sec; }
-size_t smc_model_size(const smc_model *m) { return m->beam.n; }
+size_t smc_model_size(const smc_model *m) { return m->n; }
 
 static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
 {
@@ -39,7 +50,6 @@ static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
     m->p = *p;
     m->load_scale = 1.0;
     m->T_const = p->protocol.room_temperature_C;
-    m->mode_smp = SMC_SMP_HOLD;
     *out = m;
     return SMC_OK;
 }
@@ -52,12 +62,38 @@ static int alloc_work(smc_model *m, smc_error *err)
     size_t nf = (size_t)ne * (m->sec->n_sma ? m->sec->n_sma : 1);
     m->mode = calloc(nf, sizeof *m->mode);
     m->pin = calloc(nf, sizeof *m->pin);
+    m->snap = calloc(nf, sizeof *m->snap);
     m->N = calloc(6 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2) */
-    if (!m->mode || !m->pin || !m->N)
+    if (!m->mode || !m->pin || !m->snap || !m->N)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->M = m->N + ne;
     m->dN = m->M + ne;
     m->dM = m->dN + 2 * ne;
+    return SMC_OK;
+}
+
+/* Temperature slots and the thermal block after the beam unknowns. */
+static int alloc_thermal(smc_model *m, smc_error *err)
+{
+    int rc;
+    if (m->p.thermal.model == SMC_THERMAL_CONDUCTION && (rc = smc_thermal_alloc(&m->p, m->sec, &m->th, err)))
+        return rc;
+    m->toff = m->beam.n;
+    m->n = m->beam.n + (m->th ? m->th->n : 0);
+    m->nslot = m->th ? m->th->n : 1;
+    size_t nw = m->th ? m->th->nwire : 0;
+    m->slot = calloc(m->sec->n + 1, sizeof *m->slot);
+    m->mode_slot = calloc(m->nslot, sizeof *m->mode_slot);
+    m->snap_slot = calloc(m->nslot, sizeof *m->snap_slot);
+    m->Ts = calloc(2 * m->nslot, sizeof *m->Ts);
+    m->thermo = calloc(m->nslot, sizeof *m->thermo);
+    m->xiw = calloc(2 * nw + 2, sizeof *m->xiw);
+    if (!m->slot || !m->mode_slot || !m->snap_slot || !m->Ts || !m->thermo || !m->xiw)
+        return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
+    m->Tds = m->Ts + m->nslot;
+    m->xiwd = m->xiw + nw + 1;
+    for (size_t i = 0; m->th && i < m->sec->n; i++)
+        m->slot[i] = m->th->node_of_fibre[i];
     return SMC_OK;
 }
 
@@ -66,7 +102,8 @@ int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
     int rc = smc_params_validate(p, err);
     if (rc || (rc = alloc_common(p, out, err)))
         return rc;
-    if ((rc = smc_section_alloc(p, &(*out)->sec, err)) || (rc = alloc_work(*out, err))) {
+    if ((rc = smc_section_alloc(p, &(*out)->sec, err)) || (rc = alloc_work(*out, err)) ||
+        (rc = alloc_thermal(*out, err))) {
         smc_model_free(*out);
         *out = NULL;
     }
@@ -79,9 +116,10 @@ int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model
     int rc = alloc_common(p, out, err);
     if (rc)
         return rc;
+    (*out)->p.thermal.model = SMC_THERMAL_ISOTHERMAL;
     if ((rc = smc_section_alloc_elastic(p->geometry.width_mm, p->geometry.thickness_mm, nz, E_MPa,
                                         &(*out)->sec, err)) ||
-        (rc = alloc_work(*out, err))) {
+        (rc = alloc_work(*out, err)) || (rc = alloc_thermal(*out, err))) {
         smc_model_free(*out);
         *out = NULL;
     }
@@ -93,9 +131,17 @@ void smc_model_free(smc_model *m)
     if (!m)
         return;
     smc_section_free(m->sec);
+    smc_thermal_free(m->th);
     free(m->mode);
     free(m->pin);
     free(m->N);
+    free(m->slot);
+    free(m->mode_slot);
+    free(m->snap);
+    free(m->snap_slot);
+    free(m->Ts);
+    free(m->thermo);
+    free(m->xiw);
     free(m);
 }
 
@@ -134,7 +180,7 @@ double smc_model_temperature(const smc_model *m, double t, double *T_dot)
     return m->T_const;
 }
 
-void smc_model_initial_state(const smc_model *m, double *y)
+void smc_model_initial_state(smc_model *m, double *y)
 {
     smc_beam_reference(&m->beam, y);
     for (int e = 0; e < m->beam.ne; e++) {
@@ -146,47 +192,79 @@ void smc_model_initial_state(const smc_model *m, double *y)
             s[2 * i + 1] = st.eps_t;
         }
     }
+    double T0 = smc_model_temperature(m, m->pr ? m->pr->t[0] : 0.0, NULL);
+    for (size_t k = m->toff; k < m->n; k++)
+        y[k] = T0;
+    m->Ts0 = T0; /* reference of the stored heat */
 }
 
 void smc_model_id(const smc_model *m, double *id)
 {
-    for (size_t k = 0; k < m->beam.n; k++)
-        id[k] = 0.0;
+    for (size_t k = 0; k < m->n; k++)
+        id[k] = k >= m->toff ? 1.0 : 0.0; /* temperatures are differential */
     for (int e = 0; e < m->beam.ne; e++)
         for (size_t j = 0; j < m->sec->nstate; j++)
             id[smc_beam_sec(&m->beam, e) + 1 + j] = 1.0;
 }
 
-/* Everything a fibre evaluation needs, gathered once per call. */
+/* Everything fibre evaluations need, gathered once per call: each slot's
+ * temperature, rate and SMP temperature functions; the drive current. */
 typedef struct {
-    double T, T_dot;
-    smc_smp_thermo smp; /* uniform temperature: one evaluation per call */
+    const double *T, *Td;
+    const smc_smp_thermo *th;
+    double I, T_amb;
 } drive;
 
-static void drive_eval(const smc_model *m, double t, drive *d)
+static void drive_eval(smc_model *m, double t, const double *y, const double *yp, drive *d)
 {
-    d->T = smc_model_temperature(m, t, &d->T_dot);
-    smc_smp_thermo_eval(&m->p.smp, d->T, &d->smp);
+    double rate;
+    d->T_amb = smc_model_temperature(m, t, &rate);
+    d->I = m->pr ? smc_protocol_current(m->pr, t) : 0.0;
+    if (!m->th) {
+        m->Ts[0] = d->T_amb;
+        m->Tds[0] = rate;
+    } else {
+        for (size_t k = 0; k < m->nslot; k++) {
+            m->Ts[k] = y[m->toff + k];
+            m->Tds[k] = yp ? yp[m->toff + k] : 0.0;
+        }
+    }
+    size_t ncell = m->th ? m->th->ncell : 1;
+    for (size_t k = 0; k < ncell && m->sec->n_smp; k++)
+        smc_smp_thermo_eval(&m->p.smp, m->Ts[k], &m->thermo[k]);
+    d->T = m->Ts;
+    d->Td = m->Tds;
+    d->th = m->thermo;
 }
 
-/* Fibre rows r[] (count returned through *nr) and stress. */
-static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, const double *s,
-                         const double *sd, double eps, double eps_dot, const drive *d, double *r,
-                         int *nr)
+/* Fibre rows r[] (count returned through *nr) and stress at temperature T
+ * (rate Td, SMP functions th). */
+static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int smp_mode,
+                         const double *s, const double *sd, double eps, double eps_dot, double T,
+                         double Td, const smc_smp_thermo *th, double *r, int *nr)
 {
     if (f->material == SMC_MAT_SMA) {
         smc_sma_state st = {s[0], s[1]}, sdt = {sd[0], sd[1]};
-        smc_sma_point pt = {eps, eps_dot, d->T, d->T_dot, f->eps_mem_full};
+        smc_sma_point pt = {eps, eps_dot, T, Td, f->eps_mem_full};
         *nr = 2;
         return smc_sma_rates(&m->p.sma, mode, &st, &sdt, &pt, r);
     }
     if (f->material == SMC_MAT_SMP) {
         smc_smp_state st = {s[0]}, sdt = {sd[0]};
         *nr = 1;
-        return smc_smp_rates_th(&m->p.smp, m->mode_smp, &st, &sdt, eps, &d->smp, d->T_dot, r);
+        return smc_smp_rates_th(&m->p.smp, smp_mode, &st, &sdt, eps, th, Td, r);
     }
     *nr = 0;
     return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
+}
+
+/* fibre_eval at the fibre's own slot. */
+static double fibre_at(const smc_model *m, const drive *d, size_t i, int mode, const double *s,
+                       const double *sd, double eps, double eps_dot, double *r, int *nr)
+{
+    size_t k = m->slot[i];
+    return fibre_eval(m, &m->sec->fib[i], mode, m->mode_slot[k], s, sd, eps, eps_dot, d->T[k], d->Td[k],
+                      &d->th[k], r, nr);
 }
 
 static int fibre_mode(const smc_model *m, int e, size_t i)
@@ -194,11 +272,27 @@ static int fibre_mode(const smc_model *m, int e, size_t i)
     return i < m->sec->n_sma ? m->mode[(size_t)e * m->sec->n_sma + i] : 0;
 }
 
+/* Each wire's mean martensite fraction and its rate (area and length mean). */
+static void wire_means(smc_model *m, const double *y, const double *yp)
+{
+    size_t nw = m->th->nwire;
+    for (size_t k = 0; k < nw; k++)
+        m->xiw[k] = m->xiwd[k] = 0;
+    for (int e = 0; e < m->beam.ne; e++)
+        for (size_t i = 0; i < m->sec->n_sma; i++) {
+            const smc_fibre *f = &m->sec->fib[i];
+            size_t o = smc_beam_sec(&m->beam, e) + 1 + f->state;
+            double w = f->area_mm2 / (m->th->A_w[f->wire] * m->beam.ne);
+            m->xiw[f->wire] += w * y[o];
+            m->xiwd[f->wire] += yp ? w * yp[o] : 0.0;
+        }
+}
+
 int smc_model_residual(smc_model *m, double t, const double *y, const double *yp, double *F)
 {
     const smc_beam *b = &m->beam;
     drive d;
-    drive_eval(m, t, &d);
+    drive_eval(m, t, y, yp, &d);
     for (int e = 0; e < b->ne; e++) {
         size_t base = smc_beam_sec(b, e);
         double k = smc_beam_kappa(b, y, e), kd = smc_beam_kappa(b, yp, e), N = 0, M = 0;
@@ -206,8 +300,8 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state;
             int nr;
-            double sig = fibre_eval(m, f, fibre_mode(m, e, i), y + o, yp + o, y[base] - k * f->z_mm,
-                                    yp[base] - kd * f->z_mm, &d, F + o, &nr);
+            double sig = fibre_at(m, &d, i, fibre_mode(m, e, i), y + o, yp + o, y[base] - k * f->z_mm,
+                                  yp[base] - kd * f->z_mm, F + o, &nr);
             N += f->area_mm2 * sig;
             M -= f->z_mm * f->area_mm2 * sig;
         }
@@ -215,7 +309,11 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
         m->M[e] = M;
     }
     smc_beam_residual(b, &m->loads, m->load_scale, y, m->N, m->M, F);
-    for (size_t k = 0; k < b->n; k++)
+    if (m->th) {
+        wire_means(m, y, yp);
+        smc_thermal_residual(m->th, d.I, d.T_amb, d.T, d.Td, m->xiw, m->xiwd, F + m->toff);
+    }
+    for (size_t k = 0; k < m->n; k++)
         if (!isfinite(F[k]))
             return SMC_ENUMERIC;
     return SMC_OK;
@@ -223,61 +321,123 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
 
 /* d sigma / d eps and d sigma / d state_j at fixed temperature. */
 static double stress_derivs(const smc_model *m, const smc_fibre *f, const double *s, double eps,
-                            const drive *d, double dsig_ds[2])
+                            double T, const smc_smp_thermo *th, double dsig_ds[2])
 {
     if (f->material == SMC_MAT_SMA) {
         const smc_sma_params *p = &m->p.sma;
         double S = smc_sma_compliance(p, s[0]);
-        double sig = (eps - smc_sma_eps_mem(p, f->eps_mem_full, d->T) - s[1]) / S;
+        double sig = (eps - smc_sma_eps_mem(p, f->eps_mem_full, T) - s[1]) / S;
         dsig_ds[0] = -sig * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa) / S;
         dsig_ds[1] = -1.0 / S;
         return 1.0 / S;
     }
     if (f->material == SMC_MAT_SMP) {
-        dsig_ds[0] = -d->smp.C;
-        return d->smp.C;
+        dsig_ds[0] = -th->C;
+        return th->C;
     }
     return f->E_MPa;
 }
 
-/* Fibre rows: directional differences along (a value, b rate) give
- * a dr/dv + b dr/dv' in one evaluation (exact in the rates, which enter linearly). */
-static void fibre_rows_jac(smc_model *m, int e, size_t i, const double *y, const double *yp,
-                           const drive *d, double a, double bb, smc_jac *J)
+/* Inputs of one fibre at element e, gathered for differencing. */
+typedef struct {
+    double s[2], sd[2], eps, epsd, T, Td;
+    smc_smp_thermo th;
+} fibre_in;
+
+static double fibre_in_eval(const smc_model *m, size_t i, int mode, int smp_mode, const fibre_in *x,
+                            double *r, int *nr)
+{
+    return fibre_eval(m, &m->sec->fib[i], mode, smp_mode, x->s, x->sd, x->eps, x->epsd, x->T, x->Td, &x->th, r, nr);
+}
+
+/* Columns of the fibre's strain (eps = eps0 - kappa z) in row q. */
+static void add_strain_cols(smc_model *m, int e, const smc_fibre *f, size_t row, double v, smc_jac *J)
 {
     const smc_beam *b = &m->beam;
+    smc_jac_add(J, row, smc_beam_sec(b, e), v);
+    smc_jac_add(J, row, smc_beam_node(b, e + 1), -v * f->z_mm / b->ds);
+    smc_jac_add(J, row, smc_beam_node(b, e), v * f->z_mm / b->ds);
+}
+
+/* Fibre rows: directional differences along (a value, b rate) give
+ * a dr/dv + b dr/dv' in one evaluation (exact in the rates, which enter
+ * linearly).  Inputs: own states, the strain and (heat transfer) the temperature. */
+static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, double a, double bb,
+                           smc_jac *J)
+{
     const smc_fibre *f = &m->sec->fib[i];
-    size_t base = smc_beam_sec(b, e), o = base + 1 + f->state;
-    double k = smc_beam_kappa(b, y, e), kd = smc_beam_kappa(b, yp, e);
-    double eps = y[base] - k * f->z_mm, epsd = yp[base] - kd * f->z_mm;
-    double s[2] = {y[o], f->material == SMC_MAT_SMA ? y[o + 1] : 0};
-    double sd[2] = {yp[o], f->material == SMC_MAT_SMA ? yp[o + 1] : 0};
+    size_t o = smc_beam_sec(&m->beam, e) + 1 + f->state, k = m->slot[i];
     double r0[2], r1[2];
-    int nr, mode = fibre_mode(m, e, i);
-    fibre_eval(m, f, mode, s, sd, eps, epsd, d, r0, &nr);
+    int nr, mode = fibre_mode(m, e, i), smode = m->mode_slot[k];
+    fibre_in_eval(m, i, mode, smode, x0, r0, &nr);
     static const double scale[3] = {1.0, 1e-3, 1e-3}; /* xi or eps_in/eps_t, strain */
-    for (int j = 0; j <= nr; j++) { /* j < nr: own states; j == nr: the strain */
-        double h = 1.5e-8 * (f->material == SMC_MAT_SMA ? scale[j] : 1e-3);
-        double sp[2] = {s[0], s[1]}, sdp[2] = {sd[0], sd[1]}, ep = eps, epd = epsd;
+    int ninputs = nr + 1 + (m->th != NULL);
+    for (int j = 0; j < ninputs; j++) { /* j < nr: own states; nr: strain; nr+1: temperature */
+        double h = j == nr + 1 ? 1e-6 : 1.5e-8 * (f->material == SMC_MAT_SMA ? scale[j] : 1e-3);
+        fibre_in x = *x0;
         if (j < nr) {
-            sp[j] += a * h;
-            sdp[j] += bb * h;
+            x.s[j] += a * h;
+            x.sd[j] += bb * h;
+        } else if (j == nr) {
+            x.eps += a * h;
+            x.epsd += bb * h;
         } else {
-            ep += a * h;
-            epd += bb * h;
+            x.T += a * h;
+            x.Td += bb * h;
+            if (f->material == SMC_MAT_SMP)
+                smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
         }
-        fibre_eval(m, f, mode, sp, sdp, ep, epd, d, r1, &nr);
+        fibre_in_eval(m, i, mode, smode, &x, r1, &nr);
         for (int q = 0; q < nr; q++) {
             double v = (r1[q] - r0[q]) / h;
-            if (j < nr) {
+            if (j < nr)
                 smc_jac_add(J, o + q, o + j, v);
-            } else { /* eps = eps0 - kappa z, kappa = (theta_{e+1} - theta_e)/ds */
-                smc_jac_add(J, o + q, base, v);
-                smc_jac_add(J, o + q, smc_beam_node(b, e + 1), -v * f->z_mm / b->ds);
-                smc_jac_add(J, o + q, smc_beam_node(b, e), v * f->z_mm / b->ds);
-            }
+            else if (j == nr)
+                add_strain_cols(m, e, f, o + q, v, J);
+            else
+                smc_jac_add(J, o + q, m->toff + k, v);
         }
     }
+}
+
+/* d sigma / dT of a fibre (heat transfer only: T is an unknown). */
+static double stress_dT(smc_model *m, size_t i, int mode, const fibre_in *x0)
+{
+    double r[2], h = 1e-6;
+    int nr, smode = m->mode_slot[m->slot[i]];
+    fibre_in x = *x0;
+    double s0 = fibre_in_eval(m, i, mode, smode, x0, r, &nr);
+    x.T += h;
+    if (m->sec->fib[i].material == SMC_MAT_SMP)
+        smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
+    return (fibre_in_eval(m, i, mode, smode, &x, r, &nr) - s0) / h;
+}
+
+/* Thermal rows: capacity (rate), conduction, losses and the wires' Joule and
+ * latent terms, which depend on the SMA fibres' xi. */
+static void thermal_jac(smc_model *m, const drive *d, double a, double b, smc_jac *J)
+{
+    const smc_thermal *th = m->th;
+    size_t o = m->toff;
+    for (size_t i = 0; i < th->n; i++) {
+        double Tk = d->T[i] + 273.15;
+        smc_jac_add(J, o + i, o + i, b * th->C[i] + a * (th->G_amb[i] + 4 * th->P_rad[i] * Tk * Tk * Tk));
+    }
+    for (size_t l = 0; l < th->nlink; l++) {
+        size_t p = o + th->la[l], q = o + th->lb[l];
+        double g = a * th->lg[l];
+        smc_jac_add(J, p, p, g);
+        smc_jac_add(J, p, q, -g);
+        smc_jac_add(J, q, q, g);
+        smc_jac_add(J, q, p, -g);
+    }
+    for (int e = 0; e < m->beam.ne; e++)
+        for (size_t i = 0; i < m->sec->n_sma; i++) {
+            const smc_fibre *f = &m->sec->fib[i];
+            size_t row = o + th->ncell + (size_t)f->wire, col = smc_beam_sec(&m->beam, e) + 1 + f->state;
+            double w = f->area_mm2 / (th->A_w[f->wire] * m->beam.ne);
+            smc_jac_add(J, row, col, -w * (a * smc_thermal_djoule(th, (size_t)f->wire, d->I) + b * th->latent[f->wire]));
+        }
 }
 
 void smc_model_jacobian(smc_model *m, double t, const double *y, const double *yp,
@@ -285,27 +445,35 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
 {
     const smc_beam *bm = &m->beam;
     drive d;
-    drive_eval(m, t, &d);
+    drive_eval(m, t, y, yp, &d);
     for (int e = 0; e < bm->ne; e++) {
         size_t base = smc_beam_sec(bm, e), mrows[2];
-        double k = smc_beam_kappa(bm, y, e), mcoef[2], dNe = 0, dNk = 0, dMk = 0;
+        double k = smc_beam_kappa(bm, y, e), kd = smc_beam_kappa(bm, yp, e), mcoef[2], dNe = 0, dNk = 0, dMk = 0;
         int nm = smc_beam_moment_rows(bm, e, mrows, mcoef);
         for (size_t i = 0; i < m->sec->n; i++) {
             const smc_fibre *f = &m->sec->fib[i];
-            size_t o = base + 1 + f->state;
+            size_t o = base + 1 + f->state, sl = m->slot[i];
+            int sma = f->material == SMC_MAT_SMA, ns = sma ? 2 : (f->material == SMC_MAT_SMP ? 1 : 0);
+            fibre_in x = {{y[o], sma ? y[o + 1] : 0}, {yp[o], sma ? yp[o + 1] : 0}, y[base] - k * f->z_mm,
+                          yp[base] - kd * f->z_mm, d.T[sl], d.Td[sl], d.th[sl]};
             double ds[2], z = f->z_mm, A = f->area_mm2;
-            double de = stress_derivs(m, f, y + o, y[base] - k * z, &d, ds);
+            double de = stress_derivs(m, f, x.s, x.eps, x.T, &x.th, ds);
             dNe += A * de;
             dNk -= z * A * de;
             dMk += z * z * A * de;
-            int ns = f->material == SMC_MAT_SMA ? 2 : (f->material == SMC_MAT_SMP ? 1 : 0);
             for (int j = 0; j < ns; j++) {
                 smc_jac_add(J, base, o + j, A * ds[j]);
                 for (int r = 0; r < nm; r++)
                     smc_jac_add(J, mrows[r], o + j, -mcoef[r] * z * A * ds[j]);
             }
+            if (m->th && ns) { /* the resultants through the fibre's temperature */
+                double dT = stress_dT(m, i, fibre_mode(m, e, i), &x);
+                smc_jac_add(J, base, m->toff + sl, A * dT);
+                for (int r = 0; r < nm; r++)
+                    smc_jac_add(J, mrows[r], m->toff + sl, -mcoef[r] * z * A * dT);
+            }
             if (ns)
-                fibre_rows_jac(m, e, i, y, yp, &d, a_diff, b, J);
+                fibre_rows_jac(m, e, i, &x, a_diff, b, J);
         }
         m->dN[2 * e] = dNe;
         m->dN[2 * e + 1] = dNk;
@@ -313,20 +481,29 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
         m->dM[2 * e + 1] = dMk;
     }
     smc_beam_jacobian(bm, y, m->dN, m->dM, J);
+    if (m->th)
+        thermal_jac(m, &d, a_diff, b, J);
 }
 
 size_t smc_model_nroots(const smc_model *m)
 {
-    return 2 * (size_t)m->beam.ne * m->sec->n_sma;
+    return 2 * (size_t)m->beam.ne * m->sec->n_sma + (m->th ? m->th->ncell : 0);
 }
 
 /* Hysteresis on leaving a branch: a fibre whose own transformation nearly
  * cancels its driving rate (T_eff' ~ 0) would otherwise switch on and off at
  * round-off level; it leaves only once T_eff' reverses by more than this. */
-static double rate_slack(const drive *d)
+static double rate_slack(double T_dot)
 {
-    return 1e-3 * fabs(d->T_dot) + 1e-9;
+    return 1e-3 * fabs(T_dot) + 1e-9;
 }
+
+/* degC/s: an SMP cell changes branch only once its rate passes this in the
+ * other direction, and holds while it is smaller (both branches give a frozen
+ * strain rate proportional to T', so the dead band costs at most 1e-3 degC/s
+ * of unresolved change and spares the round-off sign flips of cells far from
+ * the wire). */
+#define SMP_RATE_SLACK 1e-3
 
 /* Values (and rates) of SMA fibre i of element e. */
 static void sma_point(const smc_model *m, int e, size_t i, const drive *d, const double *y,
@@ -339,51 +516,65 @@ static void sma_point(const smc_model *m, int e, size_t i, const drive *d, const
     s->eps_t = y[o + 1];
     sd->xi = yp[o];
     sd->eps_t = yp[o + 1];
-    pt->T = d->T;
-    pt->T_dot = d->T_dot;
+    pt->T = d->T[m->slot[i]];
+    pt->T_dot = d->Td[m->slot[i]];
     pt->eps = y[base] - smc_beam_kappa(b, y, e) * f->z_mm;
     pt->eps_dot = yp[base] - smc_beam_kappa(b, yp, e) * f->z_mm;
     pt->eps_mem_full = f->eps_mem_full;
 }
 
-void smc_model_roots(const smc_model *m, double t, const double *y, const double *yp, double *g)
+static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_state *s,
+                      const smc_sma_state *sd, const smc_sma_point *pt, double g[2])
 {
-    const smc_sma_params *p = &m->p.sma;
+    double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
+    if (mode == SMC_SMA_ELASTIC) {
+        g[0] = (pin & 1) ? 1.0 : smc_sma_teff_fwd(p, pt->T, sig) - smc_sma_surface_fwd(p, s->xi);
+        g[1] = (pin & 2) ? 1.0 : smc_sma_surface_rev(p, s->xi) - smc_sma_teff_rev(p, pt->T, sig, s);
+        return;
+    }
+    double rate = smc_sma_teff_rate(p, mode, s, sd, pt);
+    g[0] = rate_slack(pt->T_dot) + (mode == SMC_SMA_FORWARD ? -rate : rate);
+    /* g1: the band's far edge (M_f or A_f, shifted by stress) */
+    g[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt->T, sig) - p->Mf_C
+                                   : p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s);
+}
+
+/* An SMP cell's branch ends when its temperature rate changes sign. */
+static double smp_root(int mode, double Td)
+{
+    if (mode == SMC_SMP_HEATING)
+        return Td + SMP_RATE_SLACK;
+    if (mode == SMC_SMP_COOLING)
+        return SMP_RATE_SLACK - Td;
+    return SMP_RATE_SLACK - fabs(Td);
+}
+
+void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g)
+{
     drive d;
-    d.T = smc_model_temperature(m, t, &d.T_dot);
+    drive_eval(m, t, y, yp, &d);
     for (int e = 0; e < m->beam.ne; e++)
         for (size_t i = 0; i < m->sec->n_sma; i++) {
             size_t q = (size_t)e * m->sec->n_sma + i;
             smc_sma_state s, sd;
             smc_sma_point pt;
             sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
-            int mode = m->mode[q];
-            double *gq = g + 2 * q;
-            if (mode != SMC_SMA_ELASTIC) { /* g1: the band's far edge (M_f or A_f) */
-                double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
-                gq[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt.T, sig) - p->Mf_C
-                                                : p->Af_C - smc_sma_teff_rev(p, pt.T, sig, &s);
-            }
-            if (mode == SMC_SMA_FORWARD) {
-                gq[0] = rate_slack(&d) - smc_sma_teff_rate(p, mode, &s, &sd, &pt);
-            } else if (mode == SMC_SMA_REVERSE) {
-                gq[0] = rate_slack(&d) + smc_sma_teff_rate(p, mode, &s, &sd, &pt);
-            } else {
-                double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
-                gq[0] = (m->pin[q] & 1) ? 1.0 : smc_sma_teff_fwd(p, pt.T, sig) - smc_sma_surface_fwd(p, s.xi);
-                gq[1] = (m->pin[q] & 2) ? 1.0 : smc_sma_surface_rev(p, s.xi) - smc_sma_teff_rev(p, pt.T, sig, &s);
-            }
+            sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
         }
+    double *gs = g + 2 * (size_t)m->beam.ne * m->sec->n_sma;
+    for (size_t c = 0; m->th && c < m->th->ncell; c++)
+        gs[c] = smp_root(m->mode_slot[c], d.Td[c]);
 }
 
 /* Active-set decision for one SMA fibre from values and rates (with the
  * exit hysteresis of rate_slack for a fibre already on a branch). */
-static int decide_sma(const smc_sma_params *p, int mode, double slack, const smc_sma_state *s,
+static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
                       const smc_sma_state *sd, const smc_sma_point *pt)
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
     int on_fwd = s->xi < 1 - XI_PIN && smc_sma_teff_fwd(p, pt->T, sig) <= smc_sma_surface_fwd(p, s->xi) + T_ON;
     int on_rev = s->xi > XI_PIN && smc_sma_teff_rev(p, pt->T, sig, s) >= smc_sma_surface_rev(p, s->xi) - T_ON;
+    double slack = rate_slack(pt->T_dot);
     double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
     if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)
         return SMC_SMA_FORWARD;
@@ -392,23 +583,41 @@ static int decide_sma(const smc_sma_params *p, int mode, double slack, const smc
     return SMC_SMA_ELASTIC;
 }
 
+/* SMP branch of each slot from the sign of its temperature rate. */
+static int update_smp_modes(smc_model *m, const drive *d)
+{
+    int changed = 0;
+    size_t nc = m->th ? m->th->ncell : 1;
+    for (size_t k = 0; k < nc && m->sec->n_smp; k++) {
+        double Td = d->Td[k], sl = m->th ? SMP_RATE_SLACK : 0; /* a protocol's rate is exact */
+        int cur = m->mode_slot[k];
+        int want = Td > sl ? SMC_SMP_HEATING : (Td < -sl ? SMC_SMP_COOLING : SMC_SMP_HOLD);
+        if ((cur == SMC_SMP_HEATING && Td > -sl) || (cur == SMC_SMP_COOLING && Td < sl))
+            want = cur; /* dead band: keep the branch */
+        if (want != m->mode_slot[k]) {
+            m->mode_slot[k] = want;
+            changed++;
+        }
+    }
+    return changed;
+}
+
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered)
 {
     drive d;
-    d.T = smc_model_temperature(m, t, &d.T_dot);
-    int changed = 0, smp = d.T_dot > 0 ? SMC_SMP_HEATING : (d.T_dot < 0 ? SMC_SMP_COOLING : SMC_SMP_HOLD);
-    if (smp != m->mode_smp && m->sec->n_smp) {
-        m->mode_smp = smp;
-        changed++;
-    }
+    drive_eval(m, t, y, yp, &d);
+    int changed = update_smp_modes(m, &d);
+    m->wire_rate = 0;
+    for (size_t k = m->th ? m->th->ncell : 0; k < m->nslot; k++)
+        m->wire_rate = fmax(m->wire_rate, fabs(d.Td[k]));
     for (int e = 0; e < m->beam.ne; e++)
         for (size_t i = 0; i < m->sec->n_sma; i++) {
             size_t q = (size_t)e * m->sec->n_sma + i;
             smc_sma_state s, sd;
             smc_sma_point pt;
             sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
-            int want = decide_sma(&m->p.sma, m->mode[q], rate_slack(&d), &s, &sd, &pt);
+            int want = decide_sma(&m->p.sma, m->mode[q], &s, &sd, &pt);
             m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
             if (want != m->mode[q]) {
                 *entered += want != SMC_SMA_ELASTIC;
@@ -419,11 +628,21 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
     return changed;
 }
 
-int smc_model_apply_roots(smc_model *m, const int *rootsfound)
+void smc_model_snapshot_modes(smc_model *m)
+{
+    memcpy(m->snap, m->mode, (size_t)m->beam.ne * m->sec->n_sma * sizeof *m->snap);
+    memcpy(m->snap_slot, m->mode_slot, m->nslot * sizeof *m->snap_slot);
+}
+
+int smc_model_apply_roots(smc_model *m, double t, const double *y, const double *yp,
+                          const int *rootsfound)
 {
     int n = 0;
-    for (size_t q = 0; q < (size_t)m->beam.ne * m->sec->n_sma; q++) {
+    size_t nq = (size_t)m->beam.ne * m->sec->n_sma;
+    for (size_t q = 0; q < nq; q++) {
         int *md = &m->mode[q];
+        if (*md != m->snap[q])
+            continue; /* the active-set step already acted on this fibre */
         if ((rootsfound[2 * q] || rootsfound[2 * q + 1]) && *md != SMC_SMA_ELASTIC)
             *md = SMC_SMA_ELASTIC, n++; /* exit, or the far edge of the band reached */
         else if (rootsfound[2 * q] && !(m->pin[q] & 1))
@@ -431,6 +650,18 @@ int smc_model_apply_roots(smc_model *m, const int *rootsfound)
         else if (rootsfound[2 * q + 1] && *md == SMC_SMA_ELASTIC && !(m->pin[q] & 2))
             *md = SMC_SMA_REVERSE, n++;
     }
+    drive d;
+    if (m->th)
+        drive_eval(m, t, y, yp, &d);
+    for (size_t c = 0; m->th && c < m->th->ncell; c++)
+        if (rootsfound[2 * nq + c] && m->mode_slot[c] == m->snap_slot[c]) { /* the other branch */
+            int *md = &m->mode_slot[c];
+            if (*md == SMC_SMP_HOLD)
+                *md = d.Td[c] >= 0 ? SMC_SMP_HEATING : SMC_SMP_COOLING;
+            else
+                *md = *md == SMC_SMP_HEATING ? SMC_SMP_COOLING : SMC_SMP_HEATING;
+            n++;
+        }
     return n;
 }
 
@@ -438,6 +669,8 @@ double smc_model_band_time(const smc_model *m, double t)
 {
     double T_dot, band = fmin(m->p.sma.Af_C - m->p.sma.As_C, m->p.sma.Ms_C - m->p.sma.Mf_C);
     smc_model_temperature(m, t, &T_dot);
+    if (m->th)
+        T_dot = m->wire_rate;
     return fabs(T_dot) > 0 ? band / fabs(T_dot) : 1.0;
 }
 
@@ -448,16 +681,67 @@ void smc_model_mode_counts(const smc_model *m, long counts[3])
         counts[m->mode[q]]++;
 }
 
-void smc_model_means(const smc_model *m, double t, const double *y, double *xi_mean,
-                     double *zeta_mean)
+void smc_model_means(smc_model *m, double t, const double *y, double *xi_mean, double *zeta_mean)
 {
-    double xs = 0, as = 0;
+    double xs = 0, as = 0, zs = 0, az = 0;
+    drive d;
+    drive_eval(m, t, y, NULL, &d);
     for (int e = 0; e < m->beam.ne; e++)
         for (size_t i = 0; i < m->sec->n_sma; i++) {
             const smc_fibre *f = &m->sec->fib[i];
             xs += f->area_mm2 * y[smc_beam_sec(&m->beam, e) + 1 + f->state];
             as += f->area_mm2;
         }
+    for (size_t i = m->sec->n_sma; i < m->sec->n_sma + m->sec->n_smp; i++) {
+        zs += m->sec->fib[i].area_mm2 * d.th[m->slot[i]].zeta;
+        az += m->sec->fib[i].area_mm2;
+    }
     *xi_mean = as > 0 ? xs / as : NAN;
-    *zeta_mean = m->sec->n_smp ? smc_smp_zeta(&m->p.smp, smc_model_temperature(m, t, NULL)) : NAN;
+    *zeta_mean = az > 0 ? zs / az : NAN;
+}
+
+void smc_model_thermal_sample(smc_model *m, double t, const double *y, const double *yp,
+                              smc_thermal_sample *ts)
+{
+    drive d;
+    drive_eval(m, t, y, yp, &d);
+    double L = m->p.geometry.length_mm, tmin = INFINITY, tmax = -INFINITY, tsum = 0, a = 0, rub = 0;
+    double top = 0, ptop = 0;
+    for (size_t i = m->sec->n_sma; i < m->sec->n_sma + m->sec->n_smp; i++) {
+        size_t k = m->slot[i];
+        double A = m->sec->fib[i].area_mm2, T = d.T[k];
+        tmin = fmin(tmin, T);
+        tmax = fmax(tmax, T);
+        tsum += A * T;
+        a += A;
+        rub += d.th[k].zeta < 0.5 ? A : 0;
+        if (m->th) {
+            top += m->th->P_top[k] * T;
+            ptop += m->th->P_top[k];
+        }
+    }
+    ts->T_smp_min_C = tmin;
+    ts->T_smp_max_C = tmax;
+    ts->T_smp_mean_C = a > 0 ? tsum / a : NAN;
+    ts->rubbery_fraction = a > 0 ? rub / a : NAN;
+    ts->T_top_C = ptop > 0 ? top / ptop : ts->T_smp_mean_C;
+    ts->T_wire_C = m->th ? d.T[m->th->ncell] : d.T[0];
+    ts->power_W = ts->loss_W = ts->latent_W = ts->stored_J = 0;
+    if (m->th) {
+        double pj, pl, plat, es;
+        wire_means(m, y, yp);
+        smc_thermal_balance(m->th, d.I, d.T_amb, m->Ts0, d.T, m->xiw, m->xiwd, &pj, &pl, &plat, &es);
+        ts->power_W = 1e-3 * pj * L;
+        ts->loss_W = 1e-3 * pl * L;
+        ts->latent_W = 1e-3 * plat * L;
+        ts->stored_J = 1e-3 * es * L;
+    }
+}
+
+void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double *T)
+{
+    drive d;
+    drive_eval(m, t, y, NULL, &d);
+    for (size_t i = 0; i < m->sec->n_smp; i++)
+        T[i] = d.T[m->slot[m->sec->n_sma + i]];
 }

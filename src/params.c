@@ -81,7 +81,7 @@ static const smc_param_info table[] = {
     I("solver", "max_steps", solver.max_steps, "100000", 10, 100000000, "maximum IDA steps per protocol segment"),
     D("solver", "max_step_s", solver.max_step_s, "s", "0", 0, 1e9, "largest IDA step (0 = no limit)"),
 
-    E("protocol", "kind", protocol.kind, "ramp", "ramp|table", "ramp: linear room -> T_max -> room; table: CSV time_s,temperature_C"),
+    E("protocol", "kind", protocol.kind, "ramp", "ramp|table|current|current_table", "ramp: uniform T room -> T_max -> room; table: CSV time_s,temperature_C; current: current_A on for heat_time_s + hold_hot_s, off for cool_time_s + hold_cold_s (needs thermal.model = conduction); current_table: CSV time_s,current_A"),
     D("protocol", "room_temperature_C", protocol.room_temperature_C, "degC", "26", -100, 300, "room temperature T_r: start and end of each ramp cycle"),
     D("protocol", "T_max_C", protocol.T_max_C, "degC", "100", -100, 400, "peak temperature of the ramp"),
     D("protocol", "heat_time_s", protocol.heat_time_s, "s", "60", 1e-3, 1e7, "duration of the heating ramp"),
@@ -89,7 +89,27 @@ static const smc_param_info table[] = {
     D("protocol", "cool_time_s", protocol.cool_time_s, "s", "60", 1e-3, 1e7, "duration of the cooling ramp"),
     D("protocol", "hold_cold_s", protocol.hold_cold_s, "s", "0", 0, 1e7, "hold at room temperature after cooling"),
     I("protocol", "cycles", protocol.cycles, "1", 1, 100000, "number of heating/cooling cycles"),
-    S("protocol", "table_file", protocol.table_file, "", "CSV with header time_s,temperature_C (kind = table); relative to the config file"),
+    S("protocol", "table_file", protocol.table_file, "", "CSV with header time_s,temperature_C (kind = table) or time_s,current_A (kind = current_table); relative to the config file"),
+    D("protocol", "current_A", protocol.current_A, "A", "2.2", 0, 100, "wire current while on (kind = current; the paper's experiment: 2.2 A)"),
+
+    E("thermal", "model", thermal.model, "isothermal", "isothermal|conduction", "isothermal: the protocol's uniform temperature (paper); conduction: temperatures solved over the cross-section"),
+    D("thermal", "k_smp_W_per_mK", thermal.k_smp_W_per_mK, "W/(m K)", "0.2", 1e-3, 1e4, "SMP thermal conductivity"),
+    D("thermal", "cp_smp_J_per_kgK", thermal.cp_smp_J_per_kgK, "J/(kg K)", "1600", 1, 1e5, "SMP specific heat"),
+    D("thermal", "cp_sma_J_per_kgK", thermal.cp_sma_J_per_kgK, "J/(kg K)", "837", 1, 1e5, "NiTi specific heat"),
+    D("thermal", "resistivity_M_uohm_cm", thermal.resistivity_M_uohm_cm, "uOhm cm", "80", 1, 1e4, "NiTi electrical resistivity, martensite"),
+    D("thermal", "resistivity_A_uohm_cm", thermal.resistivity_A_uohm_cm, "uOhm cm", "100", 1, 1e4, "NiTi electrical resistivity, austenite"),
+    D("thermal", "h_top_W_per_m2K", thermal.h_top_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, upper face"),
+    D("thermal", "h_bottom_W_per_m2K", thermal.h_bottom_W_per_m2K, "W/(m^2 K)", "5", 0, 1e9, "convection coefficient, lower face (unless ground = on)"),
+    D("thermal", "h_side_W_per_m2K", thermal.h_side_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, the two long side faces"),
+    D("thermal", "contact_W_per_m2K", thermal.contact_W_per_m2K, "W/(m^2 K)", "3000", 1e-3, 1e12, "wire-SMP interface conductance"),
+    B("thermal", "ground", thermal.ground, "off", "lower face lies on a ground at ambient temperature"),
+    D("thermal", "ground_W_per_m2K", thermal.ground_W_per_m2K, "W/(m^2 K)", "50", 0, 1e9, "contact conductance to the ground (ground = on)"),
+    B("thermal", "radiation", thermal.radiation, "off", "grey-body radiation from the faces to the ambient"),
+    D("thermal", "emissivity", thermal.emissivity, "", "0.5", 0, 1, "surface emissivity (radiation = on)"),
+    B("thermal", "latent_heat", thermal.latent_heat, "off", "latent heat of the SMA transformation in the wire's energy balance"),
+    D("thermal", "latent_heat_J_per_kg", thermal.latent_heat_J_per_kg, "J/kg", "24200", 0, 1e7, "NiTi transformation latent heat (latent_heat = on)"),
+    B("thermal", "bare_wire", thermal.bare_wire, "off", "check mode: the wire alone in air (no SMP heat path)"),
+    D("thermal", "h_wire_W_per_m2K", thermal.h_wire_W_per_m2K, "W/(m^2 K)", "60", 0, 1e9, "convection from a bare wire (bare_wire = on)"),
 
     I("output", "samples_per_cycle", output.samples_per_cycle, "240", 2, 1000000, "rows of timeseries.csv per cycle"),
     D("cycles", "periodic_tol_mm", cycles.periodic_tol_mm, "mm", "0.01", 0, 1e3, "a cycle study is periodic from the cycle after which every stroke changes by less than this"),
@@ -286,7 +306,17 @@ int smc_params_validate(const smc_params *p, smc_error *err)
     if (p->protocol.T_max_C <= p->protocol.room_temperature_C)
         return smc_error_set(err, SMC_EINVAL, "protocol.T_max_C = %g must exceed protocol.room_temperature_C = %g",
                              p->protocol.T_max_C, p->protocol.room_temperature_C);
-    if (p->protocol.kind == SMC_PROTOCOL_TABLE && !p->protocol.table_file[0])
-        return smc_error_set(err, SMC_EINVAL, "protocol.kind = table needs protocol.table_file");
+    int table = p->protocol.kind == SMC_PROTOCOL_TABLE || p->protocol.kind == SMC_PROTOCOL_CURRENT_TABLE;
+    if (table && !p->protocol.table_file[0])
+        return smc_error_set(err, SMC_EINVAL, "protocol.kind = %s needs protocol.table_file",
+                             p->protocol.kind == SMC_PROTOCOL_TABLE ? "table" : "current_table");
+    int current = p->protocol.kind >= SMC_PROTOCOL_CURRENT;
+    if (current && p->thermal.model != SMC_THERMAL_CONDUCTION)
+        return smc_error_set(err, SMC_EINVAL, "protocol.kind = current%s drives a current: it needs "
+                             "thermal.model = conduction", p->protocol.kind == SMC_PROTOCOL_CURRENT ? "" : "_table");
+    if (p->thermal.bare_wire && p->thermal.model != SMC_THERMAL_CONDUCTION)
+        return smc_error_set(err, SMC_EINVAL, "thermal.bare_wire = on needs thermal.model = conduction");
+    if (p->thermal.model == SMC_THERMAL_CONDUCTION && p->sma.wire_count == 0)
+        return smc_error_set(err, SMC_EINVAL, "thermal.model = conduction needs sma.wire_count >= 1 (the heat source)");
     return SMC_OK;
 }

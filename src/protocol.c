@@ -87,15 +87,41 @@ int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_pro
     return SMC_OK;
 }
 
+/* On/off current cycles: piecewise constant, on for heating (+hold), off after. */
+static int alloc_current(const smc_params *p, smc_protocol *pr)
+{
+    int nc = p->protocol.cycles;
+    if (alloc_arrays(pr, 2 * (size_t)nc + 1, nc))
+        return SMC_ENOMEM;
+    double t = 0;
+    for (int c = 0; c < nc; c++) {
+        pr->cycle_start[c] = t;
+        push(pr, t, p->protocol.current_A);
+        t += p->protocol.heat_time_s + p->protocol.hold_hot_s;
+        pr->cycle_heat_end[c] = t;
+        push(pr, t, 0.0);
+        t += p->protocol.cool_time_s + p->protocol.hold_cold_s;
+    }
+    push(pr, t, 0.0);
+    pr->step = 1;
+    return SMC_OK;
+}
+
 static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
 {
-    static const char *const cols[] = {"time_s", "temperature_C"};
+    const char *const cols_T[] = {"time_s", "temperature_C"}, *const cols_I[] = {"time_s", "current_A"};
+    int cur = p->protocol.kind == SMC_PROTOCOL_CURRENT_TABLE;
+    const char *const *cols = cur ? cols_I : cols_T;
     smc_table *tab = NULL;
     int rc = smc_csv_read(p->protocol.table_file, cols, 2, &tab, err);
     if (rc)
         return rc;
-    rc = smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, "temperature_C"),
+    rc = smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, cols[1]),
                                   smc_table_rows(tab), out, err);
+    if (!rc) {
+        (*out)->is_current = cur;
+        (*out)->room_C = p->protocol.room_temperature_C;
+    }
     if (rc && err) {
         smc_error inner = *err; /* the message is both source and target */
         smc_error_set(err, rc, "%s: %s", p->protocol.table_file, inner.msg);
@@ -106,10 +132,14 @@ static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
 
 int smc_protocol_alloc(const smc_params *p, smc_protocol **out, smc_error *err)
 {
-    if (p->protocol.kind == SMC_PROTOCOL_TABLE)
+    if (p->protocol.kind == SMC_PROTOCOL_TABLE || p->protocol.kind == SMC_PROTOCOL_CURRENT_TABLE)
         return alloc_table(p, out, err);
     smc_protocol *pr = calloc(1, sizeof *pr);
-    if (!pr || alloc_ramp(p, pr)) {
+    if (pr) {
+        pr->room_C = p->protocol.room_temperature_C;
+        pr->is_current = p->protocol.kind == SMC_PROTOCOL_CURRENT;
+    }
+    if (!pr || (pr->is_current ? alloc_current(p, pr) : alloc_ramp(p, pr))) {
         smc_protocol_free(pr);
         return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
     }
@@ -144,7 +174,8 @@ static size_t segment(const smc_protocol *pr, double t)
     return lo;
 }
 
-double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot)
+/* Knot-interpolated value at t and its rate. */
+static double knot_value(const smc_protocol *pr, double t, double *T_dot)
 {
     size_t k = segment(pr, t);
     double rate = (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
@@ -152,8 +183,28 @@ double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot)
         rate = 0; /* after the end the temperature holds */
     if (T_dot)
         *T_dot = rate;
+    if (pr->step) {
+        if (T_dot)
+            *T_dot = 0;
+        return t >= pr->t[pr->n - 1] ? pr->T[pr->n - 1] : pr->T[k];
+    }
     double tc = t < pr->t[0] ? pr->t[0] : (t > pr->t[pr->n - 1] ? pr->t[pr->n - 1] : t);
     return pr->T[k] + (tc - pr->t[k]) * (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
+}
+
+double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot)
+{
+    if (pr->is_current) {
+        if (T_dot)
+            *T_dot = 0;
+        return pr->room_C;
+    }
+    return knot_value(pr, t, T_dot);
+}
+
+double smc_protocol_current(const smc_protocol *pr, double t)
+{
+    return pr->is_current ? knot_value(pr, t, NULL) : 0.0;
 }
 
 double smc_protocol_t_end(const smc_protocol *pr)

@@ -8,11 +8,15 @@
 
 static void write_timeseries(FILE *f, const smc_trajectory *tr)
 {
-    fputs("time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean\n", f);
+    fputs("time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean,"
+          "current_A,wire_temperature_C,smp_min_temperature_C,smp_mean_temperature_C,smp_max_temperature_C,"
+          "top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W\n", f);
     for (size_t k = 0; k < tr->n; k++) {
         const smc_sample *s = &tr->s[k];
-        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", s->t_s, s->T_C, s->deflection_mm,
-                s->kappa_mid_per_mm, s->xi_mean, s->zeta_mean);
+        const smc_thermal_sample *h = &s->heat;
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g\n", s->t_s, s->T_C,
+                s->deflection_mm, s->kappa_mid_per_mm, s->xi_mean, s->zeta_mean, s->current_A, h->T_wire_C,
+                h->T_smp_min_C, h->T_smp_mean_C, h->T_smp_max_C, h->T_top_C, h->rubbery_fraction, h->power_W);
     }
 }
 
@@ -25,6 +29,18 @@ static void write_shapes(FILE *f, const smc_trajectory *tr)
         for (size_t j = 0; j < tr->npts; j++)
             fprintf(f, "%.9g,%.9g,%.9g,%.9g\n", tr->shape_t[k], tr->shape_s[j],
                     tr->shape_x[k * tr->npts + j], tr->shape_y[k * tr->npts + j]);
+    }
+}
+
+static void write_map(FILE *f, const smc_trajectory *tr)
+{
+    fputs("time_s,y_mm,z_mm,temperature_C\n", f);
+    for (size_t k = 0; k < tr->nshape; k++) {
+        if (k > 0)
+            fputs("\n\n", f);
+        for (size_t c = 0; c < tr->ncell; c++)
+            fprintf(f, "%.9g,%.9g,%.9g,%.9g\n", tr->shape_t[k], tr->cell_y[c], tr->cell_z[c],
+                    tr->cell_T[k * tr->ncell + c]);
     }
 }
 
@@ -101,6 +117,12 @@ static void w_sh(FILE *f, const smc_trajectory *t, const smc_metrics *m, const s
     write_shapes(f, t);
 }
 
+static void w_map(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
+{
+    (void)m, (void)i;
+    write_map(f, t);
+}
+
 static void w_cy(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
 {
     (void)t, (void)i;
@@ -110,10 +132,11 @@ static void w_cy(FILE *f, const smc_trajectory *t, const smc_metrics *m, const s
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err)
 {
-    enum { NF = 4 };
-    static const char *const names[NF] = {"timeseries.csv", "shapes.csv", "cycles.csv", "summary.json"};
-    const writer_fn fns[NF] = {w_ts, w_sh, w_cy, write_summary};
-    smc_atomic_file *af[NF] = {NULL, NULL, NULL, NULL};
+    enum { NF = 5 };
+    static const char *const names[NF] = {"timeseries.csv", "shapes.csv", "cycles.csv", "thermal_map.csv",
+                                          "summary.json"};
+    const writer_fn fns[NF] = {w_ts, w_sh, w_cy, w_map, write_summary};
+    smc_atomic_file *af[NF] = {NULL, NULL, NULL, NULL, NULL};
     int rc = smc_mkdir_p(dir, err), k;
     for (k = 0; !rc && k < NF; k++) {
         char path[SMC_PATH_LEN + 32];

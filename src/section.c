@@ -82,6 +82,7 @@ static void add_wire_fibres(const smc_params *p, smc_section *s)
             smc_fibre *f = &s->fib[s->n++];
             f->material = SMC_MAT_SMA;
             f->wire = k;
+            f->iy = f->iz = f->overlap_wire = -1;
             f->y_mm = yc;
             f->area_mm2 = A;
             f->z_mm = Q / A;
@@ -101,12 +102,15 @@ static void add_matrix_fibres(const smc_params *p, smc_section *s)
         for (int iz = 0; iz < nz; iz++) {
             double y1 = -0.5 * b + b * iy / ny, y2 = -0.5 * b + b * (iy + 1) / ny;
             double z1 = -0.5 * h + h * iz / nz, z2 = -0.5 * h + h * (iz + 1) / nz;
-            double A = (y2 - y1) * (z2 - z1), Q = A * 0.5 * (z1 + z2);
+            double A = (y2 - y1) * (z2 - z1), Q = A * 0.5 * (z1 + z2), best = 0;
+            int bw = -1;
             for (int k = 0; k < p->sma.wire_count; k++) {
                 double Aw, Qw;
                 wire_overlap(&p->sma, wire_y(p, k), p->sma.wire_offset_z_mm, y1, y2, z1, z2, &Aw, &Qw);
                 A -= Aw;
                 Q -= Qw;
+                if (Aw > best)
+                    best = Aw, bw = k;
             }
             if (A <= 1e-12 * (y2 - y1) * (z2 - z1))
                 continue; /* cell fully taken by a wire */
@@ -116,6 +120,10 @@ static void add_matrix_fibres(const smc_params *p, smc_section *s)
             f->y_mm = 0.5 * (y1 + y2);
             f->area_mm2 = A;
             f->z_mm = Q / A;
+            f->iy = iy;
+            f->iz = iz;
+            f->overlap_wire = bw;
+            f->overlap_mm2 = best;
             s->area_smp_mm2 += A;
             s->n_smp++;
         }
@@ -130,6 +138,10 @@ int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err)
         free(s);
         return smc_error_set(err, SMC_ENOMEM, "section: out of memory");
     }
+    s->ny = p->section.smp_width_cells;
+    s->nz = p->section.smp_thickness_cells;
+    s->dy_mm = p->geometry.width_mm / s->ny;
+    s->dz_mm = p->geometry.thickness_mm / s->nz;
     add_wire_fibres(p, s);
     add_matrix_fibres(p, s);
     for (size_t i = s->n_sma; i < s->n; i++)
@@ -152,7 +164,7 @@ int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
     for (int j = 0; j < nz; j++) {
         smc_fibre *f = &s->fib[s->n++];
         f->material = SMC_MAT_ELASTIC;
-        f->wire = -1;
+        f->wire = f->iy = f->iz = f->overlap_wire = -1;
         f->area_mm2 = b_mm * h_mm / nz;
         f->z_mm = -0.5 * h_mm + h_mm * (j + 0.5) / nz;
         f->E_MPa = E_MPa;

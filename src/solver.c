@@ -274,7 +274,7 @@ static int honour_roots(ws *w, double t, int *entered, smc_error *err)
     if (!info)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
     if (!IDAGetRootInfo(w->ida, info))
-        n = smc_model_apply_roots(w->m, info);
+        n = smc_model_apply_roots(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp), info);
     free(info);
     *entered += n;
     w->st.mode_changes += n;
@@ -287,11 +287,11 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
     realtype h = 0;
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
-    long before = w->st.mode_changes;
     int entered = 0, rc = correct_algebraic(w, t, err);
+    smc_model_snapshot_modes(w->m);
     if (!rc)
         rc = select_modes(w, t, &entered, err);
-    if (!rc && at_root && w->st.mode_changes == before)
+    if (!rc && at_root)
         rc = honour_roots(w, t, &entered, err);
     if (rc)
         return rc;
@@ -335,6 +335,21 @@ static int output_times(const smc_protocol *pr, const smc_solve_opts *o, double 
     return SMC_OK;
 }
 
+static int traj_alloc_map(smc_trajectory *tr, const smc_section *sec, size_t nshape)
+{
+    tr->ncell = sec->n_smp;
+    tr->cell_y = calloc(tr->ncell + 1, sizeof(double));
+    tr->cell_z = calloc(tr->ncell + 1, sizeof(double));
+    tr->cell_T = calloc(tr->ncell * nshape + 1, sizeof(double));
+    if (!tr->cell_y || !tr->cell_z || !tr->cell_T)
+        return SMC_ENOMEM;
+    for (size_t c = 0; c < tr->ncell; c++) {
+        tr->cell_y[c] = sec->fib[sec->n_sma + c].y_mm;
+        tr->cell_z[c] = sec->fib[sec->n_sma + c].z_mm;
+    }
+    return SMC_OK;
+}
+
 static int traj_alloc(smc_trajectory *tr, size_t nsamp, size_t nshape, size_t npts)
 {
     tr->s = calloc(nsamp, sizeof *tr->s);
@@ -355,6 +370,9 @@ void smc_trajectory_free(smc_trajectory *tr)
     free(tr->shape_s);
     free(tr->shape_x);
     free(tr->shape_y);
+    free(tr->cell_y);
+    free(tr->cell_z);
+    free(tr->cell_T);
     free(tr);
 }
 
@@ -373,15 +391,18 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
     smc_sample *s = &tr->s[tr->n++];
     s->t_s = t;
     s->T_C = smc_model_temperature(w->m, t, NULL);
+    s->current_A = w->pr ? smc_protocol_current(w->pr, t) : 0.0;
     s->deflection_mm = smc_beam_deflection(b, y);
     s->kappa_mid_per_mm = smc_beam_kappa(b, y, b->ne / 2);
     smc_model_means(w->m, t, y, &s->xi_mean, &s->zeta_mean);
+    smc_model_thermal_sample(w->m, t, y, N_VGetArrayPointer(w->yp), &s->heat);
     if (o->on_sample)
         o->on_sample(o->progress_user, w->m, t, y, N_VGetArrayPointer(w->yp));
     if (!is_shape_time(o, t))
         return;
     size_t k = tr->nshape++;
     tr->shape_t[k] = t;
+    smc_model_cell_temperatures(w->m, t, y, tr->cell_T + k * tr->ncell);
     for (size_t j = 0; j < tr->npts; j++) {
         tr->shape_s[j] = b->L * j / (tr->npts - 1);
         smc_beam_point(b, y, tr->shape_s[j], &tr->shape_x[k * tr->npts + j], &tr->shape_y[k * tr->npts + j]);
@@ -431,7 +452,11 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
                     if (info[r]) {
                         if (r % 2) k1++; else k0++;
                     }
-            smc_log(o->log, SMC_LOG_DEBUG, "roots: %d of kind 0 (forward entry / exit), %d of kind 1 (reverse entry)", k0, k1);
+            int first = -1;
+            for (int r = 0; info && r < nr; r++)
+                if (info[r] && first < 0)
+                    first = r;
+            smc_log(o->log, SMC_LOG_DEBUG, "roots: %d even, %d odd (first index %d of %d)", k0, k1, first, nr);
             free(info);
         }
         int rc = restart(w, t, flag == IDA_ROOT_RETURN, err);
@@ -454,14 +479,15 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
     size_t nout = 0;
     ws w;
     smc_trajectory *tr = calloc(1, sizeof *tr);
+    smc_model_set_temperature(m, pr, 0.0); /* before the initial state, which starts at T(t0) */
     int rc = tr ? ws_init(&w, m, err) : smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
     if (!tr)
         return rc;
     w.pr = pr;
-    smc_model_set_temperature(m, pr, 0.0);
     if (!rc && output_times(pr, o, &tout, &nout))
         rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-    if (!rc && traj_alloc(tr, nout, o->nshape_times, 4 * (size_t)smc_model_beam(m)->ne + 1))
+    if (!rc && (traj_alloc(tr, nout, o->nshape_times, 4 * (size_t)smc_model_beam(m)->ne + 1) ||
+                traj_alloc_map(tr, smc_model_section(m), o->nshape_times)))
         rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
     if (!rc) {
         int entered = 0;

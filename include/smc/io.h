@@ -42,6 +42,10 @@ void smc_table_free(smc_table *t);
 const double *smc_table_col(const smc_table *t, const char *name);
 
 size_t smc_table_rows(const smc_table *t);
+/* Line of the file that data row `row` came from (0 if out of range), and the
+ * header's line (comment and blank lines count, so messages can cite them). */
+int smc_table_line(const smc_table *t, size_t row);
+int smc_table_header_line(const smc_table *t);
 size_t smc_table_ncols(const smc_table *t);
 /* Header name of column i (NULL if out of range). */
 const char *smc_table_col_name(const smc_table *t, size_t i);

@@ -43,7 +43,7 @@ void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_co
 double smc_model_temperature(const smc_model *m, double t, double *T_dot);
 
 /* Stress-free flat start (prestrained SMA, SMP memorised flat). */
-void smc_model_initial_state(const smc_model *m, double *y);
+void smc_model_initial_state(smc_model *m, double *y);
 /* 1 for differential components, 0 for algebraic. */
 void smc_model_id(const smc_model *m, double *id);
 
@@ -61,7 +61,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
  * (M_f or A_f shifted by stress), where the branch rate has a kink that IDA
  * would otherwise resolve by step rejections. */
 size_t smc_model_nroots(const smc_model *m);
-void smc_model_roots(const smc_model *m, double t, const double *y, const double *yp, double *g);
+void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g);
 
 /* Re-decide the mode of every fibre from the current values and rates
  * (active-set step); returns the number of fibres whose mode changed and adds
@@ -69,11 +69,16 @@ void smc_model_roots(const smc_model *m, double t, const double *y, const double
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered);
 
-/* Apply the switch a fired root stands for (entry -> branch, exit -> elastic)
- * to each fibre whose root fired; used when the active-set step kept every
- * mode although IDA located a crossing, which would otherwise be found again
- * at once.  Returns the number of fibres switched. */
-int smc_model_apply_roots(smc_model *m, const int *rootsfound);
+/* Remember the modes before an active-set step (for smc_model_apply_roots). */
+void smc_model_snapshot_modes(smc_model *m);
+
+/* Apply the switch a fired root stands for (entry -> branch, exit -> elastic,
+ * SMP: the other branch) to each fibre or cell whose root fired and whose mode
+ * the active-set step since the snapshot left alone: IDA located a crossing
+ * there, which would otherwise be found again at once.  Returns the number of
+ * switches. */
+int smc_model_apply_roots(smc_model *m, double t, const double *y, const double *yp,
+                          const int *rootsfound);
 
 /* Time over which the drive sweeps the narrower SMA band (s); a restart that
  * enters a band starts with a fraction of it, since the branch rate is zero
@@ -83,8 +88,21 @@ double smc_model_band_time(const smc_model *m, double t);
 /* Number of SMA fibres (all elements) in each enum smc_sma_mode. */
 void smc_model_mode_counts(const smc_model *m, long counts[3]);
 
-/* Area-weighted means over all sections. */
-void smc_model_means(const smc_model *m, double t, const double *y, double *xi_mean,
-                     double *zeta_mean);
+/* Area-weighted means over all sections: martensite fraction of the wires,
+ * glassy fraction of the SMP. */
+void smc_model_means(smc_model *m, double t, const double *y, double *xi_mean, double *zeta_mean);
+
+/* Temperatures and heat flows at one time (isothermal: the uniform T, no flows). */
+typedef struct smc_thermal_sample {
+    double T_wire_C, T_smp_min_C, T_smp_mean_C, T_smp_max_C, T_top_C;
+    double rubbery_fraction; /* SMP area share with zeta_g < 0.5 */
+    double power_W, loss_W, latent_W, stored_J; /* whole strip */
+} smc_thermal_sample;
+
+void smc_model_thermal_sample(smc_model *m, double t, const double *y, const double *yp,
+                              smc_thermal_sample *ts);
+
+/* Temperature of every SMP cell (section order) at t: T[n_smp]. */
+void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double *T);
 
 #endif

@@ -18,7 +18,13 @@ enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
 enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
 enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1 };
-enum smc_protocol_kind { SMC_PROTOCOL_RAMP = 0, SMC_PROTOCOL_TABLE = 1 };
+enum smc_protocol_kind {
+    SMC_PROTOCOL_RAMP = 0,         /* uniform temperature ramp cycles */
+    SMC_PROTOCOL_TABLE = 1,        /* uniform temperature from time_s,temperature_C */
+    SMC_PROTOCOL_CURRENT = 2,      /* current on for heat_time_s (+hold), off for cool_time_s */
+    SMC_PROTOCOL_CURRENT_TABLE = 3 /* current from time_s,current_A */
+};
+enum smc_thermal_model { SMC_THERMAL_ISOTHERMAL = 0, SMC_THERMAL_CONDUCTION = 1 };
 
 typedef struct smc_sma_params {
     int wire_count;             /* wires, evenly spaced across the width */
@@ -63,7 +69,23 @@ typedef struct smc_params {
         double heat_time_s, hold_hot_s, cool_time_s, hold_cold_s;
         int cycles;
         char table_file[SMC_PATH_LEN];
+        double current_A;
     } protocol;
+    struct {
+        int model;                      /* enum smc_thermal_model */
+        double k_smp_W_per_mK, cp_smp_J_per_kgK, cp_sma_J_per_kgK;
+        double resistivity_M_uohm_cm, resistivity_A_uohm_cm;
+        double h_top_W_per_m2K, h_bottom_W_per_m2K, h_side_W_per_m2K;
+        double contact_W_per_m2K;       /* wire-SMP interface conductance */
+        int ground;                     /* bool: bottom face on a conducting ground */
+        double ground_W_per_m2K;
+        int radiation;                  /* bool */
+        double emissivity;
+        int latent_heat;                /* bool */
+        double latent_heat_J_per_kg;
+        int bare_wire;                  /* bool: the wire alone in air (calibration check) */
+        double h_wire_W_per_m2K;        /* bare wire in air */
+    } thermal;
     struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
     struct { double periodic_tol_mm; } cycles;
 } smc_params;

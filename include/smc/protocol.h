@@ -10,7 +10,10 @@
 
 typedef struct smc_protocol {
     size_t n;        /* knots */
-    double *t, *T;   /* knot times (s) and temperatures (degC), t strictly increasing */
+    double *t, *T;   /* knot times (s) and values (degC, or A for a current), t increasing */
+    int is_current;  /* the knots are a wire current; the temperature is room_C */
+    int step;        /* piecewise constant (on/off current) instead of linear */
+    double room_C;
     int cycles;      /* heating/cooling cycles the knots describe */
     double *cycle_start, *cycle_heat_end; /* per cycle: start time, end of heating (s) */
 } smc_protocol;
@@ -21,8 +24,11 @@ int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_pro
                              smc_error *err);
 void smc_protocol_free(smc_protocol *pr);
 
-/* Temperature at t and its rate (right-continuous). */
+/* Temperature (uniform, or the ambient of a current drive) at t and its rate
+ * (right-continuous). */
 double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot);
+/* Wire current at t (A); 0 for temperature protocols. */
+double smc_protocol_current(const smc_protocol *pr, double t);
 double smc_protocol_t_end(const smc_protocol *pr);
 /* First knot strictly after t (t_end if none). */
 double smc_protocol_next_break(const smc_protocol *pr, double t);

@@ -21,6 +21,9 @@ typedef struct smc_fibre {
     double eps_mem_full; /* SMA: shape-set strain -kappa_0 (z - z_wire); elastic: eigenstrain */
     double E_MPa;        /* elastic fibres only */
     size_t state;        /* offset of this fibre's state in the section block */
+    int iy, iz;          /* SMP: grid cell across width and thickness (-1 otherwise) */
+    int overlap_wire;    /* SMP: the wire that cuts into this cell most (-1: none) */
+    double overlap_mm2;  /* SMP: area of that wire inside the cell */
 } smc_fibre;
 
 typedef struct smc_section {
@@ -28,6 +31,8 @@ typedef struct smc_section {
     size_t nstate;                /* 2 n_sma + n_smp */
     smc_fibre *fib;
     double area_sma_mm2, area_smp_mm2;
+    int ny, nz;                   /* SMP grid */
+    double dy_mm, dz_mm;          /* SMP cell size */
 } smc_section;
 
 /* Composite section of the actuator from geometry, sma and section params. */

@@ -16,6 +16,8 @@
 
 typedef struct smc_sample {
     double t_s, T_C, deflection_mm, kappa_mid_per_mm, xi_mean, zeta_mean;
+    double current_A;
+    smc_thermal_sample heat;
 } smc_sample;
 
 typedef struct smc_solver_stats {
@@ -31,6 +33,8 @@ typedef struct smc_trajectory {
     double *shape_t, *shape_s, *shape_x, *shape_y; /* shape_x[k*npts + j] */
     smc_solver_stats stats;
     size_t nstates;      /* unknowns of the DAE */
+    size_t ncell;        /* SMP cells of the cross-section map */
+    double *cell_y, *cell_z, *cell_T; /* cell_T[k*ncell + c] at shape k */
 } smc_trajectory;
 
 typedef struct smc_solve_opts {

@@ -1,0 +1,90 @@
+/* smc fit: bounded nonlinear least squares (GSL gsl_multifit_nlinear) with
+ * multi-start, covariance and identifiability diagnostics.
+ *
+ * The model is a residual function r(x) of the parameters x in their own
+ * units.  Bounded parameters are fitted through a smooth unbounded variable z:
+ *   both bounds  x = lo + (hi - lo) (1 + tanh z) / 2   (log_scale: the same on ln x)
+ *   lower only   x = lo + exp z,   upper only  x = hi - exp z,   none  x = z
+ * so the trust-region solver (Levenberg-Marquardt, central-difference
+ * Jacobian) never leaves the box.  Errors are reported in x: the Jacobian of
+ * the solver, J_z, is mapped by the chain rule J_x = J_z diag(dz/dx), and
+ * Cov(x) = s^2 (J_x^T J_x)^-1 with s^2 = RSS / (n - free) (pseudo-inverse of
+ * the column-scaled matrix; directions below SMC_FIT_RCOND are treated as
+ * undetermined).
+ *
+ * A residual function may refuse a point (return a non-zero status, e.g. an
+ * inconsistent parameter set): the solver then sees large residuals and
+ * steps back; multi-start draws are redrawn until the function accepts them.
+ *
+ * Nothing here prints or allocates globals.  GSL's default error handler
+ * aborts the process on some failures: programs should call
+ * gsl_set_error_handler_off() once (smc's main does). */
+#ifndef SMC_FIT_H
+#define SMC_FIT_H
+
+#include <stddef.h>
+#include "smc/common.h"
+
+/* Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
+typedef int (*smc_fit_fn)(const double *x, double *r, void *user);
+
+typedef struct smc_fit_param {
+    const char *name; /* for messages, e.g. "smp.u_per_C" */
+    double value;     /* start value (fitted parameters) or the held value */
+    double lo, hi;    /* bounds, -INFINITY / INFINITY for none; lo < hi */
+    int fixed;        /* held at value */
+    int log_scale;    /* map and draw multi-starts on ln x (needs lo > 0, finite bounds) */
+} smc_fit_param;
+
+typedef struct smc_fit_opts {
+    int starts;          /* solver runs: the given start plus starts-1 draws around it (>= 1) */
+    unsigned long seed;  /* of the multi-start draws (gsl_rng_mt19937) */
+    int max_iter;        /* per run; 0: 200 */
+    double cond_max;     /* cond(J^T J) (column-scaled) above which the fit is flagged; 0: 1e10 */
+    const smc_logger *log;
+} smc_fit_opts;
+
+/* Per-parameter diagnostics (bit flags). */
+enum {
+    SMC_FIT_FIXED = 1,        /* held, not fitted */
+    SMC_FIT_AT_BOUND = 2,     /* ended on a bound: no standard error */
+    SMC_FIT_SE_LARGE = 4,     /* standard error larger than |value| */
+    SMC_FIT_UNDETERMINED = 8, /* in a (near) null direction of J: not identifiable */
+    SMC_FIT_NO_EFFECT = 16    /* the residuals do not depend on it at all */
+};
+
+#define SMC_FIT_RCOND 1e-8 /* singular values below this fraction of the largest are dropped */
+#define SMC_FIT_SPREAD 0.15 /* multi-start draws: Gaussian around the start, this fraction of the
+                              (mapped) bound range wide */
+
+typedef struct smc_fit_result {
+    size_t n, np, nfree;
+    double *x;     /* np fitted (or held) values */
+    double *se;    /* np standard errors; NAN when fixed, at a bound or undetermined */
+    double *corr;  /* np x np correlations (row major); NAN where a se is NAN */
+    int *flags;    /* np SMC_FIT_* bits */
+    double *r;     /* n residuals at x */
+    double rss;    /* sum of squared residuals */
+    double rms;    /* sqrt(rss / n) */
+    double s;      /* residual standard deviation sqrt(rss / (n - nfree)) */
+    double aic;    /* n ln(rss/n) + 2 nfree */
+    double cond;   /* condition number of the column-scaled J^T J (INFINITY if singular) */
+    int identifiable;      /* no free parameter flagged and cond <= cond_max */
+    int starts, converged; /* runs made, runs that met the convergence tests */
+    int best_start;        /* 0: the given start */
+    int iterations;        /* of the best run */
+} smc_fit_result;
+
+/* Fit np parameters to n residuals.  Fails (SMC_EINVAL) on bad bounds or
+ * starts, n <= number of free parameters, or a start the function refuses;
+ * SMC_ESOLVER when no run produced finite residuals.  res is owned by the
+ * caller: release with smc_fit_result_free (also after a failure). */
+int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
+                const smc_fit_opts *opts, smc_fit_result *res, smc_error *err);
+
+void smc_fit_result_free(smc_fit_result *res);
+
+/* "at bound, se > |value|" etc. for flags (empty for none). */
+void smc_fit_flags_text(int flags, char *buf, size_t len);
+
+#endif

@@ -1,0 +1,539 @@
+/* Bounded nonlinear least squares with multi-start and covariance (fit.h). */
+#include "smc/fit.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_multifit_nlinear.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
+#define PENALTY_FACTOR 1e3 /* refused points: residuals this many start RMS */
+#define MAX_DRAWS 100      /* redraws of a refused multi-start point */
+#define BOUND_TOL 1e-7     /* relative distance to a bound that counts as "at" it */
+#define NULL_PART 0.3      /* |V_jk| above which parameter j takes part in direction k */
+
+/* ---- parameter transforms ------------------------------------------------ */
+
+enum { MAP_NONE, MAP_LO, MAP_HI, MAP_BOTH };
+
+static int map_kind(const smc_fit_param *p)
+{
+    int lo = isfinite(p->lo), hi = isfinite(p->hi);
+    return lo && hi ? MAP_BOTH : lo ? MAP_LO : hi ? MAP_HI : MAP_NONE;
+}
+
+/* Bounds of the mapped coordinate (ln x for log_scale). */
+static void mapped_bounds(const smc_fit_param *p, double *a, double *b)
+{
+    *a = p->log_scale ? log(p->lo) : p->lo;
+    *b = p->log_scale ? log(p->hi) : p->hi;
+}
+
+static double to_x(const smc_fit_param *p, double z)
+{
+    double a, b;
+    switch (map_kind(p)) {
+    case MAP_BOTH:
+        mapped_bounds(p, &a, &b);
+        a += (b - a) * 0.5 * (1.0 + tanh(z));
+        return p->log_scale ? exp(a) : a;
+    case MAP_LO: return p->lo + exp(z);
+    case MAP_HI: return p->hi - exp(z);
+    default: return z;
+    }
+}
+
+/* dx/dz at z (the chain-rule factor). */
+static double dx_dz(const smc_fit_param *p, double z)
+{
+    double a, b, t = tanh(z);
+    switch (map_kind(p)) {
+    case MAP_BOTH:
+        mapped_bounds(p, &a, &b);
+        return 0.5 * (b - a) * (1.0 - t * t) * (p->log_scale ? to_x(p, z) : 1.0);
+    case MAP_LO: return exp(z);
+    case MAP_HI: return -exp(z);
+    default: return 1.0;
+    }
+}
+
+/* Inverse map; x is first pulled a little inside the bounds. */
+static double to_z(const smc_fit_param *p, double x)
+{
+    double a, b, m;
+    switch (map_kind(p)) {
+    case MAP_BOTH:
+        mapped_bounds(p, &a, &b);
+        m = p->log_scale ? log(x) : x;
+        m = fmin(fmax(m, a + 1e-9 * (b - a)), b - 1e-9 * (b - a));
+        return atanh(2.0 * (m - a) / (b - a) - 1.0);
+    case MAP_LO: return log(fmax(x - p->lo, 1e-12 * fmax(1.0, fabs(p->lo))));
+    case MAP_HI: return log(fmax(p->hi - x, 1e-12 * fmax(1.0, fabs(p->hi))));
+    default: return x;
+    }
+}
+
+static int at_bound(const smc_fit_param *p, double x)
+{
+    double a, b, m;
+    switch (map_kind(p)) {
+    case MAP_BOTH:
+        mapped_bounds(p, &a, &b);
+        m = p->log_scale ? log(x) : x;
+        return m - a <= BOUND_TOL * (b - a) || b - m <= BOUND_TOL * (b - a);
+    case MAP_LO: return x - p->lo <= BOUND_TOL * fmax(1.0, fabs(p->lo));
+    case MAP_HI: return p->hi - x <= BOUND_TOL * fmax(1.0, fabs(p->hi));
+    default: return 0;
+    }
+}
+
+static int check_params(const smc_fit_param *par, size_t np, size_t n, size_t *nfree, smc_error *err)
+{
+    *nfree = 0;
+    for (size_t j = 0; j < np; j++) {
+        const smc_fit_param *p = &par[j];
+        if (p->fixed)
+            continue;
+        (*nfree)++;
+        if (!(p->lo < p->hi) || isnan(p->lo) || isnan(p->hi))
+            return smc_error_set(err, SMC_EINVAL, "fit parameter %s: bounds [%g, %g] are empty", p->name, p->lo, p->hi);
+        if (!isfinite(p->value) || p->value < p->lo || p->value > p->hi)
+            return smc_error_set(err, SMC_EINVAL, "fit parameter %s: start %g is outside [%g, %g]", p->name,
+                                 p->value, p->lo, p->hi);
+        if (p->log_scale && (map_kind(p) != MAP_BOTH || p->lo <= 0))
+            return smc_error_set(err, SMC_EINVAL, "fit parameter %s: log scale needs finite positive bounds", p->name);
+    }
+    if (*nfree == 0)
+        return smc_error_set(err, SMC_EINVAL, "no free parameter to fit");
+    if (n <= *nfree)
+        return smc_error_set(err, SMC_EINVAL, "%zu data points for %zu fitted parameters: need at least %zu",
+                             n, *nfree, *nfree + 1);
+    return SMC_OK;
+}
+
+/* ---- residual wrapper ------------------------------------------------------ */
+
+typedef struct fit_ctx {
+    const smc_fit_param *par;
+    size_t np, n, nfree;
+    size_t *idx;    /* free parameter k is par[idx[k]] */
+    double *x;      /* full parameter vector (fixed values in place) */
+    smc_fit_fn fn;
+    void *user;
+    double penalty; /* residual value of a refused point */
+} fit_ctx;
+
+static void z_to_full(fit_ctx *c, const double *z)
+{
+    for (size_t k = 0; k < c->nfree; k++)
+        c->x[c->idx[k]] = to_x(&c->par[c->idx[k]], z[k]);
+}
+
+/* User residuals at the current c->x; 0 if accepted and finite. */
+static int eval_user(fit_ctx *c, double *r)
+{
+    if (c->fn(c->x, r, c->user) != SMC_OK)
+        return -1;
+    for (size_t i = 0; i < c->n; i++)
+        if (!isfinite(r[i]))
+            return -1;
+    return 0;
+}
+
+static int gsl_f(const gsl_vector *z, void *vc, gsl_vector *f)
+{
+    fit_ctx *c = vc;
+    z_to_full(c, z->data);
+    if (eval_user(c, f->data) != 0)
+        gsl_vector_set_all(f, c->penalty);
+    return GSL_SUCCESS;
+}
+
+/* ---- one solver run -------------------------------------------------------- */
+
+typedef struct run_out {
+    double rss;
+    int status, iterations;
+    gsl_vector *z; /* final z */
+    gsl_matrix *J; /* Jacobian in z at z */
+} run_out;
+
+static int solve_once(fit_ctx *c, gsl_multifit_nlinear_workspace *w, const double *z0, int max_iter,
+                      run_out *o)
+{
+    gsl_multifit_nlinear_fdf fdf = {gsl_f, NULL, NULL, c->n, c->nfree, c, 0, 0, 0};
+    gsl_vector_const_view zv = gsl_vector_const_view_array(z0, c->nfree);
+    int info = 0;
+    if (gsl_multifit_nlinear_init(&zv.vector, &fdf, w) != GSL_SUCCESS)
+        return -1;
+    o->status = gsl_multifit_nlinear_driver((size_t)max_iter, 1e-9, 1e-12, 0.0, NULL, NULL, &info, w);
+    gsl_vector *f = gsl_multifit_nlinear_residual(w);
+    gsl_blas_ddot(f, f, &o->rss);
+    o->iterations = (int)gsl_multifit_nlinear_niter(w);
+    gsl_vector_memcpy(o->z, gsl_multifit_nlinear_position(w));
+    gsl_matrix_memcpy(o->J, gsl_multifit_nlinear_jac(w));
+    return isfinite(o->rss) ? 0 : -1;
+}
+
+/* A random start: Gaussian around the given start in the mapped coordinate
+ * (x, or ln x), SMC_FIT_SPREAD of the bound range wide (or of |x| + 1 when
+ * unbounded), clipped to the bounds; redrawn while the model refuses it. */
+static int draw_start(fit_ctx *c, gsl_rng *rng, double *z, double *r)
+{
+    for (int d = 0; d < MAX_DRAWS; d++) {
+        for (size_t k = 0; k < c->nfree; k++) {
+            const smc_fit_param *p = &c->par[c->idx[k]];
+            double a, b, x;
+            if (map_kind(p) == MAP_BOTH) {
+                mapped_bounds(p, &a, &b);
+                x = (p->log_scale ? log(p->value) : p->value) + gsl_ran_gaussian(rng, SMC_FIT_SPREAD * (b - a));
+                x = fmin(fmax(x, a), b);
+                x = p->log_scale ? exp(x) : x;
+            } else {
+                x = p->value + gsl_ran_gaussian(rng, SMC_FIT_SPREAD * (fabs(p->value) + 1.0));
+                x = fmin(fmax(x, p->lo), p->hi);
+            }
+            z[k] = to_z(p, x);
+        }
+        z_to_full(c, z);
+        if (eval_user(c, r) == 0)
+            return 0;
+    }
+    return -1;
+}
+
+/* ---- covariance and diagnostics ------------------------------------------ */
+
+/* Free parameters that take part in the covariance: not at a bound, with an
+ * effect on the residuals.  Fills the column-scaled Jacobian in x. */
+static size_t cov_columns(const fit_ctx *c, const run_out *best, smc_fit_result *res, size_t *col,
+                          double *scale, gsl_matrix *Js)
+{
+    size_t m = 0;
+    for (size_t k = 0; k < c->nfree; k++) {
+        size_t j = c->idx[k];
+        double zk = gsl_vector_get(best->z, k), g = dx_dz(&c->par[j], zk);
+        gsl_vector_const_view jz = gsl_matrix_const_column(best->J, k);
+        double nz = gsl_blas_dnrm2(&jz.vector);
+        if (at_bound(&c->par[j], res->x[j]) || g == 0.0) {
+            res->flags[j] |= SMC_FIT_AT_BOUND;
+            continue;
+        }
+        if (nz == 0.0) {
+            res->flags[j] |= SMC_FIT_NO_EFFECT | SMC_FIT_UNDETERMINED;
+            continue;
+        }
+        /* chain rule: dr/dx = dr/dz / (dx/dz); column scaled to unit norm */
+        scale[m] = nz / fabs(g);
+        gsl_vector_view dst = gsl_matrix_column(Js, m);
+        gsl_vector_memcpy(&dst.vector, &jz.vector);
+        gsl_vector_scale(&dst.vector, 1.0 / nz * (g > 0 ? 1.0 : -1.0));
+        col[m++] = j;
+    }
+    return m;
+}
+
+/* Flag parameters that take part in directions with singular value <= lim. */
+static void flag_null_directions(const gsl_matrix *V, const gsl_vector *S, size_t m, double lim,
+                                 const size_t *col, smc_fit_result *res)
+{
+    for (size_t k = 0; k < m; k++) {
+        if (gsl_vector_get(S, k) > lim)
+            continue;
+        for (size_t i = 0; i < m; i++)
+            if (fabs(gsl_matrix_get(V, i, k)) >= NULL_PART)
+                res->flags[col[i]] |= SMC_FIT_UNDETERMINED;
+    }
+}
+
+/* Cov = s^2 D^-1 V S^-2 V^T D^-1 over the retained singular directions. */
+static void fill_covariance(const gsl_matrix *V, const gsl_vector *S, size_t m, const size_t *col,
+                            const double *scale, double s2, smc_fit_result *res, double *cov)
+{
+    double smax = gsl_vector_get(S, 0);
+    for (size_t a = 0; a < m; a++)
+        for (size_t b = 0; b < m; b++) {
+            double sum = 0;
+            for (size_t k = 0; k < m; k++) {
+                double sk = gsl_vector_get(S, k);
+                if (sk > SMC_FIT_RCOND * smax)
+                    sum += gsl_matrix_get(V, a, k) * gsl_matrix_get(V, b, k) / (sk * sk);
+            }
+            cov[a * m + b] = s2 * sum / (scale[a] * scale[b]);
+        }
+    /* a parameter in a dropped direction has no finite standard error */
+    for (size_t a = 0; a < m; a++) {
+        int dropped = 0;
+        for (size_t k = 0; k < m; k++)
+            dropped |= gsl_vector_get(S, k) <= SMC_FIT_RCOND * smax && fabs(gsl_matrix_get(V, a, k)) >= NULL_PART;
+        res->se[col[a]] = dropped ? NAN : sqrt(cov[a * m + a]);
+    }
+}
+
+static void fill_correlations(size_t m, const size_t *col, const double *cov, smc_fit_result *res)
+{
+    for (size_t a = 0; a < m; a++)
+        for (size_t b = 0; b < m; b++) {
+            size_t i = col[a], j = col[b];
+            if (isfinite(res->se[i]) && isfinite(res->se[j]) && res->se[i] > 0 && res->se[j] > 0)
+                res->corr[i * res->np + j] = cov[a * m + b] / sqrt(cov[a * m + a] * cov[b * m + b]);
+        }
+}
+
+static int covariance(const fit_ctx *c, const run_out *best, double cond_max, smc_fit_result *res,
+                      smc_error *err)
+{
+    size_t nf = c->nfree, *col = malloc(nf * sizeof *col);
+    double *scale = malloc(nf * sizeof *scale), *cov = malloc(nf * nf * sizeof *cov);
+    gsl_matrix *Js = gsl_matrix_alloc(c->n, nf), *V = gsl_matrix_alloc(nf, nf);
+    gsl_vector *S = gsl_vector_alloc(nf), *work = gsl_vector_alloc(nf);
+    int rc = SMC_OK;
+    if (!col || !scale || !cov || !Js || !V || !S || !work) {
+        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
+        goto done;
+    }
+    size_t m = cov_columns(c, best, res, col, scale, Js);
+    res->cond = m ? INFINITY : NAN;
+    if (m > 0) {
+        gsl_matrix_view A = gsl_matrix_submatrix(Js, 0, 0, c->n, m);
+        gsl_matrix_view Vm = gsl_matrix_submatrix(V, 0, 0, m, m);
+        gsl_vector_view Sm = gsl_vector_subvector(S, 0, m), wm = gsl_vector_subvector(work, 0, m);
+        if (gsl_linalg_SV_decomp(&A.matrix, &Vm.matrix, &Sm.vector, &wm.vector) != GSL_SUCCESS) {
+            rc = smc_error_set(err, SMC_ENUMERIC, "fit: SVD of the Jacobian failed");
+            goto done;
+        }
+        double smax = gsl_vector_get(&Sm.vector, 0), smin = gsl_vector_get(&Sm.vector, m - 1);
+        res->cond = smin > 0 ? (smax / smin) * (smax / smin) : INFINITY;
+        flag_null_directions(&Vm.matrix, &Sm.vector, m, SMC_FIT_RCOND * smax, col, res);
+        if (res->cond > cond_max)
+            flag_null_directions(&Vm.matrix, &Sm.vector, m, smin, col, res);
+        fill_covariance(&Vm.matrix, &Sm.vector, m, col, scale, res->s * res->s, res, cov);
+        fill_correlations(m, col, cov, res);
+    }
+done:
+    free(col);
+    free(scale);
+    free(cov);
+    gsl_matrix_free(Js);
+    gsl_matrix_free(V);
+    gsl_vector_free(S);
+    gsl_vector_free(work);
+    return rc;
+}
+
+static void summarise(const smc_fit_param *par, double cond_max, smc_fit_result *res)
+{
+    res->identifiable = isfinite(res->cond) && res->cond <= cond_max;
+    for (size_t j = 0; j < res->np; j++) {
+        if (par[j].fixed) {
+            res->flags[j] = SMC_FIT_FIXED;
+            continue;
+        }
+        if (isfinite(res->se[j]) && res->se[j] > fabs(res->x[j]))
+            res->flags[j] |= SMC_FIT_SE_LARGE;
+        if (res->flags[j])
+            res->identifiable = 0;
+    }
+}
+
+/* ---- driver ------------------------------------------------------------------ */
+
+static int alloc_result(smc_fit_result *res, size_t np, size_t n, size_t nfree)
+{
+    memset(res, 0, sizeof *res);
+    res->n = n;
+    res->np = np;
+    res->nfree = nfree;
+    res->x = malloc(np * sizeof *res->x);
+    res->se = malloc(np * sizeof *res->se);
+    res->corr = malloc(np * np * sizeof *res->corr);
+    res->flags = calloc(np, sizeof *res->flags);
+    res->r = malloc(n * sizeof *res->r);
+    if (!res->x || !res->se || !res->corr || !res->flags || !res->r)
+        return -1;
+    for (size_t j = 0; j < np; j++)
+        res->se[j] = NAN;
+    for (size_t j = 0; j < np * np; j++)
+        res->corr[j] = j % (np + 1) == 0 ? 1.0 : NAN;
+    return 0;
+}
+
+void smc_fit_result_free(smc_fit_result *res)
+{
+    if (!res)
+        return;
+    free(res->x);
+    free(res->se);
+    free(res->corr);
+    free(res->flags);
+    free(res->r);
+    memset(res, 0, sizeof *res);
+}
+
+typedef struct fit_work {
+    gsl_multifit_nlinear_workspace *w;
+    gsl_rng *rng;
+    double *z0;
+    run_out cur, best;
+} fit_work;
+
+static void work_free(fit_work *k)
+{
+    gsl_multifit_nlinear_free(k->w);
+    gsl_rng_free(k->rng);
+    free(k->z0);
+    gsl_vector_free(k->cur.z);
+    gsl_matrix_free(k->cur.J);
+    gsl_vector_free(k->best.z);
+    gsl_matrix_free(k->best.J);
+}
+
+static int work_alloc(fit_work *k, const fit_ctx *c, unsigned long seed)
+{
+    gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
+    fp.fdtype = GSL_MULTIFIT_NLINEAR_CTRDIFF;
+    fp.h_df = 1e-6;
+    memset(k, 0, sizeof *k);
+    k->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, c->n, c->nfree);
+    k->rng = gsl_rng_alloc(gsl_rng_mt19937);
+    k->z0 = malloc(c->nfree * sizeof *k->z0);
+    k->cur.z = gsl_vector_alloc(c->nfree);
+    k->best.z = gsl_vector_alloc(c->nfree);
+    k->cur.J = gsl_matrix_alloc(c->n, c->nfree);
+    k->best.J = gsl_matrix_alloc(c->n, c->nfree);
+    if (k->rng)
+        gsl_rng_set(k->rng, seed);
+    k->best.rss = INFINITY;
+    return k->w && k->rng && k->z0 && k->cur.z && k->best.z && k->cur.J && k->best.J ? 0 : -1;
+}
+
+/* Keep the current run if it beats the best so far (the buffers swap). */
+static void keep_if_better(fit_work *k)
+{
+    if (!(k->cur.rss < k->best.rss))
+        return;
+    run_out t = k->best;
+    k->best = k->cur;
+    k->cur = t;
+}
+
+/* All runs; the best one ends in k->best.  Returns the number of runs made. */
+static int multistart(fit_ctx *c, fit_work *k, const smc_fit_opts *o, double *scratch, int *best_start,
+                      int *converged)
+{
+    int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : 200;
+    for (int s = 0; s < (o->starts > 0 ? o->starts : 1); s++) {
+        if (s > 0 && draw_start(c, k->rng, k->z0, scratch) != 0) {
+            smc_log(o->log, SMC_LOG_DEBUG, "start %d: no acceptable draw, skipped", s);
+            continue;
+        }
+        if (solve_once(c, k->w, k->z0, max_iter, &k->cur) != 0)
+            continue;
+        runs++;
+        *converged += k->cur.status == GSL_SUCCESS;
+        smc_log(o->log, SMC_LOG_DEBUG, "start %d: rss %.6g after %d iterations (%s)", s, k->cur.rss,
+                k->cur.iterations, gsl_strerror(k->cur.status));
+        if (k->cur.rss < k->best.rss)
+            *best_start = s;
+        keep_if_better(k);
+    }
+    return runs;
+}
+
+static int start_point(fit_ctx *c, double *z0, double *r, smc_error *err)
+{
+    for (size_t k = 0; k < c->nfree; k++)
+        z0[k] = to_z(&c->par[c->idx[k]], c->par[c->idx[k]].value);
+    z_to_full(c, z0);
+    if (eval_user(c, r) != 0)
+        return smc_error_set(err, SMC_EINVAL, "fit: the model refuses the start values (or gives non-finite residuals)");
+    double rss = 0;
+    for (size_t i = 0; i < c->n; i++)
+        rss += r[i] * r[i];
+    c->penalty = PENALTY_FACTOR * fmax(sqrt(rss / c->n), 1e-12);
+    return SMC_OK;
+}
+
+static void finish(fit_ctx *c, const fit_work *k, smc_fit_result *res)
+{
+    for (size_t j = 0; j < c->np; j++)
+        res->x[j] = c->par[j].value;
+    for (size_t q = 0; q < c->nfree; q++)
+        res->x[c->idx[q]] = to_x(&c->par[c->idx[q]], gsl_vector_get(k->best.z, q));
+    memcpy(c->x, res->x, c->np * sizeof *c->x);
+    if (eval_user(c, res->r) != 0)
+        for (size_t i = 0; i < c->n; i++)
+            res->r[i] = NAN;
+    res->rss = 0;
+    for (size_t i = 0; i < c->n; i++)
+        res->rss += res->r[i] * res->r[i];
+    res->rms = sqrt(res->rss / c->n);
+    res->s = sqrt(res->rss / (double)(c->n - c->nfree));
+    res->aic = c->n * log(fmax(res->rss, 1e-300) / c->n) + 2.0 * c->nfree;
+    res->iterations = k->best.iterations;
+}
+
+int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
+                const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
+{
+    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0};
+    fit_work k;
+    memset(&k, 0, sizeof k);
+    if (alloc_result(res, np, n, 0))
+        return smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
+    int rc = check_params(par, np, n, &c.nfree, err);
+    if (rc)
+        return rc;
+    res->nfree = c.nfree;
+    c.idx = malloc(c.nfree * sizeof *c.idx);
+    c.x = malloc(np * sizeof *c.x);
+    if (!c.idx || !c.x || work_alloc(&k, &c, opts->seed)) {
+        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
+        goto done;
+    }
+    for (size_t j = 0, q = 0; j < np; j++) {
+        c.x[j] = par[j].value;
+        if (!par[j].fixed)
+            c.idx[q++] = j;
+    }
+    if ((rc = start_point(&c, k.z0, res->r, err)))
+        goto done;
+    res->starts = multistart(&c, &k, opts, res->r, &res->best_start, &res->converged);
+    if (res->starts == 0 || !isfinite(k.best.rss)) {
+        rc = smc_error_set(err, SMC_ESOLVER, "fit: no solver run produced finite residuals");
+        goto done;
+    }
+    finish(&c, &k, res);
+    double cond_max = opts->cond_max > 0 ? opts->cond_max : 1e10;
+    rc = covariance(&c, &k.best, cond_max, res, err);
+    if (rc == SMC_OK)
+        summarise(par, cond_max, res);
+done:
+    work_free(&k);
+    free(c.idx);
+    free(c.x);
+    return rc;
+}
+
+void smc_fit_flags_text(int flags, char *buf, size_t len)
+{
+    static const struct { int bit; const char *text; } names[] = {
+        {SMC_FIT_FIXED, "fixed"},
+        {SMC_FIT_AT_BOUND, "at bound"},
+        {SMC_FIT_NO_EFFECT, "no effect on the data"},
+        {SMC_FIT_UNDETERMINED, "not identifiable"},
+        {SMC_FIT_SE_LARGE, "se > |value|"},
+    };
+    size_t used = 0;
+    buf[0] = '\0';
+    for (size_t i = 0; i < sizeof names / sizeof names[0] && used < len; i++)
+        if (flags & names[i].bit) {
+            int k = snprintf(buf + used, len - used, "%s%s", used ? ", " : "", names[i].text);
+            used += k > 0 ? (size_t)k : 0;
+        }
+}
