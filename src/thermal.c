@@ -39,6 +39,14 @@ static void link(smc_thermal *th, size_t a, size_t b, double g)
     th->lg[th->nlink++] = g;
 }
 
+/* An outer face of length len: the film coefficient h in series with the
+ * half cell of depth half between the centroid and the face (second order). */
+static double face_g(double h_W, double k, double len, double half)
+{
+    double h = h_mm(h_W);
+    return h > 0 ? len / (1.0 / h + half / k) : 0.0;
+}
+
 /* Faces of SMP cell c: neighbours (conduction) and outer faces (losses). */
 static void cell_faces(smc_thermal *th, const smc_params *p, const smc_section *s, const int *node_at,
                        const smc_fibre *f, size_t c)
@@ -46,23 +54,25 @@ static void cell_faces(smc_thermal *th, const smc_params *p, const smc_section *
     double k = p->thermal.k_smp_W_per_mK, dy = s->dy_mm, dz = s->dz_mm, eps_sig = 0;
     if (p->thermal.radiation)
         eps_sig = p->thermal.emissivity * SIGMA_SB;
+    /* radiation leaves from the cell temperature (the face correction is of the
+     * order of the half-cell drop, small at radiative fluxes) */
     if (f->iy + 1 < s->ny && node_at[(f->iy + 1) * s->nz + f->iz] >= 0)
         link(th, c, (size_t)node_at[(f->iy + 1) * s->nz + f->iz], k * dz / dy);
     if (f->iz + 1 < s->nz && node_at[f->iy * s->nz + f->iz + 1] >= 0)
         link(th, c, (size_t)node_at[f->iy * s->nz + f->iz + 1], k * dy / dz);
     if (f->iz == s->nz - 1) {
-        th->G_amb[c] += h_mm(p->thermal.h_top_W_per_m2K) * dy;
+        th->G_amb[c] += face_g(p->thermal.h_top_W_per_m2K, k, dy, 0.5 * dz);
         th->P_rad[c] += eps_sig * dy;
         th->P_top[c] = dy;
     }
     if (f->iz == 0) {
         double h = p->thermal.ground ? p->thermal.ground_W_per_m2K : p->thermal.h_bottom_W_per_m2K;
-        th->G_amb[c] += h_mm(h) * dy;
+        th->G_amb[c] += face_g(h, k, dy, 0.5 * dz);
         th->P_rad[c] += p->thermal.ground ? 0 : eps_sig * dy;
     }
     if (f->iy == 0 || f->iy == s->ny - 1) {
         int sides = s->ny == 1 ? 2 : 1;
-        th->G_amb[c] += sides * h_mm(p->thermal.h_side_W_per_m2K) * dz;
+        th->G_amb[c] += sides * face_g(p->thermal.h_side_W_per_m2K, k, dz, 0.5 * dy);
         th->P_rad[c] += sides * eps_sig * dz;
     }
 }
