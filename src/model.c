@@ -487,7 +487,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
 
 size_t smc_model_nroots(const smc_model *m)
 {
-    return 2 * (size_t)m->beam.ne * m->sec->n_sma + (m->th ? m->th->ncell : 0);
+    return 2 * (size_t)m->beam.ne * m->sec->n_sma;
 }
 
 /* Hysteresis on leaving a branch: a fibre whose own transformation nearly
@@ -502,7 +502,10 @@ static double rate_slack(double T_dot)
  * other direction, and holds while it is smaller (both branches give a frozen
  * strain rate proportional to T', so the dead band costs at most 1e-3 degC/s
  * of unresolved change and spares the round-off sign flips of cells far from
- * the wire). */
+ * the wire).  Cells switch at the next output sample after their rate leaves
+ * the band (smc_model_smp_stale), not at a root of T': a root function of a
+ * rate is only as good as IDA's interpolated y', which after the current
+ * switches is not good enough and made cells switch back and forth. */
 #define SMP_RATE_SLACK 1e-3
 
 /* Values (and rates) of SMA fibre i of element e. */
@@ -539,16 +542,6 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
                                    : p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s);
 }
 
-/* An SMP cell's branch ends when its temperature rate changes sign. */
-static double smp_root(int mode, double Td)
-{
-    if (mode == SMC_SMP_HEATING)
-        return Td + SMP_RATE_SLACK;
-    if (mode == SMC_SMP_COOLING)
-        return SMP_RATE_SLACK - Td;
-    return SMP_RATE_SLACK - fabs(Td);
-}
-
 void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g)
 {
     drive d;
@@ -561,9 +554,6 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
             sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
             sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
         }
-    double *gs = g + 2 * (size_t)m->beam.ne * m->sec->n_sma;
-    for (size_t c = 0; m->th && c < m->th->ncell; c++)
-        gs[c] = smp_root(m->mode_slot[c], d.Td[c]);
 }
 
 /* Active-set decision for one SMA fibre from values and rates (with the
@@ -602,6 +592,22 @@ static int update_smp_modes(smc_model *m, const drive *d)
     return changed;
 }
 
+int smc_model_smp_stale(smc_model *m, double t, const double *y, const double *yp)
+{
+    if (!m->th)
+        return 0; /* a protocol's rate changes only at its breakpoints */
+    drive d;
+    drive_eval(m, t, y, yp, &d);
+    int stale = 0;
+    for (size_t c = 0; c < m->th->ncell; c++) {
+        int md = m->mode_slot[c];
+        double Td = d.Td[c];
+        stale += (md == SMC_SMP_HEATING && Td < -SMP_RATE_SLACK) || (md == SMC_SMP_COOLING && Td > SMP_RATE_SLACK) ||
+                 (md == SMC_SMP_HOLD && fabs(Td) > SMP_RATE_SLACK);
+    }
+    return stale;
+}
+
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered)
 {
@@ -634,8 +640,7 @@ void smc_model_snapshot_modes(smc_model *m)
     memcpy(m->snap_slot, m->mode_slot, m->nslot * sizeof *m->snap_slot);
 }
 
-int smc_model_apply_roots(smc_model *m, double t, const double *y, const double *yp,
-                          const int *rootsfound)
+int smc_model_apply_roots(smc_model *m, const int *rootsfound)
 {
     int n = 0;
     size_t nq = (size_t)m->beam.ne * m->sec->n_sma;
@@ -650,18 +655,6 @@ int smc_model_apply_roots(smc_model *m, double t, const double *y, const double 
         else if (rootsfound[2 * q + 1] && *md == SMC_SMA_ELASTIC && !(m->pin[q] & 2))
             *md = SMC_SMA_REVERSE, n++;
     }
-    drive d;
-    if (m->th)
-        drive_eval(m, t, y, yp, &d);
-    for (size_t c = 0; m->th && c < m->th->ncell; c++)
-        if (rootsfound[2 * nq + c] && m->mode_slot[c] == m->snap_slot[c]) { /* the other branch */
-            int *md = &m->mode_slot[c];
-            if (*md == SMC_SMP_HOLD)
-                *md = d.Td[c] >= 0 ? SMC_SMP_HEATING : SMC_SMP_COOLING;
-            else
-                *md = *md == SMC_SMP_HEATING ? SMC_SMP_COOLING : SMC_SMP_HEATING;
-            n++;
-        }
     return n;
 }
 

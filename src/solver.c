@@ -157,6 +157,10 @@ static int sparse_solve(ws *w, double t, const double *y, const double *yp, doub
 {
     if (assemble(w, t, y, yp, a, b, pin_diff ? N_VGetArrayPointer(w->id) : NULL, w->Ap))
         return SMC_EINVAL;
+    /* These solves mix matrices of different kinds (rate projection, equilibrium
+     * correction, statics): a refactorisation with the previous pivot order can
+     * meet a zero pivot, so factor afresh each time (they are rare). */
+    SUNLinSol_KLUReInit(w->LSp, w->Ap, (sunindextype)w->J.nnz, SUNKLU_REINIT_PARTIAL);
     if (SUNLinSolSetup(w->LSp, w->Ap) || SUNLinSolSolve(w->LSp, w->Ap, w->x, w->rhs, 0.0))
         return SMC_ESOLVER;
     return SMC_OK;
@@ -199,8 +203,10 @@ static int correct_algebraic(ws *w, double t, smc_error *err)
         }
         if (gmax < 1e-12)
             break;
-        if (sparse_solve(w, t, y, yp, 0.0, 0.0, 1))
-            return smc_error_set(err, SMC_ESOLVER, "equilibrium correction failed at t = %.6g s", t);
+        int rc = sparse_solve(w, t, y, yp, 0.0, 0.0, 1);
+        if (rc)
+            return smc_error_set(err, SMC_ESOLVER, "equilibrium correction failed at t = %.6g s (%s)", t,
+                                 rc == SMC_EINVAL ? "Jacobian entry outside the pattern" : "singular equilibrium tangent");
         for (size_t k = 0; k < n; k++)
             y[k] += dx[k];
     }
@@ -274,7 +280,7 @@ static int honour_roots(ws *w, double t, int *entered, smc_error *err)
     if (!info)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
     if (!IDAGetRootInfo(w->ida, info))
-        n = smc_model_apply_roots(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp), info);
+        n = smc_model_apply_roots(w->m, info);
     free(info);
     *entered += n;
     w->st.mode_changes += n;
@@ -437,7 +443,9 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         if (o->progress)
             o->progress(o->progress_user, t, te);
         int at_break = fabs(t - tb) <= 1e-9 * (1 + fabs(t)) && t < te;
-        if (flag != IDA_ROOT_RETURN && !at_break)
+        int stale = !at_break && flag != IDA_ROOT_RETURN && t < te &&
+                    smc_model_smp_stale(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp));
+        if (flag != IDA_ROOT_RETURN && !at_break && !stale)
             continue;
         w->st.root_events += flag == IDA_ROOT_RETURN;
         w->st.breakpoints += at_break;

@@ -73,12 +73,15 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
 void smc_model_snapshot_modes(smc_model *m);
 
 /* Apply the switch a fired root stands for (entry -> branch, exit -> elastic,
- * SMP: the other branch) to each fibre or cell whose root fired and whose mode
+ * ) to each fibre whose root fired and whose mode
  * the active-set step since the snapshot left alone: IDA located a crossing
  * there, which would otherwise be found again at once.  Returns the number of
  * switches. */
-int smc_model_apply_roots(smc_model *m, double t, const double *y, const double *yp,
-                          const int *rootsfound);
+int smc_model_apply_roots(smc_model *m, const int *rootsfound);
+
+/* Heat transfer: the number of SMP cells whose branch no longer matches the
+ * sign of their temperature rate (the solver restarts when it is not 0). */
+int smc_model_smp_stale(smc_model *m, double t, const double *y, const double *yp);
 
 /* Time over which the drive sweeps the narrower SMA band (s); a restart that
  * enters a band starts with a fraction of it, since the branch rate is zero

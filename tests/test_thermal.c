@@ -1,0 +1,251 @@
+/* Heat transfer (thermal.model = conduction): energy balance, a bare wire's
+ * steady state, 1D transient conduction against the series solution with its
+ * grid convergence order, the high-conductivity limit against the isothermal
+ * model, and the paper experiment's numbers. */
+#include <criterion/criterion.h>
+#include <gsl/gsl_linalg.h>
+#include <math.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#include "smc/config.h"
+#include "smc/metrics.h"
+#include "smc/model.h"
+#include "smc/solver.h"
+#include "smc/thermal.h"
+
+static smc_params load(const char *path)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load(path, &p, &e), SMC_OK, "%s", e.msg);
+    return p;
+}
+
+typedef struct {
+    smc_trajectory *tr;
+    smc_metrics mt;
+} run;
+
+static run simulate(const smc_params *p)
+{
+    run r = {0};
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    cr_assert_eq(smc_params_validate(p, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &r.tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_metrics_compute(r.tr, pr, p->cycles.periodic_tol_mm, &r.mt, &e), SMC_OK);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return r;
+}
+
+static void release(run *r)
+{
+    smc_metrics_release(&r->mt);
+    smc_trajectory_free(r->tr);
+}
+
+/* Integral of Joule + latent - losses equals the change of stored heat (1 % of
+ * the Joule energy), with latent heat on, over heating and cooling. */
+Test(thermal, energy_balance_closes_within_1_percent, .timeout = 60)
+{
+    smc_params p = load("configs/paper-experiment.ini");
+    p.thermal.latent_heat = 1;
+    p.protocol.heat_time_s = 20;
+    p.protocol.cool_time_s = 40;
+    p.output.samples_per_cycle = 3000;
+    run r = simulate(&p);
+    const smc_trajectory *tr = r.tr;
+    double in = 0, net = 0;
+    for (size_t k = 1; k < tr->n; k++) {
+        const smc_thermal_sample *a = &tr->s[k - 1].heat, *b = &tr->s[k].heat;
+        double dt = tr->s[k].t_s - tr->s[k - 1].t_s;
+        /* the current switches at a sample: the interval before it is on throughout */
+        double pj = tr->s[k - 1].current_A > 0 && tr->s[k].current_A == 0 ? a->power_W : 0.5 * (a->power_W + b->power_W);
+        in += pj * dt;
+        net += (pj + 0.5 * (a->latent_W + b->latent_W) - 0.5 * (a->loss_W + b->loss_W)) * dt;
+    }
+    double dE = tr->s[tr->n - 1].heat.stored_J - tr->s[0].heat.stored_J;
+    cr_log_info("energy: Joule %.3f J, stored change %.3f J, Joule + latent - losses %.3f J, defect %.3g %%", in,
+                dE, net, 100 * fabs(dE - net) / in);
+    cr_expect(fabs(dE - net) < 0.01 * in);
+    release(&r);
+}
+
+/* Bare wire in air, 1 A for 120 s (time constant ~7 s): T = T_amb + I^2 R'/(h P)
+ * with the austenite resistivity, within 0.5 % of the rise. */
+Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
+{
+    smc_params p = load("configs/paper-experiment.ini");
+    p.thermal.bare_wire = 1;
+    p.protocol.current_A = 1.0;
+    p.protocol.heat_time_s = 120; /* 240 samples over 240 s: one at t = 120 s */
+    p.protocol.cool_time_s = 120;
+    run r = simulate(&p);
+    double d = p.sma.wire_diameter_mm, A = d * d, P = 4 * d; /* square wire */
+    double Rp = 1e-5 * p.thermal.resistivity_A_uohm_cm / A;             /* Ohm/mm */
+    double rise = 1.0 * Rp / (1e-3 * p.thermal.h_wire_W_per_m2K * P) * 1e3; /* K: W/mm over W/(mm K) */
+    double Tw = 0;
+    for (size_t k = 0; k < r.tr->n; k++)
+        if (fabs(r.tr->s[k].t_s - 120.0) < 1e-9)
+            Tw = r.tr->s[k].heat.T_wire_C;
+    double want = p.protocol.room_temperature_C + rise;
+    cr_log_info("bare wire at 1 A: %.3f degC vs lumped balance %.3f degC", Tw, want);
+    cr_expect(fabs(Tw - want) < 0.005 * rise);
+    release(&r);
+}
+
+/* ---- 1D slab: implicit (Crank-Nicolson) integration of the network alone ---- */
+
+static double series(double x, double t, double L, double alpha)
+{
+    double s = 0;
+    for (int n = 0; n < 200; n++) {
+        double lam = (2 * n + 1) * M_PI / (2 * L);
+        s += 4 * (n % 2 ? -1.0 : 1.0) / ((2 * n + 1) * M_PI) * cos(lam * x) * exp(-lam * lam * alpha * t);
+    }
+    return s;
+}
+
+/* Max error at the cell centres of theta = (T - T1)/(T0 - T1) at time t. */
+static double slab_error(int nz, double t_end)
+{
+    smc_params p;
+    smc_params_default(&p);
+    p.thermal.model = SMC_THERMAL_CONDUCTION;
+    p.section.smp_width_cells = 1;
+    p.section.smp_thickness_cells = nz;
+    p.sma.wire_diameter_mm = 0.01;       /* a negligible wire, decoupled below */
+    p.thermal.contact_W_per_m2K = 1e-3;
+    p.thermal.h_top_W_per_m2K = 1e9;     /* Dirichlet on the upper face */
+    p.thermal.h_bottom_W_per_m2K = 0;    /* insulated lower face */
+    p.thermal.h_side_W_per_m2K = 0;
+    smc_section *sec;
+    smc_thermal *th;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(&p, &sec, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_thermal_alloc(&p, sec, &th, &e), SMC_OK, "%s", e.msg);
+    size_t n = th->n;
+    double T0 = 0, T1 = 1, dt = 1e-3, xi = 1, xid = 0;
+    gsl_matrix *A = gsl_matrix_calloc(n, n), *M = gsl_matrix_alloc(n, n);
+    gsl_vector *T = gsl_vector_alloc(n), *rhs = gsl_vector_alloc(n), *x = gsl_vector_alloc(n);
+    gsl_permutation *perm = gsl_permutation_alloc(n);
+    double *F = malloc(n * sizeof *F), *zero = calloc(n, sizeof *zero), *Tv = malloc(n * sizeof *Tv);
+    /* the network is linear: F = C T' + K T - g; columns of K by unit probes */
+    for (size_t j = 0; j < n; j++) {
+        for (size_t i = 0; i < n; i++)
+            Tv[i] = i == j ? 1.0 : 0.0;
+        smc_thermal_residual(th, 0, 0, Tv, zero, &xi, &xid, F);
+        for (size_t i = 0; i < n; i++)
+            gsl_matrix_set(A, i, j, F[i]);
+    }
+    gsl_vector_set_all(T, T0);
+    for (size_t i = 0; i < n; i++) /* (C/dt + K/2) T+ = (C/dt - K/2) T + G_amb T1 */
+        for (size_t j = 0; j < n; j++)
+            gsl_matrix_set(M, i, j, (i == j ? th->C[i] / dt : 0) + 0.5 * gsl_matrix_get(A, i, j));
+    int sgn;
+    gsl_linalg_LU_decomp(M, perm, &sgn);
+    for (int step = 0; step < (int)lround(t_end / dt); step++) {
+        for (size_t i = 0; i < n; i++) {
+            double kt = 0;
+            for (size_t j = 0; j < n; j++)
+                kt += gsl_matrix_get(A, i, j) * gsl_vector_get(T, j);
+            gsl_vector_set(rhs, i, th->C[i] / dt * gsl_vector_get(T, i) - 0.5 * kt + th->G_amb[i] * T1);
+        }
+        gsl_linalg_LU_solve(M, perm, rhs, x);
+        gsl_vector_memcpy(T, x);
+    }
+    double L = p.geometry.thickness_mm, alpha = p.thermal.k_smp_W_per_mK / (1e-3 * p.smp.density_g_per_cm3 * p.thermal.cp_smp_J_per_kgK);
+    double err = 0;
+    for (size_t c = 0; c < th->ncell; c++) {
+        double xb = sec->fib[sec->n_sma + c].z_mm + 0.5 * L; /* from the insulated face */
+        double theta = (gsl_vector_get(T, c) - T1) / (T0 - T1);
+        err = fmax(err, fabs(theta - series(xb, t_end, L, alpha)));
+    }
+    gsl_matrix_free(A);
+    gsl_matrix_free(M);
+    gsl_vector_free(T);
+    gsl_vector_free(rhs);
+    gsl_vector_free(x);
+    gsl_permutation_free(perm);
+    free(F);
+    free(zero);
+    free(Tv);
+    smc_thermal_free(th);
+    smc_section_free(sec);
+    return err;
+}
+
+/* Slab 2 mm, insulated below, fixed temperature above: the network matches the
+ * Fourier series (at t = 5 s, Fo = 0.13) within 2e-3 at 16 cells and converges
+ * at order 2 (asserted in [1.7, 2.3]). */
+Test(thermal, slab_transient_matches_series_at_order_2, .timeout = 60)
+{
+    double e8 = slab_error(8, 5.0), e16 = slab_error(16, 5.0), e32 = slab_error(32, 5.0);
+    double o1 = log(e8 / e16) / log(2), o2 = log(e16 / e32) / log(2);
+    cr_log_info("slab vs series at 5 s: max error %.3e (8 cells), %.3e (16), %.3e (32); orders %.2f, %.2f", e8, e16,
+                e32, o1, o2);
+    cr_expect(e16 < 2e-3);
+    cr_expect(o1 > 1.7 && o1 < 2.3 && o2 > 1.7 && o2 < 2.3);
+}
+
+/* Very high conductivity and film coefficients with the ambient following the
+ * paper's ramp: the cross-section follows the uniform temperature, and max and
+ * settled deflection equal the isothermal model's within 1 % of the max. */
+Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
+{
+    smc_params iso = load("configs/paper-self-accommodated.ini"), p = iso;
+    p.thermal.model = SMC_THERMAL_CONDUCTION;
+    p.thermal.k_smp_W_per_mK = 1e3;
+    p.thermal.h_top_W_per_m2K = p.thermal.h_bottom_W_per_m2K = p.thermal.h_side_W_per_m2K = 1e7;
+    p.thermal.contact_W_per_m2K = 1e9;
+    p.section.smp_width_cells = 2;
+    run a = simulate(&iso), b = simulate(&p);
+    cr_log_info("isothermal: max %.4f settled %.4f mm; conduction (k, h -> inf): max %.4f settled %.4f mm",
+                a.mt.max_deflection_mm, a.mt.settled_deflection_mm, b.mt.max_deflection_mm, b.mt.settled_deflection_mm);
+    cr_expect(fabs(a.mt.max_deflection_mm - b.mt.max_deflection_mm) < 0.01 * a.mt.max_deflection_mm);
+    cr_expect(fabs(a.mt.settled_deflection_mm - b.mt.settled_deflection_mm) < 0.01 * a.mt.max_deflection_mm);
+    release(&a);
+    release(&b);
+}
+
+/* The paper's explanation of its gap (Sec. 3.2), quantified: the rubbery share
+ * of the SMP when the wire reaches A_f and at the end of heating, and max and
+ * settled deflection against the isothermal model. */
+Test(thermal, paper_experiment_softens_only_near_the_wire_at_first, .timeout = 120)
+{
+    const char *cfg[2] = {"configs/paper-experiment.ini", "configs/paper-self-accommodated.ini"};
+    smc_params pe = load(cfg[0]);
+    run r = simulate(&pe);
+    double rub_af = NAN, t_af = NAN, d_af = NAN, rub_end = NAN;
+    for (size_t k = 0; k < r.tr->n; k++) {
+        const smc_sample *s = &r.tr->s[k];
+        if (isnan(t_af) && s->heat.T_wire_C >= pe.sma.Af_C)
+            t_af = s->t_s, rub_af = s->heat.rubbery_fraction, d_af = s->deflection_mm;
+        if (fabs(s->t_s - pe.protocol.heat_time_s) < 1e-9)
+            rub_end = s->heat.rubbery_fraction;
+    }
+    smc_params sa = pe; /* the same experiment with self-accommodated martensite */
+    sa.sma.H_model = SMC_H_STRESS;
+    sa.sma.sigma_crit_MPa = 300;
+    run rs = simulate(&sa);
+    smc_params pis = load(cfg[1]);
+    run ri = simulate(&pis);
+    cr_log_info("paper experiment: wire at A_f after %.2f s: rubbery SMP %.1f %% of the area, deflection %.3f mm; "
+                "end of heating (%.0f s): rubbery %.1f %%", t_af, 100 * rub_af, d_af, pe.protocol.heat_time_s, 100 * rub_end);
+    cr_log_info("max / settled deflection: conduction constant H %.3f / %.4f mm, conduction self-accommodated %.3f / %.3f mm, "
+                "isothermal self-accommodated %.3f / %.3f mm", r.mt.max_deflection_mm, r.mt.settled_deflection_mm,
+                rs.mt.max_deflection_mm, rs.mt.settled_deflection_mm, ri.mt.max_deflection_mm, ri.mt.settled_deflection_mm);
+    cr_expect(rub_af < 0.2, "most of the SMP is still glassy when the wire reaches A_f");
+    cr_expect(rub_end > rub_af);
+    release(&r);
+    release(&rs);
+    release(&ri);
+}
