@@ -43,3 +43,7 @@ plot o."/sweep-vr/sweep.csv" using (column("sma_volume_ratio")):(column("max_def
      o."/sweep-vr-sa/sweep.csv" using (column("sma_volume_ratio")):(column("settled_deflection_mm")) with linespoints lw 2 pt 9 title "settled, self-accommodated"
 GP
 echo "cycle and sweep figures written to docs/"
+# heat transfer: the paper's 2.2 A experiment
+$smc run configs/paper-experiment.ini --out $out/experiment >/dev/null
+cp $out/experiment/thermal_map.png docs/paper-experiment-thermal-map.png
+cp $out/experiment/deflection.png docs/paper-experiment-deflection.png

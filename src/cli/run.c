@@ -88,6 +88,8 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
         smc_cli_plot("run", out, "shapes", "");
         if (cycle_plot)
             smc_cli_plot("run", out, "cycles", "");
+        if (p->thermal.model == SMC_THERMAL_CONDUCTION)
+            smc_cli_plot("run", out, "thermal_map", "");
         printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt.max_deflection_mm,
                mt.settled_deflection_mm);
         if (cycle_plot && mt.periodic_from_cycle)
