@@ -5,9 +5,9 @@ set datafile separator ","
 set key top left
 set xlabel "time (s)"
 set ylabel "mid-span deflection (mm)"
-set y2label "temperature (°C)"
+set y2label "wire temperature (°C)"
 set ytics nomirror
 set y2tics
 set grid
 plot dir."/timeseries.csv" using 1:3 with lines lw 2 title "deflection", \
-     "" using 1:2 axes x1y2 with lines dt 2 lc rgb "gray40" title "temperature"
+     "" using 1:8 axes x1y2 with lines dt 2 lc rgb "gray40" title "wire temperature"
