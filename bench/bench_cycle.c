@@ -119,6 +119,12 @@ int main(int argc, char **argv)
         return 1;
     printf("5-cycle study: %.1f ms (target < 200 ms), %ld steps\n\n", 1e3 * med, tr->stats.steps);
     smc_trajectory_free(tr);
+    smc_params ex;
+    if (smc_config_load("configs/paper-experiment.ini", &ex, &e) == SMC_OK && timed(&ex, &med, &tr) == 0) {
+        printf("paper experiment (2.2 A, heat transfer, %zu unknowns): %.0f ms per cycle (target < 500 ms), %ld steps\n\n",
+               tr->nstates, 1e3 * med, tr->stats.steps);
+        smc_trajectory_free(tr);
+    }
     if (bench_sweep(cfg))
         return 1;
 
