@@ -97,6 +97,23 @@ static int alloc_thermal(smc_model *m, smc_error *err)
     return SMC_OK;
 }
 
+/* Effects that change the section or the loads once (smc/effects.h lists them). */
+static void apply_static_effects(smc_model *m)
+{
+    const smc_params *p = &m->p;
+    double w = 0; /* weight per length, N/mm: rho [g/cm^3] = 1e-6 kg/mm^3 */
+    for (size_t i = 0; i < m->sec->n; i++) {
+        smc_fibre *f = &m->sec->fib[i];
+        if (f->material == SMC_MAT_SMP && p->effects.print_prestrain)
+            f->prestrain = p->effects.prestrain + p->effects.prestrain_gradient_per_mm * f->z_mm;
+        double rho = f->material == SMC_MAT_SMA ? p->sma.density_g_per_cm3 : p->smp.density_g_per_cm3;
+        w += 1e-6 * rho * p->effects.gravity_m_per_s2 * f->area_mm2;
+    }
+    /* a positive curvature puts the mid-span below the chord (-y): opposing it pushes +y */
+    if (p->effects.self_weight)
+        m->loads.q_y_N_per_mm += p->effects.gravity_sense == SMC_GRAVITY_OPPOSES ? w : -w;
+}
+
 int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
 {
     int rc = smc_params_validate(p, err);
@@ -106,7 +123,9 @@ int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
         (rc = alloc_thermal(*out, err))) {
         smc_model_free(*out);
         *out = NULL;
+        return rc;
     }
+    apply_static_effects(*out);
     return rc;
 }
 
@@ -122,7 +141,9 @@ int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model
         (rc = alloc_work(*out, err)) || (rc = alloc_thermal(*out, err))) {
         smc_model_free(*out);
         *out = NULL;
+        return rc;
     }
+    apply_static_effects(*out);
     return rc;
 }
 
@@ -192,6 +213,9 @@ void smc_model_initial_state(smc_model *m, double *y)
             s[2 * i + 1] = st.eps_t;
         }
     }
+    for (int e = 0; e < m->beam.ne; e++) /* the printed strip is stress free: its strain is frozen */
+        for (size_t i = m->sec->n_sma; i < m->sec->n_sma + m->sec->n_smp; i++)
+            y[smc_beam_sec(&m->beam, e) + 1 + m->sec->fib[i].state] = m->sec->fib[i].prestrain;
     double T0 = smc_model_temperature(m, m->pr ? m->pr->t[0] : 0.0, NULL);
     for (size_t k = m->toff; k < m->n; k++)
         y[k] = T0;
@@ -237,12 +261,43 @@ static void drive_eval(smc_model *m, double t, const double *y, const double *yp
     d->th = m->thermo;
 }
 
+/* Thermal strain of a fibre and its rate (effects.thermal_expansion); the SMA
+ * coefficient follows the martensite fraction, the SMP's the glassy one. */
+static double thermal_strain(const smc_model *m, const smc_fibre *f, const double *s, const double *sd,
+                             double T, double Td, const smc_smp_thermo *th, double *rate)
+{
+    const smc_params *p = &m->p;
+    double dT = T - p->protocol.room_temperature_C, a, da_dT = 0, da_dxi = 0;
+    *rate = 0;
+    if (f->material == SMC_MAT_ELASTIC) {
+        *rate = f->alpha_per_K * Td;
+        return f->alpha_per_K * dT;
+    }
+    if (!p->effects.thermal_expansion)
+        return 0;
+    if (f->material == SMC_MAT_SMA) {
+        da_dxi = p->effects.alpha_sma_M_per_K - p->effects.alpha_sma_A_per_K;
+        a = p->effects.alpha_sma_A_per_K + s[0] * da_dxi;
+        *rate = a * Td + da_dxi * sd[0] * dT;
+    } else {
+        double dg = p->effects.alpha_smp_g_per_K - p->effects.alpha_smp_r_per_K;
+        a = p->effects.alpha_smp_r_per_K + th->zeta * dg;
+        da_dT = th->dzeta_dT * dg;
+        *rate = (a + da_dT * dT) * Td;
+    }
+    return a * dT;
+}
+
 /* Fibre rows r[] (count returned through *nr) and stress at temperature T
- * (rate Td, SMP functions th). */
+ * (rate Td, SMP functions th).  eps is the beam's fibre strain; the laws see
+ * it less the thermal strain, and the SMP plus its frozen print strain. */
 static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int smp_mode,
                          const double *s, const double *sd, double eps, double eps_dot, double T,
                          double Td, const smc_smp_thermo *th, double *r, int *nr)
 {
+    double eth_dot, eth = thermal_strain(m, f, s, sd, T, Td, th, &eth_dot);
+    eps -= eth;
+    eps_dot -= eth_dot;
     if (f->material == SMC_MAT_SMA) {
         smc_sma_state st = {s[0], s[1]}, sdt = {sd[0], sd[1]};
         smc_sma_point pt = {eps, eps_dot, T, Td, f->eps_mem_full};
@@ -252,7 +307,7 @@ static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int s
     if (f->material == SMC_MAT_SMP) {
         smc_smp_state st = {s[0]}, sdt = {sd[0]};
         *nr = 1;
-        return smc_smp_rates_th(&m->p.smp, smp_mode, &st, &sdt, eps, th, Td, r);
+        return smc_smp_rates_th(&m->p.smp, smp_mode, &st, &sdt, eps + f->prestrain, th, Td, r);
     }
     *nr = 0;
     return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
@@ -325,9 +380,14 @@ static double stress_derivs(const smc_model *m, const smc_fibre *f, const double
 {
     if (f->material == SMC_MAT_SMA) {
         const smc_sma_params *p = &m->p.sma;
-        double S = smc_sma_compliance(p, s[0]);
-        double sig = (eps - smc_sma_eps_mem(p, f->eps_mem_full, T) - s[1]) / S;
-        dsig_ds[0] = -sig * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa) / S;
+        double S = smc_sma_compliance(p, s[0]), zero[2] = {0, 0}, rate;
+        double eth = thermal_strain(m, f, s, zero, T, 0, th, &rate);
+        double sig = (eps - eth - smc_sma_eps_mem(p, f->eps_mem_full, T) - s[1]) / S;
+        double deth_dxi = m->p.effects.thermal_expansion
+                              ? (m->p.effects.alpha_sma_M_per_K - m->p.effects.alpha_sma_A_per_K) *
+                                    (T - m->p.protocol.room_temperature_C)
+                              : 0;
+        dsig_ds[0] = -sig * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa) / S - deth_dxi / S;
         dsig_ds[1] = -1.0 / S;
         return 1.0 / S;
     }

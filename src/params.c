@@ -113,6 +113,21 @@ static const smc_param_info table[] = {
 
     I("output", "samples_per_cycle", output.samples_per_cycle, "240", 2, 1000000, "rows of timeseries.csv per cycle"),
     D("cycles", "periodic_tol_mm", cycles.periodic_tol_mm, "mm", "0.01", 0, 1e3, "a cycle study is periodic from the cycle after which every stroke changes by less than this"),
+    B("effects", "self_weight", effects.self_weight, "off", "gravity on both materials (densities sma.density_g_per_cm3, smp.density_g_per_cm3)"),
+    D("effects", "gravity_m_per_s2", effects.gravity_m_per_s2, "m/s^2", "9.81", 0, 100, "gravitational acceleration (self_weight)"),
+    E("effects", "gravity_sense", effects.gravity_sense, "opposes", "opposes|assists", "gravity opposes the bending (the strip lifts its weight: the paper's strip bending up) or assists it (self_weight)"),
+    B("effects", "thermal_expansion", effects.thermal_expansion, "off", "thermal strain alpha (T - T_r) in both materials (T_r = protocol.room_temperature_C)"),
+    D("effects", "alpha_sma_M_per_K", effects.alpha_sma_M_per_K, "1/K", "6.6e-6", 0, 1e-3, "NiTi expansion coefficient, martensite (Flexinol data)"),
+    D("effects", "alpha_sma_A_per_K", effects.alpha_sma_A_per_K, "1/K", "11e-6", 0, 1e-3, "NiTi expansion coefficient, austenite (Flexinol data)"),
+    D("effects", "alpha_smp_g_per_K", effects.alpha_smp_g_per_K, "1/K", "1e-4", 0, 1e-2, "SMP expansion coefficient, glassy (typical polyurethane SMP)"),
+    D("effects", "alpha_smp_r_per_K", effects.alpha_smp_r_per_K, "1/K", "2.5e-4", 0, 1e-2, "SMP expansion coefficient, rubbery (typical polyurethane SMP)"),
+    B("effects", "print_prestrain", effects.print_prestrain, "off", "FDM printing froze a strain along the raster, recovered on first heating above T_g"),
+    D("effects", "prestrain", effects.prestrain, "", "0.002", -0.1, 0.1, "frozen print strain at mid-thickness (positive: printed stretched, shrinks on recovery)"),
+    D("effects", "prestrain_gradient_per_mm", effects.prestrain_gradient_per_mm, "1/mm", "0.001", -1, 1, "through-thickness gradient of the print strain (upper layers more)"),
+    B("effects", "measurement", effects.measurement, "off", "observed deflection = scale x first-order lag of the true one + offset (camera tracking, scale bar)"),
+    D("effects", "measurement_lag_s", effects.measurement_lag_s, "s", "0.5", 0, 1e4, "time constant of the observation lag (measurement)"),
+    D("effects", "measurement_offset_mm", effects.measurement_offset_mm, "mm", "0", -1e3, 1e3, "offset of the observed deflection (measurement)"),
+    D("effects", "measurement_scale", effects.measurement_scale, "", "1", 0.01, 100, "scale of the observed deflection, e.g. a mis-set scale bar (measurement)"),
     S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, end of heating, end of cooling of each cycle)"),
 };
 

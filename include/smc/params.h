@@ -24,6 +24,7 @@ enum smc_protocol_kind {
     SMC_PROTOCOL_CURRENT = 2,      /* current on for heat_time_s (+hold), off for cool_time_s */
     SMC_PROTOCOL_CURRENT_TABLE = 3 /* current from time_s,current_A */
 };
+enum smc_gravity_sense { SMC_GRAVITY_OPPOSES = 0, SMC_GRAVITY_ASSISTS = 1 };
 enum smc_thermal_model { SMC_THERMAL_ISOTHERMAL = 0, SMC_THERMAL_CONDUCTION = 1 };
 
 typedef struct smc_sma_params {
@@ -88,6 +89,17 @@ typedef struct smc_params {
     } thermal;
     struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
     struct { double periodic_tol_mm; } cycles;
+    struct {
+        int self_weight;               /* bool */
+        double gravity_m_per_s2;
+        int gravity_sense;             /* enum smc_gravity_sense */
+        int thermal_expansion;         /* bool */
+        double alpha_sma_M_per_K, alpha_sma_A_per_K, alpha_smp_g_per_K, alpha_smp_r_per_K;
+        int print_prestrain;           /* bool */
+        double prestrain, prestrain_gradient_per_mm;
+        int measurement;               /* bool */
+        double measurement_lag_s, measurement_offset_mm, measurement_scale;
+    } effects;
 } smc_params;
 
 enum smc_param_type { SMC_PT_DOUBLE, SMC_PT_INT, SMC_PT_BOOL, SMC_PT_ENUM, SMC_PT_STRING };

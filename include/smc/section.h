@@ -24,6 +24,8 @@ typedef struct smc_fibre {
     int iy, iz;          /* SMP: grid cell across width and thickness (-1 otherwise) */
     int overlap_wire;    /* SMP: the wire that cuts into this cell most (-1: none) */
     double overlap_mm2;  /* SMP: area of that wire inside the cell */
+    double prestrain;    /* SMP: frozen print strain (effects.print_prestrain) */
+    double alpha_per_K;  /* elastic fibres: expansion coefficient (tests) */
 } smc_fibre;
 
 typedef struct smc_section {
