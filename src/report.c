@@ -10,13 +10,14 @@ static void write_timeseries(FILE *f, const smc_trajectory *tr)
 {
     fputs("time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean,"
           "current_A,wire_temperature_C,smp_min_temperature_C,smp_mean_temperature_C,smp_max_temperature_C,"
-          "top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W\n", f);
+          "top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W,true_deflection_mm\n", f);
     for (size_t k = 0; k < tr->n; k++) {
         const smc_sample *s = &tr->s[k];
         const smc_thermal_sample *h = &s->heat;
-        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g\n", s->t_s, s->T_C,
+        fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g,%.9g\n", s->t_s, s->T_C,
                 s->deflection_mm, s->kappa_mid_per_mm, s->xi_mean, s->zeta_mean, s->current_A, h->T_wire_C,
-                h->T_smp_min_C, h->T_smp_mean_C, h->T_smp_max_C, h->T_top_C, h->rubbery_fraction, h->power_W);
+                h->T_smp_min_C, h->T_smp_mean_C, h->T_smp_max_C, h->T_top_C, h->rubbery_fraction, h->power_W,
+                s->true_deflection_mm);
     }
 }
 

@@ -13,6 +13,7 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include "jac.h"
+#include "smc/effects.h"
 
 #define MAX_MODE_ITERS 8
 #define MAX_EVENTS_SAME_T 200
@@ -508,6 +509,8 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
         rc = integrate(&w, tr, o, tout, nout, err);
     if (w.ida)
         add_stats(&w);
+    if (!rc)
+        smc_measurement_apply(smc_model_params(m), tr);
     w.st.wall_s = now_s() - t_start;
     tr->stats = w.st;
     tr->nstates = smc_model_size(m);

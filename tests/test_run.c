@@ -21,7 +21,8 @@ Test(run, paper_run_writes_timeseries_shapes_summary_and_plots, .timeout = 60)
     char *ts = fx_slurp(p);
     const char *hdr = "time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean,"
                       "current_A,wire_temperature_C,smp_min_temperature_C,smp_mean_temperature_C,"
-                      "smp_max_temperature_C,top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W\n";
+                      "smp_max_temperature_C,top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W,"
+                      "true_deflection_mm\n";
     cr_assert(ts && !strncmp(ts, hdr, strlen(hdr)), "header: %.120s", ts ? ts : "");
     snprintf(p, sizeof p, "%s/shapes.csv", out);
     char *sh = fx_slurp(p);

@@ -17,6 +17,7 @@
 typedef struct smc_sample {
     double t_s, T_C, deflection_mm, kappa_mid_per_mm, xi_mean, zeta_mean;
     double current_A;
+    double true_deflection_mm; /* before the measurement effect (= deflection_mm when off) */
     smc_thermal_sample heat;
 } smc_sample;
 

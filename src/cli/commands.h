@@ -14,6 +14,7 @@ enum {
 int smc_cmd_run(int argc, char **argv);
 int smc_cmd_cycles(int argc, char **argv);
 int smc_cmd_sweep(int argc, char **argv);
+int smc_cmd_effects(int argc, char **argv);
 int smc_cmd_material(int argc, char **argv);
 int smc_cmd_params(int argc, char **argv);
 

@@ -54,6 +54,13 @@ static const command commands[] = {
      "computes only the missing points.  --threads N (default: number of CPUs)\n"
      "gives the same sweep.csv as --threads 1.  Progress (points done, failures,\n"
      "ETA) goes to stderr when it is a terminal.\n"},
+    {"effects", smc_cmd_effects, "list the switchable physical effects, their parameters and sources",
+     "usage: smc effects\n"
+     "\n"
+     "Print every effect beyond the paper's model that a config can switch on\n"
+     "(--set KEY=VALUE), what it models, its parameters with unit, default and\n"
+     "allowed range, and where typical values come from.  The sim-to-real\n"
+     "diagnosis uses this list as its candidates.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv]\n"
