@@ -175,6 +175,15 @@ int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error
     return SMC_OK;
 }
 
+int smc_model_set_elastic_fibre(smc_model *m, size_t i, double E_MPa, double alpha_per_K, smc_error *err)
+{
+    if (i >= m->sec->n || m->sec->fib[i].material != SMC_MAT_ELASTIC)
+        return smc_error_set(err, SMC_EINVAL, "fibre %zu is not an elastic fibre", i);
+    m->sec->fib[i].E_MPa = E_MPa;
+    m->sec->fib[i].alpha_per_K = alpha_per_K;
+    return SMC_OK;
+}
+
 void smc_model_set_loads(smc_model *m, const smc_beam_loads *ld, double scale)
 {
     m->loads = *ld;

@@ -498,6 +498,8 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
     if (!rc && (traj_alloc(tr, nout, o->nshape_times, 4 * (size_t)smc_model_beam(m)->ne + 1) ||
                 traj_alloc_map(tr, smc_model_section(m), o->nshape_times)))
         rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!rc) /* loads (self-weight) or frozen strains may leave the flat start out of balance */
+        rc = correct_algebraic(&w, tout[0], err);
     if (!rc) {
         int entered = 0;
         smc_model_update_modes(m, tout[0], N_VGetArrayPointer(w.y), N_VGetArrayPointer(w.yp), &entered);

@@ -30,6 +30,10 @@ void smc_model_free(smc_model *m);
  * eigenstrain -kappa z in every fibre (pin-roller sagitta check). */
 int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error *err);
 
+/* Elastic models only: modulus and expansion coefficient of fibre i (a
+ * two-material strip for the bimetal check). */
+int smc_model_set_elastic_fibre(smc_model *m, size_t i, double E_MPa, double alpha_per_K, smc_error *err);
+
 const smc_params *smc_model_params(const smc_model *m);
 const smc_beam *smc_model_beam(const smc_model *m);
 const smc_section *smc_model_section(const smc_model *m);

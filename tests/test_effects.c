@@ -1,0 +1,255 @@
+/* Switchable effects, each with its own signature: self-weight (cantilever
+ * table, reduction of the hot deflection), thermal expansion (Timoshenko's
+ * bimetal; the composite strip with an off-centre wire), print prestrain
+ * (first cycle differs, later ones repeat) and the measurement model (exact
+ * lag response). */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <stdlib.h>
+
+#include "smc/config.h"
+#include "smc/effects.h"
+#include "smc/metrics.h"
+#include "smc/model.h"
+#include "smc/smp.h"
+#include "smc/solver.h"
+
+static smc_params load(const char *path)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load(path, &p, &e), SMC_OK, "%s", e.msg);
+    return p;
+}
+
+static smc_metrics run_metrics(const smc_params *p)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    smc_metrics mt;
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, &mt, &e), SMC_OK);
+    smc_trajectory_free(tr);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return mt;
+}
+
+/* Cantilever under its own weight (effects.self_weight, density chosen for
+ * beta = q L^3/EI = 1 and 5) vs the spec sec. 8 table, 0.5 %. */
+Test(effects, self_weight_cantilever_matches_the_uniform_load_table)
+{
+    const double beta[2] = {1, 5}, vL[2] = {0.12347, 0.49591}, xL[2] = {0.00875, 0.15334};
+    for (int k = 0; k < 2; k++) {
+        smc_params p;
+        smc_params_default(&p);
+        p.beam.supports = SMC_SUPPORT_CANTILEVER;
+        p.effects.self_weight = 1;
+        smc_model *m;
+        smc_error e = {0, ""};
+        double E = 100, EI_guess = E * 10 * 8 / 12.0;
+        (void)EI_guess;
+        cr_assert_eq(smc_model_alloc_elastic(&p, E, 24, &m, &e), SMC_OK, "%s", e.msg);
+        double EI = smc_section_EI(smc_model_section(m), SMC_MAT_ELASTIC, E), A = 10 * 2, L = 80;
+        smc_model_free(m);
+        p.smp.density_g_per_cm3 = beta[k] * EI / (L * L * L) / (1e-6 * p.effects.gravity_m_per_s2 * A);
+        cr_assert_eq(smc_model_alloc_elastic(&p, E, 24, &m, &e), SMC_OK, "%s", e.msg);
+        double *y = malloc(smc_model_size(m) * sizeof *y);
+        smc_model_initial_state(m, y);
+        cr_assert_eq(smc_static_solve(m, 20, y, &e), SMC_OK, "%s", e.msg);
+        const smc_beam *b = smc_model_beam(m);
+        double v = fabs(y[smc_beam_node(b, b->ne) + SMC_BEAM_Y]) / L, x = 1 - y[smc_beam_node(b, b->ne) + SMC_BEAM_X] / L;
+        cr_log_info("self-weight cantilever beta = %g: v/L %.5f (table %.5f), (L-x)/L %.5f (table %.5f)", beta[k], v,
+                    vL[k], x, xL[k]);
+        cr_expect(fabs(v - vL[k]) < 5e-3 * vL[k]);
+        cr_expect(fabs(x - xL[k]) < 5e-3 * xL[k]);
+        free(y);
+        smc_model_free(m);
+    }
+}
+
+/* The paper cycle with gravity opposing the bending: the hot deflection drops.
+ * The drop is reported against w L^3/EI and the straight-beam estimate
+ * 5 w L^4/(384 EI) with the hot section's EI; it must be positive and below
+ * that estimate (measured 0.78 vs 1.81 mm at w L^3/EI = 1.74: the curved,
+ * pre-bent strip carries its weight better than a straight one). */
+Test(effects, self_weight_lowers_the_hot_deflection, .timeout = 60)
+{
+    smc_params p = load("configs/paper.ini");
+    smc_metrics a = run_metrics(&p);
+    p.effects.self_weight = 1;
+    smc_metrics b = run_metrics(&p);
+    smc_section *sec;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(&p, &sec, &e), SMC_OK);
+    double EI = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa) + smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
+    double w = 1e-6 * p.effects.gravity_m_per_s2 * (p.sma.density_g_per_cm3 * sec->area_sma_mm2 + p.smp.density_g_per_cm3 * sec->area_smp_mm2);
+    double L = p.geometry.length_mm, est = 5 * w * pow(L, 4) / (384 * EI);
+    cr_log_info("hot deflection without / with gravity: %.4f / %.4f mm (drop %.4f mm); linear estimate 5wL^4/384EI = %.4f mm; "
+                "w L^3/EI = %.4f", a.max_deflection_mm, b.max_deflection_mm, a.max_deflection_mm - b.max_deflection_mm, est,
+                w * L * L * L / EI);
+    cr_expect(b.max_deflection_mm < a.max_deflection_mm);
+    cr_expect(a.max_deflection_mm - b.max_deflection_mm < est);
+    smc_section_free(sec);
+    smc_metrics_release(&a);
+    smc_metrics_release(&b);
+}
+
+/* Timoshenko (1925) bimetal: two layers of thickness t1, t2, moduli E1, E2 and
+ * coefficients a1, a2 heated by dT curve at
+ *   kappa = 6 (a2 - a1) dT (1 + m)^2 / (h [3 (1 + m)^2 + (1 + m n)(m^2 + 1/(m n))]),
+ * m = t1/t2, n = E1/E2; the elastic strip split at z = z_s, 0.5 %. */
+Test(effects, thermal_expansion_bimetal_matches_timoshenko)
+{
+    smc_params p;
+    smc_params_default(&p);
+    p.beam.elements = 4;
+    const double E1 = 2000, E2 = 500, a1 = 1e-5, a2 = 1e-4, dT = 30, h = p.geometry.thickness_mm;
+    const double t1 = 0.8, t2 = h - t1; /* layer 1 on the lower side */
+    smc_model *m;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_model_alloc_elastic(&p, E1, 100, &m, &e), SMC_OK);
+    const smc_section *s = smc_model_section(m);
+    for (size_t i = 0; i < s->n; i++) {
+        int lower = s->fib[i].z_mm < -0.5 * h + t1;
+        smc_model_set_elastic_fibre(m, i, lower ? E1 : E2, lower ? a1 : a2, &e);
+    }
+    smc_model_set_temperature(m, NULL, p.protocol.room_temperature_C + dT);
+    double *y = malloc(smc_model_size(m) * sizeof *y);
+    smc_model_initial_state(m, y);
+    cr_assert_eq(smc_static_solve(m, 4, y, &e), SMC_OK, "%s", e.msg);
+    double kappa = smc_beam_kappa(smc_model_beam(m), y, 0);
+    double mm = t1 / t2, n = E1 / E2;
+    double want = 6 * (a2 - a1) * dT * (1 + mm) * (1 + mm) / (h * (3 * (1 + mm) * (1 + mm) + (1 + mm * n) * (mm * mm + 1 / (mm * n))));
+    /* eps = eps0 - kappa z: the more expanding upper layer makes kappa negative */
+    cr_log_info("bimetal curvature %.6e 1/mm vs Timoshenko -%.6e (rel %.2e)", kappa, want, fabs(-kappa / want - 1));
+    cr_expect(fabs(-kappa - want) < 5e-3 * fabs(want));
+    free(y);
+    smc_model_free(m);
+}
+
+/* The composite with its wire 0.5 mm above mid-plane, heated to 40 degC (below
+ * A_s): without thermal expansion it stays flat; with it, it bends to the
+ * curvature of the linear thermoelastic section (fibre sums at 40 degC), 1e-3. */
+Test(effects, thermal_expansion_bends_an_off_centre_wire_strip, .timeout = 60)
+{
+    smc_params p = load("configs/paper.ini");
+    p.sma.wire_offset_z_mm = 0.5;
+    p.protocol.T_max_C = 40;
+    p.protocol.cool_time_s = 60; /* t = 60 s (T = 40 degC) is a sample */
+    smc_metrics off = run_metrics(&p);
+    p.effects.thermal_expansion = 1;
+    smc_metrics on = run_metrics(&p);
+    smc_section *s;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(&p, &s, &e), SMC_OK);
+    double zeta = 0, dT = 40 - p.protocol.room_temperature_C, EA = 0, ES = 0, EI = 0, NT = 0, MT = 0;
+    smc_smp_thermo th;
+    smc_smp_thermo_eval(&p.smp, 40, &th);
+    zeta = th.zeta;
+    for (size_t i = 0; i < s->n; i++) {
+        const smc_fibre *f = &s->fib[i];
+        int sma = f->material == SMC_MAT_SMA;
+        double E = sma ? p.sma.E_M_MPa : th.C;
+        double al = sma ? p.effects.alpha_sma_M_per_K : p.effects.alpha_smp_r_per_K + zeta * (p.effects.alpha_smp_g_per_K - p.effects.alpha_smp_r_per_K);
+        EA += E * f->area_mm2;
+        ES += E * f->area_mm2 * f->z_mm;
+        EI += E * f->area_mm2 * f->z_mm * f->z_mm;
+        NT += E * f->area_mm2 * al * dT;
+        MT += E * f->area_mm2 * al * dT * f->z_mm;
+    }
+    /* N = EA e0 - ES k - NT = 0, M = -ES e0 + EI k + MT = 0 */
+    double k = (ES * NT / EA - MT) / (EI - ES * ES / EA), L = p.geometry.length_mm;
+    double want = fabs((1 - cos(0.5 * k * L)) / k);
+    cr_log_info("off-centre wire at 40 degC: deflection %.5f mm without, %.5f mm with thermal expansion; "
+                "thermoelastic section %.5f mm", off.max_deflection_mm, on.max_deflection_mm, want);
+    cr_expect(fabs(off.max_deflection_mm) < 1e-6);
+    cr_expect(fabs(on.max_deflection_mm - want) < 1e-3 * want);
+    smc_section_free(s);
+    smc_metrics_release(&off);
+    smc_metrics_release(&on);
+}
+
+/* Deflection at time t of a run. */
+static double deflection_at(const smc_params *p, const double *times, double *out, int n)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    for (int j = 0; j < n; j++)
+        for (size_t k = 0; k < tr->n; k++)
+            if (fabs(tr->s[k].t_s - times[j]) < 1e-9)
+                out[j] = tr->s[k].deflection_mm;
+    smc_trajectory_free(tr);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return 0;
+}
+
+/* Print prestrain (mean 0.002, gradient 0.001/mm): recovered as the SMP first
+ * softens, i.e. during the first heating, at 55 degC (above T_g, below A_s).
+ * The difference with and without prestrain at that phase changes from cycle
+ * 1 to cycle 2 by the recovered prestrain's curl, and not from cycle 2 to 3
+ * (below 1 % of that change). */
+Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    p.protocol.cycles = 3;
+    double t55 = (55 - p.protocol.room_temperature_C) / (p.protocol.T_max_C - p.protocol.room_temperature_C) *
+                 p.protocol.heat_time_s;
+    double period = p.protocol.heat_time_s + p.protocol.cool_time_s, dt = period / p.output.samples_per_cycle;
+    t55 = dt * floor(t55 / dt + 0.5); /* the nearest sample */
+    double times[3] = {t55, period + t55, 2 * period + t55}, with[3] = {0}, without[3] = {0};
+    deflection_at(&p, times, without, 3);
+    p.effects.print_prestrain = 1;
+    deflection_at(&p, times, with, 3);
+    double D[3];
+    for (int c = 0; c < 3; c++) {
+        D[c] = with[c] - without[c];
+        cr_log_info("cycle %d at 55 degC heating: %.4f mm with prestrain, %.4f without (difference %.4f)", c + 1, with[c],
+                    without[c], D[c]);
+    }
+    cr_expect(fabs(D[0] - D[1]) > 0.02, "the first heating recovers the prestrain");
+    cr_expect(fabs(D[2] - D[1]) < 0.01 * fabs(D[0] - D[1]), "later cycles repeat");
+}
+
+/* First-order lag: for a ramp u = t the response is t - tau (1 - exp(-t/tau)),
+ * which the filter reproduces to round-off on any sampling. */
+Test(effects, measurement_lag_is_exact_for_a_ramp)
+{
+    double t[50], u[50], y[50], tau = 0.7;
+    for (int k = 0; k < 50; k++) {
+        t[k] = 0.13 * k + 0.01 * k * k;
+        u[k] = t[k];
+    }
+    smc_lag_filter(t, u, 50, tau, y);
+    for (int k = 0; k < 50; k++)
+        cr_expect(fabs(y[k] - (t[k] - tau * (1 - exp(-t[k] / tau)))) < 1e-12, "k = %d", k);
+}
+
+/* With the measurement effect the observed settled deflection is scale x true +
+ * offset once the lag has decayed: to lag x slope of the still settling strip
+ * (1e-3 mm). */
+Test(effects, measurement_scale_and_offset_act_on_the_observation, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    smc_metrics a = run_metrics(&p);
+    p.effects.measurement = 1;
+    p.effects.measurement_scale = 1.05;
+    p.effects.measurement_offset_mm = 0.3;
+    smc_metrics b = run_metrics(&p);
+    cr_log_info("settled: true %.4f mm, observed %.4f mm", a.settled_deflection_mm, b.settled_deflection_mm);
+    cr_expect(fabs(b.settled_deflection_mm - (1.05 * a.settled_deflection_mm + 0.3)) < 1e-3);
+    smc_metrics_release(&a);
+    smc_metrics_release(&b);
+}
