@@ -315,8 +315,14 @@ static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int s
     }
     if (f->material == SMC_MAT_SMP) {
         smc_smp_state st = {s[0]}, sdt = {sd[0]};
-        *nr = 1;
-        return smc_smp_rates_th(&m->p.smp, smp_mode, &st, &sdt, eps + f->prestrain, th, Td, r);
+        double sig = smc_smp_rates_th(&m->p.smp, smp_mode, &st, &sdt, eps + f->prestrain, th, Td, r);
+        *nr = m->sec->smp_states;
+        if (*nr == 1)
+            return sig;
+        const smc_params *p = &m->p; /* Maxwell branch in parallel: its overstress adds */
+        double tau = p->effects.visco_tau_s * smc_smp_visco_shift(p->effects.wlf_C1, p->effects.wlf_C2_K, T, p->smp.Tg_C);
+        r[1] = smc_smp_visco_residual(p->effects.visco_modulus_MPa, tau, s[1], sd[1], eps_dot);
+        return sig + s[1];
     }
     *nr = 0;
     return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
@@ -402,6 +408,7 @@ static double stress_derivs(const smc_model *m, const smc_fibre *f, const double
     }
     if (f->material == SMC_MAT_SMP) {
         dsig_ds[0] = -th->C;
+        dsig_ds[1] = 1.0; /* the Maxwell overstress, when there is one */
         return th->C;
     }
     return f->E_MPa;
@@ -439,10 +446,12 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
     double r0[2], r1[2];
     int nr, mode = fibre_mode(m, e, i), smode = m->mode_slot[k];
     fibre_in_eval(m, i, mode, smode, x0, r0, &nr);
-    static const double scale[3] = {1.0, 1e-3, 1e-3}; /* xi or eps_in/eps_t, strain */
+    /* typical sizes: SMA (xi, eps_t), SMP (eps_in, overstress q in MPa); strains 1e-3 */
+    static const double sma_scale[2] = {1.0, 1e-3}, smp_scale[2] = {1e-3, 1.0};
     int ninputs = nr + 1 + (m->th != NULL);
     for (int j = 0; j < ninputs; j++) { /* j < nr: own states; nr: strain; nr+1: temperature */
-        double h = j == nr + 1 ? 1e-6 : 1.5e-8 * (f->material == SMC_MAT_SMA ? scale[j] : 1e-3);
+        const double *sc = f->material == SMC_MAT_SMA ? sma_scale : smp_scale;
+        double h = j == nr + 1 ? 1e-6 : 1.5e-8 * (j == nr ? 1e-3 : sc[j]);
         fibre_in x = *x0;
         if (j < nr) {
             x.s[j] += a * h;
@@ -522,8 +531,9 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
         for (size_t i = 0; i < m->sec->n; i++) {
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state, sl = m->slot[i];
-            int sma = f->material == SMC_MAT_SMA, ns = sma ? 2 : (f->material == SMC_MAT_SMP ? 1 : 0);
-            fibre_in x = {{y[o], sma ? y[o + 1] : 0}, {yp[o], sma ? yp[o + 1] : 0}, y[base] - k * f->z_mm,
+            int sma = f->material == SMC_MAT_SMA;
+            int ns = sma ? 2 : (f->material == SMC_MAT_SMP ? m->sec->smp_states : 0), two = ns == 2;
+            fibre_in x = {{y[o], two ? y[o + 1] : 0}, {yp[o], two ? yp[o + 1] : 0}, y[base] - k * f->z_mm,
                           yp[base] - kd * f->z_mm, d.T[sl], d.Td[sl], d.th[sl]};
             double ds[2], z = f->z_mm, A = f->area_mm2;
             double de = stress_derivs(m, f, x.s, x.eps, x.T, &x.th, ds);

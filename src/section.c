@@ -144,9 +144,11 @@ int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err)
     s->dz_mm = p->geometry.thickness_mm / s->nz;
     add_wire_fibres(p, s);
     add_matrix_fibres(p, s);
+    size_t per_smp = p->effects.viscoelastic ? 2 : 1; /* eps_in (+ Maxwell overstress) */
     for (size_t i = s->n_sma; i < s->n; i++)
-        s->fib[i].state = 2 * s->n_sma + (i - s->n_sma);
-    s->nstate = 2 * s->n_sma + s->n_smp;
+        s->fib[i].state = 2 * s->n_sma + per_smp * (i - s->n_sma);
+    s->nstate = 2 * s->n_sma + per_smp * s->n_smp;
+    s->smp_states = (int)per_smp;
     *out = s;
     return SMC_OK;
 }

@@ -136,3 +136,15 @@ double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
     smc_smp_thermo_eval(p, T, &th);
     return smc_smp_rates_th(p, mode, s, s_dot, eps, &th, T_dot, r);
 }
+
+double smc_smp_visco_shift(double C1, double C2, double T, double Tg)
+{
+    double d = T - Tg, e = C2 + d > 1e-9 ? -C1 * d / (C2 + d) : 30.0;
+    e = e > 30 ? 30 : (e < -30 ? -30 : e);
+    return pow(10.0, e);
+}
+
+double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, double eps_dot)
+{
+    return q_dot - E_v * eps_dot + q / tau;
+}

@@ -253,3 +253,55 @@ Test(effects, measurement_scale_and_offset_act_on_the_observation, .timeout = 60
     smc_metrics_release(&a);
     smc_metrics_release(&b);
 }
+
+/* Maxwell branch after a strain step d_eps at fixed temperature: the residual
+ * q' = E_v eps' - q/tau integrated by backward Euler relaxes as
+ * E_v d_eps exp(-t/tau); error at t = 2 tau falls at order 1 (0.8 to 1.2). */
+Test(effects, viscoelastic_step_relaxation_is_exponential)
+{
+    const double Ev = 200, tau = 5, deps = 0.01, tend = 2 * tau;
+    double err[3];
+    for (int k = 0; k < 3; k++) {
+        int n = 100 << k;
+        double h = tend / n, q = Ev * deps; /* the step: q jumps with eps */
+        for (int i = 0; i < n; i++) {
+            /* residual linear in q_dot: r(q_dot) = q_dot + q_new/tau with q_new = q + h q_dot */
+            double r0 = smc_smp_visco_residual(Ev, tau, q, 0, 0), r1 = smc_smp_visco_residual(Ev, tau, q + h, 1, 0);
+            double qd = -r0 / (r1 - r0);
+            q += h * qd;
+        }
+        err[k] = fabs(q - Ev * deps * exp(-tend / tau));
+    }
+    double o1 = log(err[0] / err[1]) / log(2), o2 = log(err[1] / err[2]) / log(2);
+    cr_log_info("step relaxation at t = 2 tau: errors %.3e, %.3e, %.3e MPa; orders %.2f, %.2f", err[0], err[1], err[2], o1, o2);
+    cr_expect(err[2] < 1e-3 * Ev * deps);
+    cr_expect(o1 > 0.8 && o1 < 1.2 && o2 > 0.8 && o2 < 1.2);
+}
+
+/* WLF shift: a_T(T_g) = 1 and a_T(T_g + 10 K) = 10^(-C1 10/(C2 + 10)) (1e-12). */
+Test(effects, wlf_shift_factor_at_two_temperatures)
+{
+    double C1 = 17.44, C2 = 51.6, Tg = 44.59;
+    cr_expect(fabs(smc_smp_visco_shift(C1, C2, Tg, Tg) - 1) < 1e-12);
+    cr_expect(fabs(smc_smp_visco_shift(C1, C2, Tg + 10, Tg) / pow(10, -C1 * 10 / (C2 + 10)) - 1) < 1e-12);
+}
+
+/* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle differ with the
+ * Maxwell branch (settled by > 0.1 mm) and agree without it (1e-3 mm). */
+Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    double settled[2][2];
+    for (int v = 0; v < 2; v++)
+        for (int k = 0; k < 2; k++) {
+            p.effects.viscoelastic = v;
+            p.protocol.heat_time_s = p.protocol.cool_time_s = k ? 6 : 60;
+            smc_metrics mt = run_metrics(&p);
+            settled[v][k] = mt.settled_deflection_mm;
+            smc_metrics_release(&mt);
+        }
+    cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.4f / %.4f mm, viscoelastic %.4f / %.4f mm",
+                settled[0][0], settled[0][1], settled[1][0], settled[1][1]);
+    cr_expect(fabs(settled[0][0] - settled[0][1]) < 1e-3);
+    cr_expect(fabs(settled[1][0] - settled[1][1]) > 0.1);
+}

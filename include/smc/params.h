@@ -97,6 +97,8 @@ typedef struct smc_params {
         double alpha_sma_M_per_K, alpha_sma_A_per_K, alpha_smp_g_per_K, alpha_smp_r_per_K;
         int print_prestrain;           /* bool */
         double prestrain, prestrain_gradient_per_mm;
+        int viscoelastic;              /* bool */
+        double visco_modulus_MPa, visco_tau_s, wlf_C1, wlf_C2_K;
         int measurement;               /* bool */
         double measurement_lag_s, measurement_offset_mm, measurement_scale;
     } effects;

@@ -30,7 +30,8 @@ typedef struct smc_fibre {
 
 typedef struct smc_section {
     size_t n, n_sma, n_smp, n_el; /* fibre counts */
-    size_t nstate;                /* 2 n_sma + n_smp */
+    size_t nstate;                /* 2 n_sma + smp_states n_smp */
+    int smp_states;               /* 1 (eps_in) or 2 (eps_in, viscous overstress q) */
     smc_fibre *fib;
     double area_sma_mm2, area_smp_mm2;
     int ny, nz;                   /* SMP grid */

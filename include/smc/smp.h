@@ -52,6 +52,12 @@ double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *
                         const smc_smp_state *s_dot, double eps, const smc_smp_thermo *th,
                         double T_dot, double *r);
 
+/* Viscoelastic Maxwell branch (effects.viscoelastic): overstress q with
+ * q' = E_v eps' - q/tau(T), tau = tau_g a_T, WLF log10 a_T = -C1 (T - T_g)/(C2 + T - T_g)
+ * (the exponent is clamped to +-30 decades where WLF leaves its range). */
+double smc_smp_visco_shift(double C1, double C2, double T, double Tg);
+double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, double eps_dot);
+
 /* Rate-form residual r = eps_in' - rate(mode); returns sigma. */
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
