@@ -63,6 +63,20 @@ static double couple(const smc_beam *b, const double *y, int i)
     return cos(TH(i)) * NY(i) - sin(TH(i)) * NX(i);
 }
 
+/* Ground reaction per length at height yy: k w softplus(-yy/w) (smooth unilateral
+ * contact, a force only below y = 0) and its derivative in yy. */
+static double ground_force(const smc_beam_loads *ld, double yy, double *dfdy)
+{
+    double k = ld->ground_k_N_per_mm2, w = ld->ground_w_mm, x = -yy / w;
+    if (!(k > 0)) {
+        *dfdy = 0;
+        return 0;
+    }
+    double sp = x > 30 ? x : log1p(exp(x)), sig = x > 30 ? 1.0 : 1.0 / (1.0 + exp(-x));
+    *dfdy = -k * sig;
+    return k * w * sp;
+}
+
 void smc_beam_residual(const smc_beam *b, const smc_beam_loads *ld, double scale,
                        const double *y, const double *N, const double *M, double *F)
 {
@@ -85,16 +99,18 @@ void smc_beam_residual(const smc_beam *b, const smc_beam_loads *ld, double scale
         }
         /* force balance over element i, or the end condition at s = L */
         if (i < ne) {
+            double dfdy, fg = ground_force(ld, 0.5 * (PY(i) + PY(i + 1)), &dfdy);
             F[r + 1] = NX(i + 1) - NX(i) + scale * ld->q_x_N_per_mm * ds;
-            F[r + 2] = NY(i + 1) - NY(i) + scale * ld->q_y_N_per_mm * ds;
+            F[r + 2] = NY(i + 1) - NY(i) + (scale * ld->q_y_N_per_mm + fg) * ds;
         } else {
             F[r + 1] = NX(ne) - scale * ld->tip_Fx_N;
             F[r + 2] = b->supports == SMC_SUPPORT_PIN_ROLLER ? PY(ne) : NY(ne) - scale * ld->tip_Fy_N;
         }
-        /* position: pinned or clamped origin, then the exact arc chord of element i-1 */
+        /* position: pinned or clamped origin (free: only x held; the end is free of
+         * vertical force), then the exact arc chord of element i-1 */
         if (i == 0) {
             F[r + 3] = PX(0);
-            F[r + 4] = PY(0);
+            F[r + 4] = b->supports == SMC_SUPPORT_FREE ? NY(0) : PY(0);
         } else {
             int e = i - 1;
             double d = TH(i) - TH(e), tm = 0.5 * (TH(i) + TH(e));
@@ -169,7 +185,7 @@ static void jac_moment_rows(const smc_beam *b, const double *y, const double *dM
     }
 }
 
-static void jac_force_rows(const smc_beam *b, smc_jac *J)
+static void jac_force_rows(const smc_beam *b, const smc_beam_loads *ld, const double *y, smc_jac *J)
 {
     for (int i = 0; i <= b->ne; i++) {
         size_t r = smc_beam_node(b, i);
@@ -178,6 +194,10 @@ static void jac_force_rows(const smc_beam *b, smc_jac *J)
                 smc_jac_add(J, r + c, smc_beam_node(b, i + 1) + c, 1.0);
                 smc_jac_add(J, r + c, r + c, -1.0);
             }
+            double dfdy;
+            ground_force(ld, 0.5 * (PY(i) + PY(i + 1)), &dfdy);
+            smc_jac_add(J, r + 2, r + SMC_BEAM_Y, 0.5 * dfdy * b->ds);
+            smc_jac_add(J, r + 2, smc_beam_node(b, i + 1) + SMC_BEAM_Y, 0.5 * dfdy * b->ds);
         } else {
             smc_jac_add(J, r + 1, r + SMC_BEAM_NX, 1.0);
             smc_jac_add(J, r + 2, r + (b->supports == SMC_SUPPORT_PIN_ROLLER ? SMC_BEAM_Y : SMC_BEAM_NY), 1.0);
@@ -188,7 +208,7 @@ static void jac_force_rows(const smc_beam *b, smc_jac *J)
 static void jac_position_rows(const smc_beam *b, const double *y, smc_jac *J)
 {
     smc_jac_add(J, SMC_BEAM_X, SMC_BEAM_X, 1.0);
-    smc_jac_add(J, SMC_BEAM_Y, SMC_BEAM_Y, 1.0);
+    smc_jac_add(J, SMC_BEAM_Y, b->supports == SMC_SUPPORT_FREE ? SMC_BEAM_NY : SMC_BEAM_Y, 1.0);
     for (int i = 1; i <= b->ne; i++) {
         int e = i - 1;
         size_t r = smc_beam_node(b, i), q = smc_beam_node(b, e);
@@ -225,11 +245,12 @@ static void jac_axial_rows(const smc_beam *b, const double *y, const double *dN,
     }
 }
 
-void smc_beam_jacobian(const smc_beam *b, const double *y, const double *dN, const double *dM,
-                       smc_jac *J)
+void smc_beam_jacobian(const smc_beam *b, const smc_beam_loads *ld, double scale, const double *y,
+                       const double *dN, const double *dM, smc_jac *J)
 {
+    (void)scale; /* the ground reaction is not a scaled load */
     jac_moment_rows(b, y, dM, J);
-    jac_force_rows(b, J);
+    jac_force_rows(b, ld, y, J);
     jac_position_rows(b, y, J);
     jac_axial_rows(b, y, dN, J);
 }

@@ -112,6 +112,12 @@ static void apply_static_effects(smc_model *m)
     /* a positive curvature puts the mid-span below the chord (-y): opposing it pushes +y */
     if (p->effects.self_weight)
         m->loads.q_y_N_per_mm += p->effects.gravity_sense == SMC_GRAVITY_OPPOSES ? w : -w;
+    if (p->effects.ground_contact) { /* on the ground, gravity pulls down (-y) whatever the sense */
+        m->loads.ground_k_N_per_mm2 = p->effects.ground_stiffness_N_per_mm2;
+        m->loads.ground_w_mm = p->effects.ground_smoothing_mm;
+        if (p->effects.self_weight && p->effects.gravity_sense == SMC_GRAVITY_OPPOSES)
+            m->loads.q_y_N_per_mm -= 2 * w;
+    }
 }
 
 int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
@@ -559,7 +565,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
         m->dM[2 * e] = dNk; /* dM/deps0 = -sum z A E = dN/dkappa */
         m->dM[2 * e + 1] = dMk;
     }
-    smc_beam_jacobian(bm, y, m->dN, m->dM, J);
+    smc_beam_jacobian(bm, &m->loads, m->load_scale, y, m->dN, m->dM, J);
     if (m->th)
         thermal_jac(m, &d, a_diff, b, J);
 }

@@ -74,7 +74,7 @@ static const smc_param_info table[] = {
     I("section", "sma_cells", section.sma_cells, "20", 2, 200, "fibre layers across each wire's thickness (20: bending stiffness within 0.35 % for square and round wires)"),
 
     I("beam", "elements", beam.elements, "16", 1, 4096, "beam elements along the arc length (16: within 0.35 % of the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh)"),
-    E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever", "pin at s = 0 and roller at s = L (paper), or clamp at s = 0"),
+    E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever|free", "pin at s = 0 and roller at s = L (paper), clamp at s = 0, or free ends resting on the ground (needs effects.ground_contact; x held at s = 0)"),
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
     D("solver", "atol", solver.atol, "", "1e-8", 1e-16, 1, "IDA absolute tolerance, all components (strain, xi, rad, N, mm)"),
@@ -124,6 +124,9 @@ static const smc_param_info table[] = {
     B("effects", "print_prestrain", effects.print_prestrain, "off", "FDM printing froze a strain along the raster, recovered on first heating above T_g"),
     D("effects", "prestrain", effects.prestrain, "", "0.002", -0.1, 0.1, "frozen print strain at mid-thickness (positive: printed stretched, shrinks on recovery)"),
     D("effects", "prestrain_gradient_per_mm", effects.prestrain_gradient_per_mm, "1/mm", "0.001", -1, 1, "through-thickness gradient of the print strain (upper layers more)"),
+    B("effects", "ground_contact", effects.ground_contact, "off", "the strip lies on a flat rigid ground at y = 0 (unilateral penalty contact); use with self_weight and beam.supports = free"),
+    D("effects", "ground_stiffness_N_per_mm2", effects.ground_stiffness_N_per_mm2, "N/mm^2", "10", 1e-6, 1e9, "penalty stiffness of the ground per length of strip (ground_contact)"),
+    D("effects", "ground_smoothing_mm", effects.ground_smoothing_mm, "mm", "0.01", 1e-9, 10, "width of the smoothed contact onset (ground_contact)"),
     B("effects", "viscoelastic", effects.viscoelastic, "off", "SMP viscoelasticity: a Maxwell branch (standard linear solid) with a WLF time-temperature shift about T_g"),
     D("effects", "visco_modulus_MPa", effects.visco_modulus_MPa, "MPa", "200", 0, 1e5, "modulus of the Maxwell branch (viscoelastic)"),
     D("effects", "visco_tau_s", effects.visco_tau_s, "s", "5", 1e-6, 1e9, "relaxation time at T_g (viscoelastic)"),
@@ -334,6 +337,9 @@ int smc_params_validate(const smc_params *p, smc_error *err)
     if (current && p->thermal.model != SMC_THERMAL_CONDUCTION)
         return smc_error_set(err, SMC_EINVAL, "protocol.kind = current%s drives a current: it needs "
                              "thermal.model = conduction", p->protocol.kind == SMC_PROTOCOL_CURRENT ? "" : "_table");
+    if (p->beam.supports == SMC_SUPPORT_FREE && !(p->effects.ground_contact && p->effects.self_weight))
+        return smc_error_set(err, SMC_EINVAL, "beam.supports = free needs effects.ground_contact = on and "
+                             "effects.self_weight = on (the ground and gravity hold the strip)");
     if (p->thermal.bare_wire && p->thermal.model != SMC_THERMAL_CONDUCTION)
         return smc_error_set(err, SMC_EINVAL, "thermal.bare_wire = on needs thermal.model = conduction");
     if (p->thermal.model == SMC_THERMAL_CONDUCTION && p->sma.wire_count == 0)

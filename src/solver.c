@@ -194,7 +194,7 @@ static int correct_algebraic(ws *w, double t, smc_error *err)
     size_t n = smc_model_size(w->m);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     double *id = N_VGetArrayPointer(w->id), *rhs = N_VGetArrayPointer(w->rhs), *dx = N_VGetArrayPointer(w->x);
-    for (int it = 0; it < 4; it++) {
+    for (int it = 0; it < 30; it++) { /* a few; the smoothed ground contact may want more */
         if (smc_model_residual(w->m, t, y, yp, w->F0))
             return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (restart)", t);
         double gmax = 0;

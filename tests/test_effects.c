@@ -305,3 +305,48 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
     cr_expect(fabs(settled[0][0] - settled[0][1]) < 1e-3);
     cr_expect(fabs(settled[1][0] - settled[1][1]) > 0.1);
 }
+
+/* A flat strip lying on the ground under its own weight (free ends, uniform
+ * weight and reaction) stays flat through a warm-up to 30 degC (1e-6 mm). */
+Test(effects, flat_strip_on_the_ground_stays_flat, .timeout = 60)
+{
+    smc_params p = load("configs/paper.ini");
+    p.beam.supports = SMC_SUPPORT_FREE;
+    p.beam.elements = 16;
+    p.effects.self_weight = p.effects.ground_contact = 1;
+    p.protocol.T_max_C = 30; /* no transformation */
+    p.protocol.heat_time_s = p.protocol.cool_time_s = 5;
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    cr_assert_eq(smc_model_alloc(&p, &m, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = 40};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    double dmax = 0;
+    for (size_t k = 0; k < tr->n; k++)
+        dmax = fmax(dmax, fabs(tr->s[k].deflection_mm));
+    cr_log_info("flat strip on the ground: largest deflection %.3e mm", dmax);
+    cr_expect(dmax < 1e-6);
+    smc_trajectory_free(tr);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+}
+
+/* The paper cycle resting on the ground (free ends, gravity, contact) against
+ * the pin-roller model: gravity lowers the hot deflection; reported. */
+Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    smc_metrics a = run_metrics(&p);
+    p.beam.supports = SMC_SUPPORT_FREE;
+    p.beam.elements = 16;
+    p.effects.self_weight = p.effects.ground_contact = 1;
+    smc_metrics b = run_metrics(&p);
+    cr_log_info("pin-roller, no gravity: max %.4f settled %.4f mm; on the ground: max %.4f settled %.4f mm",
+                a.max_deflection_mm, a.settled_deflection_mm, b.max_deflection_mm, b.settled_deflection_mm);
+    cr_expect(b.max_deflection_mm < a.max_deflection_mm && b.settled_deflection_mm < a.settled_deflection_mm);
+    smc_metrics_release(&a);
+    smc_metrics_release(&b);
+}

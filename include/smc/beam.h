@@ -7,7 +7,8 @@
  * the exact chord of a constant-curvature arc.  Balance n' + f = 0 and
  * m' + (x' n_y - y' n_x) = 0 hold between section midpoints; no small-rotation
  * step anywhere.  Supports: pin-roller (pin at s = 0, roller at s = L, both on
- * the reference line) or cantilever (clamp at s = 0, loads at s = L). */
+ * the reference line), cantilever (clamp at s = 0, loads at s = L) or free
+ * (both ends free, x held at s = 0, the strip carried by ground contact). */
 #ifndef SMC_BEAM_H
 #define SMC_BEAM_H
 
@@ -17,6 +18,8 @@ typedef struct smc_beam_loads {
     double tip_Fx_N, tip_Fy_N; /* force at s = L (dead, global axes) */
     double tip_M_Nmm;          /* moment at s = L (internal moment m(L)) */
     double q_x_N_per_mm, q_y_N_per_mm; /* distributed dead load */
+    double ground_k_N_per_mm2;          /* > 0: ground at y = 0 pushing up, penalty per length */
+    double ground_w_mm;                 /* smoothing width of the contact onset */
 } smc_beam_loads;
 
 typedef struct smc_beam {
@@ -51,8 +54,8 @@ void smc_beam_residual(const smc_beam *b, const smc_beam_loads *ld, double scale
 
 /* Their Jacobian, given dN/d(eps0, kappa) and dM/d(eps0, kappa) per section
  * (dNk[2e], dNk[2e+1], ...). */
-void smc_beam_jacobian(const smc_beam *b, const double *y, const double *dN, const double *dM,
-                       smc_jac *J);
+void smc_beam_jacobian(const smc_beam *b, const smc_beam_loads *ld, double scale, const double *y,
+                       const double *dN, const double *dM, smc_jac *J);
 
 /* Rows in which the section moment M_e appears, with their coefficients. */
 int smc_beam_moment_rows(const smc_beam *b, int e, size_t rows[2], double coef[2]);

@@ -17,7 +17,7 @@ enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
 enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
 enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
-enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1 };
+enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1, SMC_SUPPORT_FREE = 2 };
 enum smc_protocol_kind {
     SMC_PROTOCOL_RAMP = 0,         /* uniform temperature ramp cycles */
     SMC_PROTOCOL_TABLE = 1,        /* uniform temperature from time_s,temperature_C */
@@ -97,6 +97,8 @@ typedef struct smc_params {
         double alpha_sma_M_per_K, alpha_sma_A_per_K, alpha_smp_g_per_K, alpha_smp_r_per_K;
         int print_prestrain;           /* bool */
         double prestrain, prestrain_gradient_per_mm;
+        int ground_contact;            /* bool */
+        double ground_stiffness_N_per_mm2, ground_smoothing_mm;
         int viscoelastic;              /* bool */
         double visco_modulus_MPa, visco_tau_s, wlf_C1, wlf_C2_K;
         int measurement;               /* bool */
