@@ -17,31 +17,40 @@ static const char *const p_ground[] = {"thermal.ground_W_per_m2K", NULL};
 static const char *const p_rad[] = {"thermal.emissivity", NULL};
 static const char *const p_latent[] = {"thermal.latent_heat_J_per_kg", NULL};
 static const char *const p_none[] = {NULL};
+static const char *const p_contact[] = {"effects.ground_stiffness_N_per_mm2", "effects.ground_smoothing_mm", NULL};
+static const char *const p_visco[] = {"effects.visco_modulus_MPa", "effects.visco_tau_s", "effects.wlf_C1",
+                                      "effects.wlf_C2_K", NULL};
 static const char *const p_hcur[] = {"sma.H_sat", "sma.k_t_per_MPa", "sma.sigma_crit_MPa", NULL};
 
 static const smc_effect_info table[] = {
-    {"self_weight", "effects.self_weight", "on", p_weight,
+    {"self_weight", "effects.self_weight", "on", "", p_weight,
      "gravity on both materials, opposing or assisting the bending", "NiTi 6.45 g/cm^3 (Table 2), TPU about 1.2 g/cm^3"},
-    {"thermal_expansion", "effects.thermal_expansion", "on", p_expansion,
+    {"thermal_expansion", "effects.thermal_expansion", "on", "", p_expansion,
      "thermal strain of the wire (martensite/austenite) and of the SMP (glassy/rubbery mixture)",
      "Flexinol data 6.6e-6 / 11e-6 per K; polyurethane SMP about 1e-4 (glassy) to 2.5e-4 (rubbery) per K"},
-    {"print_prestrain", "effects.print_prestrain", "on", p_prestrain,
+    {"ground_contact", "effects.ground_contact", "on", "effects.self_weight=on beam.supports=free beam.elements=16", p_contact,
+     "the strip lies on a rigid ground (smoothed unilateral penalty); with self_weight and beam.supports = free",
+     "a stiff bench: the penalty only has to keep the sink (weight / stiffness) far below the deflection"},
+    {"viscoelastic", "effects.viscoelastic", "on", "", p_visco,
+     "SMP viscoelasticity: a Maxwell branch with a WLF time-temperature shift about T_g",
+     "WLF universal constants C1 = 17.44, C2 = 51.6 K; branch modulus and relaxation time are fit parameters"},
+    {"print_prestrain", "effects.print_prestrain", "on", "", p_prestrain,
      "strain frozen into the SMP by FDM printing, recovered on the first heating above T_g",
      "order 1e-3 along the raster for printed SMP (magnitude and gradient are fit parameters)"},
-    {"measurement", "effects.measurement", "on", p_measure,
+    {"measurement", "effects.measurement", "on", "", p_measure,
      "observed deflection as a first-order lag of the true one, with offset and scale",
      "camera tracking lag of a fraction of a second; a scale bar off by a few percent"},
-    {"heat_transfer", "thermal.model", "conduction", p_heat,
+    {"heat_transfer", "thermal.model", "conduction", "protocol.kind=current", p_heat,
      "temperature solved over the cross-section (thermal.model = conduction) instead of uniform",
      "spec sec. 6: k 0.2 W/m/K, h 5-15 W/m^2/K, Flexinol resistivity 80-100 micro-ohm cm"},
-    {"ground_contact_heat", "thermal.ground", "on", p_ground, "heat conducted into the ground under the lower face",
+    {"ground_contact_heat", "thermal.ground", "on", "thermal.model=conduction protocol.kind=current", p_ground, "heat conducted into the ground under the lower face",
      "contact conductance tens of W/m^2/K for a strip lying on a bench"},
-    {"radiation", "thermal.radiation", "on", p_rad, "grey-body radiation from the faces", "about 4 W/m^2/K at emissivity 0.5"},
-    {"latent_heat", "thermal.latent_heat", "on", p_latent, "latent heat of the SMA transformation in the wire",
+    {"radiation", "thermal.radiation", "on", "thermal.model=conduction protocol.kind=current", p_rad, "grey-body radiation from the faces", "about 4 W/m^2/K at emissivity 0.5"},
+    {"latent_heat", "thermal.latent_heat", "on", "thermal.model=conduction protocol.kind=current", p_latent, "latent heat of the SMA transformation in the wire",
      "Flexinol data 24.2 kJ/kg"},
-    {"stress_free_temps", "sma.stress_dependent_temps", "off", p_none,
+    {"stress_free_temps", "sma.stress_dependent_temps", "off", "", p_none,
      "turning off the stress dependence of the transformation temperatures (switch to off)", "Table 2 C_A = C_M"},
-    {"stress_dependent_H", "sma.H_model", "stress", p_hcur, "H_cur(sigma) instead of constant H (H_model = stress)",
+    {"stress_dependent_H", "sma.H_model", "stress", "", p_hcur, "H_cur(sigma) instead of constant H (H_model = stress)",
      "Lagoudas 2012 1D calibrations: H_sat 0.047-0.12, k_t 0.005-0.021 /MPa, sigma_crit 0-140 MPa"},
 };
 

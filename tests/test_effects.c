@@ -6,6 +6,7 @@
 #include <criterion/criterion.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "smc/config.h"
 #include "smc/effects.h"
@@ -349,4 +350,53 @@ Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
     cr_expect(b.max_deflection_mm < a.max_deflection_mm && b.settled_deflection_mm < a.settled_deflection_mm);
     smc_metrics_release(&a);
     smc_metrics_release(&b);
+}
+
+/* Apply "k=v k=v" assignments. */
+static void apply_sets(smc_params *p, const char *list)
+{
+    char buf[2048], *save = NULL;
+    snprintf(buf, sizeof buf, "%s", list);
+    for (char *tok = strtok_r(buf, " ", &save); tok; tok = strtok_r(NULL, " ", &save)) {
+        smc_error e = {0, ""};
+        cr_assert_eq(smc_config_apply_set(p, tok, &e), SMC_OK, "%s", e.msg);
+    }
+}
+
+/* Every effect of `smc effects` runs the paper cycle alone, and together (short
+ * 20 s + 20 s cycle; with heat transfer the current is on for 20 s). */
+Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
+{
+    size_t n;
+    const smc_effect_info *t = smc_effect_table(&n);
+    char all[2048] = "";
+    smc_params base = load("configs/paper-self-accommodated.ini");
+    base.protocol.heat_time_s = base.protocol.cool_time_s = 20;
+    for (size_t i = 0; i < n; i++) {
+        smc_params p = base;
+        char set[192];
+        snprintf(set, sizeof set, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+        apply_sets(&p, set);
+        smc_error e = {0, ""};
+        cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "%s: %s", t[i].name, e.msg);
+        smc_metrics mt = run_metrics(&p);
+        cr_log_info("%-20s max %.4f settled %.4f mm", t[i].name, mt.max_deflection_mm, mt.settled_deflection_mm);
+        smc_metrics_release(&mt);
+        /* combined: everything on, except the stress-free switch (it removes a
+         * mechanism rather than adding one) and ground contact (its penalty on
+         * 16 elements with heat transfer costs minutes; it is combined with
+         * self-weight in its own tests) */
+        if (strcmp(t[i].name, "stress_free_temps") && strcmp(t[i].name, "ground_contact")) {
+            strncat(all, set, sizeof all - strlen(all) - 2);
+            strncat(all, " ", sizeof all - strlen(all) - 1);
+        }
+    }
+    smc_params p = base;
+    apply_sets(&p, all);
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "combined: %s", e.msg);
+    smc_metrics mt = run_metrics(&p);
+    cr_log_info("all effects together: max %.4f settled %.4f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
+    cr_expect(isfinite(mt.max_deflection_mm) && mt.max_deflection_mm > 0);
+    smc_metrics_release(&mt);
 }

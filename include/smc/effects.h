@@ -14,6 +14,7 @@ typedef struct smc_effect_info {
     const char *name;          /* e.g. "self_weight" */
     const char *switch_key;    /* "effects.self_weight" */
     const char *on_value;      /* the value that switches it on: "on", "conduction", ... */
+    const char *requires;      /* further key=value settings it needs ("" if none) */
     const char *const *params; /* its parameter keys, NULL-terminated */
     const char *doc;
     const char *source;        /* where the typical values come from */

@@ -27,8 +27,8 @@ int smc_cmd_effects(int argc, char **argv)
     size_t n;
     const smc_effect_info *t = smc_effect_table(&n);
     for (size_t i = 0; i < n; i++) {
-        printf("%s: %s\n  switch: --set %s=%s\n  typical values: %s\n", t[i].name, t[i].doc, t[i].switch_key,
-               t[i].on_value, t[i].source);
+        printf("%s: %s\n  switch: --set %s=%s%s%s\n  typical values: %s\n", t[i].name, t[i].doc, t[i].switch_key,
+               t[i].on_value, *t[i].requires ? " with " : "", t[i].requires, t[i].source);
         for (const char *const *k = t[i].params; *k; k++)
             print_key(*k);
     }
