@@ -10,6 +10,7 @@
 #include "smc/model.h"
 #include "smc/solver.h"
 #include "smc/sweep.h"
+#include "smc/effects.h"
 
 #define REPEAT 7
 
@@ -44,6 +45,36 @@ static int timed(const smc_params *p, double *median, smc_trajectory **last)
     }
     qsort(w, REPEAT, sizeof *w, cmp);
     *median = w[REPEAT / 2];
+    return 0;
+}
+
+/* Cost of each effect alone relative to the nominal paper cycle. */
+static int bench_effects(const char *cfg)
+{
+    smc_params base;
+    smc_error e = {0, ""};
+    if (smc_config_load(cfg, &base, &e))
+        return 1;
+    double med, nominal;
+    smc_trajectory *tr;
+    if (timed(&base, &nominal, &tr))
+        return 1;
+    smc_trajectory_free(tr);
+    size_t n;
+    const smc_effect_info *t = smc_effect_table(&n);
+    printf("effect costs (one paper cycle, median of %d; nominal %.1f ms)\n", REPEAT, 1e3 * nominal);
+    for (size_t i = 0; i < n; i++) {
+        smc_params p = base;
+        char set[256], *save = NULL;
+        snprintf(set, sizeof set, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+        for (char *tok = strtok_r(set, " ", &save); tok; tok = strtok_r(NULL, " ", &save))
+            smc_config_apply_set(&p, tok, &e);
+        if (timed(&p, &med, &tr))
+            return 1;
+        printf("  %-20s %8.1f ms  %5.1fx  (%zu unknowns)\n", t[i].name, 1e3 * med, med / nominal, tr->nstates);
+        smc_trajectory_free(tr);
+    }
+    printf("\n");
     return 0;
 }
 
@@ -125,7 +156,7 @@ int main(int argc, char **argv)
                tr->nstates, 1e3 * med, tr->stats.steps);
         smc_trajectory_free(tr);
     }
-    if (bench_sweep(cfg))
+    if (bench_effects(cfg) || bench_sweep(cfg))
         return 1;
 
     printf("scaling of one cycle (median wall, ms): sections x fibres per section\n");

@@ -444,6 +444,10 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         if (o->progress)
             o->progress(o->progress_user, t, te);
         int at_break = fabs(t - tb) <= 1e-9 * (1 + fabs(t)) && t < te;
+        /* A root within a hair of the breakpoint comes from the drive's jump
+         * seen through interpolated rates: the breakpoint restart decides. */
+        if (flag == IDA_ROOT_RETURN && tb - t < 1e-6 * (1 + fabs(tb)) && tb < te)
+            continue;
         int stale = !at_break && flag != IDA_ROOT_RETURN && t < te &&
                     smc_model_smp_stale(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp));
         if (flag != IDA_ROOT_RETURN && !at_break && !stale)
