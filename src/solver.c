@@ -444,10 +444,6 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         if (o->progress)
             o->progress(o->progress_user, t, te);
         int at_break = fabs(t - tb) <= 1e-9 * (1 + fabs(t)) && t < te;
-        /* A root within a hair of the breakpoint comes from the drive's jump
-         * seen through interpolated rates: the breakpoint restart decides. */
-        if (flag == IDA_ROOT_RETURN && tb - t < 1e-6 * (1 + fabs(tb)) && tb < te)
-            continue;
         int stale = !at_break && flag != IDA_ROOT_RETURN && t < te &&
                     smc_model_smp_stale(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp));
         if (flag != IDA_ROOT_RETURN && !at_break && !stale)
@@ -456,6 +452,11 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
         w->st.breakpoints += at_break;
         same_t = (t - last_event_t <= 1e-9 * (1 + fabs(t))) ? same_t + 1 : 0;
         last_event_t = t;
+        /* Roots that keep coming back a hair before a breakpoint come from the
+         * drive's jump seen through interpolated rates: let the breakpoint
+         * restart decide instead. */
+        if (flag == IDA_ROOT_RETURN && same_t >= 2 && tb - t < 1e-6 * (1 + fabs(tb)) && tb < te)
+            continue;
         if (same_t > MAX_EVENTS_SAME_T)
             return smc_error_set(err, SMC_ESOLVER, "mode switches chatter at t = %.6g s", t);
         if (o->log && flag == IDA_ROOT_RETURN) {
