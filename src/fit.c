@@ -14,8 +14,10 @@
 
 #define PENALTY_FACTOR 1e3 /* refused points: residuals this many start RMS */
 #define MAX_DRAWS 100      /* redraws of a refused multi-start point */
-#define BOUND_TOL 1e-7     /* relative distance to a bound that counts as "at" it */
+#define BOUND_TOL 1e-4     /* distance to a bound, in parts of the mapped range, that counts as "at" it */
 #define NULL_PART 0.3      /* |V_jk| above which parameter j takes part in direction k */
+#define FD_STEP_FWD 1e-7   /* Jacobian steps in z (times max(1, |z|)): forward differences in */
+#define FD_STEP_CTR 1e-5   /* the iterations, central ones for the covariance */
 
 /* ---- parameter transforms ------------------------------------------------ */
 
@@ -34,7 +36,7 @@ static void mapped_bounds(const smc_fit_param *p, double *a, double *b)
     *b = p->log_scale ? log(p->hi) : p->hi;
 }
 
-static double to_x(const smc_fit_param *p, double z)
+static double to_x_raw(const smc_fit_param *p, double z)
 {
     double a, b;
     switch (map_kind(p)) {
@@ -46,6 +48,12 @@ static double to_x(const smc_fit_param *p, double z)
     case MAP_HI: return p->hi - exp(z);
     default: return z;
     }
+}
+
+/* x(z), kept inside the bounds against round-off (exp(ln hi) may exceed hi). */
+static double to_x(const smc_fit_param *p, double z)
+{
+    return fmin(fmax(to_x_raw(p, z), p->lo), p->hi);
 }
 
 /* dx/dz at z (the chain-rule factor). */
@@ -126,6 +134,10 @@ typedef struct fit_ctx {
     smc_fit_fn fn;
     void *user;
     double penalty; /* residual value of a refused point */
+    int (*adjust)(double *x, void *user);
+    double *zt, *fp, *fm; /* Jacobian work: nfree, n, n */
+    double *zlast, *flast; /* the last residual evaluation (nfree, n) */
+    int have_last;
 } fit_ctx;
 
 static void z_to_full(fit_ctx *c, const double *z)
@@ -151,7 +163,64 @@ static int gsl_f(const gsl_vector *z, void *vc, gsl_vector *f)
     z_to_full(c, z->data);
     if (eval_user(c, f->data) != 0)
         gsl_vector_set_all(f, c->penalty);
+    memcpy(c->zlast, z->data, c->nfree * sizeof *c->zlast);
+    memcpy(c->flast, f->data, c->n * sizeof *c->flast);
+    c->have_last = 1;
     return GSL_SUCCESS;
+}
+
+/* f at z into out, reusing the last evaluation when it was at z (the trust
+ * region evaluates f at a point just before its Jacobian). */
+static void f_at(fit_ctx *c, const gsl_vector *z, double *out)
+{
+    if (c->have_last && !memcmp(c->zlast, z->data, c->nfree * sizeof *c->zlast)) {
+        memcpy(out, c->flast, c->n * sizeof *out);
+        return;
+    }
+    gsl_vector_view o = gsl_vector_view_array(out, c->n);
+    gsl_f(z, c, &o.vector);
+}
+
+/* Column k of the Jacobian by differences in z with an absolute step (GSL's
+ * own step is relative to |z| and vanishes at z = 0, the centre of a
+ * bounded range): central (fm holds f(z - h)) or forward (fm holds f(z)). */
+static void jac_column(fit_ctx *c, const gsl_vector *z, size_t k, int central, gsl_matrix *J)
+{
+    gsl_vector_view zt = gsl_vector_view_array(c->zt, c->nfree), fp = gsl_vector_view_array(c->fp, c->n);
+    gsl_vector_view fm = gsl_vector_view_array(c->fm, c->n);
+    double zk = gsl_vector_get(z, k), h = (central ? FD_STEP_CTR : FD_STEP_FWD) * fmax(1.0, fabs(zk));
+    gsl_vector_memcpy(&zt.vector, z);
+    c->zt[k] = zk + h;
+    gsl_f(&zt.vector, c, &fp.vector);
+    if (central) {
+        c->zt[k] = zk - h;
+        gsl_f(&zt.vector, c, &fm.vector);
+    }
+    for (size_t i = 0; i < c->n; i++)
+        gsl_matrix_set(J, i, k, (c->fp[i] - c->fm[i]) / (central ? 2.0 * h : h));
+}
+
+/* Forward differences: the iterations only need a descent model. */
+static int gsl_df(const gsl_vector *z, void *vc, gsl_matrix *J)
+{
+    fit_ctx *c = vc;
+    double *f0 = malloc(c->n * sizeof *f0);
+    if (!f0)
+        return GSL_ENOMEM;
+    f_at(c, z, f0);
+    for (size_t k = 0; k < c->nfree; k++) {
+        memcpy(c->fm, f0, c->n * sizeof *f0);
+        jac_column(c, z, k, 0, J);
+    }
+    free(f0);
+    return GSL_SUCCESS;
+}
+
+/* Central differences at the solution, for the covariance. */
+static void central_jacobian(fit_ctx *c, const gsl_vector *z, gsl_matrix *J)
+{
+    for (size_t k = 0; k < c->nfree; k++)
+        jac_column(c, z, k, 1, J);
 }
 
 /* ---- one solver run -------------------------------------------------------- */
@@ -166,7 +235,7 @@ typedef struct run_out {
 static int solve_once(fit_ctx *c, gsl_multifit_nlinear_workspace *w, const double *z0, int max_iter,
                       run_out *o)
 {
-    gsl_multifit_nlinear_fdf fdf = {gsl_f, NULL, NULL, c->n, c->nfree, c, 0, 0, 0};
+    gsl_multifit_nlinear_fdf fdf = {gsl_f, gsl_df, NULL, c->n, c->nfree, c, 0, 0, 0};
     gsl_vector_const_view zv = gsl_vector_const_view_array(z0, c->nfree);
     int info = 0;
     if (gsl_multifit_nlinear_init(&zv.vector, &fdf, w) != GSL_SUCCESS)
@@ -180,31 +249,66 @@ static int solve_once(fit_ctx *c, gsl_multifit_nlinear_workspace *w, const doubl
     return isfinite(o->rss) ? 0 : -1;
 }
 
-/* A random start: Gaussian around the given start in the mapped coordinate
- * (x, or ln x), SMC_FIT_SPREAD of the bound range wide (or of |x| + 1 when
- * unbounded), clipped to the bounds; redrawn while the model refuses it. */
-static int draw_start(fit_ctx *c, gsl_rng *rng, double *z, double *r)
+/* A random value for p: uniform over the bounds at quantile q (spread >= 1),
+ * else Gaussian around its start in the mapped coordinate (x or ln x) with
+ * p->spread of the bound range (of |x| + 1 when unbounded) as standard
+ * deviation; clipped to the bounds. */
+static double draw_value(const smc_fit_param *p, gsl_rng *rng, double q)
+{
+    double a, b, x, w = p->spread > 0 ? p->spread : SMC_FIT_SPREAD;
+    if (map_kind(p) != MAP_BOTH) {
+        x = p->value + gsl_ran_gaussian(rng, w * (fabs(p->value) + 1.0));
+        return fmin(fmax(x, p->lo), p->hi);
+    }
+    mapped_bounds(p, &a, &b);
+    if (w >= 1)
+        x = a + (b - a) * q;
+    else
+        x = fmin(fmax((p->log_scale ? log(p->value) : p->value) + gsl_ran_gaussian(rng, w * (b - a)), a), b);
+    return p->log_scale ? exp(x) : x;
+}
+
+/* Start s (1..ns-1) of the multi-start, redrawn while the model refuses it:
+ * the first attempt uses the stratified quantiles q[k * (ns - 1) + s - 1],
+ * redraws fresh uniform ones. */
+static int draw_start(fit_ctx *c, gsl_rng *rng, const double *q, int s, int ns, double *z, double *r)
 {
     for (int d = 0; d < MAX_DRAWS; d++) {
         for (size_t k = 0; k < c->nfree; k++) {
-            const smc_fit_param *p = &c->par[c->idx[k]];
-            double a, b, x;
-            if (map_kind(p) == MAP_BOTH) {
-                mapped_bounds(p, &a, &b);
-                x = (p->log_scale ? log(p->value) : p->value) + gsl_ran_gaussian(rng, SMC_FIT_SPREAD * (b - a));
-                x = fmin(fmax(x, a), b);
-                x = p->log_scale ? exp(x) : x;
-            } else {
-                x = p->value + gsl_ran_gaussian(rng, SMC_FIT_SPREAD * (fabs(p->value) + 1.0));
-                x = fmin(fmax(x, p->lo), p->hi);
-            }
-            z[k] = to_z(p, x);
+            double qk = d == 0 ? q[k * (size_t)(ns - 1) + (size_t)(s - 1)] : gsl_rng_uniform_pos(rng);
+            c->x[c->idx[k]] = draw_value(&c->par[c->idx[k]], rng, qk);
         }
+        if (c->adjust && c->adjust(c->x, c->user) != 0)
+            continue;
+        for (size_t k = 0; k < c->nfree; k++)
+            z[k] = to_z(&c->par[c->idx[k]], c->x[c->idx[k]]);
         z_to_full(c, z);
         if (eval_user(c, r) == 0)
             return 0;
     }
     return -1;
+}
+
+/* Stratified quantiles: for each free parameter a random permutation of the
+ * ns - 1 slices, a random point in each; a group shares its first member's. */
+static void stratify(const fit_ctx *c, gsl_rng *rng, int ns, double *q)
+{
+    size_t m = (size_t)(ns - 1);
+    for (size_t k = 0; k < c->nfree; k++) {
+        const smc_fit_param *p = &c->par[c->idx[k]];
+        size_t lead = k;
+        for (size_t j = 0; j < k && p->group > 0 && lead == k; j++)
+            lead = c->par[c->idx[j]].group == p->group ? j : k;
+        if (lead != k) {
+            memcpy(q + k * m, q + lead * m, m * sizeof *q);
+            continue;
+        }
+        for (size_t s = 0; s < m; s++)
+            q[k * m + s] = (double)s;
+        gsl_ran_shuffle(rng, q + k * m, m, sizeof *q);
+        for (size_t s = 0; s < m; s++)
+            q[k * m + s] = (q[k * m + s] + gsl_rng_uniform_pos(rng)) / (double)m;
+    }
 }
 
 /* ---- covariance and diagnostics ------------------------------------------ */
@@ -372,6 +476,8 @@ void smc_fit_result_free(smc_fit_result *res)
     free(res->corr);
     free(res->flags);
     free(res->r);
+    free(res->cand_x);
+    free(res->cand_rss);
     memset(res, 0, sizeof *res);
 }
 
@@ -396,8 +502,6 @@ static void work_free(fit_work *k)
 static int work_alloc(fit_work *k, const fit_ctx *c, unsigned long seed)
 {
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
-    fp.fdtype = GSL_MULTIFIT_NLINEAR_CTRDIFF;
-    fp.h_df = 1e-6;
     memset(k, 0, sizeof *k);
     k->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, c->n, c->nfree);
     k->rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -412,6 +516,27 @@ static int work_alloc(fit_work *k, const fit_ctx *c, unsigned long seed)
     return k->w && k->rng && k->z0 && k->cur.z && k->best.z && k->cur.J && k->best.J ? 0 : -1;
 }
 
+/* Insert the current run among the kept solutions (best first); a run that
+ * ends in a minimum already kept (same rss to 1e-9) is not kept twice. */
+static void keep_candidate(const fit_ctx *c, const run_out *cur, size_t keep, smc_fit_result *res)
+{
+    size_t np = c->np, i;
+    for (i = 0; i < res->ncand; i++)
+        if (fabs(res->cand_rss[i] - cur->rss) <= 1e-9 * cur->rss)
+            return;
+    if (res->ncand == keep && !(cur->rss < res->cand_rss[keep - 1]))
+        return;
+    for (i = res->ncand < keep ? res->ncand++ : keep - 1; i > 0 && res->cand_rss[i - 1] > cur->rss; i--) {
+        res->cand_rss[i] = res->cand_rss[i - 1];
+        memcpy(res->cand_x + i * np, res->cand_x + (i - 1) * np, np * sizeof *res->cand_x);
+    }
+    res->cand_rss[i] = cur->rss;
+    for (size_t j = 0; j < np; j++)
+        res->cand_x[i * np + j] = c->par[j].value;
+    for (size_t q = 0; q < c->nfree; q++)
+        res->cand_x[i * np + c->idx[q]] = to_x(&c->par[c->idx[q]], gsl_vector_get(cur->z, q));
+}
+
 /* Keep the current run if it beats the best so far (the buffers swap). */
 static void keep_if_better(fit_work *k)
 {
@@ -423,25 +548,32 @@ static void keep_if_better(fit_work *k)
 }
 
 /* All runs; the best one ends in k->best.  Returns the number of runs made. */
-static int multistart(fit_ctx *c, fit_work *k, const smc_fit_opts *o, double *scratch, int *best_start,
-                      int *converged)
+static int multistart(fit_ctx *c, fit_work *k, const smc_fit_opts *o, smc_fit_result *res)
 {
-    int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : 200;
-    for (int s = 0; s < (o->starts > 0 ? o->starts : 1); s++) {
-        if (s > 0 && draw_start(c, k->rng, k->z0, scratch) != 0) {
+    size_t keep = o->keep > 0 ? (size_t)o->keep : 1;
+    int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : 200, ns = o->starts > 0 ? o->starts : 1;
+    double *q = ns > 1 ? malloc(c->nfree * (size_t)(ns - 1) * sizeof *q) : NULL;
+    if (ns > 1 && !q)
+        return 0;
+    if (q)
+        stratify(c, k->rng, ns, q);
+    for (int s = 0; s < ns; s++) {
+        if (s > 0 && draw_start(c, k->rng, q, s, ns, k->z0, res->r) != 0) {
             smc_log(o->log, SMC_LOG_DEBUG, "start %d: no acceptable draw, skipped", s);
             continue;
         }
         if (solve_once(c, k->w, k->z0, max_iter, &k->cur) != 0)
             continue;
         runs++;
-        *converged += k->cur.status == GSL_SUCCESS;
+        res->converged += k->cur.status == GSL_SUCCESS;
         smc_log(o->log, SMC_LOG_DEBUG, "start %d: rss %.6g after %d iterations (%s)", s, k->cur.rss,
                 k->cur.iterations, gsl_strerror(k->cur.status));
         if (k->cur.rss < k->best.rss)
-            *best_start = s;
+            res->best_start = s;
+        keep_candidate(c, &k->cur, keep, res);
         keep_if_better(k);
     }
+    free(q);
     return runs;
 }
 
@@ -481,7 +613,7 @@ static void finish(fit_ctx *c, const fit_work *k, smc_fit_result *res)
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
 {
-    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0};
+    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0, opts->adjust_start, NULL, NULL, NULL, NULL, NULL, 0};
     fit_work k;
     memset(&k, 0, sizeof k);
     if (alloc_result(res, np, n, 0))
@@ -492,7 +624,12 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
     res->nfree = c.nfree;
     c.idx = malloc(c.nfree * sizeof *c.idx);
     c.x = malloc(np * sizeof *c.x);
-    if (!c.idx || !c.x || work_alloc(&k, &c, opts->seed)) {
+    c.zt = malloc(c.nfree * sizeof *c.zt);
+    c.fp = malloc(n * sizeof *c.fp);
+    c.fm = malloc(n * sizeof *c.fm);
+    c.zlast = malloc(c.nfree * sizeof *c.zlast);
+    c.flast = malloc(n * sizeof *c.flast);
+    if (!c.idx || !c.x || !c.zt || !c.fp || !c.fm || !c.zlast || !c.flast || work_alloc(&k, &c, opts->seed)) {
         rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
         goto done;
     }
@@ -503,12 +640,20 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
     }
     if ((rc = start_point(&c, k.z0, res->r, err)))
         goto done;
-    res->starts = multistart(&c, &k, opts, res->r, &res->best_start, &res->converged);
+    size_t keep = opts->keep > 0 ? (size_t)opts->keep : 1;
+    res->cand_x = malloc(keep * np * sizeof *res->cand_x);
+    res->cand_rss = malloc(keep * sizeof *res->cand_rss);
+    if (!res->cand_x || !res->cand_rss) {
+        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
+        goto done;
+    }
+    res->starts = multistart(&c, &k, opts, res);
     if (res->starts == 0 || !isfinite(k.best.rss)) {
         rc = smc_error_set(err, SMC_ESOLVER, "fit: no solver run produced finite residuals");
         goto done;
     }
     finish(&c, &k, res);
+    central_jacobian(&c, k.best.z, k.best.J);
     double cond_max = opts->cond_max > 0 ? opts->cond_max : 1e10;
     rc = covariance(&c, &k.best, cond_max, res, err);
     if (rc == SMC_OK)
@@ -517,6 +662,11 @@ done:
     work_free(&k);
     free(c.idx);
     free(c.x);
+    free(c.zt);
+    free(c.fp);
+    free(c.fm);
+    free(c.zlast);
+    free(c.flast);
     return rc;
 }
 

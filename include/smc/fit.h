@@ -5,8 +5,8 @@
  * units.  Bounded parameters are fitted through a smooth unbounded variable z:
  *   both bounds  x = lo + (hi - lo) (1 + tanh z) / 2   (log_scale: the same on ln x)
  *   lower only   x = lo + exp z,   upper only  x = hi - exp z,   none  x = z
- * so the trust-region solver (Levenberg-Marquardt, central-difference
- * Jacobian) never leaves the box.  Errors are reported in x: the Jacobian of
+ * so the trust-region solver (Levenberg-Marquardt; Jacobian by central
+ * differences with an absolute step in z) never leaves the box.  Errors are reported in x: the Jacobian of
  * the solver, J_z, is mapped by the chain rule J_x = J_z diag(dz/dx), and
  * Cov(x) = s^2 (J_x^T J_x)^-1 with s^2 = RSS / (n - free) (pseudo-inverse of
  * the column-scaled matrix; directions below SMC_FIT_RCOND are treated as
@@ -34,6 +34,12 @@ typedef struct smc_fit_param {
     double lo, hi;    /* bounds, -INFINITY / INFINITY for none; lo < hi */
     int fixed;        /* held at value */
     int log_scale;    /* map and draw multi-starts on ln x (needs lo > 0, finite bounds) */
+    double spread;    /* multi-start draws: Gaussian around the start with this fraction of the
+                         mapped bound range as standard deviation (0: SMC_FIT_SPREAD);
+                         >= 1: uniform over the bounds, stratified across the starts
+                         (one draw per equal-probability slice, Latin-hypercube style) */
+    int group;        /* > 0: parameters of one group share their stratified draw (the same
+                         quantile of their ranges), e.g. exponents that move together */
 } smc_fit_param;
 
 typedef struct smc_fit_opts {
@@ -42,6 +48,12 @@ typedef struct smc_fit_opts {
     int max_iter;        /* per run; 0: 200 */
     double cond_max;     /* cond(J^T J) (column-scaled) above which the fit is flagged; 0: 1e10 */
     const smc_logger *log;
+    /* Optional: called with each multi-start draw x (np values, held ones
+     * included) to set values that depend on the drawn ones (they are then
+     * clipped to their bounds); non-zero rejects the draw. */
+    int (*adjust_start)(double *x, void *user);
+    int keep;            /* also return the best `keep` runs' solutions (0: 1), e.g. to polish
+                            them on more data */
 } smc_fit_opts;
 
 /* Per-parameter diagnostics (bit flags). */
@@ -54,8 +66,7 @@ enum {
 };
 
 #define SMC_FIT_RCOND 1e-8 /* singular values below this fraction of the largest are dropped */
-#define SMC_FIT_SPREAD 0.15 /* multi-start draws: Gaussian around the start, this fraction of the
-                              (mapped) bound range wide */
+#define SMC_FIT_SPREAD 0.15 /* default multi-start spread (see smc_fit_param.spread) */
 
 typedef struct smc_fit_result {
     size_t n, np, nfree;
@@ -73,6 +84,9 @@ typedef struct smc_fit_result {
     int starts, converged; /* runs made, runs that met the convergence tests */
     int best_start;        /* 0: the given start */
     int iterations;        /* of the best run */
+    size_t ncand;          /* solutions of the best runs, best first (opts.keep of them at most) */
+    double *cand_x;        /* ncand x np */
+    double *cand_rss;      /* ncand */
 } smc_fit_result;
 
 /* Fit np parameters to n residuals.  Fails (SMC_EINVAL) on bad bounds or

@@ -17,5 +17,6 @@ int smc_cmd_sweep(int argc, char **argv);
 int smc_cmd_effects(int argc, char **argv);
 int smc_cmd_material(int argc, char **argv);
 int smc_cmd_params(int argc, char **argv);
+int smc_cmd_calibrate(int argc, char **argv);
 
 #endif

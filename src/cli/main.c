@@ -2,6 +2,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <gsl/gsl_errno.h>
+
 #include "commands.h"
 #include "smc/config.h"
 
@@ -63,7 +65,7 @@ static const command commands[] = {
      "diagnosis uses this list as its candidates.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
-     "                    [--out FILE.csv]\n"
+     "                    [--out FILE.csv] [--compare MEASURED.csv]\n"
      "\n"
      "Drive one fibre of the SMA or SMP law of CONFIG through a standard test and\n"
      "print the path as CSV (units in the column names) to stdout, or write it to\n"
@@ -88,8 +90,49 @@ static const command commands[] = {
      "  --temperature-C T     temperature of pseudoelastic\n"
      "  --strain E            peak strain of pseudoelastic and shape-memory\n"
      "  --step-C DT           temperature step of sweeps (default 0.1)\n"
+     "  --compare FILE.csv    actuation: also run the law along the temperature path of\n"
+     "                        a measured isobaric cycle (temperature_C,strain,stress_MPa)\n"
+     "                        and print to stderr the strain RMS error and the error of\n"
+     "                        M_s, M_f, A_s, A_f (tangent construction on both curves)\n"
      "  --set section.key=v   override a config key (repeatable)\n"
      "  --out FILE.csv        write the CSV to FILE.csv instead of stdout\n"},
+    {"calibrate", smc_cmd_calibrate, "fit the SMP law to DMA data or the SMA law to isobaric/DSC data",
+     "usage: smc calibrate smp --dma FILE.csv [--mixture reuss|voigt] [options]\n"
+     "       smc calibrate sma --isobaric FILE.csv [FILE2.csv ...] [--dsc FILE.csv] [options]\n"
+     "\n"
+     "Fit a fibre law to characterisation data (bounded nonlinear least squares,\n"
+     "GSL, multi-start) and write into DIR (default out/calibrate), atomically and\n"
+     "only when every input is valid and the fit succeeded:\n"
+     "  calibration.ini   the base config with the fitted values in place (use it\n"
+     "                    with every smc command)\n"
+     "  calibration.json  values, standard errors, roles, flags, correlations,\n"
+     "                    residual RMS, AIC, condition number\n"
+     "  calibration.csv   data and fitted curve; calibrate-smp.png / calibrate-sma.png\n"
+     "\n"
+     "smp: storage modulus vs temperature (columns temperature_C,\n"
+     "  storage_modulus_MPa; optional tan_delta or loss_modulus_MPa, time_s|time_min).\n"
+     "  Fits u, v, E_g, E_r in log10 units; T_g from the tan delta peak, T_h and T_l\n"
+     "  from the data range.  Both mixtures are fitted and reported; calibration.ini\n"
+     "  gets the base config's smp.mixture unless --mixture says otherwise.\n"
+     "sma: constant-stress thermal cycles (temperature_C,strain,stress_MPa; strain\n"
+     "  from the hot austenite state; rows in time order, heating then cooling or\n"
+     "  the reverse), several stress levels at once.  Fits M_s, M_f, A_s, A_f, C_M,\n"
+     "  C_A (>= 2 stress levels), H_cur (H_sat; k_t with >= 2, H_min with >= 3\n"
+     "  levels; with one level and a constant-H base, H) and n1..n4.  --dsc FILE.csv\n"
+     "  (temperature_C,heat_flow_W_per_g; optional heating = 1/0 per row, else the\n"
+     "  direction of the temperature; either heat-flow sign) gives the zero-stress\n"
+     "  temperatures by the tangent construction and holds them.\n"
+     "\n"
+     "Options:\n"
+     "  --config BASE.ini     base parameter set (default: registry defaults)\n"
+     "  --set section.key=v   override a base key (repeatable)\n"
+     "  --fix KEY[,KEY]       hold parameters at the base value\n"
+     "  --free KEY[,KEY]      fit parameters held by default (e.g. smp.Tg_C)\n"
+     "  --starts N            multi-start runs (default 8); --seed S (default 1)\n"
+     "  --out DIR             output directory\n"
+     "Parameters that the data cannot determine are reported (condition number,\n"
+     "standard error above the value, value on a bound).  Bad files stop with\n"
+     "FILE:LINE and the column, exit status 2, and nothing written.\n"},
     {"params", smc_cmd_params, "list every config key with unit, default, range and doc",
      "usage: smc params [--markdown]\n"
      "\n"
@@ -150,6 +193,7 @@ static int help_command(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+    gsl_set_error_handler_off(); /* library code checks every GSL status itself */
     if (argc < 2) {
         general_help(stderr);
         return SMC_EXIT_USAGE;

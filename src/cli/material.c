@@ -8,6 +8,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "smc/calibrate.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
 
@@ -16,7 +17,7 @@
 #define MAX_SWEEP_STEPS 10000000
 
 enum { MAT_SMA, MAT_SMP };
-enum { USES_STRESS = 1, USES_TEMPERATURE = 2, USES_STRAIN = 4, USES_STEP = 8 };
+enum { USES_STRESS = 1, USES_TEMPERATURE = 2, USES_STRAIN = 4, USES_STEP = 8, USES_COMPARE = 16 };
 
 /* Test options as given; has_* says which were. */
 typedef struct mopts {
@@ -200,7 +201,7 @@ typedef struct mtest {
 
 static const mtest tests[] = {
     {MAT_SMA, "dsc", USES_STRESS | USES_STEP, sma_dsc},
-    {MAT_SMA, "actuation", USES_STRESS | USES_STEP, sma_actuation},
+    {MAT_SMA, "actuation", USES_STRESS | USES_STEP | USES_COMPARE, sma_actuation},
     {MAT_SMA, "pseudoelastic", USES_TEMPERATURE | USES_STRAIN, sma_pseudoelastic},
     {MAT_SMP, "shape-memory", USES_STRAIN | USES_STEP, smp_shape_memory},
 };
@@ -210,7 +211,7 @@ static const mtest tests[] = {
 /* ---- command ----------------------------------------------------------- */
 
 typedef struct mtext {
-    const char *test, *stress, *temperature, *strain, *step;
+    const char *test, *stress, *temperature, *strain, *step, *compare;
 } mtext;
 
 static const mtest *find_test(const char *cmd, const char *material, const char *name)
@@ -238,6 +239,8 @@ static int read_opts(const char *cmd, const mtext *t, const mtest *test, mopts *
     };
     memset(o, 0, sizeof *o);
     o->step = 0.1;
+    if (t->compare && !(test->uses & USES_COMPARE))
+        return smc_cli_usage(cmd, "--compare does not apply to --test %s (only to actuation)", test->name);
     for (size_t i = 0; i < sizeof spec / sizeof spec[0]; i++) {
         if (!spec[i].text)
             continue;
@@ -249,6 +252,36 @@ static int read_opts(const char *cmd, const mtext *t, const mtest *test, mopts *
         if (spec[i].has)
             *spec[i].has = 1;
     }
+    return SMC_EXIT_OK;
+}
+
+/* ---- --compare: the law against a measured isobaric cycle ---------------------- */
+
+static void print_compare(const smc_isobaric *d, double sigma, const smc_isobaric_cmp *c)
+{
+    const char *names[4] = {"M_s", "M_f", "A_s", "A_f"};
+    const double m[4] = {c->measured.Ms_C, c->measured.Mf_C, c->measured.As_C, c->measured.Af_C};
+    const double f[4] = {c->model.Ms_C, c->model.Mf_C, c->model.As_C, c->model.Af_C};
+    if (fabs(d->stress_mean_MPa - sigma) > 0.05 * fabs(sigma) + 2.0)
+        fprintf(stderr, "smc material: warning: %s was measured at %.2f MPa, the model runs at %g MPa\n", d->path,
+                d->stress_mean_MPa, sigma);
+    fprintf(stderr, "compare %s (%zu rows, %.2f MPa) with the model at %g MPa along its temperature path:\n"
+                    "strain rms error = %.6g\n"
+                    "transformation temperatures, tangent construction on both curves (degC):\n"
+                    "         measured     model     error\n", d->path, c->n, d->stress_mean_MPa, sigma, c->rms_strain);
+    for (int i = 0; i < 4; i++)
+        fprintf(stderr, "  %s  %10.2f %9.2f %+9.2f\n", names[i], m[i], f[i], f[i] - m[i]);
+}
+
+static int run_compare(const char *cmd, const smc_params *p, const mopts *o, const smc_isobaric *d)
+{
+    smc_error err = {0, ""};
+    smc_isobaric_cmp c;
+    double sigma = o->has_stress ? o->stress : 100.0;
+    int rc = smc_isobaric_compare(&p->sma, sigma, d, &c, &err);
+    if (rc)
+        return smc_cli_fail(cmd, &err, smc_cli_exit_code(rc));
+    print_compare(d, sigma, &c);
     return SMC_EXIT_OK;
 }
 
@@ -269,13 +302,31 @@ static int run_test(const smc_cli_args *a, const mtest *test, const mopts *o, co
     return rc;
 }
 
+/* The test, then (--compare) the comparison; the measured file is read and
+ * checked first, so a bad one writes nothing. */
+static int run_with_compare(const smc_cli_args *a, const mtest *test, const mopts *o, const smc_params *p,
+                            const char *compare)
+{
+    smc_error err = {0, ""};
+    smc_isobaric d;
+    if (!compare)
+        return run_test(a, test, o, p);
+    int st = smc_isobaric_read(compare, &d, &err), rc;
+    if (st)
+        rc = smc_cli_fail(a->cmd, &err, smc_cli_exit_code(st));
+    else if ((rc = run_test(a, test, o, p)) == SMC_EXIT_OK)
+        rc = run_compare(a->cmd, p, o, &d);
+    smc_isobaric_free(&d);
+    return rc;
+}
+
 int smc_cmd_material(int argc, char **argv)
 {
     mtext t = {0};
     smc_cli_opt opts[] = {
         {"--test", 1, &t.test},           {"--stress-MPa", 1, &t.stress},
         {"--temperature-C", 1, &t.temperature}, {"--strain", 1, &t.strain},
-        {"--step-C", 1, &t.step},
+        {"--step-C", 1, &t.step},         {"--compare", 1, &t.compare},
     };
     smc_cli_args a;
     mopts o;
@@ -294,5 +345,5 @@ int smc_cmd_material(int argc, char **argv)
         return SMC_EXIT_USAGE;
     if ((rc = read_opts(a.cmd, &t, test, &o)) || (rc = smc_cli_load(&a, a.pos[1], &p)))
         return rc;
-    return run_test(&a, test, &o, &p);
+    return run_with_compare(&a, test, &o, &p, t.compare);
 }

@@ -1,0 +1,99 @@
+/* smc instrument data: readers for characterisation tests (DMA, isobaric
+ * thermal cycling, DSC) and the curve analyses calibration applies to
+ * measured and modelled curves alike (tan-delta peak, tangent construction).
+ *
+ * Files are CSV (smc_csv_read) with units in the column names.  Every reader
+ * checks, before anything is used, and names FILE:LINE and the column:
+ *   - required columns present; a column of the right quantity in another
+ *     unit (storage_modulus_GPa, temperature_K, strain_percent) is refused as
+ *     a unit mismatch, not converted;
+ *   - a time column (time_s or time_min, optional) strictly increasing;
+ *   - values physically possible (positive modulus, strain a fraction, ...).
+ *
+ * DMA:       temperature_C, storage_modulus_MPa; optional tan_delta,
+ *            loss_modulus_MPa (tan delta = E''/E' when only that is given),
+ *            time_s|time_min.
+ * Isobaric:  temperature_C, strain (dimensionless, from the hot austenite
+ *            state), stress_MPa (about constant: (max - min) must stay below
+ *            30 % of |mean| + 10 MPa); optional time_s|time_min.  Rows in time
+ *            order: one heating and one cooling branch, split at the
+ *            temperature extreme farthest from the first row.
+ * DSC:       temperature_C, heat_flow_W_per_g; optional time_s|time_min and
+ *            heating (1 on heating rows, 0 on cooling rows).  Without a heating
+ *            column, rows are in time order and the direction is where the
+ *            temperature goes (a reversal counts once it exceeds 1 degC).
+ *            The heat-flow sign convention does not matter (exo up or down):
+ *            a transformation is the largest deviation from the segment's
+ *            baseline, of either sign. */
+#ifndef SMC_INSTRUMENT_H
+#define SMC_INSTRUMENT_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/params.h"
+
+typedef struct smc_dma {
+    char path[SMC_PATH_LEN];
+    size_t n;
+    double *T_C;
+    double *storage_MPa;
+    double *tan_delta; /* NULL when the file has neither tan_delta nor loss_modulus_MPa */
+    int *line;         /* source line of each row */
+} smc_dma;
+
+typedef struct smc_isobaric {
+    char path[SMC_PATH_LEN];
+    size_t n;
+    double *T_C, *strain, *stress_MPa;
+    int *line;
+    double stress_mean_MPa; /* the test's stress (mean of the column) */
+    size_t turn;            /* row of the temperature extreme between the two branches */
+    int heating_first;      /* 1: rows 0..turn heat, turn..n-1 cool; 0: the reverse */
+} smc_isobaric;
+
+typedef struct smc_dsc {
+    char path[SMC_PATH_LEN];
+    size_t n;
+    double *T_C, *heat_flow_W_per_g;
+    int *heating; /* 1 heating, 0 cooling, per row */
+    int *line;
+} smc_dsc;
+
+/* Each reader fills *d (release with the matching _free, also after a
+ * failure) or fails with SMC_EPARSE / SMC_EINVAL (bad content) or SMC_EIO. */
+int smc_dma_read(const char *path, smc_dma *d, smc_error *err);
+void smc_dma_free(smc_dma *d);
+int smc_isobaric_read(const char *path, smc_isobaric *d, smc_error *err);
+void smc_isobaric_free(smc_isobaric *d);
+int smc_dsc_read(const char *path, smc_dsc *d, smc_error *err);
+void smc_dsc_free(smc_dsc *d);
+
+/* Temperature of the tan-delta maximum (parabola through the peak row and
+ * its neighbours) and the peak value.  SMC_EINVAL without tan delta. */
+int smc_dma_tan_delta_peak(const smc_dma *d, double *T_peak_C, double *peak, smc_error *err);
+
+/* The four transformation temperatures of one heating and one cooling run. */
+typedef struct smc_ttemps {
+    double Ms_C, Mf_C, As_C, Af_C;
+} smc_ttemps;
+
+/* Tangent construction on a strain-temperature cycle (T, strain in time
+ * order, branches split at row turn, heating_first as in smc_isobaric): on
+ * each branch the tangent at the steepest point (local linear regression over
+ * +-1 degC) is
+ * intersected with the martensite line (least squares over the cold-side rows
+ * within 10 % of the cold plateau) and the austenite line (hot side, within
+ * 10 % of the hot plateau).  Heating gives A_s (cold) and A_f (hot), cooling
+ * M_s (hot) and M_f (cold).  SMC_EINVAL when a branch does not transform. */
+int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, size_t turn,
+                            int heating_first, smc_ttemps *t, smc_error *err);
+
+/* Tangent construction on a DSC run (the paper's Fig. 3, ASTM F2004): per
+ * segment (the last heating and the last cooling one) a straight baseline
+ * through the outer 10 % of its temperature range at each end, the largest
+ * peak of heat flow minus baseline, and the tangents at the steepest points
+ * of its two flanks intersected with the baseline: A_s, A_f on heating, M_f,
+ * M_s on cooling. */
+int smc_dsc_temps(const smc_dsc *d, smc_ttemps *t, smc_error *err);
+
+#endif

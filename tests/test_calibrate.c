@@ -1,0 +1,564 @@
+/* Calibration from characterisation tests (fit.h, instrument.h, calibrate.h,
+ * smc calibrate, smc material --compare):
+ *  - the generic fit: known parameters, bounds, parameters without effect;
+ *  - synthetic data made by our own SMP and SMA laws (noise, seeded RNG) are
+ *    recovered within 3 reported standard errors;
+ *  - the shared MM4520 DMA data (log10 RMS of Reuss and Voigt) and the shared
+ *    Flexinol 100/200 MPa isobaric cycles (fit, cross-prediction) -- the
+ *    numbers are logged (criterion --verbose) and quoted in README;
+ *  - DSC tangent construction on peaks of known inflection points;
+ *  - bad instrument files stop with FILE:LINE and the column, exit 2, and
+ *    write nothing. */
+#include <criterion/criterion.h>
+#include <criterion/logging.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#include <math.h>
+
+#include "fixtures.h"
+#include "smc/calibrate.h"
+#include "smc/config.h"
+#include "smc/fit.h"
+#include "smc/instrument.h"
+#include "smc/smp.h"
+
+#define DMA_FILE "../shared/data/dma/mm4520_dma_q800_1Hz_3Cmin.csv"
+#define ISO_100 "../shared/data/isobaric/flexinol_isobaric_100MPa.csv"
+#define ISO_200 "../shared/data/isobaric/flexinol_isobaric_200MPa.csv"
+
+static char dir[FX_DIR];
+/* The library never touches GSL's error handler; a program (smc's main, this
+ * test) switches the aborting default off. */
+static void setup(void)
+{
+    gsl_set_error_handler_off();
+    fx_mkdtemp(dir);
+}
+static void teardown(void) { fx_rmtree(dir); }
+TestSuite(calibrate, .init = setup, .fini = teardown);
+
+static const smc_cal_opts OPTS = {.starts = 4, .seed = 1};
+
+/* Every fitted parameter of c within k standard errors of truth (registry keys). */
+static void expect_recovered(const smc_calibration *c, const smc_params *truth, double k)
+{
+    for (size_t j = 0; j < c->npar; j++) {
+        if (c->par[j].role != SMC_CAL_FREE)
+            continue;
+        double t = smc_param_get_number(truth, c->par[j].info), x = c->fit.x[j], se = c->fit.se[j];
+        cr_log_info("%-20s true %-10.6g fit %-12.6g se %.3g (%.2f se)", c->par[j].key, t, x, se, fabs(x - t) / se);
+        cr_expect(isfinite(se) && se > 0, "%s: no standard error (flags %d)", c->par[j].key, c->fit.flags[j]);
+        cr_expect(fabs(x - t) <= k * se, "%s = %g, true %g: %.2f standard errors (%g) off", c->par[j].key, x, t,
+                  fabs(x - t) / se, se);
+    }
+}
+
+/* ---- the generic fit ------------------------------------------------------------- */
+
+typedef struct expo {
+    double t[40], y[40];
+} expo;
+
+/* y = A exp(-k t) + c; x = {A, k, c, unused} */
+static int expo_residuals(const double *x, double *r, void *user)
+{
+    const expo *e = user;
+    for (int i = 0; i < 40; i++)
+        r[i] = x[0] * exp(-x[1] * e->t[i]) + x[2] - e->y[i];
+    return SMC_OK;
+}
+
+static void make_expo(expo *e, double A, double k, double c, double noise)
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 7);
+    for (int i = 0; i < 40; i++) {
+        e->t[i] = 0.25 * i;
+        e->y[i] = A * exp(-k * e->t[i]) + c + gsl_ran_gaussian(rng, noise);
+    }
+    gsl_rng_free(rng);
+}
+
+Test(calibrate, fit_recovers_exponential_within_standard_errors_and_flags_no_effect_parameter)
+{
+    expo e;
+    make_expo(&e, 2.0, 0.7, 0.5, 0.01);
+    smc_fit_param par[4] = {{"A", 1.0, 0.1, 10, 0, 1, 0, 0}, {"k", 0.3, 0.01, 5, 0, 0, 0, 0},
+                            {"c", 0.0, -INFINITY, INFINITY, 0, 0, 0, 0}, {"unused", 1.0, 0, 2, 0, 0, 0, 0}};
+    smc_fit_opts o = {3, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_result r;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_fit_run(par, 4, 40, expo_residuals, &e, &o, &r, &err), SMC_OK, "%s", err.msg);
+    const double truth[3] = {2.0, 0.7, 0.5};
+    for (int j = 0; j < 3; j++)
+        cr_expect(fabs(r.x[j] - truth[j]) <= 3 * r.se[j], "%s = %g +- %g, true %g", par[j].name, r.x[j], r.se[j], truth[j]);
+    cr_expect(fabs(r.rms - 0.01) < 0.004, "rms %g for noise 0.01", r.rms);
+    cr_expect(r.flags[3] & SMC_FIT_NO_EFFECT, "a parameter the residuals ignore must be flagged");
+    cr_expect_not(r.identifiable);
+    cr_expect(fabs(r.corr[0 * 4 + 1]) <= 1.0 && r.corr[0] == 1.0);
+    smc_fit_result_free(&r);
+}
+
+Test(calibrate, fit_reports_a_parameter_pushed_onto_its_bound)
+{
+    expo e;
+    make_expo(&e, 2.0, 0.7, 0.5, 0.001);
+    smc_fit_param par[3] = {{"A", 1.0, 0.1, 10, 0, 1, 0, 0}, {"k", 0.3, 0.01, 0.5, 0, 0, 0, 0},
+                            {"c", 0.0, -1, 1, 0, 0, 0, 0}}; /* true k = 0.7 lies above the bound */
+    smc_fit_opts o = {2, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_result r;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_fit_run(par, 3, 40, expo_residuals, &e, &o, &r, &err), SMC_OK, "%s", err.msg);
+    cr_expect(r.flags[1] & SMC_FIT_AT_BOUND, "k = %g should sit on its bound 0.5 (flags %d)", r.x[1], r.flags[1]);
+    cr_expect(isnan(r.se[1]));
+    cr_expect(r.x[1] <= 0.5);
+    smc_fit_result_free(&r);
+}
+
+Test(calibrate, fit_refuses_fewer_points_than_free_parameters)
+{
+    expo e;
+    make_expo(&e, 2.0, 0.7, 0.5, 0.0);
+    smc_fit_param par[3] = {{"A", 1.0, 0.1, 10, 0, 0, 0, 0}, {"k", 0.3, 0.01, 5, 0, 0, 0, 0}, {"c", 0, -1, 1, 0, 0, 0, 0}};
+    smc_fit_opts o = {1, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_result r;
+    smc_error err = {0, ""};
+    cr_expect_eq(smc_fit_run(par, 3, 3, expo_residuals, &e, &o, &r, &err), SMC_EINVAL);
+    cr_expect(strstr(err.msg, "3 data points for 3 fitted parameters"), "%s", err.msg);
+    smc_fit_result_free(&r);
+}
+
+/* ---- SMP: synthetic DMA ------------------------------------------------------------ */
+
+/* A DMA sweep of our law on [T_l, T_h] with log10-normal noise and a tan
+ * delta parabola peaking at T_g. */
+static void write_dma(const smc_smp_params *q, double noise, const char *name, char path[FX_PATH])
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 42);
+    snprintf(path, FX_PATH, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    fprintf(f, "time_min,temperature_C,storage_modulus_MPa,tan_delta\n");
+    for (int i = 0; i <= 240; i++) {
+        double T = q->Tl_C + (q->Th_C - q->Tl_C) * i / 240.0;
+        double E = smc_smp_modulus(q, smc_smp_zeta(q, T)) * pow(10.0, gsl_ran_gaussian(rng, noise));
+        fprintf(f, "%.6f,%.12g,%.12g,%.12g\n", 0.2 * i, T, E, fmax(0.02, 0.5 - 4e-4 * (T - q->Tg_C) * (T - q->Tg_C)));
+    }
+    fclose(f);
+    gsl_rng_free(rng);
+}
+
+static void recover_smp(int mixture)
+{
+    smc_params truth, base;
+    smc_params_default(&truth);
+    smc_params_default(&base);
+    truth.smp = (smc_smp_params){.mixture = mixture, .E_g_MPa = 2000, .E_r_MPa = 8, .Tg_C = 45, .u_per_C = 0.12,
+                                 .v_per_C = 0.1, .Th_C = 110, .Tl_C = 0, .density_g_per_cm3 = 1.2};
+    char path[FX_PATH];
+    write_dma(&truth.smp, 0.01, "synthetic_dma.csv", path);
+    smc_dma d;
+    smc_calibration c;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_dma_read(path, &d, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_calibrate_smp(&base, &d, mixture, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
+    cr_log_info("synthetic DMA (%s): rms %.5f log10 for noise 0.01", mixture ? "voigt" : "reuss", c.fit.rms);
+    cr_expect(fabs(c.fit.rms - 0.01) < 0.002, "rms %g for noise 0.01", c.fit.rms);
+    cr_expect(c.fit.identifiable);
+    cr_expect(fabs(c.params.smp.Tg_C - 45) < 1e-3, "T_g from the tan delta peak: %g", c.params.smp.Tg_C);
+    expect_recovered(&c, &truth, 3.0);
+    smc_calibration_free(&c);
+    smc_dma_free(&d);
+}
+
+Test(calibrate, smp_fit_recovers_synthetic_reuss_law_within_standard_errors)
+{
+    recover_smp(SMC_MIX_REUSS);
+}
+
+Test(calibrate, smp_fit_recovers_synthetic_voigt_law_within_standard_errors)
+{
+    recover_smp(SMC_MIX_VOIGT);
+}
+
+Test(calibrate, smp_fit_reports_u_and_Tg_as_not_identifiable_together)
+{
+    smc_params base;
+    smc_params_default(&base);
+    smc_dma d;
+    smc_calibration c;
+    smc_error err = {0, ""};
+    const char *free_tg[] = {"smp.Tg_C"};
+    smc_cal_opts o = OPTS;
+    o.free_keys = free_tg;
+    o.nfree = 1;
+    cr_assert_eq(smc_dma_read(DMA_FILE, &d, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_calibrate_smp(&base, &d, SMC_MIX_REUSS, &o, &c, &err), SMC_OK, "%s", err.msg);
+    cr_log_info("u and T_g both free: cond(J^T J) = %.3g", c.fit.cond);
+    cr_expect_not(c.fit.identifiable);
+    cr_expect(c.fit.cond > 1e10, "cond %g", c.fit.cond);
+    cr_expect(c.fit.flags[0] & SMC_FIT_UNDETERMINED, "smp.u_per_C flags %d", c.fit.flags[0]);
+    cr_expect(c.fit.flags[2] & SMC_FIT_UNDETERMINED, "smp.Tg_C flags %d", c.fit.flags[2]);
+    smc_calibration_free(&c);
+    smc_dma_free(&d);
+}
+
+/* ---- SMP: the shared MM4520 DMA ------------------------------------------------------- */
+
+Test(calibrate, shared_mm4520_dma_reuss_and_voigt_log10_rms)
+{
+    smc_params base;
+    smc_params_default(&base);
+    smc_dma d;
+    smc_calibration c[2];
+    smc_error err = {0, ""};
+    double Tp, peak;
+    cr_assert_eq(smc_dma_read(DMA_FILE, &d, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_dma_tan_delta_peak(&d, &Tp, &peak, &err), SMC_OK);
+    cr_log_info("MM4520: tan delta peak %.4f at %.3f degC", peak, Tp);
+    cr_expect(fabs(Tp - 51.2) < 0.3 && fabs(peak - 0.53) < 0.01, "peak %g at %g (data README: 0.53 at 51.2)", peak, Tp);
+    for (int k = 0; k < 2; k++) {
+        cr_assert_eq(smc_calibrate_smp(&base, &d, k, &OPTS, &c[k], &err), SMC_OK, "%s", err.msg);
+        const smc_smp_params *q = &c[k].params.smp;
+        cr_log_info("MM4520 %s: rms %.5f log10, u %.5g v %.5g E_g %.5g E_r %.5g MPa, cond %.3g", k ? "voigt" : "reuss",
+                    c[k].fit.rms, q->u_per_C, q->v_per_C, q->E_g_MPa, q->E_r_MPa, c[k].fit.cond);
+        cr_expect(c[k].fit.rms < 0.07, "rms %g log10", c[k].fit.rms);
+        cr_expect(c[k].fit.identifiable);
+    }
+    /* in [T_l, T_h] both mixtures are Moebius functions of exp(2 v T) with the
+     * same end values: the same curve family, so the same optimum */
+    cr_expect(fabs(c[0].fit.rms - c[1].fit.rms) < 1e-6, "reuss %g vs voigt %g", c[0].fit.rms, c[1].fit.rms);
+    cr_expect(fabs(c[0].params.smp.v_per_C - c[1].params.smp.v_per_C) < 1e-5);
+    cr_expect(c[0].params.smp.u_per_C > 1.5 * c[1].params.smp.u_per_C, "the mixtures differ in zeta_g (u)");
+    for (int k = 0; k < 2; k++)
+        smc_calibration_free(&c[k]);
+    smc_dma_free(&d);
+}
+
+/* ---- SMA: synthetic isobaric cycles -------------------------------------------------- */
+
+/* Heat 20 -> 130 -> 20 degC in 0.5 degC steps at stress, our law plus noise. */
+static void write_isobaric(const smc_sma_params *a, double stress, double noise, unsigned long seed,
+                           const char *name, char path[FX_PATH])
+{
+    enum { N = 441 };
+    double T[N], e[N];
+    smc_error err = {0, ""};
+    for (int i = 0; i < N; i++)
+        T[i] = i <= 220 ? 20 + 0.5 * i : 130 - 0.5 * (i - 220);
+    cr_assert_eq(smc_isobaric_simulate(a, stress, T, N, 1, e, &err), SMC_OK, "%s", err.msg);
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, seed);
+    snprintf(path, FX_PATH, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    fprintf(f, "temperature_C,strain,stress_MPa\n");
+    for (int i = 0; i < N; i++)
+        fprintf(f, "%.6f,%.10g,%.6f\n", T[i], e[i] + gsl_ran_gaussian(rng, noise), stress);
+    fclose(f);
+    gsl_rng_free(rng);
+}
+
+Test(calibrate, sma_fit_recovers_synthetic_law_at_two_stresses_within_standard_errors)
+{
+    smc_params truth, base;
+    smc_params_default(&truth);
+    smc_params_default(&base);
+    smc_sma_params *a = &truth.sma;
+    a->H_model = SMC_H_STRESS;
+    a->Ms_C = 70, a->Mf_C = 55, a->As_C = 65, a->Af_C = 85, a->CM_MPa_per_C = 8, a->CA_MPa_per_C = 9;
+    /* exponents >= 1: a sharp band onset.  Below 1 the onset is soft (dxi/dT -> 0
+     * at M_s) and the data fix it only to the noise level: M_s and n1 then trade
+     * off along a curved valley a local standard error cannot show (README). */
+    a->H_sat = 0.045, a->k_t_per_MPa = 0.02, a->n1 = 1.2, a->n2 = 2.0, a->n3 = 1.5, a->n4 = 3.0;
+    char p1[FX_PATH], p2[FX_PATH];
+    write_isobaric(a, 50, 2e-4, 1, "iso50.csv", p1);
+    write_isobaric(a, 150, 2e-4, 2, "iso150.csv", p2);
+    smc_isobaric s[2];
+    smc_calibration c;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_isobaric_read(p1, &s[0], &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_isobaric_read(p2, &s[1], &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_calibrate_sma(&base, s, 2, NULL, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
+    cr_log_info("synthetic isobaric: rms %.3g strain for noise 2e-4, cond %.3g", c.fit.rms, c.fit.cond);
+    cr_expect(fabs(c.fit.rms - 2e-4) < 3e-5, "rms %g for noise 2e-4", c.fit.rms);
+    cr_expect(c.params.sma.H_model == SMC_H_STRESS && c.note[0], "two stress levels: H_cur(sigma), said so");
+    cr_expect(c.fit.identifiable, "flags or cond %g", c.fit.cond);
+    expect_recovered(&c, &truth, 3.0);
+    smc_calibration_free(&c);
+    smc_isobaric_free(&s[0]);
+    smc_isobaric_free(&s[1]);
+}
+
+/* ---- SMA: the shared Flexinol cycles, fit and cross-prediction --------------------------- */
+
+static void log_cmp(const char *what, const smc_isobaric_cmp *k)
+{
+    cr_log_info("%s: strain rms %.3g; tangent temperatures model - measured: M_s %+.2f M_f %+.2f A_s %+.2f A_f %+.2f "
+                "degC", what, k->rms_strain, k->model.Ms_C - k->measured.Ms_C, k->model.Mf_C - k->measured.Mf_C,
+                k->model.As_C - k->measured.As_C, k->model.Af_C - k->measured.Af_C);
+}
+
+static double max_temp_error(const smc_isobaric_cmp *k)
+{
+    return fmax(fmax(fabs(k->model.Ms_C - k->measured.Ms_C), fabs(k->model.Mf_C - k->measured.Mf_C)),
+                fmax(fabs(k->model.As_C - k->measured.As_C), fabs(k->model.Af_C - k->measured.Af_C)));
+}
+
+Test(calibrate, shared_flexinol_isobaric_fit_and_cross_prediction_100_200MPa, .timeout = 30)
+{
+    const smc_cal_opts o8 = {.starts = 8, .seed = 1}; /* the command's default */
+    smc_params base;
+    smc_params_default(&base);
+    smc_isobaric s[2];
+    smc_calibration both, one[2];
+    smc_isobaric_cmp k;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_isobaric_read(ISO_100, &s[0], &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_isobaric_read(ISO_200, &s[1], &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_calibrate_sma(&base, s, 2, NULL, &o8, &both, &err), SMC_OK, "%s", err.msg);
+    cr_log_info("Flexinol 100+200 MPa: strain rms %.3g", both.fit.rms);
+    cr_expect(both.fit.rms < 1e-3, "rms %g", both.fit.rms);
+    for (int j = 0; j < 2; j++) {
+        cr_assert_eq(smc_isobaric_compare(&both.params.sma, s[j].stress_mean_MPa, &s[j], &k, &err), SMC_OK, "%s", err.msg);
+        log_cmp(j ? "  200 MPa in the joint fit" : "  100 MPa in the joint fit", &k);
+        cr_expect(max_temp_error(&k) < 2.5, "tangent temperatures of the joint fit off by %g degC", max_temp_error(&k));
+    }
+    for (int j = 0; j < 2; j++) { /* fit one stress level, predict the other */
+        cr_assert_eq(smc_calibrate_sma(&base, &s[j], 1, NULL, &o8, &one[j], &err), SMC_OK, "%s", err.msg);
+        cr_assert_eq(smc_isobaric_compare(&one[j].params.sma, s[1 - j].stress_mean_MPa, &s[1 - j], &k, &err), SMC_OK,
+                     "%s", err.msg);
+        log_cmp(j ? "fit 200 MPa, predict 100 MPa" : "fit 100 MPa, predict 200 MPa", &k);
+        cr_expect(one[j].fit.rms < 1e-3, "own rms %g", one[j].fit.rms);
+        cr_expect(k.rms_strain < 5e-3 && max_temp_error(&k) < 6.0, "cross-prediction rms %g, temperatures %g degC",
+                  k.rms_strain, max_temp_error(&k));
+        smc_calibration_free(&one[j]);
+    }
+    smc_calibration_free(&both);
+    smc_isobaric_free(&s[0]);
+    smc_isobaric_free(&s[1]);
+}
+
+/* ---- DSC -------------------------------------------------------------------------------- */
+
+/* Heat 20 -> 120 and cool back in 0.25 degC steps; a sloped baseline, an
+ * endothermic Gaussian on heating (mean 80, sd 4) and an exothermic one of
+ * the other sign on cooling (60, 3).  The tangent at a Gaussian's inflection
+ * meets the baseline at mean -+ 2 sd. */
+static void write_dsc(const char *name, int with_heating_col, char path[FX_PATH])
+{
+    snprintf(path, FX_PATH, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    fprintf(f, "time_s,temperature_C,heat_flow_W_per_g%s\n", with_heating_col ? ",heating" : "");
+    for (int i = 0; i <= 800; i++) {
+        int heat = i <= 400;
+        double T = heat ? 20 + 0.25 * i : 120 - 0.25 * (i - 400);
+        double q = 0.1 + 0.001 * T + (heat ? 0.5 * exp(-0.5 * pow((T - 80) / 4, 2)) : -0.4 * exp(-0.5 * pow((T - 60) / 3, 2)));
+        fprintf(f, "%d,%.4f,%.8g", 6 * i, T, q);
+        if (with_heating_col)
+            fprintf(f, ",%d", heat);
+        fputc('\n', f);
+    }
+    fclose(f);
+}
+
+static void expect_dsc_temps(const char *name, int with_heating_col)
+{
+    char path[FX_PATH];
+    smc_dsc d;
+    smc_ttemps t;
+    smc_error err = {0, ""};
+    write_dsc(name, with_heating_col, path);
+    cr_assert_eq(smc_dsc_read(path, &d, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_dsc_temps(&d, &t, &err), SMC_OK, "%s", err.msg);
+    cr_log_info("DSC tangents: A_s %.3f A_f %.3f M_s %.3f M_f %.3f (exact 72 88 66 54)", t.As_C, t.Af_C, t.Ms_C, t.Mf_C);
+    cr_expect(fabs(t.As_C - 72) < 0.3 && fabs(t.Af_C - 88) < 0.3, "A_s %g A_f %g", t.As_C, t.Af_C);
+    cr_expect(fabs(t.Ms_C - 66) < 0.3 && fabs(t.Mf_C - 54) < 0.3, "M_s %g M_f %g", t.Ms_C, t.Mf_C);
+    smc_dsc_free(&d);
+}
+
+Test(calibrate, dsc_tangent_construction_meets_baseline_at_mean_plus_minus_two_sd)
+{
+    expect_dsc_temps("dsc_trend.csv", 0);
+    expect_dsc_temps("dsc_column.csv", 1);
+}
+
+Test(calibrate, sma_fit_with_dsc_holds_its_zero_stress_temperatures_and_fits_C_from_one_level)
+{
+    char path[FX_PATH];
+    smc_params base;
+    smc_params_default(&base);
+    smc_dsc d;
+    smc_ttemps t;
+    smc_isobaric s;
+    smc_calibration c;
+    smc_error err = {0, ""};
+    write_dsc("dsc.csv", 0, path);
+    cr_assert_eq(smc_dsc_read(path, &d, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_dsc_temps(&d, &t, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_isobaric_read(ISO_100, &s, &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_calibrate_sma(&base, &s, 1, &t, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
+    cr_expect(c.params.sma.Ms_C == t.Ms_C && c.params.sma.Af_C == t.Af_C, "DSC temperatures held");
+    for (size_t j = 0; j < c.npar; j++)
+        if (strstr(c.par[j].key, "_MPa_per_C"))
+            cr_expect_eq(c.par[j].role, SMC_CAL_FREE, "%s: one stress level plus a DSC determine C", c.par[j].key);
+    cr_log_info("100 MPa + DSC: rms %.3g, C_M %.3g C_A %.3g MPa/degC", c.fit.rms, c.params.sma.CM_MPa_per_C,
+                c.params.sma.CA_MPa_per_C);
+    smc_calibration_free(&c);
+    smc_isobaric_free(&s);
+    smc_dsc_free(&d);
+}
+
+/* ---- the smc program ----------------------------------------------------------------------- */
+
+static char *run_text(const char *const *args, int want, const char *stream)
+{
+    char path[FX_PATH];
+    int rc = fx_run_smc(dir, args);
+    snprintf(path, sizeof path, "%s/%s.txt", dir, stream);
+    char *text = fx_slurp(path);
+    cr_assert(text);
+    cr_assert_eq(rc, want, "exit %d, %s: %s", rc, stream, text);
+    return text;
+}
+
+Test(calibrate, cli_calibrate_smp_writes_loadable_ini_json_csv_and_keeps_the_nominal_mixture)
+{
+    char out[FX_PATH], ini[FX_PATH + 32], json[FX_PATH + 32];
+    snprintf(out, sizeof out, "%s/smp", dir);
+    const char *args[] = {"calibrate", "smp", "--dma", DMA_FILE, "--out", out, "--starts", "3", NULL};
+    free(run_text(args, 0, "stdout"));
+    snprintf(ini, sizeof ini, "%s/calibration.ini", out);
+    snprintf(json, sizeof json, "%s/calibration.json", out);
+    smc_params p;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_config_load(ini, &p, &err), SMC_OK, "%s", err.msg);
+    cr_expect_eq(p.smp.mixture, SMC_MIX_REUSS, "the nominal (base) mixture is kept");
+    cr_expect(fabs(p.smp.Tg_C - 51.25) < 0.1, "T_g %g", p.smp.Tg_C);
+    char *j = fx_slurp(json);
+    cr_assert(j);
+    cr_expect(strstr(j, "\"residual_rms_log10\"") && strstr(j, "\"mixture\": \"voigt\"") &&
+              strstr(j, "\"std_errors\"") && strstr(j, "\"correlations\"") && strstr(j, "\"aic\""), "%s", j);
+    free(j);
+    snprintf(ini, sizeof ini, "%s/calibration.csv", out);
+    cr_expect(fx_exists(ini));
+}
+
+Test(calibrate, cli_calibrate_smp_mixture_voigt_is_written_only_when_asked)
+{
+    char out[FX_PATH], ini[FX_PATH + 32];
+    snprintf(out, sizeof out, "%s/smpv", dir);
+    const char *args[] = {"calibrate", "smp", "--dma", DMA_FILE, "--mixture", "voigt", "--out", out, "--starts", "2", NULL};
+    free(run_text(args, 0, "stdout"));
+    snprintf(ini, sizeof ini, "%s/calibration.ini", out);
+    smc_params p;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_config_load(ini, &p, &err), SMC_OK, "%s", err.msg);
+    cr_expect_eq(p.smp.mixture, SMC_MIX_VOIGT);
+}
+
+Test(calibrate, cli_calibrate_sma_then_material_compare_prints_rms_and_temperature_errors)
+{
+    char out[FX_PATH], ini[FX_PATH + 32];
+    snprintf(out, sizeof out, "%s/sma", dir);
+    snprintf(ini, sizeof ini, "%s/calibration.ini", out);
+    const char *cal[] = {"calibrate", "sma", "--isobaric", ISO_100, "--out", out, "--starts", "2", NULL};
+    char *text = run_text(cal, 0, "stdout");
+    cr_expect(strstr(text, "strain rms") && strstr(text, "tangent, measured"), "%s", text);
+    free(text);
+    const char *pred[] = {"material", "sma", ini, "--test", "actuation", "--stress-MPa", "200", "--compare", ISO_200, NULL};
+    text = run_text(pred, 0, "stderr");
+    cr_log_info("%s", text);
+    cr_expect(strstr(text, "strain rms error =") && strstr(text, "M_s") && strstr(text, "A_f"), "%s", text);
+    free(text);
+    const char *wrong[] = {"material", "sma", ini, "--test", "pseudoelastic", "--compare", ISO_200, NULL};
+    free(run_text(wrong, 2, "stderr"));
+}
+
+/* ---- bad instrument files ------------------------------------------------------------------ */
+
+typedef struct bad_file {
+    const char *opt, *name, *text;
+    const char *expect[3];
+} bad_file;
+
+static const bad_file bad_files[] = {
+    {"--dma", "units.csv", "time_min,temperature_C,storage_modulus_GPa\n0,0,2.5\n1,3,2.4\n2,6,2.3\n",
+     {"units.csv:1:", "'storage_modulus_GPa' (column 3) is not in the expected unit", "storage_modulus_MPa"}},
+    {"--dma", "columns.csv", "temperature_C,modulus\n0,2500\n3,2400\n6,2300\n",
+     {"columns.csv:1:", "missing column storage_modulus_MPa", "header: temperature_C,modulus"}},
+    {"--dma", "time.csv", "# exported\ntime_min,temperature_C,storage_modulus_MPa\n0,0,2500\n1,3,2400\n0.5,6,2300\n",
+     {"time.csv:5:", "column 'time_min' (column 1)", "non-monotone time"}},
+    {"--dma", "few.csv", "temperature_C,storage_modulus_MPa,tan_delta\n0,2500,0.04\n30,2000,0.1\n60,100,0.5\n90,10,0.2\n",
+     {"few.csv: 4 data rows for 4 fitted parameters", "need at least 5", NULL}},
+    {"--dma", "negative.csv", "temperature_C,storage_modulus_MPa\n0,2500\n3,-5\n6,2300\n",
+     {"negative.csv:3:", "column 'storage_modulus_MPa' (column 2)", "must be positive"}},
+    {"--dma", "text.csv", "temperature_C,storage_modulus_MPa\n0,2500\n3,abc\n",
+     {"text.csv:3:", "column 'storage_modulus_MPa' (column 2)", "not a number"}},
+    {"--isobaric", "percent.csv", "temperature_C,strain,stress_MPa\n30,4.4,100\n",
+     {"percent.csv:2:", "column 'strain' (column 2)", "not a strain"}},
+    {"--isobaric", "kelvin.csv", "temperature_K,strain,stress_MPa\n300,0.04,100\n",
+     {"kelvin.csv:1:", "'temperature_K' (column 1) is not in the expected unit", "temperature_C"}},
+    {"--isobaric", "short.csv", "temperature_C,strain,stress_MPa\n30,0.04,100\n60,0.04,100\n90,0.01,100\n",
+     {"short.csv: 3 data rows", "needs at least 10", NULL}},
+};
+
+#define NBAD (sizeof bad_files / sizeof bad_files[0])
+
+static void expect_bad_file(const bad_file *b)
+{
+    char path[FX_PATH], out[FX_PATH];
+    cr_assert_eq(fx_write(dir, b->name, b->text, path), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"calibrate", !strcmp(b->opt, "--dma") ? "smp" : "sma", b->opt, path, "--out", out, NULL};
+    char *err = run_text(args, 2, "stderr");
+    for (int i = 0; i < 3 && b->expect[i]; i++)
+        cr_expect(strstr(err, b->expect[i]), "%s: missing '%s' in: %s", b->name, b->expect[i], err);
+    free(err);
+    cr_expect_not(fx_exists(out), "%s: output written despite the error", b->name);
+}
+
+Test(calibrate, bad_instrument_files_exit_2_naming_file_line_column_and_write_nothing)
+{
+    for (size_t i = 0; i < NBAD; i++)
+        expect_bad_file(&bad_files[i]);
+}
+
+/* A stress that ramps is not an isobaric test; a bad DSC beside good isobaric data stops too. */
+Test(calibrate, non_isobaric_stress_and_bad_dsc_exit_2_and_write_nothing)
+{
+    char iso[FX_PATH], dsc[FX_PATH], out[FX_PATH];
+    FILE *f;
+    snprintf(iso, sizeof iso, "%s/ramp.csv", dir);
+    cr_assert((f = fopen(iso, "w")));
+    fprintf(f, "temperature_C,strain,stress_MPa\n");
+    for (int i = 0; i < 40; i++)
+        fprintf(f, "%d,%g,%d\n", i < 20 ? 30 + 5 * i : 225 - 5 * i, i < 20 ? 0.04 - 0.002 * i : 0.002 * (i - 20), 10 * i);
+    fclose(f);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *a1[] = {"calibrate", "sma", "--isobaric", iso, "--out", out, NULL};
+    char *err = run_text(a1, 2, "stderr");
+    cr_expect(strstr(err, "ramp.csv: column 'stress_MPa' goes from 0 (line 2) to 390 (line 41)") &&
+              strstr(err, "not a constant-stress test"), "%s", err);
+    free(err);
+    cr_assert_eq(fx_write(dir, "dsc.csv", "temperature_C,heat_flow_mW\n20,0.1\n", dsc), 0);
+    const char *a2[] = {"calibrate", "sma", "--isobaric", ISO_100, "--dsc", dsc, "--out", out, NULL};
+    err = run_text(a2, 2, "stderr");
+    cr_expect(strstr(err, "dsc.csv:1: column 'heat_flow_mW' (column 2) is not in the expected unit"), "%s", err);
+    free(err);
+    cr_expect_not(fx_exists(out));
+}
+
+Test(calibrate, cli_fix_or_free_of_an_unknown_key_exits_2_with_did_you_mean)
+{
+    char out[FX_PATH];
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"calibrate", "smp", "--dma", DMA_FILE, "--free", "smp.Tg", "--out", out, NULL};
+    char *err = run_text(args, 2, "stderr");
+    cr_expect(strstr(err, "--free smp.Tg: not a parameter of the smp calibration; did you mean smp.Tg_C?"), "%s", err);
+    free(err);
+    cr_expect_not(fx_exists(out));
+}
