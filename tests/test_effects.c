@@ -400,3 +400,20 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     cr_expect(isfinite(mt.max_deflection_mm) && mt.max_deflection_mm > 0);
     smc_metrics_release(&mt);
 }
+
+/* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
+ * recovers only part of its martensite, the strip bends part way (between 5 %
+ * and 95 % of the full-cycle maximum) and the cycle completes and settles. */
+Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    smc_metrics full = run_metrics(&p);
+    p.protocol.T_max_C = 65;
+    smc_metrics part = run_metrics(&p);
+    cr_log_info("heating to 100 degC: max %.4f settled %.4f mm; to 65 degC (minor loop): max %.4f settled %.4f mm",
+                full.max_deflection_mm, full.settled_deflection_mm, part.max_deflection_mm, part.settled_deflection_mm);
+    cr_expect(part.max_deflection_mm > 0.05 * full.max_deflection_mm && part.max_deflection_mm < 0.95 * full.max_deflection_mm);
+    cr_expect(isfinite(part.settled_deflection_mm));
+    smc_metrics_release(&full);
+    smc_metrics_release(&part);
+}
