@@ -356,3 +356,15 @@ int smc_csv_read(const char *path, const char *const *required_cols, size_t ncol
         smc_table_free(t);
     return rc;
 }
+
+void smc_json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; s && *s; s++) {
+        if (*s == '"' || *s == '\\')
+            fputc('\\', f);
+        if ((unsigned char)*s >= 0x20)
+            fputc(*s, f);
+    }
+    fputc('"', f);
+}

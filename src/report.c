@@ -61,26 +61,13 @@ static void json_array(FILE *f, const char *key, const double *v, int n, int las
     fprintf(f, "]%s\n", last ? "" : ",");
 }
 
-/* Minimal JSON string escaping for paths. */
-static void json_string(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; s && *s; s++) {
-        if (*s == '"' || *s == '\\')
-            fputc('\\', f);
-        if ((unsigned char)*s >= 0x20)
-            fputc(*s, f);
-    }
-    fputc('"', f);
-}
-
 static void write_summary(FILE *f, const smc_trajectory *tr, const smc_metrics *mt,
                           const smc_report_info *info)
 {
     const smc_solver_stats *st = &tr->stats;
     const smc_params *p = info->params;
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
-    json_string(f, info->config_path);
+    smc_json_string(f, info->config_path);
     fprintf(f, ",\n  \"max_deflection_mm\": %.9g,\n  \"settled_deflection_mm\": %.9g,\n",
             mt->max_deflection_mm, mt->settled_deflection_mm);
     fprintf(f, "  \"cycles\": %d,\n", mt->cycles);

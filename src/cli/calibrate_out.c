@@ -30,18 +30,6 @@ double cal_zeta_half_C(const smc_smp_params *p)
 
 /* ---- JSON helpers ----------------------------------------------------------- */
 
-static void jstr(FILE *f, const char *s)
-{
-    fputc('"', f);
-    for (; s && *s; s++) {
-        if (*s == '"' || *s == '\\')
-            fputc('\\', f);
-        if ((unsigned char)*s >= 0x20)
-            fputc(*s, f);
-    }
-    fputc('"', f);
-}
-
 /* A number, or null when it is not finite (JSON has no NaN). */
 static void jnum(FILE *f, double v)
 {
@@ -54,7 +42,7 @@ static void jnum(FILE *f, double v)
 static void jkey(FILE *f, const char *indent, const char *key)
 {
     fprintf(f, "%s", indent);
-    jstr(f, key);
+    smc_json_string(f, key);
     fputs(": ", f);
 }
 
@@ -68,7 +56,7 @@ static void jparam_map(FILE *f, const smc_calibration *c, const char *key, int w
     for (size_t j = 0; j < c->npar; j++) {
         double v = what == J_VALUE ? c->fit.x[j] : what == J_SE ? c->fit.se[j] : what == J_LO ? c->par[j].lo : c->par[j].hi;
         fputs(j ? ", " : "", f);
-        jstr(f, c->par[j].key);
+        smc_json_string(f, c->par[j].key);
         fputs(": ", f);
         jnum(f, v);
     }
@@ -83,9 +71,9 @@ static void jtext_map(FILE *f, const smc_calibration *c, const char *key, int ro
         char flags[160];
         smc_fit_flags_text(c->fit.flags[j] & ~SMC_FIT_FIXED, flags, sizeof flags);
         fputs(j ? ", " : "", f);
-        jstr(f, c->par[j].key);
+        smc_json_string(f, c->par[j].key);
         fputs(": ", f);
-        jstr(f, roles == 0 ? cal_role_name(c->par[j].role) : roles == 1 ? flags : c->par[j].note);
+        smc_json_string(f, roles == 0 ? cal_role_name(c->par[j].role) : roles == 1 ? flags : c->par[j].note);
     }
     fprintf(f, "}%s\n", tail);
 }
@@ -97,7 +85,7 @@ static void jcorrelations(FILE *f, const smc_calibration *c)
     for (size_t j = 0; j < np; j++)
         if (c->par[j].role == SMC_CAL_FREE) {
             fputs(first ? "" : ", ", f);
-            jstr(f, c->par[j].key);
+            smc_json_string(f, c->par[j].key);
             first = 0;
         }
     fputs("], \"matrix\": [", f);
@@ -146,7 +134,7 @@ static void jfit(FILE *f, const smc_calibration *c, const char *name, const char
     jtext_map(f, c, "flags", 1, ",");
     jtext_map(f, c, "notes", 2, ",");
     jkey(f, "    ", "law_note");
-    jstr(f, c->note);
+    smc_json_string(f, c->note);
     fputs(",\n", f);
     jcorrelations(f, c);
     fprintf(f, "   }%s\n", last ? "" : ",");
@@ -171,7 +159,7 @@ static void json_data_smp(FILE *f, const cal_report *r)
     for (size_t i = 0; i < r->dma->n; i++)
         lo = fmin(lo, r->dma->T_C[i]), hi = fmax(hi, r->dma->T_C[i]);
     fputs("  \"data\": [{\"file\": ", f);
-    jstr(f, r->dma->path);
+    smc_json_string(f, r->dma->path);
     fprintf(f, ", \"rows\": %zu, \"temperature_min_C\": %.6g, \"temperature_max_C\": %.6g}],\n", r->dma->n, lo, hi);
     fputs("  \"Tg_tan_delta_peak_C\": ", f);
     jnum(f, r->has_tg ? r->Tg_peak_C : NAN);
@@ -186,7 +174,7 @@ static void json_data_sma(FILE *f, const cal_report *r)
     fputs("  \"data\": [\n", f);
     for (size_t j = 0; j < r->nsets; j++) {
         fputs("   {\"file\": ", f);
-        jstr(f, r->sets[j].path);
+        smc_json_string(f, r->sets[j].path);
         fprintf(f, ", \"rows\": %zu, \"stress_mean_MPa\": %.6g, \"residual_rms_strain\": ", r->sets[j].n,
                 r->sets[j].stress_mean_MPa);
         jnum(f, r->cmp[j].rms_strain);
@@ -198,7 +186,7 @@ static void json_data_sma(FILE *f, const cal_report *r)
     fputs("  ],\n  \"dsc\": ", f);
     if (r->dsc_path) {
         fputs("{\"file\": ", f);
-        jstr(f, r->dsc_path);
+        smc_json_string(f, r->dsc_path);
         fputs(", ", f);
         jtemps(f, "tangent_C", r->dsc, "},\n");
     } else {
@@ -212,7 +200,7 @@ static void write_json(FILE *f, const cal_report *r)
     int smp = !strcmp(r->law, "smp");
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"law\": \"%s\",\n  \"base_config\": ", SMC_VERSION, r->law);
     if (r->base_config)
-        jstr(f, r->base_config);
+        smc_json_string(f, r->base_config);
     else
         fputs("null", f);
     fputs(",\n", f);
