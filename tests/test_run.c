@@ -145,3 +145,45 @@ Test(run, cycles_rejects_a_fractional_cycle_count)
     cr_expect_eq(fx_run_smc(dir, args), 2);
     fx_rmtree(dir);
 }
+
+/* smc synth: the measured-data format with the overrides as metadata; the
+ * same seed gives the same file; the noise has the requested standard
+ * deviation (0.2 mm, 15 % on 241 samples). */
+Test(run, synth_writes_measured_data_with_seeded_noise, .timeout = 60)
+{
+    char dir[FX_DIR], a[FX_PATH], b[FX_PATH], c[FX_PATH];
+    fx_mkdtemp(dir);
+    snprintf(a, sizeof a, "%s/a.csv", dir);
+    snprintf(b, sizeof b, "%s/b.csv", dir);
+    snprintf(c, sizeof c, "%s/clean.csv", dir);
+    const char *x1[] = {"synth", "configs/paper.ini", "--set", "effects.measurement=on", "--noise-mm", "0.2", "--seed", "3", "--out", a, NULL};
+    const char *x2[] = {"synth", "configs/paper.ini", "--set", "effects.measurement=on", "--noise-mm", "0.2", "--seed", "3", "--out", b, NULL};
+    const char *x3[] = {"synth", "configs/paper.ini", "--set", "effects.measurement=on", "--out", c, NULL};
+    cr_assert_eq(fx_run_smc(dir, x1), 0);
+    cr_assert_eq(fx_run_smc(dir, x2), 0);
+    cr_assert_eq(fx_run_smc(dir, x3), 0);
+    char *ta = fx_slurp(a), *tb = fx_slurp(b), *tc = fx_slurp(c);
+    cr_assert(ta && tb && tc);
+    cr_expect_str_eq(ta, tb);
+    cr_expect(strstr(ta, "# set effects.measurement = on\n") && strstr(ta, "\ntime_s,deflection_mm,current_A,temperature_C\n"));
+    double s2 = 0;
+    int n = 0;
+    char *la = strstr(ta, "\ntime_s"), *lc = strstr(tc, "\ntime_s");
+    la = strchr(la + 1, '\n');
+    lc = strchr(lc + 1, '\n');
+    for (; la && lc && la[1] && lc[1]; n++) {
+        double t1, d1, t2, d2;
+        if (sscanf(la + 1, "%lf,%lf", &t1, &d1) != 2 || sscanf(lc + 1, "%lf,%lf", &t2, &d2) != 2)
+            break;
+        s2 += (d1 - d2) * (d1 - d2);
+        la = strchr(la + 1, '\n');
+        lc = strchr(lc + 1, '\n');
+    }
+    double sd = sqrt(s2 / n);
+    cr_log_info("synth noise: %d samples, standard deviation %.4f mm (requested 0.2)", n, sd);
+    cr_expect(n == 241 && fabs(sd - 0.2) < 0.03);
+    free(ta);
+    free(tb);
+    free(tc);
+    fx_rmtree(dir);
+}

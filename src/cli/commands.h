@@ -15,6 +15,7 @@ int smc_cmd_run(int argc, char **argv);
 int smc_cmd_cycles(int argc, char **argv);
 int smc_cmd_sweep(int argc, char **argv);
 int smc_cmd_effects(int argc, char **argv);
+int smc_cmd_synth(int argc, char **argv);
 int smc_cmd_material(int argc, char **argv);
 int smc_cmd_params(int argc, char **argv);
 int smc_cmd_calibrate(int argc, char **argv);

@@ -63,6 +63,16 @@ static const command commands[] = {
      "(--set KEY=VALUE), what it models, its parameters with unit, default and\n"
      "allowed range, and where typical values come from.  The sim-to-real\n"
      "diagnosis uses this list as its candidates.\n"},
+    {"synth", smc_cmd_synth, "a synthetic measured run (measured-data CSV) from the full model",
+     "usage: smc synth CONFIG [--set section.key=value ...] [--noise-mm S] [--seed N] --out DATA.csv\n"
+     "\n"
+     "Simulate CONFIG with the given overrides (e.g. --set effects.viscoelastic=on) and\n"
+     "write DATA.csv atomically in the measured-data format: '#' metadata lines\n"
+     "(config, noise, seed, one '# set key = value' per override), then\n"
+     "time_s,deflection_mm,current_A,temperature_C with Gaussian noise of standard\n"
+     "deviation S mm (default 0; GSL MT19937 seeded with N, default 1) on the\n"
+     "deflection.  temperature_C is the uniform temperature, or with heat transfer\n"
+     "the upper-surface mean.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv] [--compare MEASURED.csv]\n"

@@ -1,0 +1,86 @@
+/* smc synth CONFIG [--set k=v ...] [--noise-mm S] [--seed N] --out DATA.csv:
+ * a synthetic measured run from the full model, in the measured-data format
+ * (time_s,deflection_mm,current_A,temperature_C, with '#' metadata lines
+ * naming every override), so users and tests can make data with a known
+ * effect. */
+#include <math.h>
+#include <string.h>
+#include <stdio.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "smc/metrics.h"
+#include "smc/model.h"
+#include "smc/solver.h"
+
+static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
+                      double noise, unsigned long seed)
+{
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!r)
+        return SMC_ENOMEM;
+    gsl_rng_set(r, seed);
+    fprintf(f, "# smc synth %s\n# config = %s\n# noise_mm = %g\n# seed = %lu\n", SMC_VERSION, a->pos[0], noise, seed);
+    for (int i = 0; i < a->nsets; i++) {
+        char key[128];
+        const char *eq = strchr(a->sets[i], '=');
+        snprintf(key, sizeof key, "%.*s", eq ? (int)(eq - a->sets[i]) : 0, a->sets[i]);
+        fprintf(f, "# set %s = %s\n", key, eq ? eq + 1 : "");
+    }
+    int heat = p->thermal.model == SMC_THERMAL_CONDUCTION;
+    fprintf(f, "# temperature_C is the %s\n", heat ? "upper-surface mean (what an IR camera sees)" : "uniform temperature");
+    fputs("time_s,deflection_mm,current_A,temperature_C\n", f);
+    for (size_t k = 0; k < tr->n; k++) {
+        const smc_sample *s = &tr->s[k];
+        double d = s->deflection_mm + (noise > 0 ? gsl_ran_gaussian(r, noise) : 0.0);
+        fprintf(f, "%.9g,%.9g,%.6g,%.6g\n", s->t_s, d, s->current_A, heat ? s->heat.T_top_C : s->T_C);
+    }
+    gsl_rng_free(r);
+    return ferror(f) ? SMC_EIO : SMC_OK;
+}
+
+int smc_cmd_synth(int argc, char **argv)
+{
+    smc_cli_args a;
+    const char *noise_t = NULL, *seed_t = NULL;
+    const smc_cli_opt opts[] = {{"--noise-mm", 1, &noise_t}, {"--seed", 1, &seed_t}};
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 2, &a);
+    if (ex)
+        return ex;
+    if (a.npos != 1)
+        return smc_cli_usage("synth", "expected one CONFIG file, got %d arguments", a.npos);
+    if (!a.out)
+        return smc_cli_usage("synth", "--out DATA.csv is required");
+    double noise = 0, seed = 1;
+    if ((noise_t && (ex = smc_cli_number("synth", "--noise-mm", noise_t, 0, 1e3, &noise))) ||
+        (seed_t && (ex = smc_cli_number("synth", "--seed", seed_t, 0, 4294967295.0, &seed))))
+        return ex;
+    smc_params p;
+    if ((ex = smc_cli_load(&a, a.pos[0], &p)))
+        return ex;
+    smc_error err = {0, ""};
+    smc_model *m = NULL;
+    smc_protocol *pr = NULL;
+    smc_trajectory *tr = NULL;
+    int rc = smc_protocol_alloc(&p, &pr, &err);
+    if (!rc)
+        rc = smc_model_alloc(&p, &m, &err);
+    smc_solve_opts o = {.samples = (size_t)p.output.samples_per_cycle * (size_t)p.protocol.cycles};
+    if (!rc)
+        rc = smc_solve(m, pr, &o, &tr, &err);
+    if (!rc) {
+        smc_cli_out out;
+        ex = smc_cli_out_open("synth", a.out, &out);
+        if (!ex)
+            ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed) == SMC_OK);
+    } else {
+        ex = smc_cli_fail("synth", &err, smc_cli_exit_code(rc));
+    }
+    smc_trajectory_free(tr);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return ex;
+}
