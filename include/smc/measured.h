@@ -1,0 +1,33 @@
+/* Measured runs (the diagnosis' input, and what smc synth writes): CSV with
+ * time_s,deflection_mm and optional current_A, temperature_C (other columns
+ * ignored); '#' lines may carry "key = value" metadata and per-run config
+ * overrides "set section.key = value". */
+#ifndef SMC_MEASURED_H
+#define SMC_MEASURED_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/params.h"
+
+#define SMC_MEASURED_MAX_META 64
+
+typedef struct smc_measured {
+    char path[SMC_PATH_LEN];
+    size_t n;
+    double *t_s, *deflection_mm;
+    double *current_A, *temperature_C; /* NULL when the file has no such column */
+    size_t nmeta, nsets;
+    char meta_key[SMC_MEASURED_MAX_META][64], meta_value[SMC_MEASURED_MAX_META][256];
+    char sets[SMC_MEASURED_MAX_META][320]; /* "section.key=value" */
+    int set_line[SMC_MEASURED_MAX_META];
+} smc_measured;
+
+/* Read and check a run: a non-numeric cell, NaN, a missing column or a time
+ * that does not increase is an error naming the file and line. */
+int smc_measured_read(const char *path, smc_measured **out, smc_error *err);
+void smc_measured_free(smc_measured *m);
+
+/* Apply the run's "set" overrides to p (errors name the file and line). */
+int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err);
+
+#endif

@@ -1,0 +1,116 @@
+/* Measured-run files: data columns through smc_csv_read, metadata from '#' lines. */
+#include "smc/measured.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "smc/config.h"
+#include "smc/io.h"
+
+static char *trim(char *s)
+{
+    while (isspace((unsigned char)*s))
+        s++;
+    char *e = s + strlen(s);
+    while (e > s && isspace((unsigned char)e[-1]))
+        *--e = '\0';
+    return s;
+}
+
+/* "# key = value" and "# set key = value" lines. */
+static int read_meta(smc_measured *m, smc_error *err)
+{
+    FILE *f = fopen(m->path, "r");
+    if (!f)
+        return smc_error_set(err, SMC_EIO, "%s: %s", m->path, strerror(errno));
+    char line[1024];
+    int ln = 0;
+    while (fgets(line, sizeof line, f)) {
+        ln++;
+        char *l = trim(line), *eq;
+        if (*l != '#' || !(eq = strchr(l, '=')))
+            continue;
+        *eq = '\0';
+        char *key = trim(l + 1), *val = trim(eq + 1);
+        if (!strncmp(key, "set ", 4)) {
+            if (m->nsets < SMC_MEASURED_MAX_META) {
+                snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", trim(key + 4), val);
+                m->set_line[m->nsets++] = ln;
+            }
+        } else if (m->nmeta < SMC_MEASURED_MAX_META) {
+            snprintf(m->meta_key[m->nmeta], sizeof m->meta_key[0], "%s", key);
+            snprintf(m->meta_value[m->nmeta++], sizeof m->meta_value[0], "%s", val);
+        }
+    }
+    fclose(f);
+    return SMC_OK;
+}
+
+/* Copy a column (NULL if absent). */
+static double *column(const smc_table *t, const char *name, size_t n)
+{
+    const double *c = smc_table_col(t, name);
+    double *out = c ? malloc((n + 1) * sizeof *out) : NULL;
+    if (out)
+        memcpy(out, c, n * sizeof *out);
+    return out;
+}
+
+int smc_measured_read(const char *path, smc_measured **out, smc_error *err)
+{
+    static const char *const required[] = {"time_s", "deflection_mm"};
+    smc_measured *m = calloc(1, sizeof *m);
+    if (!m)
+        return smc_error_set(err, SMC_ENOMEM, "measured data: out of memory");
+    snprintf(m->path, sizeof m->path, "%s", path);
+    smc_table *t = NULL;
+    int rc = smc_csv_read(path, required, 2, &t, err);
+    if (!rc) {
+        m->n = smc_table_rows(t);
+        m->t_s = column(t, "time_s", m->n);
+        m->deflection_mm = column(t, "deflection_mm", m->n);
+        m->current_A = column(t, "current_A", m->n);
+        m->temperature_C = column(t, "temperature_C", m->n);
+        if (!m->t_s || !m->deflection_mm)
+            rc = smc_error_set(err, SMC_ENOMEM, "measured data: out of memory");
+        for (size_t k = 1; !rc && k < m->n; k++)
+            if (!(m->t_s[k] > m->t_s[k - 1]))
+                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: time_s = %g does not increase (previous row %g)", path,
+                                   smc_table_line(t, k), m->t_s[k], m->t_s[k - 1]);
+        if (!rc && m->n < 2)
+            rc = smc_error_set(err, SMC_EPARSE, "%s: needs at least 2 data rows", path);
+    }
+    if (!rc)
+        rc = read_meta(m, err);
+    smc_table_free(t);
+    if (rc) {
+        smc_measured_free(m);
+        return rc;
+    }
+    *out = m;
+    return SMC_OK;
+}
+
+void smc_measured_free(smc_measured *m)
+{
+    if (!m)
+        return;
+    free(m->t_s);
+    free(m->deflection_mm);
+    free(m->current_A);
+    free(m->temperature_C);
+    free(m);
+}
+
+int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err)
+{
+    for (size_t i = 0; i < m->nsets; i++) {
+        smc_error e;
+        if (smc_config_apply_set(p, m->sets[i], &e))
+            return smc_error_set(err, e.code, "%s:%d: %s", m->path, m->set_line[i], e.msg);
+    }
+    return SMC_OK;
+}
