@@ -131,7 +131,7 @@ int smc_beam_moment_rows(const smc_beam *b, int e, size_t rows[2], double coef[2
     int k = 0;
     if (e > 0 || b->supports != SMC_SUPPORT_CANTILEVER) { /* row of node e */
         rows[k] = smc_beam_node(b, e);
-        coef[k++] = (e == 0) ? 1.0 : 1.0;
+        coef[k++] = 1.0;
     }
     rows[k] = smc_beam_node(b, e + 1); /* row of node e+1: -M_e, or +M_{ne-1} at the end */
     coef[k++] = (e + 1 == b->ne) ? 1.0 : -1.0;

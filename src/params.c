@@ -78,7 +78,7 @@ static const smc_param_info table[] = {
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
     D("solver", "atol", solver.atol, "", "1e-8", 1e-16, 1, "IDA absolute tolerance, all components (strain, xi, rad, N, mm)"),
-    I("solver", "max_steps", solver.max_steps, "100000", 10, 100000000, "maximum IDA steps per protocol segment"),
+    I("solver", "max_steps", solver.max_steps, "100000", 10, 100000000, "maximum IDA steps between two outputs or events (IDASetMaxNumSteps)"),
     D("solver", "max_step_s", solver.max_step_s, "s", "0", 0, 1e9, "largest IDA step (0 = no limit)"),
 
     E("protocol", "kind", protocol.kind, "ramp", "ramp|table|current|current_table", "ramp: uniform T room -> T_max -> room; table: CSV time_s,temperature_C; current: current_A on for heat_time_s + hold_hot_s, off for cool_time_s + hold_cold_s (needs thermal.model = conduction); current_table: CSV time_s,current_A"),
@@ -136,7 +136,7 @@ static const smc_param_info table[] = {
     D("effects", "measurement_lag_s", effects.measurement_lag_s, "s", "0.5", 0, 1e4, "time constant of the observation lag (measurement)"),
     D("effects", "measurement_offset_mm", effects.measurement_offset_mm, "mm", "0", -1e3, 1e3, "offset of the observed deflection (measurement)"),
     D("effects", "measurement_scale", effects.measurement_scale, "", "1", 0.01, 100, "scale of the observed deflection, e.g. a mis-set scale bar (measurement)"),
-    S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, end of heating, end of cooling of each cycle)"),
+    S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, then mid-heating, end of heating and end of each cycle, up to 21 cycles)"),
 };
 
 const smc_param_info *smc_param_table(size_t *n)

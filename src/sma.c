@@ -212,6 +212,8 @@ typedef struct {
 static double brent(double (*f)(double, void *), void *ctx, double lo, double hi)
 {
     double flo = f(lo, ctx), fhi = f(hi, ctx);
+    if (!isfinite(flo) || !isfinite(fhi)) /* never hand GSL a NaN: its default handler aborts */
+        return NAN;
     if (flo == 0)
         return lo;
     if (fhi == 0 || (flo > 0) == (fhi > 0))

@@ -194,10 +194,11 @@ static int correct_algebraic(ws *w, double t, smc_error *err)
     size_t n = smc_model_size(w->m);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     double *id = N_VGetArrayPointer(w->id), *rhs = N_VGetArrayPointer(w->rhs), *dx = N_VGetArrayPointer(w->x);
+    double gmax = 0;
     for (int it = 0; it < 30; it++) { /* a few; the smoothed ground contact may want more */
         if (smc_model_residual(w->m, t, y, yp, w->F0))
             return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (restart)", t);
-        double gmax = 0;
+        gmax = 0;
         for (size_t k = 0; k < n; k++) {
             rhs[k] = id[k] > 0 ? 0.0 : -w->F0[k];
             gmax = fmax(gmax, fabs(rhs[k]));
@@ -211,6 +212,9 @@ static int correct_algebraic(ws *w, double t, smc_error *err)
         for (size_t k = 0; k < n; k++)
             y[k] += dx[k];
     }
+    if (gmax > 1e-8)
+        return smc_error_set(err, SMC_ESOLVER, "equilibrium correction did not converge at t = %.6g s "
+                             "(residual %.3g after 30 Newton steps)", t, gmax);
     return SMC_OK;
 }
 
@@ -518,6 +522,8 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
         add_stats(&w);
     if (!rc)
         smc_measurement_apply(smc_model_params(m), tr);
+    /* the protocol is the caller's: do not keep pointing at it */
+    smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
     w.st.wall_s = now_s() - t_start;
     tr->stats = w.st;
     tr->nstates = smc_model_size(m);
@@ -573,6 +579,7 @@ int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err)
         smc_model_set_loads(m, &ld, (double)k / nsteps);
         rc = newton(&w, y, err);
     }
+    smc_model_set_loads(m, &ld, 1.0); /* a failure part way leaves the loads whole */
     ws_free(&w);
     return rc;
 }

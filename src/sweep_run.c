@@ -61,7 +61,8 @@ static int parse_row(char *line, size_t npoints, size_t *i, smc_point_result *r)
 {
     char *f[8], *save = NULL;
     int n = 0;
-    for (char *t = strtok_r(line, ",", &save); t && n < 8; t = strtok_r(NULL, n == 6 ? "\n" : ",", &save))
+    /* the 8th field, the error text, runs to the end of the line */
+    for (char *t = strtok_r(line, ",", &save); t && n < 8; t = strtok_r(NULL, n == 7 ? "\n" : ",", &save))
         f[n++] = t;
     if (n < 7)
         return -1;

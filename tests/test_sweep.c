@@ -186,3 +186,23 @@ Test(sweep, bad_specs_fail_before_any_work)
         fx_rmtree(dir);
     }
 }
+
+/* A failed point keeps its error text through a resume (the journal row's last
+ * field runs to the end of the line). */
+Test(sweep, resume_keeps_the_error_of_a_failed_point, .timeout = 60)
+{
+    char dir[FX_DIR], sw[FX_PATH], out[FX_PATH];
+    fx_mkdtemp(dir);
+    sweep_file(dir, "solver.max_steps = 10, 100000\n", sw);
+    snprintf(out, sizeof out, "%s/o", dir);
+    cr_assert_eq(run_sweep(dir, sw, out, "1"), 0);
+    char *first = slurp2(out, "sweep.csv");
+    cr_assert_eq(run_sweep(dir, sw, out, "1"), 0); /* everything resumed from the journal */
+    char *again = slurp2(out, "sweep.csv");
+    cr_assert(first && again);
+    cr_expect(strstr(first, "failed,\"") && strstr(first, "IDA failed"), "%s", first);
+    cr_expect_str_eq(again, first);
+    free(first);
+    free(again);
+    fx_rmtree(dir);
+}

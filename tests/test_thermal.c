@@ -249,3 +249,27 @@ Test(thermal, paper_experiment_softens_only_near_the_wire_at_first, .timeout = 1
     release(&rs);
     release(&ri);
 }
+
+/* Latent heat has the right sign: while the wire forms martensite on cooling
+ * (exothermic), it is warmer with latent heat than without; while it turns to
+ * austenite on heating (endothermic), cooler. */
+Test(thermal, latent_heat_warms_on_cooling_and_cools_on_heating, .timeout = 60)
+{
+    smc_params p = load("configs/paper-experiment.ini");
+    p.output.samples_per_cycle = 6400; /* the reverse band passes in about a second */
+    run off = simulate(&p);
+    p.thermal.latent_heat = 1;
+    run on = simulate(&p);
+    double hot = -INFINITY, cold = INFINITY;
+    for (size_t k = 0; k < on.tr->n; k++) {
+        double d = on.tr->s[k].heat.T_wire_C - off.tr->s[k].heat.T_wire_C, xi = off.tr->s[k].xi_mean;
+        if (xi > 0.2 && xi < 0.8 && on.tr->s[k].current_A == 0)
+            hot = fmax(hot, d);
+        if (xi > 0.2 && xi < 0.8 && on.tr->s[k].current_A > 0)
+            cold = fmin(cold, d);
+    }
+    cr_log_info("latent heat: wire up to %.3f K warmer during forward, %.3f K cooler during reverse transformation", hot, -cold);
+    cr_expect(hot > 0.1 && cold < -0.1);
+    release(&off);
+    release(&on);
+}

@@ -2,7 +2,7 @@
  *
  * Glassy fraction zeta_g(T) (P3), compliance (Reuss) mixture
  * C_e = 1/(zeta_g/E_g + (1 - zeta_g)/E_r), sigma = C_e (eps - eps_in)
- * (thermal strain neglected, as the paper).  Frozen strain (P7):
+ * (the model adds the thermal strain when effects.thermal_expansion is on).  Frozen strain (P7):
  *   cooling (zeta_g' > 0): eps_in' = zeta_g' sigma/E_r
  *   heating (zeta_g' < 0): eps_in' = (zeta_g'/zeta_g) eps_in   (guarded at zeta_g -> 0) */
 #ifndef SMC_SMP_H

@@ -246,6 +246,10 @@ void smc_cli_plot(const char *cmd_name, const char *dir, const char *name, const
 {
     char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 64], png[SMC_PATH_LEN + 64];
     plots_dir(pd, sizeof pd);
+    if (strpbrk(dir, "'\"\\$`") || strpbrk(pd, "'\"\\$`")) { /* the paths go through a shell */
+        fprintf(stderr, "smc %s: warning: no %s.png: the output path has quote or shell characters\n", cmd_name, name);
+        return;
+    }
     snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, name);
     snprintf(png, sizeof png, "%s/%s.png", dir, name);
     snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s/%s.gp' 2>/dev/null", dir, tmp, vars, pd, name);
