@@ -186,7 +186,7 @@ static char *next_line(csv_reader *r)
     return NULL;
 }
 
-static char *trim(char *s)
+char *smc_trim(char *s)
 {
     while (isspace((unsigned char)*s))
         s++;
@@ -206,7 +206,7 @@ static size_t split(char *line, char **fields, size_t max)
         if (comma)
             *comma = '\0';
         if (n < max)
-            fields[n] = trim(s);
+            fields[n] = smc_trim(s);
         n++;
         if (!comma)
             return n;

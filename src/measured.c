@@ -10,15 +10,6 @@
 #include "smc/config.h"
 #include "smc/io.h"
 
-static char *trim(char *s)
-{
-    while (isspace((unsigned char)*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && isspace((unsigned char)e[-1]))
-        *--e = '\0';
-    return s;
-}
 
 /* "# key = value" and "# set key = value" lines. */
 static int read_meta(smc_measured *m, smc_error *err)
@@ -30,14 +21,14 @@ static int read_meta(smc_measured *m, smc_error *err)
     int ln = 0;
     while (fgets(line, sizeof line, f)) {
         ln++;
-        char *l = trim(line), *eq;
+        char *l = smc_trim(line), *eq;
         if (*l != '#' || !(eq = strchr(l, '=')))
             continue;
         *eq = '\0';
-        char *key = trim(l + 1), *val = trim(eq + 1);
+        char *key = smc_trim(l + 1), *val = smc_trim(eq + 1);
         if (!strncmp(key, "set ", 4)) {
             if (m->nsets < SMC_MEASURED_MAX_META) {
-                snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", trim(key + 4), val);
+                snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", smc_trim(key + 4), val);
                 m->set_line[m->nsets++] = ln;
             }
         } else if (m->nmeta < SMC_MEASURED_MAX_META) {

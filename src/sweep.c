@@ -11,6 +11,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "smc/config.h"
+#include "smc/io.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
 #include "smc/solver.h"
@@ -19,15 +20,6 @@
 #define MAX_POINTS 10000000
 #define LINE_LEN 1024
 
-static char *trim(char *s)
-{
-    while (isspace((unsigned char)*s))
-        s++;
-    char *e = s + strlen(s);
-    while (e > s && isspace((unsigned char)e[-1]))
-        *--e = '\0';
-    return s;
-}
 
 /* Parse one numeric value of the axis' key (names for enum/bool keys). */
 static int axis_value(const smc_param_info *info, const char *text, double *v, smc_error *err)
@@ -61,8 +53,8 @@ static int split_range(char *spec, double part[3], int *bad)
             *colon = '\0';
         if (n < 3) {
             errno = 0;
-            part[n] = strtod(trim(tok), &end);
-            if (end == trim(tok) || *end || errno)
+            part[n] = strtod(smc_trim(tok), &end);
+            if (end == smc_trim(tok) || *end || errno)
                 *bad = 1;
         }
         tok = colon ? colon + 1 : NULL;
@@ -125,9 +117,9 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
     for (char *tok = strtok_r(spec, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
         double v;
         smc_error e;
-        if (!*trim(tok))
+        if (!*smc_trim(tok))
             return smc_error_set(err, SMC_EPARSE, "%s: empty list entry", where);
-        if (axis_value(ax->info, trim(tok), &v, &e))
+        if (axis_value(ax->info, smc_trim(tok), &v, &e))
             return smc_error_set(err, e.code, "%s: %s", where, e.msg);
         if (push_value(ax, v))
             return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
@@ -199,14 +191,14 @@ static int sweep_setting(smc_sweep *s, int line, const char *key, const char *va
 
 static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, smc_error *err)
 {
-    char *l = trim(text);
+    char *l = smc_trim(text);
     if (!*l || *l == ';' || *l == '#')
         return SMC_OK;
     char *semi = strstr(l, " ;");
     if (semi)
         *semi = '\0';
     if (*l == '[') {
-        *in_sweep = !strcmp(trim(l), "[sweep]");
+        *in_sweep = !strcmp(smc_trim(l), "[sweep]");
         if (!*in_sweep)
             return smc_error_set(err, SMC_EKEY, "%s:%d: unknown section %s; a sweep file has only [sweep]", s->path, line, l);
         return SMC_OK;
@@ -215,7 +207,7 @@ static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, smc_err
     if (!eq || !*in_sweep)
         return smc_error_set(err, SMC_EPARSE, "%s:%d: '%s' is not 'key = value' inside [sweep]", s->path, line, l);
     *eq = '\0';
-    char *key = trim(l), *val = trim(eq + 1);
+    char *key = smc_trim(l), *val = smc_trim(eq + 1);
     if (!*val)
         return smc_error_set(err, SMC_EPARSE, "%s:%d: %s has no value", s->path, line, key);
     int rc = sweep_setting(s, line, key, val, err);

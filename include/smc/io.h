@@ -50,6 +50,9 @@ size_t smc_table_ncols(const smc_table *t);
 /* Header name of column i (NULL if out of range). */
 const char *smc_table_col_name(const smc_table *t, size_t i);
 
+/* s without leading and trailing white space (in place; returns the start). */
+char *smc_trim(char *s);
+
 /* A JSON string literal of s (quotes and backslashes escaped, control
  * characters dropped). */
 void smc_json_string(FILE *f, const char *s);
