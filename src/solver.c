@@ -424,8 +424,11 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
 
 static int ida_fail(ws *w, int flag, double t, smc_error *err)
 {
-    return smc_error_set(err, SMC_ESOLVER, "IDA failed at t = %.6g s (%s): %s", t,
-                         IDAGetReturnFlagName(flag), w->idamsg[0] ? w->idamsg : "no detail");
+    char *name = IDAGetReturnFlagName(flag); /* malloc'd by SUNDIALS */
+    smc_error_set(err, SMC_ESOLVER, "IDA failed at t = %.6g s (%s): %s", t, name ? name : "?",
+                  w->idamsg[0] ? w->idamsg : "no detail");
+    free(name);
+    return SMC_ESOLVER;
 }
 
 static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const double *tout,
