@@ -73,6 +73,13 @@ int smc_atomic_commit(smc_atomic_file *af, smc_error *err)
     return rc;
 }
 
+int smc_atomic_sync(smc_atomic_file *af, smc_error *err)
+{
+    if (fflush(af->fp) != 0 || ferror(af->fp) || fsync(fileno(af->fp)) != 0)
+        return smc_error_set(err, SMC_EIO, "cannot write '%s': %s", af->path, strerror(errno ? errno : EIO));
+    return SMC_OK;
+}
+
 void smc_atomic_abort(smc_atomic_file *af)
 {
     if (!af)

@@ -137,7 +137,9 @@ int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metric
                 rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
         }
     }
-    for (k = 0; k < NF; k++) { /* all or nothing */
+    for (k = 0; !rc && k < NF; k++) /* every file complete on disk before any replaces its old version */
+        rc = smc_atomic_sync(af[k], err);
+    for (k = 0; k < NF; k++) { /* then all renames, or none */
         if (af[k] && !rc)
             rc = smc_atomic_commit(af[k], err);
         else if (af[k])

@@ -22,6 +22,9 @@ int smc_atomic_commit(smc_atomic_file *af, smc_error *err);
 
 /* Close and remove the temporary file; frees af.  NULL is a no-op. */
 void smc_atomic_abort(smc_atomic_file *af);
+/* Flush and sync the temporary file without renaming it (to finish a set of
+ * files before committing any of them). */
+int smc_atomic_sync(smc_atomic_file *af, smc_error *err);
 
 /* mkdir -p: create dir and its missing parents (mode 0777 & ~umask). */
 int smc_mkdir_p(const char *dir, smc_error *err);
