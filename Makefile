@@ -65,7 +65,7 @@ $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 bench: deps all $(BUILD)/bench_cycle
 	$(BUILD)/bench_cycle configs/paper.ini
 
-plots: all
+plots: run
 	@sh plots/make-plots.sh out/paper
 
 # Whole test suite under ASan + UBSan in a separate build tree.
