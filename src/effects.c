@@ -77,15 +77,15 @@ void smc_lag_filter(const double *t, const double *u, size_t n, double tau, doub
     }
 }
 
-void smc_measurement_apply(const smc_params *p, smc_trajectory *tr)
+int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *err)
 {
     for (size_t k = 0; k < tr->n; k++)
         tr->s[k].true_deflection_mm = tr->s[k].deflection_mm;
     if (!p->effects.measurement || tr->n == 0)
-        return;
+        return SMC_OK;
     double *t = malloc(3 * tr->n * sizeof *t);
-    if (!t) /* keep the true values rather than fail a finished run */
-        return;
+    if (!t)
+        return smc_error_set(err, SMC_ENOMEM, "measurement effect: out of memory");
     double *u = t + tr->n, *y = u + tr->n;
     for (size_t k = 0; k < tr->n; k++) {
         t[k] = tr->s[k].t_s;
@@ -95,4 +95,5 @@ void smc_measurement_apply(const smc_params *p, smc_trajectory *tr)
     for (size_t k = 0; k < tr->n; k++)
         tr->s[k].deflection_mm = p->effects.measurement_scale * y[k] + p->effects.measurement_offset_mm;
     free(t);
+    return SMC_OK;
 }

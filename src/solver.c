@@ -524,7 +524,7 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
     if (w.ida)
         add_stats(&w);
     if (!rc)
-        smc_measurement_apply(smc_model_params(m), tr);
+        rc = smc_measurement_apply(smc_model_params(m), tr, err);
     /* the protocol is the caller's: do not keep pointing at it */
     smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
     w.st.wall_s = now_s() - t_start;
