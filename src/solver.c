@@ -26,8 +26,8 @@ typedef struct ws {
     void *ida;
     N_Vector y, yp, id, x, rhs;
     double *F0, *F1;
-    SUNMatrix A, Ap;
-    SUNLinearSolver LS, LSp;
+    SUNMatrix A, Ap, Ac;
+    SUNLinearSolver LS, LSp, LSc; /* IDA's; rate projections; equilibrium corrections and statics */
     char idamsg[512];
     smc_solver_stats st;
 } ws;
@@ -98,10 +98,14 @@ static void ws_free(ws *w)
         SUNLinSolFree(w->LS);
     if (w->LSp)
         SUNLinSolFree(w->LSp);
+    if (w->LSc)
+        SUNLinSolFree(w->LSc);
     if (w->A)
         SUNMatDestroy(w->A);
     if (w->Ap)
         SUNMatDestroy(w->Ap);
+    if (w->Ac)
+        SUNMatDestroy(w->Ac);
     N_Vector v[5] = {w->y, w->yp, w->id, w->x, w->rhs};
     for (int i = 0; i < 5; i++)
         if (v[i])
@@ -140,14 +144,17 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for the Jacobian pattern");
     w->A = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
     w->Ap = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
-    if (!w->A || !w->Ap)
+    w->Ac = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
+    if (!w->A || !w->Ap || !w->Ac)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
     w->LS = SUNLinSol_KLU(w->y, w->A, w->ctx);
     w->LSp = SUNLinSol_KLU(w->y, w->Ap, w->ctx);
-    if (!w->LS || !w->LSp)
+    w->LSc = SUNLinSol_KLU(w->y, w->Ac, w->ctx);
+    if (!w->LS || !w->LSp || !w->LSc)
         return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
     SUNLinSol_KLUSetOrdering(w->LS, 0); /* AMD: COLAMD fills the arrow-shaped blocks */
     SUNLinSol_KLUSetOrdering(w->LSp, 0);
+    SUNLinSol_KLUSetOrdering(w->LSc, 0);
     return SMC_OK;
 }
 
@@ -156,13 +163,19 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
 static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b,
                         int pin_diff)
 {
-    if (assemble(w, t, y, yp, a, b, pin_diff ? N_VGetArrayPointer(w->id) : NULL, w->Ap))
+    /* one solver per kind of matrix (rate projection; equilibrium correction and
+     * statics), so that KLU's refactorisation reuses pivots of a similar matrix;
+     * should a refactorisation still meet a zero pivot, factor afresh once */
+    SUNMatrix A = a == 0 && b == 1 ? w->Ap : w->Ac;
+    SUNLinearSolver LS = a == 0 && b == 1 ? w->LSp : w->LSc;
+    if (assemble(w, t, y, yp, a, b, pin_diff ? N_VGetArrayPointer(w->id) : NULL, A))
         return SMC_EINVAL;
-    /* These solves mix matrices of different kinds (rate projection, equilibrium
-     * correction, statics): a refactorisation with the previous pivot order can
-     * meet a zero pivot, so factor afresh each time (they are rare). */
-    SUNLinSol_KLUReInit(w->LSp, w->Ap, (sunindextype)w->J.nnz, SUNKLU_REINIT_PARTIAL);
-    if (SUNLinSolSetup(w->LSp, w->Ap) || SUNLinSolSolve(w->LSp, w->Ap, w->x, w->rhs, 0.0))
+    if (SUNLinSolSetup(LS, A)) {
+        SUNLinSol_KLUReInit(LS, A, (sunindextype)w->J.nnz, SUNKLU_REINIT_PARTIAL);
+        if (SUNLinSolSetup(LS, A))
+            return SMC_ESOLVER;
+    }
+    if (SUNLinSolSolve(LS, A, w->x, w->rhs, 0.0))
         return SMC_ESOLVER;
     return SMC_OK;
 }
@@ -203,7 +216,7 @@ static int correct_algebraic(ws *w, double t, smc_error *err)
             rhs[k] = id[k] > 0 ? 0.0 : -w->F0[k];
             gmax = fmax(gmax, fabs(rhs[k]));
         }
-        if (gmax < 1e-12)
+        if (gmax < 1e-9) /* IDA left it balanced to its own tolerance: nothing to do */
             break;
         int rc = sparse_solve(w, t, y, yp, 0.0, 0.0, 1);
         if (rc)
