@@ -570,9 +570,15 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
         thermal_jac(m, &d, a_diff, b, J);
 }
 
+/* SMA fibres are stored element-major: fibre q = e * n_sma + i. */
+static size_t n_sma_fibres(const smc_model *m)
+{
+    return (size_t)m->beam.ne * m->sec->n_sma;
+}
+
 size_t smc_model_nroots(const smc_model *m)
 {
-    return 2 * (size_t)m->beam.ne * m->sec->n_sma;
+    return 2 * n_sma_fibres(m);
 }
 
 /* Hysteresis on leaving a branch: a fibre whose own transformation nearly
@@ -594,10 +600,13 @@ static double rate_slack(double T_dot)
 #define SMP_RATE_SLACK 1e-3
 
 /* Values (and rates) of SMA fibre i of element e. */
-static void sma_point(const smc_model *m, int e, size_t i, const drive *d, const double *y,
+/* State, rates and drive of SMA fibre q. */
+static void sma_point(const smc_model *m, size_t q, const drive *d, const double *y,
                       const double *yp, smc_sma_state *s, smc_sma_state *sd, smc_sma_point *pt)
 {
     const smc_beam *b = &m->beam;
+    int e = (int)(q / m->sec->n_sma);
+    size_t i = q % m->sec->n_sma;
     const smc_fibre *f = &m->sec->fib[i];
     size_t base = smc_beam_sec(b, e), o = base + 1 + f->state;
     s->xi = y[o];
@@ -631,14 +640,12 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
 {
     drive d;
     drive_eval(m, t, y, yp, &d);
-    for (int e = 0; e < m->beam.ne; e++)
-        for (size_t i = 0; i < m->sec->n_sma; i++) {
-            size_t q = (size_t)e * m->sec->n_sma + i;
-            smc_sma_state s, sd;
-            smc_sma_point pt;
-            sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
-            sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
-        }
+    for (size_t q = 0; q < n_sma_fibres(m); q++) {
+        smc_sma_state s, sd;
+        smc_sma_point pt;
+        sma_point(m, q, &d, y, yp, &s, &sd, &pt);
+        sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
+    }
 }
 
 /* Active-set decision for one SMA fibre from values and rates (with the
@@ -702,33 +709,31 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
     m->wire_rate = 0;
     for (size_t k = m->th ? m->th->ncell : 0; k < m->nslot; k++)
         m->wire_rate = fmax(m->wire_rate, fabs(d.Td[k]));
-    for (int e = 0; e < m->beam.ne; e++)
-        for (size_t i = 0; i < m->sec->n_sma; i++) {
-            size_t q = (size_t)e * m->sec->n_sma + i;
-            smc_sma_state s, sd;
-            smc_sma_point pt;
-            sma_point(m, e, i, &d, y, yp, &s, &sd, &pt);
-            int want = decide_sma(&m->p.sma, m->mode[q], &s, &sd, &pt);
-            m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
-            if (want != m->mode[q]) {
-                *entered += want != SMC_SMA_ELASTIC;
-                m->mode[q] = want;
-                changed++;
-            }
+    for (size_t q = 0; q < n_sma_fibres(m); q++) {
+        smc_sma_state s, sd;
+        smc_sma_point pt;
+        sma_point(m, q, &d, y, yp, &s, &sd, &pt);
+        int want = decide_sma(&m->p.sma, m->mode[q], &s, &sd, &pt);
+        m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
+        if (want != m->mode[q]) {
+            *entered += want != SMC_SMA_ELASTIC;
+            m->mode[q] = want;
+            changed++;
         }
+    }
     return changed;
 }
 
 void smc_model_snapshot_modes(smc_model *m)
 {
-    memcpy(m->snap, m->mode, (size_t)m->beam.ne * m->sec->n_sma * sizeof *m->snap);
+    memcpy(m->snap, m->mode, n_sma_fibres(m) * sizeof *m->snap);
     memcpy(m->snap_slot, m->mode_slot, m->nslot * sizeof *m->snap_slot);
 }
 
 int smc_model_apply_roots(smc_model *m, const int *rootsfound)
 {
     int n = 0;
-    size_t nq = (size_t)m->beam.ne * m->sec->n_sma;
+    size_t nq = n_sma_fibres(m);
     for (size_t q = 0; q < nq; q++) {
         int *md = &m->mode[q];
         if (*md != m->snap[q])
@@ -755,7 +760,7 @@ double smc_model_band_time(const smc_model *m, double t)
 void smc_model_mode_counts(const smc_model *m, long counts[3])
 {
     counts[0] = counts[1] = counts[2] = 0;
-    for (size_t q = 0; q < (size_t)m->beam.ne * m->sec->n_sma; q++)
+    for (size_t q = 0; q < n_sma_fibres(m); q++)
         counts[m->mode[q]]++;
 }
 

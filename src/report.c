@@ -6,8 +6,16 @@
 
 #include "smc/io.h"
 
-static void write_timeseries(FILE *f, const smc_trajectory *tr)
+/* Everything a result file may be written from; one writer signature for all. */
+typedef struct {
+    const smc_trajectory *tr;
+    const smc_metrics *mt;
+    const smc_report_info *info;
+} report_src;
+
+static void write_timeseries(FILE *f, const report_src *src)
 {
+    const smc_trajectory *tr = src->tr;
     fputs("time_s,temperature_C,deflection_mm,curvature_mid_per_mm,sma_xi_mean,smp_zeta_g_mean,"
           "current_A,wire_temperature_C,smp_min_temperature_C,smp_mean_temperature_C,smp_max_temperature_C,"
           "top_surface_temperature_C,smp_rubbery_area_fraction,electrical_power_W,true_deflection_mm\n", f);
@@ -21,8 +29,9 @@ static void write_timeseries(FILE *f, const smc_trajectory *tr)
     }
 }
 
-static void write_shapes(FILE *f, const smc_trajectory *tr)
+static void write_shapes(FILE *f, const report_src *src)
 {
+    const smc_trajectory *tr = src->tr;
     fputs("time_s,s_mm,x_mm,y_mm\n", f);
     for (size_t k = 0; k < tr->nshape; k++) {
         if (k > 0)
@@ -33,8 +42,9 @@ static void write_shapes(FILE *f, const smc_trajectory *tr)
     }
 }
 
-static void write_map(FILE *f, const smc_trajectory *tr)
+static void write_map(FILE *f, const report_src *src)
 {
+    const smc_trajectory *tr = src->tr;
     fputs("time_s,y_mm,z_mm,temperature_C\n", f);
     for (size_t k = 0; k < tr->nshape; k++) {
         if (k > 0)
@@ -45,8 +55,9 @@ static void write_map(FILE *f, const smc_trajectory *tr)
     }
 }
 
-static void write_cycles(FILE *f, const smc_metrics *mt)
+static void write_cycles(FILE *f, const report_src *src)
 {
+    const smc_metrics *mt = src->mt;
     fputs("cycle,max_deflection_mm,settled_deflection_mm,stroke_mm\n", f);
     for (int c = 0; c < mt->cycles; c++)
         fprintf(f, "%d,%.9g,%.9g,%.9g\n", c + 1, mt->cycle_max_mm[c], mt->cycle_settled_mm[c],
@@ -61,9 +72,11 @@ static void json_array(FILE *f, const char *key, const double *v, int n, int las
     fprintf(f, "]%s\n", last ? "" : ",");
 }
 
-static void write_summary(FILE *f, const smc_trajectory *tr, const smc_metrics *mt,
-                          const smc_report_info *info)
+static void write_summary(FILE *f, const report_src *src)
 {
+    const smc_trajectory *tr = src->tr;
+    const smc_metrics *mt = src->mt;
+    const smc_report_info *info = src->info;
     const smc_solver_stats *st = &tr->stats;
     const smc_params *p = info->params;
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
@@ -91,31 +104,7 @@ static void write_summary(FILE *f, const smc_trajectory *tr, const smc_metrics *
     fprintf(f, "  \"wall_time_s\": %.6f\n}\n", st->wall_s);
 }
 
-typedef void (*writer_fn)(FILE *, const smc_trajectory *, const smc_metrics *, const smc_report_info *);
-
-static void w_ts(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
-{
-    (void)m, (void)i;
-    write_timeseries(f, t);
-}
-
-static void w_sh(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
-{
-    (void)m, (void)i;
-    write_shapes(f, t);
-}
-
-static void w_map(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
-{
-    (void)m, (void)i;
-    write_map(f, t);
-}
-
-static void w_cy(FILE *f, const smc_trajectory *t, const smc_metrics *m, const smc_report_info *i)
-{
-    (void)t, (void)i;
-    write_cycles(f, m);
-}
+typedef void (*writer_fn)(FILE *, const report_src *);
 
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err)
@@ -123,7 +112,8 @@ int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metric
     enum { NF = 5 };
     static const char *const names[NF] = {"timeseries.csv", "shapes.csv", "cycles.csv", "thermal_map.csv",
                                           "summary.json"};
-    const writer_fn fns[NF] = {w_ts, w_sh, w_cy, w_map, write_summary};
+    static const writer_fn fns[NF] = {write_timeseries, write_shapes, write_cycles, write_map, write_summary};
+    const report_src src = {tr, mt, info};
     smc_atomic_file *af[NF] = {NULL, NULL, NULL, NULL, NULL};
     int rc = smc_mkdir_p(dir, err), k;
     for (k = 0; !rc && k < NF; k++) {
@@ -132,7 +122,7 @@ int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metric
         snprintf(path, sizeof path, "%s/%s", dir, names[k]);
         rc = smc_atomic_open(path, &af[k], &fp, err);
         if (!rc) {
-            fns[k](fp, tr, mt, info);
+            fns[k](fp, &src);
             if (ferror(fp))
                 rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
         }

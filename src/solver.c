@@ -18,6 +18,8 @@
 #define MAX_MODE_ITERS 8
 #define MAX_EVENTS_SAME_T 200
 
+enum { KLU_IDA, KLU_PROJ, KLU_CORR, KLU_N };
+
 typedef struct ws {
     smc_model *m;
     const smc_protocol *pr;
@@ -26,8 +28,9 @@ typedef struct ws {
     void *ida;
     N_Vector y, yp, id, x, rhs;
     double *F0, *F1;
-    SUNMatrix A, Ap, Ac;
-    SUNLinearSolver LS, LSp, LSc; /* IDA's; rate projections; equilibrium corrections and statics */
+    /* KLU_IDA: IDA's; KLU_PROJ: rate projections; KLU_CORR: equilibrium corrections and statics */
+    SUNMatrix A[KLU_N];
+    SUNLinearSolver LS[KLU_N];
     char idamsg[512];
     smc_solver_stats st;
 } ws;
@@ -94,18 +97,12 @@ static void ws_free(ws *w)
 {
     if (w->ida)
         IDAFree(&w->ida);
-    if (w->LS)
-        SUNLinSolFree(w->LS);
-    if (w->LSp)
-        SUNLinSolFree(w->LSp);
-    if (w->LSc)
-        SUNLinSolFree(w->LSc);
-    if (w->A)
-        SUNMatDestroy(w->A);
-    if (w->Ap)
-        SUNMatDestroy(w->Ap);
-    if (w->Ac)
-        SUNMatDestroy(w->Ac);
+    for (int k = 0; k < KLU_N; k++) {
+        if (w->LS[k])
+            SUNLinSolFree(w->LS[k]);
+        if (w->A[k])
+            SUNMatDestroy(w->A[k]);
+    }
     N_Vector v[5] = {w->y, w->yp, w->id, w->x, w->rhs};
     for (int i = 0; i < 5; i++)
         if (v[i])
@@ -142,23 +139,19 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
     smc_model_jacobian(m, 0.0, y, yp, 1.0, 1.0, &w->J);
     if (smc_jac_finish_pattern(&w->J))
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for the Jacobian pattern");
-    w->A = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
-    w->Ap = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
-    w->Ac = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
-    if (!w->A || !w->Ap || !w->Ac)
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
-    w->LS = SUNLinSol_KLU(w->y, w->A, w->ctx);
-    w->LSp = SUNLinSol_KLU(w->y, w->Ap, w->ctx);
-    w->LSc = SUNLinSol_KLU(w->y, w->Ac, w->ctx);
-    if (!w->LS || !w->LSp || !w->LSc)
-        return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
-    SUNLinSol_KLUSetOrdering(w->LS, 0); /* AMD: COLAMD fills the arrow-shaped blocks */
-    SUNLinSol_KLUSetOrdering(w->LSp, 0);
-    SUNLinSol_KLUSetOrdering(w->LSc, 0);
+    for (int k = 0; k < KLU_N; k++) {
+        w->A[k] = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
+        if (!w->A[k])
+            return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
+        w->LS[k] = SUNLinSol_KLU(w->y, w->A[k], w->ctx);
+        if (!w->LS[k])
+            return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
+        SUNLinSol_KLUSetOrdering(w->LS[k], 0); /* AMD: COLAMD fills the arrow-shaped blocks */
+    }
     return SMC_OK;
 }
 
-/* Solve Ap x = rhs with a freshly assembled matrix; with pin_diff the
+/* Solve A x = rhs with a freshly assembled matrix; with pin_diff the
  * differential rows become unit rows (their unknowns held fixed). */
 static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b,
                         int pin_diff)
@@ -166,8 +159,9 @@ static int sparse_solve(ws *w, double t, const double *y, const double *yp, doub
     /* one solver per kind of matrix (rate projection; equilibrium correction and
      * statics), so that KLU's refactorisation reuses pivots of a similar matrix;
      * should a refactorisation still meet a zero pivot, factor afresh once */
-    SUNMatrix A = a == 0 && b == 1 ? w->Ap : w->Ac;
-    SUNLinearSolver LS = a == 0 && b == 1 ? w->LSp : w->LSc;
+    int k = a == 0 && b == 1 ? KLU_PROJ : KLU_CORR;
+    SUNMatrix A = w->A[k];
+    SUNLinearSolver LS = w->LS[k];
     if (assemble(w, t, y, yp, a, b, pin_diff ? N_VGetArrayPointer(w->id) : NULL, A))
         return SMC_EINVAL;
     if (SUNLinSolSetup(LS, A)) {
@@ -258,7 +252,7 @@ static int ida_setup(ws *w, const smc_params *p, smc_error *err)
         return smc_error_set(err, SMC_ENOMEM, "IDACreate failed");
     int bad = IDASetErrHandlerFn(w->ida, err_fn, w) || IDAInit(w->ida, res_fn, 0.0, w->y, w->yp) ||
               IDASStolerances(w->ida, p->solver.rtol, p->solver.atol) || IDASetUserData(w->ida, w) ||
-              IDASetLinearSolver(w->ida, w->LS, w->A) || IDASetJacFn(w->ida, jac_fn) ||
+              IDASetLinearSolver(w->ida, w->LS[KLU_IDA], w->A[KLU_IDA]) || IDASetJacFn(w->ida, jac_fn) ||
               IDASetId(w->ida, w->id) ||
               IDASetMaxNumSteps(w->ida, p->solver.max_steps);
     if (!bad && p->solver.max_step_s > 0)
