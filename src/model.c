@@ -25,6 +25,8 @@ struct smc_model {
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
     double *N, *M, *dN, *dM; /* per element workspace */
     smc_thermal *th;         /* NULL: isothermal (the protocol's uniform temperature) */
+    size_t boff, nslip;      /* wire slip unknowns (effects.imperfect_bond): first, count */
+    double *Nw;              /* [elements] wire force (imperfect_bond) */
     size_t toff, n;          /* first thermal unknown, all unknowns */
     size_t nslot;            /* temperature slots: 1 (isothermal) or the thermal nodes */
     size_t *slot;            /* [section fibres] the slot a fibre reads */
@@ -63,12 +65,15 @@ static int alloc_work(smc_model *m, smc_error *err)
     m->mode = calloc(nf, sizeof *m->mode);
     m->pin = calloc(nf, sizeof *m->pin);
     m->snap = calloc(nf, sizeof *m->snap);
-    m->N = calloc(6 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2) */
+    m->N = calloc(7 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2), Nw */
     if (!m->mode || !m->pin || !m->snap || !m->N)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->M = m->N + ne;
     m->dN = m->M + ne;
     m->dM = m->dN + 2 * ne;
+    m->Nw = m->dM + 2 * ne;
+    m->boff = m->beam.n;
+    m->nslip = m->p.effects.imperfect_bond && m->sec->n_sma ? (size_t)ne + 1 : 0;
     return SMC_OK;
 }
 
@@ -78,8 +83,8 @@ static int alloc_thermal(smc_model *m, smc_error *err)
     int rc;
     if (m->p.thermal.model == SMC_THERMAL_CONDUCTION && (rc = smc_thermal_alloc(&m->p, m->sec, &m->th, err)))
         return rc;
-    m->toff = m->beam.n;
-    m->n = m->beam.n + (m->th ? m->th->n : 0);
+    m->toff = m->boff + m->nslip;
+    m->n = m->toff + (m->th ? m->th->n : 0);
     m->nslot = m->th ? m->th->n : 1;
     size_t nw = m->th ? m->th->nwire : 0;
     m->slot = calloc(m->sec->n + 1, sizeof *m->slot);
@@ -231,6 +236,8 @@ void smc_model_initial_state(smc_model *m, double *y)
     for (int e = 0; e < m->beam.ne; e++) /* the printed strip is stress free: its strain is frozen */
         for (size_t i = m->sec->n_sma; i < m->sec->n_sma + m->sec->n_smp; i++)
             y[smc_beam_sec(&m->beam, e) + 1 + m->sec->fib[i].state] = m->sec->fib[i].prestrain;
+    for (size_t k = 0; k < m->nslip; k++)
+        y[m->boff + k] = 0.0; /* wires bonded where they lie */
     double T0 = smc_model_temperature(m, m->pr ? m->pr->t[0] : 0.0, NULL);
     for (size_t k = m->toff; k < m->n; k++)
         y[k] = T0;
@@ -348,6 +355,41 @@ static int fibre_mode(const smc_model *m, int e, size_t i)
     return i < m->sec->n_sma ? m->mode[(size_t)e * m->sec->n_sma + i] : 0;
 }
 
+/* Strain of fibre f in element e from y (or its rate from yp): eps0 - kappa z,
+ * and for a wire with an imperfect bond plus the slip strain d(delta)/ds, the
+ * wire's stretch relative to the matrix around it (Newmark partial interaction). */
+static double fibre_strain(const smc_model *m, const smc_fibre *f, const double *y, int e)
+{
+    double eps = y[smc_beam_sec(&m->beam, e)] - smc_beam_kappa(&m->beam, y, e) * f->z_mm;
+    if (m->nslip && f->material == SMC_MAT_SMA)
+        eps += (y[m->boff + (size_t)e + 1] - y[m->boff + (size_t)e]) / m->beam.ds;
+    return eps;
+}
+
+/* Interface shear force per length and slip, all wires together (N/mm^2). */
+static double bond_stiffness(const smc_model *m)
+{
+    return m->p.effects.bond_stiffness_N_per_mm2 * m->p.sma.wire_count;
+}
+
+/* Length of strip a slip node carries: half an element at the ends. */
+static double slip_length(const smc_model *m, size_t i)
+{
+    return (i == 0 || i == (size_t)m->beam.ne ? 0.5 : 1.0) * m->beam.ds;
+}
+
+/* Axial balance of the wires at each node, N_w' = k delta: the wire force of
+ * the element to the right less the one to the left (zero beyond the free
+ * wire ends) equals the interface shear the node's length carries. */
+static void slip_residual(const smc_model *m, const double *y, double *F)
+{
+    int ne = m->beam.ne;
+    for (size_t i = 0; i < m->nslip; i++) {
+        double right = (int)i < ne ? m->Nw[i] : 0.0, left = i > 0 ? m->Nw[i - 1] : 0.0;
+        F[m->boff + i] = right - left - bond_stiffness(m) * slip_length(m, i) * y[m->boff + i];
+    }
+}
+
 /* Each wire's mean martensite fraction and its rate (area and length mean). */
 static void wire_means(smc_model *m, const double *y, const double *yp)
 {
@@ -371,20 +413,23 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
     drive_eval(m, t, y, yp, &d);
     for (int e = 0; e < b->ne; e++) {
         size_t base = smc_beam_sec(b, e);
-        double k = smc_beam_kappa(b, y, e), kd = smc_beam_kappa(b, yp, e), N = 0, M = 0;
+        double N = 0, M = 0, Nw = 0;
         for (size_t i = 0; i < m->sec->n; i++) {
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state;
             int nr;
-            double sig = fibre_at(m, &d, i, fibre_mode(m, e, i), y + o, yp + o, y[base] - k * f->z_mm,
-                                  yp[base] - kd * f->z_mm, F + o, &nr);
+            double sig = fibre_at(m, &d, i, fibre_mode(m, e, i), y + o, yp + o, fibre_strain(m, f, y, e),
+                                  fibre_strain(m, f, yp, e), F + o, &nr);
             N += f->area_mm2 * sig;
             M -= f->z_mm * f->area_mm2 * sig;
+            Nw += f->material == SMC_MAT_SMA ? f->area_mm2 * sig : 0.0;
         }
         m->N[e] = N;
         m->M[e] = M;
+        m->Nw[e] = Nw;
     }
     smc_beam_residual(b, &m->loads, m->load_scale, y, m->N, m->M, F);
+    slip_residual(m, y, F);
     if (m->th) {
         wire_means(m, y, yp);
         smc_thermal_residual(m->th, d.I, d.T_amb, d.T, d.Td, m->xiw, m->xiwd, F + m->toff);
@@ -432,13 +477,59 @@ static double fibre_in_eval(const smc_model *m, size_t i, int mode, int smp_mode
     return fibre_eval(m, &m->sec->fib[i], mode, smp_mode, x->s, x->sd, x->eps, x->epsd, x->T, x->Td, &x->th, r, nr);
 }
 
-/* Columns of the fibre's strain (eps = eps0 - kappa z) in row q. */
+/* Columns of the slip strain of element e in row q (imperfect bond). */
+static void add_slip_cols(smc_model *m, int e, size_t row, double v, smc_jac *J)
+{
+    smc_jac_add(J, row, m->boff + (size_t)e + 1, v / m->beam.ds);
+    smc_jac_add(J, row, m->boff + (size_t)e, -v / m->beam.ds);
+}
+
+/* Columns of the fibre's strain (fibre_strain) in row q. */
 static void add_strain_cols(smc_model *m, int e, const smc_fibre *f, size_t row, double v, smc_jac *J)
 {
     const smc_beam *b = &m->beam;
     smc_jac_add(J, row, smc_beam_sec(b, e), v);
     smc_jac_add(J, row, smc_beam_node(b, e + 1), -v * f->z_mm / b->ds);
     smc_jac_add(J, row, smc_beam_node(b, e), v * f->z_mm / b->ds);
+    if (m->nslip && f->material == SMC_MAT_SMA)
+        add_slip_cols(m, e, row, v, J);
+}
+
+/* The rows a section's resultants appear in: N_e (its eps0 row), the rows
+ * of M_e, and with an imperfect bond the slip rows of its two nodes, where
+ * the wire force N_w,e enters with + (node e) and - (node e + 1). */
+typedef struct {
+    size_t base, mrows[2];
+    double mcoef[2];
+    int nm;
+} resultant_rows;
+
+/* A fibre stress derivative dsig (times area) in column col of every resultant row. */
+static void add_resultant(smc_model *m, int e, const smc_fibre *f, const resultant_rows *rr, size_t col,
+                          double v, smc_jac *J)
+{
+    smc_jac_add(J, rr->base, col, v);
+    for (int r = 0; r < rr->nm; r++)
+        smc_jac_add(J, rr->mrows[r], col, -rr->mcoef[r] * f->z_mm * v);
+    if (m->nslip && f->material == SMC_MAT_SMA) {
+        smc_jac_add(J, m->boff + (size_t)e, col, v);
+        smc_jac_add(J, m->boff + (size_t)e + 1, col, -v);
+    }
+}
+
+/* A wire fibre's stress through its strain, beyond the eps0 and kappa parts
+ * smc_beam_jacobian takes from dN, dM: the slip columns of N_e and M_e, and
+ * every strain column of the slip rows. */
+static void wire_strain_jac(smc_model *m, int e, const smc_fibre *f, const resultant_rows *rr, double v,
+                            smc_jac *J)
+{
+    if (!m->nslip || f->material != SMC_MAT_SMA)
+        return;
+    add_slip_cols(m, e, rr->base, v, J);
+    for (int r = 0; r < rr->nm; r++)
+        add_slip_cols(m, e, rr->mrows[r], -rr->mcoef[r] * f->z_mm * v, J);
+    add_strain_cols(m, e, f, m->boff + (size_t)e, v, J);
+    add_strain_cols(m, e, f, m->boff + (size_t)e + 1, -v, J);
 }
 
 /* Fibre rows: directional differences along (a value, b rate) give
@@ -531,32 +622,27 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
     drive d;
     drive_eval(m, t, y, yp, &d);
     for (int e = 0; e < bm->ne; e++) {
-        size_t base = smc_beam_sec(bm, e), mrows[2];
-        double k = smc_beam_kappa(bm, y, e), kd = smc_beam_kappa(bm, yp, e), mcoef[2], dNe = 0, dNk = 0, dMk = 0;
-        int nm = smc_beam_moment_rows(bm, e, mrows, mcoef);
+        resultant_rows rr = {.base = smc_beam_sec(bm, e)};
+        size_t base = rr.base;
+        double dNe = 0, dNk = 0, dMk = 0;
+        rr.nm = smc_beam_moment_rows(bm, e, rr.mrows, rr.mcoef);
         for (size_t i = 0; i < m->sec->n; i++) {
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state, sl = m->slot[i];
             int sma = f->material == SMC_MAT_SMA;
             int ns = sma ? 2 : (f->material == SMC_MAT_SMP ? m->sec->smp_states : 0), two = ns == 2;
-            fibre_in x = {{y[o], two ? y[o + 1] : 0}, {yp[o], two ? yp[o + 1] : 0}, y[base] - k * f->z_mm,
-                          yp[base] - kd * f->z_mm, d.T[sl], d.Td[sl], d.th[sl]};
+            fibre_in x = {{y[o], two ? y[o + 1] : 0}, {yp[o], two ? yp[o + 1] : 0}, fibre_strain(m, f, y, e),
+                          fibre_strain(m, f, yp, e), d.T[sl], d.Td[sl], d.th[sl]};
             double ds[2], z = f->z_mm, A = f->area_mm2;
             double de = stress_derivs(m, f, x.s, x.eps, x.T, &x.th, ds);
             dNe += A * de;
             dNk -= z * A * de;
             dMk += z * z * A * de;
-            for (int j = 0; j < ns; j++) {
-                smc_jac_add(J, base, o + j, A * ds[j]);
-                for (int r = 0; r < nm; r++)
-                    smc_jac_add(J, mrows[r], o + j, -mcoef[r] * z * A * ds[j]);
-            }
-            if (m->th && ns) { /* the resultants through the fibre's temperature */
-                double dT = stress_dT(m, i, fibre_mode(m, e, i), &x);
-                smc_jac_add(J, base, m->toff + sl, A * dT);
-                for (int r = 0; r < nm; r++)
-                    smc_jac_add(J, mrows[r], m->toff + sl, -mcoef[r] * z * A * dT);
-            }
+            wire_strain_jac(m, e, f, &rr, A * de, J);
+            for (int j = 0; j < ns; j++)
+                add_resultant(m, e, f, &rr, o + j, A * ds[j], J);
+            if (m->th && ns) /* the resultants through the fibre's temperature */
+                add_resultant(m, e, f, &rr, m->toff + sl, A * stress_dT(m, i, fibre_mode(m, e, i), &x), J);
             if (ns)
                 fibre_rows_jac(m, e, i, &x, a_diff, b, J);
         }
@@ -566,6 +652,8 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
         m->dM[2 * e + 1] = dMk;
     }
     smc_beam_jacobian(bm, &m->loads, m->load_scale, y, m->dN, m->dM, J);
+    for (size_t i = 0; i < m->nslip; i++)
+        smc_jac_add(J, m->boff + i, m->boff + i, -bond_stiffness(m) * slip_length(m, i));
     if (m->th)
         thermal_jac(m, &d, a_diff, b, J);
 }
@@ -615,8 +703,8 @@ static void sma_point(const smc_model *m, size_t q, const drive *d, const double
     sd->eps_t = yp[o + 1];
     pt->T = d->T[m->slot[i]];
     pt->T_dot = d->Td[m->slot[i]];
-    pt->eps = y[base] - smc_beam_kappa(b, y, e) * f->z_mm;
-    pt->eps_dot = yp[base] - smc_beam_kappa(b, yp, e) * f->z_mm;
+    pt->eps = fibre_strain(m, f, y, e);
+    pt->eps_dot = fibre_strain(m, f, yp, e);
     pt->eps_mem_full = f->eps_mem_full;
 }
 

@@ -136,6 +136,8 @@ static const smc_param_info table[] = {
     D("effects", "measurement_lag_s", effects.measurement_lag_s, "s", "0.5", 0, 1e4, "time constant of the observation lag (measurement)"),
     D("effects", "measurement_offset_mm", effects.measurement_offset_mm, "mm", "0", -1e3, 1e3, "offset of the observed deflection (measurement)"),
     D("effects", "measurement_scale", effects.measurement_scale, "", "1", 0.01, 100, "scale of the observed deflection, e.g. a mis-set scale bar (measurement)"),
+    B("effects", "imperfect_bond", effects.imperfect_bond, "off", "finite shear stiffness between wire and matrix: the wires slip (shear-lag, Newmark partial interaction)"),
+    D("effects", "bond_stiffness_N_per_mm2", effects.bond_stiffness_N_per_mm2, "N/mm^2", "10", 1e-3, 1e9, "interface shear force per length of wire per mm of slip, per wire (imperfect_bond)"),
     S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, then mid-heating, end of heating and end of each cycle, up to 21 cycles)"),
 };
 

@@ -134,46 +134,145 @@ Test(effects, thermal_expansion_bimetal_matches_timoshenko)
     smc_model_free(m);
 }
 
-/* The composite with its wire 0.5 mm above mid-plane, heated to 40 degC (below
- * A_s): without thermal expansion it stays flat; with it, it bends to the
- * curvature of the linear thermoelastic section (fibre sums at 40 degC), 1e-3. */
-Test(effects, thermal_expansion_bends_an_off_centre_wire_strip, .timeout = 60)
+/* The linear thermoelastic section of the composite at 40 degC (martensite
+ * wire, SMP tangent modulus and mixed expansion coefficient), with the wire
+ * stretched by a slip strain gamma relative to the matrix: N = M = 0 give the
+ * curvature kappa and the wire force Nw (fibre sums, as the model integrates). */
+static void thermoelastic_section(const smc_params *p, double gamma, double *eps0, double *kappa, double *Nw)
+{
+    smc_section *s;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(p, &s, &e), SMC_OK);
+    double dT = 40 - p->protocol.room_temperature_C, EA = 0, ES = 0, EI = 0, NT = 0, MT = 0;
+    smc_smp_thermo th;
+    smc_smp_thermo_eval(&p->smp, 40, &th);
+    for (size_t i = 0; i < s->n; i++) { /* free strain: thermal, less the slip on the wire */
+        const smc_fibre *f = &s->fib[i];
+        int sma = f->material == SMC_MAT_SMA;
+        double E = sma ? p->sma.E_M_MPa : th.C;
+        double al = sma ? p->effects.alpha_sma_M_per_K : p->effects.alpha_smp_r_per_K + th.zeta * (p->effects.alpha_smp_g_per_K - p->effects.alpha_smp_r_per_K);
+        double eps_free = al * dT - (sma ? gamma : 0);
+        EA += E * f->area_mm2;
+        ES += E * f->area_mm2 * f->z_mm;
+        EI += E * f->area_mm2 * f->z_mm * f->z_mm;
+        NT += E * f->area_mm2 * eps_free;
+        MT += E * f->area_mm2 * eps_free * f->z_mm;
+    }
+    /* N = EA e0 - ES k - NT = 0, M = -ES e0 + EI k + MT = 0 */
+    double k = (ES * NT / EA - MT) / (EI - ES * ES / EA), e0 = (NT + ES * k) / EA, nw = 0;
+    for (size_t i = 0; i < s->n_sma; i++) {
+        const smc_fibre *f = &s->fib[i];
+        nw += p->sma.E_M_MPa * f->area_mm2 * (e0 - k * f->z_mm + gamma - p->effects.alpha_sma_M_per_K * dT);
+    }
+    *eps0 = e0;
+    *kappa = k;
+    *Nw = nw;
+    smc_section_free(s);
+}
+
+/* The off-centre wire strip of the thermal-expansion tests: 40 degC at t = 60 s. */
+static smc_params off_centre_40C(void)
 {
     smc_params p = load("configs/paper.ini");
     p.sma.wire_offset_z_mm = 0.5;
     p.protocol.T_max_C = 40;
     p.protocol.cool_time_s = 60; /* t = 60 s (T = 40 degC) is a sample */
+    return p;
+}
+
+/* The composite with its wire 0.5 mm above mid-plane, heated to 40 degC (below
+ * A_s): without thermal expansion it stays flat; with it, it bends to the
+ * curvature of the linear thermoelastic section (fibre sums at 40 degC), 1e-3. */
+Test(effects, thermal_expansion_bends_an_off_centre_wire_strip, .timeout = 60)
+{
+    smc_params p = off_centre_40C();
     smc_metrics off = run_metrics(&p);
     p.effects.thermal_expansion = 1;
     smc_metrics on = run_metrics(&p);
-    smc_section *s;
-    smc_error e = {0, ""};
-    cr_assert_eq(smc_section_alloc(&p, &s, &e), SMC_OK);
-    double zeta = 0, dT = 40 - p.protocol.room_temperature_C, EA = 0, ES = 0, EI = 0, NT = 0, MT = 0;
-    smc_smp_thermo th;
-    smc_smp_thermo_eval(&p.smp, 40, &th);
-    zeta = th.zeta;
-    for (size_t i = 0; i < s->n; i++) {
-        const smc_fibre *f = &s->fib[i];
-        int sma = f->material == SMC_MAT_SMA;
-        double E = sma ? p.sma.E_M_MPa : th.C;
-        double al = sma ? p.effects.alpha_sma_M_per_K : p.effects.alpha_smp_r_per_K + zeta * (p.effects.alpha_smp_g_per_K - p.effects.alpha_smp_r_per_K);
-        EA += E * f->area_mm2;
-        ES += E * f->area_mm2 * f->z_mm;
-        EI += E * f->area_mm2 * f->z_mm * f->z_mm;
-        NT += E * f->area_mm2 * al * dT;
-        MT += E * f->area_mm2 * al * dT * f->z_mm;
-    }
-    /* N = EA e0 - ES k - NT = 0, M = -ES e0 + EI k + MT = 0 */
-    double k = (ES * NT / EA - MT) / (EI - ES * ES / EA), L = p.geometry.length_mm;
+    double e0, k, Nw, L = p.geometry.length_mm;
+    thermoelastic_section(&p, 0, &e0, &k, &Nw);
     double want = fabs((1 - cos(0.5 * k * L)) / k);
     cr_log_info("off-centre wire at 40 degC: deflection %.5f mm without, %.5f mm with thermal expansion; "
                 "thermoelastic section %.5f mm", off.max_deflection_mm, on.max_deflection_mm, want);
     cr_expect(fabs(off.max_deflection_mm) < 1e-6);
     cr_expect(fabs(on.max_deflection_mm - want) < 1e-3 * want);
-    smc_section_free(s);
     smc_metrics_release(&off);
     smc_metrics_release(&on);
+}
+
+/* Imperfect bond, shear-lag (Newmark partial interaction): with N = M = 0 in
+ * every section, axial strain, curvature and wire force are linear in the
+ * slip strain gamma (eps0 = e_inf + c_e gamma, kappa = k_inf + c gamma,
+ * Nw = Nw_inf + d gamma), and the wire's balance Nw' = k delta, delta' = gamma,
+ * with free wire ends gives the shear-lag solution
+ *   Nw(s) = Nw_inf (1 - cosh(beta (s - L/2)) / cosh(beta L/2)),  beta^2 = k / d.
+ * The mid-span deflection of the pin-roller strip follows from it by exact
+ * kinematics, theta(s) = -int_s^{L/2} kappa, w = int_0^{L/2} (1 + eps0) sin theta
+ * (trapezoid, 20000 intervals: the strip stretches by eps0 ~ 1e-3, which a
+ * small-rotation kappa L^2/8 would miss at that level). */
+static double shear_lag_deflection(const smc_params *p, double k_N_per_mm2)
+{
+    double e_inf, k_inf, N_inf, e_g, k_g, N_g, g = 1e-3, L = p->geometry.length_mm;
+    thermoelastic_section(p, 0, &e_inf, &k_inf, &N_inf);
+    thermoelastic_section(p, g, &e_g, &k_g, &N_g);
+    double ce = (e_g - e_inf) / g, c = (k_g - k_inf) / g, d = (N_g - N_inf) / g;
+    double beta = k_N_per_mm2 > 0 ? sqrt(k_N_per_mm2 * p->sma.wire_count / d) : INFINITY;
+    const int n = 20000;
+    double h = 0.5 * L / n, theta = 0, w = 0, f_prev = 0, k_prev = 0;
+    for (int i = n; i >= 0; i--) { /* from mid-span (theta = 0) to s = 0 */
+        double u = fabs(beta * (i * h - 0.5 * L)), a = 0.5 * beta * L; /* cosh(u)/cosh(a), overflow-free */
+        double gam = isfinite(beta) ? -N_inf / d * exp(u - a) * (1 + exp(-2 * u)) / (1 + exp(-2 * a)) : 0;
+        double kap = k_inf + c * gam;
+        if (i < n)
+            theta -= 0.5 * h * (kap + k_prev);
+        double f = (1 + e_inf + ce * gam) * sin(theta);
+        if (i < n)
+            w += 0.5 * h * (f + f_prev);
+        f_prev = f;
+        k_prev = kap;
+    }
+    return fabs(w);
+}
+
+static double bond_deflection(smc_params p, double k_N_per_mm2, int ne)
+{
+    p.effects.imperfect_bond = k_N_per_mm2 > 0;
+    p.effects.bond_stiffness_N_per_mm2 = k_N_per_mm2;
+    p.beam.elements = ne;
+    smc_metrics mt = run_metrics(&p);
+    double w = mt.max_deflection_mm;
+    smc_metrics_release(&mt);
+    return w;
+}
+
+/* The thermal-mismatch strip above kept glassy (T_g moved to 150 degC, so
+ * the section is linear and path-independent), against the shear-lag
+ * deflection: a stiff interface (1e7 N/mm^2) gives the perfect bond to 1e-6;
+ * at beta L/2 = 1, 2, 4 the deflection drops as the formula predicts, within
+ * 0.5 % on 32 elements, converging at order about 2 (8 -> 16 -> 32). */
+Test(effects, imperfect_bond_follows_the_shear_lag_formula, .timeout = 120)
+{
+    smc_params p = off_centre_40C();
+    p.effects.thermal_expansion = 1;
+    p.smp.Tg_C = 150;
+    double perfect = bond_deflection(p, 0, 16), stiff = bond_deflection(p, 1e7, 16);
+    double want0 = shear_lag_deflection(&p, 0);
+    cr_log_info("perfect bond %.6f mm (formula %.6f), interface 1e7 N/mm^2 %.6f mm", perfect, want0, stiff);
+    cr_expect(fabs(stiff - perfect) < 1e-6 * perfect);
+    cr_expect(fabs(perfect - want0) < 1e-4 * want0);
+    const double kb[3] = {1.5, 6, 24};
+    for (int j = 0; j < 3; j++) {
+        double want = shear_lag_deflection(&p, kb[j]), err[3];
+        for (int r = 0; r < 3; r++)
+            err[r] = fabs(bond_deflection(p, kb[j], 8 << r) - want) / want;
+        double order = log2(err[1] / err[2]);
+        cr_log_info("bond %g N/mm^2: deflection %.5f mm by the shear-lag formula (%.1f %% of the perfect bond); "
+                    "relative error on 8/16/32 elements %.2e %.2e %.2e, order %.2f",
+                    kb[j], want, 100 * want / want0, err[0], err[1], err[2], order);
+        cr_expect(want < 0.99 * want0, "a compliant interface lowers the deflection");
+        cr_expect(err[2] < 5e-3);
+        cr_expect(order > 1.7);
+    }
 }
 
 /* Deflection at time t of a run. */

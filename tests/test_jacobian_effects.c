@@ -101,3 +101,14 @@ Test(jacobian, free_strip_on_the_ground)
     p.effects.self_weight = p.effects.ground_contact = 1;
     cr_expect(check(&p, "ground contact") < 1e-5);
 }
+
+Test(jacobian, imperfect_bond_with_heat_transfer)
+{
+    smc_params p = small();
+    p.effects.imperfect_bond = 1;
+    cr_expect(check(&p, "imperfect bond") < 1e-5);
+    p.thermal.model = SMC_THERMAL_CONDUCTION;
+    p.section.smp_width_cells = 3;
+    p.protocol.kind = SMC_PROTOCOL_CURRENT;
+    cr_expect(check(&p, "imperfect bond + heat transfer") < 1e-5);
+}

@@ -103,6 +103,8 @@ typedef struct smc_params {
         double visco_modulus_MPa, visco_tau_s, wlf_C1, wlf_C2_K;
         int measurement;               /* bool */
         double measurement_lag_s, measurement_offset_mm, measurement_scale;
+        int imperfect_bond;            /* bool */
+        double bond_stiffness_N_per_mm2;
     } effects;
 } smc_params;
 
