@@ -138,6 +138,8 @@ typedef struct fit_ctx {
     double *zt, *fp, *fm; /* Jacobian work: nfree, n, n */
     double *zlast, *flast; /* the last residual evaluation (nfree, n) */
     int have_last;
+    double h_fwd, h_ctr;   /* difference steps in z */
+    double xtol;           /* step-size convergence test */
 } fit_ctx;
 
 static void z_to_full(fit_ctx *c, const double *z)
@@ -188,7 +190,7 @@ static void jac_column(fit_ctx *c, const gsl_vector *z, size_t k, int central, g
 {
     gsl_vector_view zt = gsl_vector_view_array(c->zt, c->nfree), fp = gsl_vector_view_array(c->fp, c->n);
     gsl_vector_view fm = gsl_vector_view_array(c->fm, c->n);
-    double zk = gsl_vector_get(z, k), h = (central ? FD_STEP_CTR : FD_STEP_FWD) * fmax(1.0, fabs(zk));
+    double zk = gsl_vector_get(z, k), h = (central ? c->h_ctr : c->h_fwd) * fmax(1.0, fabs(zk));
     gsl_vector_memcpy(&zt.vector, z);
     c->zt[k] = zk + h;
     gsl_f(&zt.vector, c, &fp.vector);
@@ -240,7 +242,7 @@ static int solve_once(fit_ctx *c, gsl_multifit_nlinear_workspace *w, const doubl
     int info = 0;
     if (gsl_multifit_nlinear_init(&zv.vector, &fdf, w) != GSL_SUCCESS)
         return -1;
-    o->status = gsl_multifit_nlinear_driver((size_t)max_iter, 1e-9, 1e-12, 0.0, NULL, NULL, &info, w);
+    o->status = gsl_multifit_nlinear_driver((size_t)max_iter, c->xtol, 1e-12, 0.0, NULL, NULL, &info, w);
     gsl_vector *f = gsl_multifit_nlinear_residual(w);
     gsl_blas_ddot(f, f, &o->rss);
     o->iterations = (int)gsl_multifit_nlinear_niter(w);
@@ -613,7 +615,10 @@ static void finish(fit_ctx *c, const fit_work *k, smc_fit_result *res)
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
 {
-    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0, opts->adjust_start, NULL, NULL, NULL, NULL, NULL, 0};
+    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0, opts->adjust_start, NULL, NULL, NULL, NULL, NULL, 0, 0, 0, 0};
+    c.h_fwd = opts->fd_step > 0 ? opts->fd_step : FD_STEP_FWD;
+    c.h_ctr = fmax(c.h_fwd, FD_STEP_CTR);
+    c.xtol = opts->xtol > 0 ? opts->xtol : 1e-9;
     fit_work k;
     memset(&k, 0, sizeof k);
     if (alloc_result(res, np, n, 0))

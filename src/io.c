@@ -375,3 +375,11 @@ void smc_json_string(FILE *f, const char *s)
     }
     fputc('"', f);
 }
+
+void smc_json_number(FILE *f, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "%.10g", v);
+    else
+        fputs("null", f); /* JSON has no NaN */
+}

@@ -165,7 +165,7 @@ Test(run, synth_writes_measured_data_with_seeded_noise, .timeout = 60)
     char *ta = fx_slurp(a), *tb = fx_slurp(b), *tc = fx_slurp(c);
     cr_assert(ta && tb && tc);
     cr_expect_str_eq(ta, tb);
-    cr_expect(strstr(ta, "# set effects.measurement = on\n") && strstr(ta, "\ntime_s,deflection_mm,current_A,temperature_C\n"));
+    cr_expect(strstr(ta, "# truth.effects.measurement = on\n") && strstr(ta, "\ntime_s,deflection_mm,current_A,temperature_C\n"));
     double s2 = 0;
     int n = 0;
     char *la = strstr(ta, "\ntime_s"), *lc = strstr(tc, "\ntime_s");

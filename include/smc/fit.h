@@ -54,6 +54,9 @@ typedef struct smc_fit_opts {
     int (*adjust_start)(double *x, void *user);
     int keep;            /* also return the best `keep` runs' solutions (0: 1), e.g. to polish
                             them on more data */
+    double fd_step;      /* forward-difference step in z (0: 1e-7, for residuals exact to round-off;
+                            residuals from an adaptive time integrator need about 1e-3) */
+    double xtol;         /* converged when steps in z fall below this relative size (0: 1e-9) */
 } smc_fit_opts;
 
 /* Per-parameter diagnostics (bit flags). */

@@ -59,5 +59,7 @@ char *smc_trim(char *s);
 /* A JSON string literal of s (quotes and backslashes escaped, control
  * characters dropped). */
 void smc_json_string(FILE *f, const char *s);
+/* A number with 10 significant digits, or null when it is not finite. */
+void smc_json_number(FILE *f, double v);
 
 #endif

@@ -30,14 +30,7 @@ double cal_zeta_half_C(const smc_smp_params *p)
 
 /* ---- JSON helpers ----------------------------------------------------------- */
 
-/* A number, or null when it is not finite (JSON has no NaN). */
-static void jnum(FILE *f, double v)
-{
-    if (isfinite(v))
-        fprintf(f, "%.10g", v);
-    else
-        fputs("null", f);
-}
+#define jnum smc_json_number
 
 static void jkey(FILE *f, const char *indent, const char *key)
 {

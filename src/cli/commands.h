@@ -19,5 +19,6 @@ int smc_cmd_synth(int argc, char **argv);
 int smc_cmd_material(int argc, char **argv);
 int smc_cmd_params(int argc, char **argv);
 int smc_cmd_calibrate(int argc, char **argv);
+int smc_cmd_diagnose(int argc, char **argv);
 
 #endif

@@ -17,7 +17,7 @@
 #include "smc/solver.h"
 
 static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
-                      double noise, unsigned long seed)
+                      double noise, unsigned long seed, int blind)
 {
     gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
     if (!r)
@@ -28,7 +28,12 @@ static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const
         char key[128];
         const char *eq = strchr(a->sets[i], '=');
         snprintf(key, sizeof key, "%.*s", eq ? (int)(eq - a->sets[i]) : 0, a->sets[i]);
-        fprintf(f, "# set %s = %s\n", key, eq ? eq + 1 : "");
+        /* drive settings are per-run overrides; the rest is the truth behind the
+         * data, kept as metadata so a diagnosis is not told it (--blind: omitted) */
+        if (!strncmp(key, "protocol.", 9))
+            fprintf(f, "# set %s = %s\n", key, eq ? eq + 1 : "");
+        else if (!blind)
+            fprintf(f, "# truth.%s = %s\n", key, eq ? eq + 1 : "");
     }
     int heat = p->thermal.model == SMC_THERMAL_CONDUCTION;
     fprintf(f, "# temperature_C is the %s\n", heat ? "upper-surface mean (what an IR camera sees)" : "uniform temperature");
@@ -45,9 +50,9 @@ static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const
 int smc_cmd_synth(int argc, char **argv)
 {
     smc_cli_args a;
-    const char *noise_t = NULL, *seed_t = NULL;
-    const smc_cli_opt opts[] = {{"--noise-mm", 1, &noise_t}, {"--seed", 1, &seed_t}};
-    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 2, &a);
+    const char *noise_t = NULL, *seed_t = NULL, *blind = NULL;
+    const smc_cli_opt opts[] = {{"--noise-mm", 1, &noise_t}, {"--seed", 1, &seed_t}, {"--blind", 0, &blind}};
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 3, &a);
     if (ex)
         return ex;
     if (a.npos != 1)
@@ -75,7 +80,7 @@ int smc_cmd_synth(int argc, char **argv)
         smc_cli_out out;
         ex = smc_cli_out_open("synth", a.out, &out);
         if (!ex)
-            ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed) == SMC_OK);
+            ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
     } else {
         ex = smc_cli_fail("synth", &err, smc_cli_exit_code(rc));
     }

@@ -1,0 +1,180 @@
+/* Sim-to-real gap diagnosis: where in the cycle a nominal model and measured
+ * runs part, which switchable effect (smc/effects.h) explains the gap, and how
+ * far the gap shrinks once that effect is switched on and fitted.
+ *
+ * Drive: each run drives the model as a user would: an isothermal model
+ * follows the run's temperature_C column as its uniform temperature (knots
+ * thinned to 0.02 degC), a heat-transfer model its current_A column; a run
+ * without the column uses the config's protocol.  A run's "# set" lines apply
+ * on top of the nominal parameters.
+ *
+ * Where: the nominal model's residual (model - data, at the data's times) is
+ * split by cycle phase, classified from the model's own temperature,
+ * martensite fraction and glassy fraction at each sample, and by feature
+ * (max and settled deflection, rise and fall time, onset temperature).
+ *
+ * Which: every candidate is switched on and its parameters fitted within
+ * their bounds (smc/fit.h: gsl_multifit_nlinear with multi-start) to all
+ * training runs at once; candidates are ranked by BIC = n ln(RSS/n) + k ln n.
+ * When no single candidate brings the gap to the noise level, pairs of the
+ * best ones are tried.  A winner must lower BIC by more than 10; the gap
+ * is then "explained" when it leaves a residual RMS within 1.15x the noise
+ * estimated from the data itself (second differences, MAD), "partly
+ * explained" when it removes at least half of the systematic gap
+ * (smc_diag_shrink_pct); else "unexplained", with no winner forced.
+ *
+ * Held out: the winner's fitted parameters predict the held-out runs
+ * unchanged; a gain that does not transfer (held-out shrink below half the
+ * training shrink) is flagged.
+ *
+ * Thread-safe: no globals; candidates run in parallel on opts.threads. */
+#ifndef SMC_DIAGNOSE_H
+#define SMC_DIAGNOSE_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/measured.h"
+#include "smc/params.h"
+
+enum smc_diag_phase {
+    SMC_PH_HEAT_BELOW_AS = 0, /* heating, no SMA transformation yet */
+    SMC_PH_SMA_REVERSE,       /* martensite -> austenite */
+    SMC_PH_HOT_HOLD,          /* hot, nothing transforming */
+    SMC_PH_COOL_ABOVE_MS,     /* cooling, no SMA transformation yet */
+    SMC_PH_SMA_FORWARD,       /* austenite -> martensite */
+    SMC_PH_GLASS_TRANSITION,  /* the SMP freezes (cooling) below the SMA bands */
+    SMC_PH_COLD_SETTLE,       /* cold, nothing changing */
+    SMC_DIAG_NPHASE
+};
+
+enum smc_diag_feature {
+    SMC_FT_MAX = 0,     /* max deflection (mm) */
+    SMC_FT_SETTLED,     /* deflection at the end of the run (mm) */
+    SMC_FT_RISE,        /* time of the first 50 % crossing of the max (s) */
+    SMC_FT_FALL,        /* time after the max at which the deflection falls half-way to settled (s) */
+    SMC_FT_ONSET,       /* drive temperature at 10 % of the max (degC) */
+    SMC_DIAG_NFEAT
+};
+
+const char *smc_diag_phase_name(int phase);   /* "heating_below_As", ... */
+const char *smc_diag_feature_name(int feat);  /* "max_deflection_mm", ... */
+
+/* A gap between model and data over a set of runs. */
+typedef struct smc_diag_gap {
+    size_t n, nruns;         /* samples, runs */
+    double rms_mm, bias_mm;  /* bias = mean(model - data) */
+    size_t ph_n[SMC_DIAG_NPHASE];
+    double ph_bias_mm[SMC_DIAG_NPHASE], ph_rms_mm[SMC_DIAG_NPHASE];
+    double ph_share[SMC_DIAG_NPHASE]; /* share of the total squared error */
+    int dominant_phase;
+    /* features: mean over runs of model and data, RMS over runs of the error,
+     * and that error relative to its scale (max deflection, run duration,
+     * drive temperature span) */
+    double ft_model[SMC_DIAG_NFEAT], ft_data[SMC_DIAG_NFEAT], ft_err[SMC_DIAG_NFEAT], ft_rel[SMC_DIAG_NFEAT];
+    int dominant_feature;
+} smc_diag_gap;
+
+#define SMC_DIAG_MAX_PAR 8
+
+typedef struct smc_diag_candidate {
+    char name[96];           /* effect name, "nominal_refit", or "a+b" for a pair */
+    char sets[512];          /* switch settings applied, space separated key=value */
+    int status;              /* SMC_OK, or why it could not be evaluated (msg) */
+    char msg[256];
+    int no_signature;        /* switching it on moves the model less than 0.05 mm anywhere */
+    size_t np;
+    char key[SMC_DIAG_MAX_PAR][64];
+    double x[SMC_DIAG_MAX_PAR], se[SMC_DIAG_MAX_PAR], lo[SMC_DIAG_MAX_PAR], hi[SMC_DIAG_MAX_PAR];
+    int flags[SMC_DIAG_MAX_PAR];               /* SMC_FIT_* */
+    double corr[SMC_DIAG_MAX_PAR * SMC_DIAG_MAX_PAR];
+    double cond;
+    int identifiable;
+    double rss, aic, bic, delta_bic;           /* delta against the nominal model */
+    double shrink_pct;                         /* of the systematic gap, smc_diag_shrink_pct */
+    smc_diag_gap after;
+    long model_runs;
+    double wall_s;
+} smc_diag_candidate;
+
+/* One run's series, for plots: data, nominal and corrected (the winner,
+ * NAN when there is none) at the data's times, the drive temperature and
+ * the nominal model's phase. */
+typedef struct smc_diag_series {
+    char path[SMC_PATH_LEN];
+    size_t n;
+    double *t_s, *data_mm, *nominal_mm, *corrected_mm, *T_C;
+    int *phase;
+} smc_diag_series;
+
+enum smc_diag_verdict {
+    SMC_DIAG_EXPLAINED = 0,   /* the winner leaves only noise */
+    SMC_DIAG_PARTLY = 1,      /* the winner removes at least half the systematic gap */
+    SMC_DIAG_UNEXPLAINED = 2, /* no candidate does: no winner */
+    SMC_DIAG_NO_GAP = 3       /* the nominal model is already within the noise */
+};
+const char *smc_diag_verdict_name(int verdict); /* "explained", "partly explained", ... */
+
+typedef struct smc_diagnosis {
+    size_t ntrain, nhold;
+    double noise_mm;            /* estimated from the data */
+    smc_diag_gap before;        /* nominal model on the training runs */
+    size_t ncand;
+    smc_diag_candidate *cand;   /* ranked: best BIC first, failed ones last */
+    int best;                   /* index into cand of the winner, -1 when unexplained */
+    int verdict;                /* enum smc_diag_verdict */
+    double margin_bic;          /* BIC of the runner-up minus the winner's (confidence) */
+    int low_confidence;         /* margin_bic < 6 */
+    /* held out: nominal and the winner (or, when unexplained, the top ranked) */
+    smc_diag_gap hold_before, hold_after;
+    double hold_shrink_pct, hold_noise_mm;
+    int hold_not_transferred;   /* held-out shrink < half the training shrink */
+    smc_diag_series *series;    /* ntrain + nhold, training first */
+    double wall_s;
+} smc_diagnosis;
+
+typedef struct smc_diag_opts {
+    int starts;              /* multi-starts per fit (0: 3) */
+    int max_iter;            /* per fit run (0: 30) */
+    int threads;             /* candidates in parallel (0: 1) */
+    unsigned long seed;
+    int no_pairs;            /* 1: single candidates only */
+    const char *only;        /* comma-separated candidate names to try (NULL: all) */
+    const smc_logger *log;   /* progress lines at info level */
+} smc_diag_opts;
+
+/* A candidate the diagnosis can switch on: an effect of smc/effects.h (or
+ * the nominal refit) with the parameters it fits and their bounds. */
+typedef struct smc_diag_param_info {
+    const char *key;
+    double lo, hi;
+    int log_scale;
+    int relative;            /* lo, hi are offsets from the nominal value */
+} smc_diag_param_info;
+
+typedef struct smc_diag_candidate_info {
+    const char *name;        /* effect name of smc_effect_table(), or "nominal_refit" */
+    const char *extra_sets;  /* beyond the effect's switch and requirements */
+    smc_diag_param_info par[4];
+    size_t np;
+    int needs_current;       /* driven by the runs' current_A (heat transfer) */
+    int on_request;          /* costly: tried only when named in opts.only */
+} smc_diag_candidate_info;
+
+const smc_diag_candidate_info *smc_diag_candidate_table(size_t *n);
+
+/* Diagnose the gap of the nominal model p on the training runs (ntrain >= 1),
+ * and check the winner on the held-out runs (nhold >= 0). */
+int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
+                 size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err);
+void smc_diagnosis_free(smc_diagnosis *d);
+
+/* Shrink of the systematic gap, 100 (1 - g_after / g_before) with
+ * g = sqrt(max(rms^2 - noise^2, 0)): noise no model can remove is left out
+ * (NAN when the gap before is within the noise). */
+double smc_diag_shrink_pct(double rms_before, double rms_after, double noise);
+
+/* Noise of a measured deflection series from its second differences
+ * (robust: 1.4826 MAD / sqrt(6)), mm. */
+double smc_diag_noise(const double *y, size_t n);
+
+#endif

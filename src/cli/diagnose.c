@@ -1,0 +1,423 @@
+/* smc diagnose CONFIG DATA.csv [DATA2.csv ...] [--holdout DATAk.csv ...] [--out DIR]:
+ * the sim-to-real gap diagnosis of smc/diagnose.h and its result files
+ * (diagnosis.json, report.md, series.csv, phases.csv, two plots). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "commands.h"
+#include "smc/diagnose.h"
+#include "smc/fit.h"
+
+#define MAX_RUNS 64
+
+typedef struct {
+    const char *train[MAX_RUNS], *hold[MAX_RUNS];
+    int ntrain, nhold;
+} run_files;
+
+/* Take "--holdout F1 F2 ..." (up to the next option) out of argv. */
+static int split_holdout(int argc, char **argv, char **rest, int *nrest, run_files *rf)
+{
+    int in_hold = 0;
+    *nrest = 0;
+    for (int i = 0; i < argc; i++) {
+        if (!strcmp(argv[i], "--holdout")) {
+            in_hold = 1;
+            continue;
+        }
+        if (in_hold && argv[i][0] != '-') {
+            if (rf->nhold == MAX_RUNS)
+                return smc_cli_usage("diagnose", "at most %d held-out runs", MAX_RUNS);
+            rf->hold[rf->nhold++] = argv[i];
+            continue;
+        }
+        in_hold = 0;
+        rest[(*nrest)++] = argv[i];
+    }
+    return SMC_EXIT_OK;
+}
+
+static void free_runs(smc_measured **m, int n)
+{
+    for (int i = 0; i < n; i++)
+        smc_measured_free(m[i]);
+}
+
+static int read_runs(const char *const *paths, int n, smc_measured **out)
+{
+    for (int i = 0; i < n; i++) {
+        smc_error err = {0, ""};
+        int rc = smc_measured_read(paths[i], &out[i], &err);
+        if (rc) {
+            free_runs(out, i);
+            return smc_cli_fail("diagnose", &err, smc_cli_exit_code(rc));
+        }
+    }
+    return SMC_EXIT_OK;
+}
+
+/* ---- diagnosis.json ---- */
+
+static void jgap_phases(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
+{
+    fputs("  \"phases\": {\n", f);
+    for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++) {
+        fprintf(f, "    \"%s\": {\"samples\": %zu, \"bias_mm\": ", smc_diag_phase_name(ph), b->ph_n[ph]);
+        smc_json_number(f, b->ph_bias_mm[ph]);
+        fputs(", \"rms_mm\": ", f);
+        smc_json_number(f, b->ph_rms_mm[ph]);
+        fputs(", \"share\": ", f);
+        smc_json_number(f, b->ph_share[ph]);
+        fputs(", \"rms_after_mm\": ", f);
+        smc_json_number(f, a ? a->ph_rms_mm[ph] : NAN);
+        fputs(", \"share_after\": ", f);
+        smc_json_number(f, a ? a->ph_share[ph] : NAN);
+        fprintf(f, "}%s\n", ph + 1 < SMC_DIAG_NPHASE ? "," : "");
+    }
+    fputs("  },\n", f);
+}
+
+static void jfeatures(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
+{
+    fputs("  \"features\": {\n", f);
+    for (int ft = 0; ft < SMC_DIAG_NFEAT; ft++) {
+        fprintf(f, "    \"%s\": {\"data\": ", smc_diag_feature_name(ft));
+        smc_json_number(f, b->ft_data[ft]);
+        fputs(", \"nominal\": ", f);
+        smc_json_number(f, b->ft_model[ft]);
+        fputs(", \"error\": ", f);
+        smc_json_number(f, b->ft_err[ft]);
+        fputs(", \"relative_error\": ", f);
+        smc_json_number(f, b->ft_rel[ft]);
+        fputs(", \"corrected\": ", f);
+        smc_json_number(f, a ? a->ft_model[ft] : NAN);
+        fputs(", \"error_after\": ", f);
+        smc_json_number(f, a ? a->ft_err[ft] : NAN);
+        fprintf(f, "}%s\n", ft + 1 < SMC_DIAG_NFEAT ? "," : "");
+    }
+    fputs("  },\n", f);
+}
+
+static void jparams(FILE *f, const smc_diag_candidate *c)
+{
+    fputs("\"params\": {", f);
+    for (size_t j = 0; j < c->np; j++) {
+        char flags[160];
+        smc_fit_flags_text(c->flags[j], flags, sizeof flags);
+        fprintf(f, "%s\"%s\": {\"value\": ", j ? ", " : "", c->key[j]);
+        smc_json_number(f, c->x[j]);
+        fputs(", \"std_error\": ", f);
+        smc_json_number(f, c->se[j]);
+        fputs(", \"lower\": ", f);
+        smc_json_number(f, c->lo[j]);
+        fputs(", \"upper\": ", f);
+        smc_json_number(f, c->hi[j]);
+        fputs(", \"flags\": ", f);
+        smc_json_string(f, flags);
+        fputc('}', f);
+    }
+    fputs("}, \"correlations\": [", f);
+    for (size_t j = 0; j < c->np; j++) {
+        fputs(j ? ", [" : "[", f);
+        for (size_t l = 0; l < c->np; l++) {
+            fputs(l ? ", " : "", f);
+            smc_json_number(f, c->corr[j * c->np + l]);
+        }
+        fputc(']', f);
+    }
+    fputs("]", f);
+}
+
+static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
+{
+    fputs("    {\"effect\": ", f);
+    smc_json_string(f, c->name);
+    fputs(", \"sets\": ", f);
+    smc_json_string(f, c->sets);
+    fprintf(f, ", \"status\": \"%s\", \"message\": ", c->status ? "failed" : "ok");
+    smc_json_string(f, c->msg);
+    fprintf(f, ", \"no_signature\": %s, \"rms_after_mm\": ", c->no_signature ? "true" : "false");
+    smc_json_number(f, c->status ? NAN : c->after.rms_mm);
+    fputs(", \"shrink_pct\": ", f);
+    smc_json_number(f, c->status ? NAN : c->shrink_pct);
+    fputs(", \"delta_bic\": ", f);
+    smc_json_number(f, c->status ? NAN : c->delta_bic);
+    fputs(", \"bic\": ", f);
+    smc_json_number(f, c->status ? NAN : c->bic);
+    fputs(", \"aic\": ", f);
+    smc_json_number(f, c->status ? NAN : c->aic);
+    fputs(", \"condition_number\": ", f);
+    smc_json_number(f, c->cond);
+    fprintf(f, ", \"identifiable\": %s, \"dominant_phase_after\": \"%s\", ", c->identifiable ? "true" : "false",
+            c->status ? "" : smc_diag_phase_name(c->after.dominant_phase));
+    jparams(f, c);
+    fprintf(f, ", \"model_runs\": %ld, \"wall_s\": ", c->model_runs);
+    smc_json_number(f, c->wall_s);
+    fprintf(f, "}%s\n", last ? "" : ",");
+}
+
+static const smc_diag_candidate *winner(const smc_diagnosis *d)
+{
+    return d->best >= 0 ? &d->cand[d->best] : NULL;
+}
+
+static void jholdout(FILE *f, const smc_diagnosis *d, const run_files *rf)
+{
+    fputs("  \"holdout\": {\"runs\": [", f);
+    for (int i = 0; i < rf->nhold; i++) {
+        fputs(i ? ", " : "", f);
+        smc_json_string(f, rf->hold[i]);
+    }
+    fputs("], \"rms_before_mm\": ", f);
+    smc_json_number(f, d->nhold ? d->hold_before.rms_mm : NAN);
+    fputs(", \"rms_after_mm\": ", f);
+    smc_json_number(f, d->nhold ? d->hold_after.rms_mm : NAN);
+    fputs(", \"shrink_pct\": ", f);
+    smc_json_number(f, d->nhold ? d->hold_shrink_pct : NAN);
+    fprintf(f, ", \"not_transferred\": %s},\n", d->nhold && d->hold_not_transferred ? "true" : "false");
+}
+
+static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
+{
+    const smc_diag_candidate *w = winner(d);
+    fputs("{\n  \"training_runs\": [", f);
+    for (int i = 0; i < rf->ntrain; i++) {
+        fputs(i ? ", " : "", f);
+        smc_json_string(f, rf->train[i]);
+    }
+    fputs("],\n  \"gap_rms_mm\": ", f);
+    smc_json_number(f, d->before.rms_mm);
+    fputs(",\n  \"gap_bias_mm\": ", f);
+    smc_json_number(f, d->before.bias_mm);
+    fputs(",\n  \"noise_mm\": ", f);
+    smc_json_number(f, d->noise_mm);
+    fprintf(f, ",\n  \"samples\": %zu,\n  \"dominant_phase\": \"%s\",\n  \"dominant_feature\": \"%s\",\n", d->before.n,
+            smc_diag_phase_name(d->before.dominant_phase), smc_diag_feature_name(d->before.dominant_feature));
+    jgap_phases(f, &d->before, w ? &w->after : NULL);
+    jfeatures(f, &d->before, w ? &w->after : NULL);
+    fprintf(f, "  \"verdict\": \"%s\",\n  \"best_effect\": ", smc_diag_verdict_name(d->verdict));
+    smc_json_string(f, w ? w->name : "unexplained");
+    fputs(",\n  \"rms_after_mm\": ", f);
+    smc_json_number(f, w ? w->after.rms_mm : NAN);
+    fputs(",\n  \"shrink_pct\": ", f);
+    smc_json_number(f, w ? w->shrink_pct : NAN);
+    fputs(",\n  \"margin_bic\": ", f);
+    smc_json_number(f, w ? d->margin_bic : NAN);
+    fprintf(f, ",\n  \"low_confidence\": %s,\n", w && d->low_confidence ? "true" : "false");
+    jholdout(f, d, rf);
+    fputs("  \"ranking\": [\n", f);
+    for (size_t i = 0; i < d->ncand; i++)
+        jcandidate(f, &d->cand[i], i + 1 == d->ncand);
+    fputs("  ],\n  \"wall_time_s\": ", f);
+    smc_json_number(f, d->wall_s);
+    fputs("\n}\n", f);
+    return ferror(f) ? SMC_EIO : SMC_OK;
+}
+
+/* ---- report.md ---- */
+
+static void md_phases(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
+{
+    fputs("| phase | samples | bias before (mm) | RMS before (mm) | share before | RMS after (mm) | share after |\n"
+          "|---|---|---|---|---|---|---|\n", f);
+    for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++) {
+        if (!d->before.ph_n[ph])
+            continue;
+        fprintf(f, "| %s | %zu | %+.4f | %.4f | %.1f %% |", smc_diag_phase_name(ph), d->before.ph_n[ph],
+                d->before.ph_bias_mm[ph], d->before.ph_rms_mm[ph], 100 * d->before.ph_share[ph]);
+        if (w)
+            fprintf(f, " %.4f | %.1f %% |\n", w->after.ph_rms_mm[ph], 100 * w->after.ph_share[ph]);
+        else
+            fputs(" - | - |\n", f);
+    }
+}
+
+static void md_features(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
+{
+    fputs("\n| feature | data | nominal | error | corrected | error after |\n|---|---|---|---|---|---|\n", f);
+    for (int ft = 0; ft < SMC_DIAG_NFEAT; ft++) {
+        fprintf(f, "| %s | %.4g | %.4g | %.3g |", smc_diag_feature_name(ft), d->before.ft_data[ft],
+                d->before.ft_model[ft], d->before.ft_err[ft]);
+        if (w)
+            fprintf(f, " %.4g | %.3g |\n", w->after.ft_model[ft], w->after.ft_err[ft]);
+        else
+            fputs(" - | - |\n", f);
+    }
+}
+
+static void md_ranking(FILE *f, const smc_diagnosis *d)
+{
+    fputs("\n| rank | candidate | RMS after (mm) | shrink | ΔBIC | fitted parameters (± standard error) | note |\n"
+          "|---|---|---|---|---|---|---|\n", f);
+    for (size_t i = 0; i < d->ncand; i++) {
+        const smc_diag_candidate *c = &d->cand[i];
+        if (c->status) {
+            fprintf(f, "| - | %s | - | - | - | - | %s |\n", c->name, c->msg);
+            continue;
+        }
+        fprintf(f, "| %zu | %s | %.4f | %.1f %% | %.1f | ", i + 1, c->name, c->after.rms_mm, c->shrink_pct, c->delta_bic);
+        for (size_t j = 0; j < c->np; j++)
+            fprintf(f, "%s%s = %.4g ± %.2g", j ? "; " : "", c->key[j], c->x[j], c->se[j]);
+        fprintf(f, " | %s%s |\n", c->no_signature ? "no signature in these runs" : "",
+                !c->no_signature && c->np && !c->identifiable ? "not identifiable (condition number or flags)" : "");
+    }
+}
+
+static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
+{
+    const smc_diag_candidate *w = winner(d);
+    fprintf(f, "# Sim-to-real gap diagnosis\n\nTraining runs: %d, held-out runs: %d, %zu samples; noise estimated "
+               "from the data %.4f mm.\n\n",
+            rf->ntrain, rf->nhold, d->before.n, d->noise_mm);
+    fprintf(f, "## Where\n\nNominal gap: RMS %.4f mm, bias %+.4f mm.  Dominant phase: **%s** (%.1f %% of the squared "
+               "error); dominant feature: **%s**.\n\n",
+            d->before.rms_mm, d->before.bias_mm, smc_diag_phase_name(d->before.dominant_phase),
+            100 * (d->before.dominant_phase >= 0 ? d->before.ph_share[d->before.dominant_phase] : 0),
+            smc_diag_feature_name(d->before.dominant_feature));
+    md_phases(f, d, w);
+    md_features(f, d, w);
+    fprintf(f, "\n## Which\n\nVerdict: **%s**", smc_diag_verdict_name(d->verdict));
+    if (w)
+        fprintf(f, ": **%s** brings the RMS gap from %.4f to %.4f mm (shrink %.1f %%, ΔBIC %.1f; margin to the best "
+                   "rival %.1f%s).\n",
+                w->name, d->before.rms_mm, w->after.rms_mm, w->shrink_pct, w->delta_bic, d->margin_bic,
+                d->low_confidence ? ", low confidence" : "");
+    else
+        fputs(d->verdict == SMC_DIAG_NO_GAP ? ": the nominal model is already within the noise.\n"
+                                            : ": no candidate brings the gap to the noise or halves it; none is forced.\n",
+              f);
+    md_ranking(f, d);
+    fputs("\n## Held out\n\n", f);
+    if (!d->nhold)
+        fputs("No held-out runs (--holdout).\n", f);
+    else
+        fprintf(f, "Parameters fitted on the training runs, unchanged: RMS gap %.4f → %.4f mm (shrink %.1f %%)%s.\n",
+                d->hold_before.rms_mm, d->hold_after.rms_mm, d->hold_shrink_pct,
+                d->hold_not_transferred ? " — **the gain does not transfer**" : "");
+    fprintf(f, "\nPlots: diagnosis.png (data, nominal, corrected), diagnosis_phases.png (RMS by phase).  Wall time %.1f s.\n",
+            d->wall_s);
+    return ferror(f) ? SMC_EIO : SMC_OK;
+}
+
+/* ---- CSV ---- */
+
+static int write_series(FILE *f, const smc_diagnosis *d)
+{
+    fputs("run,held_out,time_s,data_mm,nominal_mm,corrected_mm,temperature_C,phase\n", f);
+    for (size_t i = 0; i < d->ntrain + d->nhold; i++) {
+        const smc_diag_series *s = &d->series[i];
+        for (size_t k = 0; k < s->n; k++)
+            fprintf(f, "%zu,%d,%.9g,%.9g,%.9g,%.9g,%.6g,%s\n", i + 1, i >= d->ntrain, s->t_s[k], s->data_mm[k],
+                    s->nominal_mm[k], s->corrected_mm[k], s->T_C[k], smc_diag_phase_name(s->phase[k]));
+        fputs("\n\n", f); /* gnuplot index per run */
+    }
+    return ferror(f) ? SMC_EIO : SMC_OK;
+}
+
+static int write_phases(FILE *f, const smc_diagnosis *d)
+{
+    const smc_diag_candidate *w = winner(d);
+    fputs("index,phase,samples,rms_before_mm,rms_after_mm,bias_before_mm,bias_after_mm\n", f);
+    for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++)
+        fprintf(f, "%d,%s,%zu,%.6g,%.6g,%.6g,%.6g\n", ph, smc_diag_phase_name(ph), d->before.ph_n[ph],
+                d->before.ph_n[ph] ? d->before.ph_rms_mm[ph] : 0.0, w && w->after.ph_n[ph] ? w->after.ph_rms_mm[ph] : 0.0,
+                d->before.ph_n[ph] ? d->before.ph_bias_mm[ph] : 0.0, w && w->after.ph_n[ph] ? w->after.ph_bias_mm[ph] : 0.0);
+    return ferror(f) ? SMC_EIO : SMC_OK;
+}
+
+typedef int (*writer)(FILE *f, const smc_diagnosis *d, const run_files *rf);
+
+static int w_json(FILE *f, const smc_diagnosis *d, const run_files *rf) { return write_json(f, d, rf); }
+static int w_report(FILE *f, const smc_diagnosis *d, const run_files *rf) { return write_report(f, d, rf); }
+static int w_series(FILE *f, const smc_diagnosis *d, const run_files *rf) { (void)rf; return write_series(f, d); }
+static int w_phases(FILE *f, const smc_diagnosis *d, const run_files *rf) { (void)rf; return write_phases(f, d); }
+
+/* Every result file, each atomically; the plots after them. */
+static int write_all(const char *dir, const smc_diagnosis *d, const run_files *rf)
+{
+    static const char *const names[] = {"series.csv", "phases.csv", "report.md", "diagnosis.json"};
+    const writer fns[] = {w_series, w_phases, w_report, w_json};
+    for (size_t i = 0; i < 4; i++) {
+        char path[SMC_PATH_LEN + 32];
+        smc_cli_out o;
+        snprintf(path, sizeof path, "%s/%s", dir, names[i]);
+        int ex = smc_cli_out_open("diagnose", path, &o);
+        if (ex || (ex = smc_cli_out_close("diagnose", &o, fns[i](o.fp, d, rf) == SMC_OK)))
+            return ex;
+    }
+    smc_cli_plot("diagnose", dir, "diagnosis", "");
+    smc_cli_plot("diagnose", dir, "diagnosis_phases", "");
+    return SMC_EXIT_OK;
+}
+
+static void print_summary(const smc_diagnosis *d)
+{
+    const smc_diag_candidate *w = winner(d);
+    fprintf(stderr, "smc diagnose: gap %.4f mm RMS (noise %.4f mm), dominant phase %s; verdict: %s", d->before.rms_mm,
+            d->noise_mm, smc_diag_phase_name(d->before.dominant_phase), smc_diag_verdict_name(d->verdict));
+    if (w)
+        fprintf(stderr, ", %s: %.4f mm after (shrink %.1f %%)%s", w->name, w->after.rms_mm, w->shrink_pct,
+                d->low_confidence ? ", low confidence" : "");
+    if (d->nhold)
+        fprintf(stderr, "; held out %.4f -> %.4f mm (%.1f %%)%s", d->hold_before.rms_mm, d->hold_after.rms_mm,
+                d->hold_shrink_pct, d->hold_not_transferred ? ", does not transfer" : "");
+    fprintf(stderr, " [%.1f s]\n", d->wall_s);
+}
+
+static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_diag_opts *o)
+{
+    smc_params p;
+    int ex = smc_cli_load(a, a->pos[0], &p);
+    smc_measured *tr[MAX_RUNS], *ho[MAX_RUNS];
+    if (ex || (ex = read_runs(rf->train, rf->ntrain, tr)))
+        return ex;
+    if ((ex = read_runs(rf->hold, rf->nhold, ho))) {
+        free_runs(tr, rf->ntrain);
+        return ex;
+    }
+    smc_error err = {0, ""};
+    smc_diagnosis *d = NULL;
+    int rc = smc_diagnose(&p, tr, (size_t)rf->ntrain, ho, (size_t)rf->nhold, o, &d, &err);
+    if (rc)
+        ex = smc_cli_fail("diagnose", &err, smc_cli_exit_code(rc));
+    else if (!(ex = write_all(a->out ? a->out : "out/diagnose", d, rf)))
+        print_summary(d);
+    smc_diagnosis_free(d);
+    free_runs(tr, rf->ntrain);
+    free_runs(ho, rf->nhold);
+    return ex;
+}
+
+int smc_cmd_diagnose(int argc, char **argv)
+{
+    char *rest[256];
+    int nrest;
+    run_files rf = {0};
+    if (argc > 256)
+        return smc_cli_usage("diagnose", "too many arguments");
+    int ex = split_holdout(argc, argv, rest, &nrest, &rf);
+    const char *threads_t = NULL, *starts_t = NULL, *seed_t = NULL, *only = NULL, *nopairs = NULL, *quiet = NULL;
+    const smc_cli_opt opts[] = {{"--threads", 1, &threads_t}, {"--starts", 1, &starts_t}, {"--seed", 1, &seed_t},
+                                {"--only", 1, &only},         {"--no-pairs", 0, &nopairs}, {"--quiet", 0, &quiet}};
+    smc_cli_args a;
+    if (ex || (ex = smc_cli_parse(nrest, rest, SMC_CLI_SET | SMC_CLI_OUT, opts, 6, &a)))
+        return ex;
+    if (a.npos < 2)
+        return smc_cli_usage("diagnose", "expected CONFIG and at least one DATA.csv, got %d arguments", a.npos);
+    for (int i = 1; i < a.npos; i++)
+        rf.train[rf.ntrain++] = a.pos[i];
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    double threads = ncpu > 0 ? (double)ncpu : 1, starts = 3, seed = 1;
+    if ((threads_t && (ex = smc_cli_number("diagnose", "--threads", threads_t, 1, 64, &threads))) ||
+        (starts_t && (ex = smc_cli_number("diagnose", "--starts", starts_t, 1, 100, &starts))) ||
+        (seed_t && (ex = smc_cli_number("diagnose", "--seed", seed_t, 0, 4294967295.0, &seed))))
+        return ex;
+    smc_logger lg = smc_cli_logger("diagnose", quiet ? SMC_LOG_WARN : SMC_LOG_INFO);
+    smc_diag_opts o = {.starts = (int)starts, .threads = (int)threads, .seed = (unsigned long)seed,
+                       .no_pairs = nopairs != NULL, .only = only, .log = &lg};
+    return run_diagnosis(&a, &rf, &o);
+}
