@@ -18,13 +18,13 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test bench plots check-mem install clean
+.PHONY: all deps run test bench blind plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
 	@sh scripts/deps.sh
 
-$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h) $(wildcard tests/*.h)
+$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h) $(wildcard tests/*.h) $(wildcard bench/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -64,6 +64,18 @@ $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 
 bench: deps all $(BUILD)/bench_cycle
 	$(BUILD)/bench_cycle configs/paper.ini
+
+# Blind validation of the gap diagnosis: 24 seeded cases (BLIND_CASES=N for more).
+BLIND_CASES ?= 24
+$(BUILD)/blind: $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a $(LDLIBS)
+
+blind: deps all $(BUILD)/blind
+	$(BUILD)/blind $(BLIND_CASES) out/blind
+
+# The diagnosis tests run a small blind set (bench/blind.c).
+$(BUILD)/test_diagnose: $(BUILD)/tests/test_diagnose.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/bench/blind.o $(BUILD)/libsmc.a -lcriterion $(LDLIBS)
 
 plots: run
 	@sh plots/make-plots.sh out/paper

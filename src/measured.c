@@ -7,6 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
 #include "smc/config.h"
 #include "smc/io.h"
 
@@ -104,4 +107,20 @@ int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err
             return smc_error_set(err, e.code, "%s:%d: %s", m->path, m->set_line[i], e.msg);
     }
     return SMC_OK;
+}
+
+int smc_measured_write_rows(FILE *f, const smc_trajectory *tr, int heat, double noise_mm, unsigned long seed)
+{
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!r)
+        return SMC_ENOMEM;
+    gsl_rng_set(r, seed);
+    fputs("time_s,deflection_mm,current_A,temperature_C\n", f);
+    for (size_t k = 0; k < tr->n; k++) {
+        const smc_sample *s = &tr->s[k];
+        double d = s->deflection_mm + (noise_mm > 0 ? gsl_ran_gaussian(r, noise_mm) : 0.0);
+        fprintf(f, "%.9g,%.9g,%.6g,%.6g\n", s->t_s, d, s->current_A, heat ? s->heat.T_top_C : s->T_C);
+    }
+    gsl_rng_free(r);
+    return ferror(f) ? SMC_EIO : SMC_OK;
 }

@@ -6,8 +6,10 @@
 #define SMC_MEASURED_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include "smc/common.h"
 #include "smc/params.h"
+#include "smc/solver.h"
 
 #define SMC_MEASURED_MAX_META 64
 
@@ -29,5 +31,13 @@ void smc_measured_free(smc_measured *m);
 
 /* Apply the run's "set" overrides to p (errors name the file and line). */
 int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err);
+
+/* The data part of a measured run from a simulated trajectory: the header
+ * time_s,deflection_mm,current_A,temperature_C and one row per sample, the
+ * deflection with Gaussian noise of standard deviation noise_mm (GSL
+ * MT19937 seeded with seed); temperature_C is the uniform temperature, or
+ * with heat transfer (heat != 0) the upper-surface mean an IR camera sees.
+ * The caller writes any '#' lines before it. */
+int smc_measured_write_rows(FILE *f, const smc_trajectory *tr, int heat, double noise_mm, unsigned long seed);
 
 #endif

@@ -7,11 +7,9 @@
 #include <string.h>
 #include <stdio.h>
 
-#include <gsl/gsl_randist.h>
-#include <gsl/gsl_rng.h>
-
 #include "cli.h"
 #include "commands.h"
+#include "smc/measured.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
 #include "smc/solver.h"
@@ -19,10 +17,6 @@
 static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
                       double noise, unsigned long seed, int blind)
 {
-    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
-    if (!r)
-        return SMC_ENOMEM;
-    gsl_rng_set(r, seed);
     fprintf(f, "# smc synth %s\n# config = %s\n# noise_mm = %g\n# seed = %lu\n", SMC_VERSION, a->pos[0], noise, seed);
     for (int i = 0; i < a->nsets; i++) {
         char key[128];
@@ -37,14 +31,7 @@ static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const
     }
     int heat = p->thermal.model == SMC_THERMAL_CONDUCTION;
     fprintf(f, "# temperature_C is the %s\n", heat ? "upper-surface mean (what an IR camera sees)" : "uniform temperature");
-    fputs("time_s,deflection_mm,current_A,temperature_C\n", f);
-    for (size_t k = 0; k < tr->n; k++) {
-        const smc_sample *s = &tr->s[k];
-        double d = s->deflection_mm + (noise > 0 ? gsl_ran_gaussian(r, noise) : 0.0);
-        fprintf(f, "%.9g,%.9g,%.6g,%.6g\n", s->t_s, d, s->current_A, heat ? s->heat.T_top_C : s->T_C);
-    }
-    gsl_rng_free(r);
-    return ferror(f) ? SMC_EIO : SMC_OK;
+    return smc_measured_write_rows(f, tr, heat, noise, seed);
 }
 
 int smc_cmd_synth(int argc, char **argv)
