@@ -687,7 +687,6 @@ static double rate_slack(double T_dot)
  * switches is not good enough and made cells switch back and forth. */
 #define SMP_RATE_SLACK 1e-3
 
-/* Values (and rates) of SMA fibre i of element e. */
 /* State, rates and drive of SMA fibre q. */
 static void sma_point(const smc_model *m, size_t q, const drive *d, const double *y,
                       const double *yp, smc_sma_state *s, smc_sma_state *sd, smc_sma_point *pt)
@@ -703,8 +702,10 @@ static void sma_point(const smc_model *m, size_t q, const drive *d, const double
     sd->eps_t = yp[o + 1];
     pt->T = d->T[m->slot[i]];
     pt->T_dot = d->Td[m->slot[i]];
-    pt->eps = fibre_strain(m, f, y, e);
-    pt->eps_dot = fibre_strain(m, f, yp, e);
+    /* the strain the law sees, as in fibre_eval: the beam's less the thermal strain */
+    double eth_dot, eth = thermal_strain(m, f, y + o, yp + o, pt->T, pt->T_dot, NULL, &eth_dot);
+    pt->eps = fibre_strain(m, f, y, e) - eth;
+    pt->eps_dot = fibre_strain(m, f, yp, e) - eth_dot;
     pt->eps_mem_full = f->eps_mem_full;
 }
 
@@ -737,13 +738,19 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
 }
 
 /* Active-set decision for one SMA fibre from values and rates (with the
- * exit hysteresis of rate_slack for a fibre already on a branch). */
+ * exit hysteresis of rate_slack for a fibre already on a branch).  A fibre
+ * enters a branch on its surface (within T_ON) with a driving rate into it;
+ * a fibre on a branch stays on its surface by its own rate equation and
+ * leaves it as its roots do, only when the driving rate reverses: an
+ * on-surface test there would also throw it out for integration error, which
+ * near a band edge (where the surface is vertical in xi, n < 1) is far more
+ * than T_ON, and its entry root would fire again at once. */
 static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
                       const smc_sma_state *sd, const smc_sma_point *pt)
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
-    int on_fwd = s->xi < 1 - XI_PIN && smc_sma_teff_fwd(p, pt->T, sig) <= smc_sma_surface_fwd(p, s->xi) + T_ON;
-    int on_rev = s->xi > XI_PIN && smc_sma_teff_rev(p, pt->T, sig, s) >= smc_sma_surface_rev(p, s->xi) - T_ON;
+    int on_fwd = s->xi < 1 - XI_PIN && (mode == SMC_SMA_FORWARD || smc_sma_teff_fwd(p, pt->T, sig) <= smc_sma_surface_fwd(p, s->xi) + T_ON);
+    int on_rev = s->xi > XI_PIN && (mode == SMC_SMA_REVERSE || smc_sma_teff_rev(p, pt->T, sig, s) >= smc_sma_surface_rev(p, s->xi) - T_ON);
     double slack = rate_slack(pt->T_dot);
     double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
     if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)

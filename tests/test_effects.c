@@ -23,7 +23,7 @@ static smc_params load(const char *path)
     return p;
 }
 
-static smc_metrics run_metrics(const smc_params *p)
+static smc_metrics run_metrics_stats(const smc_params *p, smc_solver_stats *stats)
 {
     smc_error e = {0, ""};
     smc_model *m;
@@ -35,10 +35,17 @@ static smc_metrics run_metrics(const smc_params *p)
     smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
     cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, &mt, &e), SMC_OK);
+    if (stats)
+        *stats = tr->stats;
     smc_trajectory_free(tr);
     smc_protocol_free(pr);
     smc_model_free(m);
     return mt;
+}
+
+static smc_metrics run_metrics(const smc_params *p)
+{
+    return run_metrics_stats(p, NULL);
 }
 
 /* Cantilever under its own weight (effects.self_weight, density chosen for
@@ -196,6 +203,38 @@ Test(effects, thermal_expansion_bends_an_off_centre_wire_strip, .timeout = 60)
                 "thermoelastic section %.5f mm", off.max_deflection_mm, on.max_deflection_mm, want);
     cr_expect(fabs(off.max_deflection_mm) < 1e-6);
     cr_expect(fabs(on.max_deflection_mm - want) < 1e-3 * want);
+    smc_metrics_release(&off);
+    smc_metrics_release(&on);
+}
+
+/* Thermal expansion must not make the SMA mode logic chatter: the roots and
+ * the active-set decision have to see the strain the SMA law sees (the beam's
+ * less the thermal strain, whose rate carries da/dxi xi' dT).  When they saw
+ * the beam strain alone, their stress was off by E eth (tens of MPa, a few
+ * degC of T_eff), transforming fibres drifted off their surface and this
+ * 2-cycle run took 17373 root events (362 without the effect), its two cycles
+ * 0.014 mm apart.  Bound: 3x the root events (and mode changes) of the run
+ * without thermal expansion; both cycles repeat to 0.01 mm. */
+Test(effects, thermal_expansion_does_not_make_the_sma_modes_chatter, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    p.protocol.cycles = 2;
+    smc_solver_stats s_off, s_on;
+    smc_metrics off = run_metrics_stats(&p, &s_off);
+    p.effects.thermal_expansion = 1;
+    smc_metrics on = run_metrics_stats(&p, &s_on);
+    cr_assert_eq(on.cycles, 2);
+    cr_log_info("2 cycles self-accommodated: root events %ld without, %ld with thermal expansion (bound %ld); "
+                "mode changes %ld / %ld; steps %ld / %ld; wall %.3f / %.3f s",
+                s_off.root_events, s_on.root_events, 3 * s_off.root_events, s_off.mode_changes, s_on.mode_changes,
+                s_off.steps, s_on.steps, s_off.wall_s, s_on.wall_s);
+    cr_log_info("with thermal expansion: max %.4f / %.4f mm, settled %.4f / %.4f mm (cycles 1 / 2); "
+                "without: max %.4f, settled %.4f mm", on.cycle_max_mm[0], on.cycle_max_mm[1], on.cycle_settled_mm[0],
+                on.cycle_settled_mm[1], off.cycle_max_mm[0], off.cycle_settled_mm[0]);
+    cr_expect(s_on.root_events < 3 * s_off.root_events);
+    cr_expect(s_on.mode_changes < 3 * s_off.mode_changes);
+    cr_expect(fabs(on.cycle_max_mm[1] - on.cycle_max_mm[0]) < 0.01);
+    cr_expect(fabs(on.cycle_settled_mm[1] - on.cycle_settled_mm[0]) < 0.01);
     smc_metrics_release(&off);
     smc_metrics_release(&on);
 }
