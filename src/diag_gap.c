@@ -38,16 +38,21 @@ double smc_diag_noise(const double *y, size_t n)
 {
     if (n < 5)
         return 0.0;
-    double *d = malloc((n - 2) * sizeof *d);
+    size_t m = n - 2, keep = m - m / 20;
+    double *d = malloc(m * sizeof *d), s = 0;
     if (!d)
         return NAN;
-    for (size_t k = 1; k + 1 < n; k++)
-        d[k - 1] = fabs(y[k + 1] - 2 * y[k] + y[k - 1]);
-    qsort(d, n - 2, sizeof *d, cmp_double);
-    /* MAD of a zero-median difference: var(second difference) = 6 sigma^2 */
-    double mad = (n - 2) % 2 ? d[(n - 2) / 2] : 0.5 * (d[(n - 2) / 2 - 1] + d[(n - 2) / 2]);
+    for (size_t k = 1; k + 1 < n; k++) {
+        double v = y[k + 1] - 2 * y[k] + y[k - 1];
+        d[k - 1] = v * v;
+    }
+    qsort(d, m, sizeof *d, cmp_double);
+    for (size_t k = 0; k < keep; k++)
+        s += d[k];
     free(d);
-    return 1.4826 * mad / sqrt(6.0);
+    /* var(second difference) = 6 sigma^2; the mean of the lower 95 % of
+     * squared normal deviates is 0.7590 of the full mean (drops kinks) */
+    return sqrt(s / (double)keep / (6.0 * 0.7590));
 }
 
 double smc_diag_shrink_pct(double rms_before, double rms_after, double noise)

@@ -560,12 +560,22 @@ static void nominal_gap(const diag_ctx *d, size_t r0, size_t nr, smc_diag_gap *g
     smc_diag_gap_finish(g);
 }
 
-/* Pooled noise of the training runs' deflection. */
+/* Pooled noise of the training runs, from the second differences of data
+ * less the nominal model: the model takes out the signal's own curvature
+ * (fast transformations at the sampling interval would inflate it), the gap
+ * left is smooth on that scale. */
 static double pooled_noise(const diag_ctx *d)
 {
     double s = 0;
     for (size_t i = 0; i < d->ntrain; i++) {
-        double v = smc_diag_noise(d->runs[i]->deflection_mm, d->runs[i]->n);
+        const smc_measured *r = d->runs[i];
+        double *e = malloc(r->n * sizeof *e), v;
+        if (!e)
+            return NAN;
+        for (size_t k = 0; k < r->n; k++)
+            e[k] = r->deflection_mm[k] - d->y_nom[i][k];
+        v = smc_diag_noise(e, r->n);
+        free(e);
         s += v * v;
     }
     return sqrt(s / (double)d->ntrain);
@@ -701,12 +711,11 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
     fit_ctx_free(&c);
     if (d->nhold) {
         nominal_gap(d, d->ntrain, d->nhold, &r->hold_before);
-        double noise = 0;
-        for (size_t i = d->ntrain; i < nr; i++) {
-            double v = smc_diag_noise(d->runs[i]->deflection_mm, d->runs[i]->n);
-            noise += v * v / (double)d->nhold;
-        }
-        r->hold_noise_mm = sqrt(noise);
+        diag_ctx h = *d; /* the held-out runs' noise, the same way */
+        h.runs += d->ntrain;
+        h.y_nom += d->ntrain;
+        h.ntrain = d->nhold;
+        r->hold_noise_mm = pooled_noise(&h);
         r->hold_shrink_pct = w ? smc_diag_shrink_pct(r->hold_before.rms_mm, r->hold_after.rms_mm, r->hold_noise_mm) : NAN;
         r->hold_not_transferred = w && r->hold_shrink_pct < 0.5 * w->shrink_pct;
     }

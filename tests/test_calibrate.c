@@ -86,7 +86,7 @@ Test(calibrate, fit_recovers_exponential_within_standard_errors_and_flags_no_eff
     make_expo(&e, 2.0, 0.7, 0.5, 0.01);
     smc_fit_param par[4] = {{"A", 1.0, 0.1, 10, 0, 1, 0, 0}, {"k", 0.3, 0.01, 5, 0, 0, 0, 0},
                             {"c", 0.0, -INFINITY, INFINITY, 0, 0, 0, 0}, {"unused", 1.0, 0, 2, 0, 0, 0, 0}};
-    smc_fit_opts o = {3, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_opts o = {.starts = 3, .seed = 1};
     smc_fit_result r;
     smc_error err = {0, ""};
     cr_assert_eq(smc_fit_run(par, 4, 40, expo_residuals, &e, &o, &r, &err), SMC_OK, "%s", err.msg);
@@ -106,7 +106,7 @@ Test(calibrate, fit_reports_a_parameter_pushed_onto_its_bound)
     make_expo(&e, 2.0, 0.7, 0.5, 0.001);
     smc_fit_param par[3] = {{"A", 1.0, 0.1, 10, 0, 1, 0, 0}, {"k", 0.3, 0.01, 0.5, 0, 0, 0, 0},
                             {"c", 0.0, -1, 1, 0, 0, 0, 0}}; /* true k = 0.7 lies above the bound */
-    smc_fit_opts o = {2, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_opts o = {.starts = 2, .seed = 1};
     smc_fit_result r;
     smc_error err = {0, ""};
     cr_assert_eq(smc_fit_run(par, 3, 40, expo_residuals, &e, &o, &r, &err), SMC_OK, "%s", err.msg);
@@ -121,7 +121,7 @@ Test(calibrate, fit_refuses_fewer_points_than_free_parameters)
     expo e;
     make_expo(&e, 2.0, 0.7, 0.5, 0.0);
     smc_fit_param par[3] = {{"A", 1.0, 0.1, 10, 0, 0, 0, 0}, {"k", 0.3, 0.01, 5, 0, 0, 0, 0}, {"c", 0, -1, 1, 0, 0, 0, 0}};
-    smc_fit_opts o = {1, 1, 0, 0, NULL, NULL, 0};
+    smc_fit_opts o = {.starts = 1, .seed = 1};
     smc_fit_result r;
     smc_error err = {0, ""};
     cr_expect_eq(smc_fit_run(par, 3, 3, expo_residuals, &e, &o, &r, &err), SMC_EINVAL);

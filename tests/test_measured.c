@@ -2,6 +2,7 @@
  * bad data names the file and line. */
 #include <criterion/criterion.h>
 #include <math.h>
+#include <string.h>
 
 #include "fixtures.h"
 #include "smc/config.h"
@@ -12,7 +13,9 @@ Test(measured, synth_output_reads_back_with_its_overrides, .timeout = 60)
     char dir[FX_DIR], out[FX_PATH];
     fx_mkdtemp(dir);
     snprintf(out, sizeof out, "%s/run.csv", dir);
-    const char *args[] = {"synth", "configs/paper.ini", "--set", "smp.Tg_C=42", "--out", out, NULL};
+    /* a drive override is a per-run "set"; a model override only truth metadata */
+    const char *args[] = {"synth", "configs/paper.ini", "--set", "protocol.T_max_C=90", "--set", "smp.Tg_C=42",
+                          "--out", out, NULL};
     cr_assert_eq(fx_run_smc(dir, args), 0);
     smc_measured *m;
     smc_error e = {0, ""};
@@ -20,11 +23,15 @@ Test(measured, synth_output_reads_back_with_its_overrides, .timeout = 60)
     cr_expect_eq(m->n, 241);
     cr_expect(m->current_A && m->temperature_C);
     cr_expect_eq(m->nsets, 1);
-    cr_expect_str_eq(m->sets[0], "smp.Tg_C=42");
+    cr_expect_str_eq(m->sets[0], "protocol.T_max_C=90");
+    int truth = 0;
+    for (size_t i = 0; i < m->nmeta; i++)
+        truth |= !strcmp(m->meta_key[i], "truth.smp.Tg_C") && !strcmp(m->meta_value[i], "42");
+    cr_expect(truth, "the model override is kept as truth.smp.Tg_C = 42");
     smc_params p;
     cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK);
     cr_assert_eq(smc_measured_apply_sets(m, &p, &e), SMC_OK, "%s", e.msg);
-    cr_expect(fabs(p.smp.Tg_C - 42) < 1e-12);
+    cr_expect(fabs(p.protocol.T_max_C - 90) < 1e-12 && fabs(p.smp.Tg_C - 44.59) < 1e-12);
     smc_measured_free(m);
     fx_rmtree(dir);
 }

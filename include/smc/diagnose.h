@@ -19,7 +19,8 @@
  * When no single candidate brings the gap to the noise level, pairs of the
  * best ones are tried.  A winner must lower BIC by more than 10; the gap
  * is then "explained" when it leaves a residual RMS within 1.15x the noise
- * estimated from the data itself (second differences, MAD), "partly
+ * estimated from the data itself (second differences of data less the
+ * nominal model, smc_diag_noise), "partly
  * explained" when it removes at least half of the systematic gap
  * (smc_diag_shrink_pct); else "unexplained", with no winner forced.
  *
@@ -173,8 +174,10 @@ void smc_diagnosis_free(smc_diagnosis *d);
  * (NAN when the gap before is within the noise). */
 double smc_diag_shrink_pct(double rms_before, double rms_after, double noise);
 
-/* Noise of a measured deflection series from its second differences
- * (robust: 1.4826 MAD / sqrt(6)), mm. */
+/* Noise of a series from its second differences: their mean square over
+ * the lower 95 % (which drops the few kinks of a smooth gap), corrected for
+ * the trimming and divided by 6, the variance of a second difference of
+ * white noise (mm). */
 double smc_diag_noise(const double *y, size_t n);
 
 #endif
