@@ -1,0 +1,289 @@
+/* The sim-to-real gap diagnosis: its noise estimate, its phases, a run with
+ * no gap, an effect outside the candidate list, the paper's own explanation
+ * (heat transfer against the isothermal model), a small blind set and the
+ * command's files. */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
+#include "../bench/blind.h"
+#include "../src/diag.h"
+#include "fixtures.h"
+#include "smc/config.h"
+#include "smc/diagnose.h"
+#include "smc/model.h"
+#include "smc/solver.h"
+
+/* The blind suite's design: the self-accommodated strip, coarse sections,
+ * 2 cycles of 30 s + 30 s. */
+static const char *const coarse = "section.sma_cells=8 section.smp_thickness_cells=12 output.samples_per_cycle=120";
+static const char *const drive = "protocol.heat_time_s=30 protocol.cool_time_s=30 protocol.cycles=2";
+
+static void apply(smc_params *p, const char *sets)
+{
+    char buf[1024], *save = NULL;
+    smc_error e = {0, ""};
+    snprintf(buf, sizeof buf, "%s", sets);
+    for (char *t = strtok_r(buf, " ", &save); t; t = strtok_r(NULL, " ", &save))
+        cr_assert_eq(smc_config_apply_set(p, t, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_config_finish(p, &e), SMC_OK, "%s", e.msg);
+}
+
+static smc_params nominal(const char *config, const char *sets)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load(config, &p, &e), SMC_OK, "%s", e.msg);
+    apply(&p, sets);
+    return p;
+}
+
+static smc_trajectory *simulate(const smc_params *p)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)p->protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return tr;
+}
+
+/* A measured run of p (plus an optional unmodelled disturbance) with 0.2 mm
+ * noise, the drive told as "# set" lines. */
+static smc_measured *measured(const smc_params *p, const char *drive_sets, double (*extra)(double t),
+                              const char *dir, const char *name)
+{
+    smc_trajectory *tr = simulate(p);
+    for (size_t k = 0; extra && k < tr->n; k++)
+        tr->s[k].deflection_mm += extra(tr->s[k].t_s);
+    char path[FX_PATH], buf[512], *save = NULL;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    snprintf(buf, sizeof buf, "%s", drive_sets);
+    for (char *t = strtok_r(buf, " ", &save); t; t = strtok_r(NULL, " ", &save)) {
+        char *eq = strchr(t, '=');
+        *eq = '\0';
+        fprintf(f, "# set %s = %s\n", t, eq + 1);
+    }
+    cr_assert_eq(smc_measured_write_rows(f, tr, p->thermal.model == SMC_THERMAL_CONDUCTION, 0.2, 17), SMC_OK);
+    fclose(f);
+    smc_trajectory_free(tr);
+    smc_measured *m;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_measured_read(path, &m, &e), SMC_OK, "%s", e.msg);
+    return m;
+}
+
+static smc_diagnosis *diagnose(const smc_params *nom, smc_measured *run, const char *only)
+{
+    smc_error e = {0, ""};
+    smc_diagnosis *d;
+    smc_diag_opts o = {.threads = 1, .seed = 3, .only = only};
+    cr_assert_eq(smc_diagnose(nom, &run, 1, NULL, 0, &o, &d, &e), SMC_OK, "%s", e.msg);
+    const smc_diag_candidate *w = d->best >= 0 ? &d->cand[d->best] : NULL;
+    cr_log_info("gap %.4f mm (noise %.4f), dominant phase %s; verdict %s, winner %s (%.4f mm after, shrink %.1f %%, "
+                "dBIC %.1f), %.1f s", d->before.rms_mm, d->noise_mm, smc_diag_phase_name(d->before.dominant_phase),
+                smc_diag_verdict_name(d->verdict), w ? w->name : "-", w ? w->after.rms_mm : NAN,
+                w ? w->shrink_pct : NAN, w ? w->delta_bic : NAN, d->wall_s);
+    return d;
+}
+
+/* White noise of 0.2 on a smooth signal sampled 2000 times: the trimmed
+ * second-difference estimate within 5 % (its own scatter is about 2.5 %). */
+Test(diagnose, noise_estimate_recovers_white_noise)
+{
+    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
+    enum { N = 2000 };
+    static double y[N];
+    for (int seed = 1; seed <= 3; seed++) {
+        gsl_rng_set(r, (unsigned long)seed);
+        for (int k = 0; k < N; k++)
+            y[k] = 10 * sin(k / 200.0) + gsl_ran_gaussian(r, 0.2);
+        double s = smc_diag_noise(y, N);
+        cr_log_info("seed %d: noise estimate %.4f (true 0.2)", seed, s);
+        cr_expect(fabs(s - 0.2) < 0.01);
+    }
+    gsl_rng_free(r);
+}
+
+Test(diagnose, shrink_is_of_the_systematic_gap)
+{
+    cr_expect(fabs(smc_diag_shrink_pct(0.5, 0.3, 0.3) - 100) < 1e-12);             /* down to the noise */
+    cr_expect(fabs(smc_diag_shrink_pct(0.5, 0.5, 0.3)) < 1e-12);                   /* no change */
+    cr_expect(fabs(smc_diag_shrink_pct(sqrt(0.34), sqrt(0.1525), 0.3) - 50) < 1e-9); /* 0.5 -> 0.25 systematic */
+    cr_expect(isnan(smc_diag_shrink_pct(0.2, 0.2, 0.3)));                          /* nothing above the noise */
+}
+
+/* The nominal cycle's phases come in the order of the cycle and agree with
+ * the temperatures that define them: heating below A_s stays below A_f, the
+ * reverse transformation happens above A_s - 3 (the wire's stress moves the
+ * surface by sigma/C_A, 1.7 degC here), cooling above M_s stays
+ * above M_f, and every phase appears (holds at both ends: with a ramp
+ * straight back the SMP is still freezing when the cooling stops). */
+Test(diagnose, phases_follow_the_model_state, .timeout = 60)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse);
+    apply(&p, "protocol.heat_time_s=30 protocol.cool_time_s=30 protocol.hold_hot_s=5 protocol.hold_cold_s=10");
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    smc_measured *r = measured(&p, "", NULL, dir, "run.csv");
+    double *y = malloc(4 * r->n * sizeof *y);
+    int *ph = malloc(r->n * sizeof *ph), count[SMC_DIAG_NPHASE] = {0};
+    double Tlo[SMC_DIAG_NPHASE], Thi[SMC_DIAG_NPHASE];
+    smc_diag_eval_out o = {y, y + r->n, y + 2 * r->n, y + 3 * r->n, ph};
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_diag_eval(&p, r, &o, &e), SMC_OK, "%s", e.msg);
+    for (int k = 0; k < SMC_DIAG_NPHASE; k++)
+        Tlo[k] = INFINITY, Thi[k] = -INFINITY;
+    int order_ok = 1;
+    for (size_t k = 0; k < r->n; k++) {
+        count[ph[k]]++;
+        Tlo[ph[k]] = fmin(Tlo[ph[k]], o.T[k]);
+        Thi[ph[k]] = fmax(Thi[ph[k]], o.T[k]);
+        order_ok &= k == 0 || ph[k] >= ph[k - 1] || (ph[k - 1] == SMC_PH_COLD_SETTLE && ph[k] == SMC_PH_HEAT_BELOW_AS);
+    }
+    for (int k = 0; k < SMC_DIAG_NPHASE; k++) {
+        cr_log_info("%-22s %3d samples, %.1f .. %.1f degC", smc_diag_phase_name(k), count[k], Tlo[k], Thi[k]);
+        cr_expect(count[k] > 0, "%s appears", smc_diag_phase_name(k));
+    }
+    cr_expect(order_ok, "phases in cycle order");
+    cr_expect(Thi[SMC_PH_HEAT_BELOW_AS] < p.sma.Af_C);
+    cr_expect(Tlo[SMC_PH_SMA_REVERSE] > p.sma.As_C - 3); /* wire stress moves A_s by sigma/C_A */
+    cr_expect(Tlo[SMC_PH_COOL_ABOVE_MS] > p.sma.Mf_C);
+    cr_expect(Thi[SMC_PH_COLD_SETTLE] < p.smp.Tg_C);
+    free(y);
+    free(ph);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* Data from the nominal model itself: nothing to explain, no winner. */
+Test(diagnose, nominal_data_has_no_gap, .timeout = 120)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse);
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    smc_params q = p;
+    apply(&q, drive);
+    smc_measured *r = measured(&q, drive, NULL, dir, "run.csv");
+    smc_diagnosis *d = diagnose(&p, r, NULL);
+    cr_expect_eq(d->verdict, SMC_DIAG_NO_GAP);
+    cr_expect_eq(d->best, -1);
+    cr_expect(fabs(d->noise_mm - 0.2) < 0.03);
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* Mechanical ringing after the hot peak (2 mm at 4 s period, decaying in
+ * 6 s): the model has no inertia and no candidate makes it, so the report
+ * must not force a winner. */
+static double ringing(double t)
+{
+    double u = fmod(t, 60.0) - 30.0;
+    return u > 0 ? 2.0 * sin(1.5707963267948966 * u) * exp(-u / 6) : 0.0;
+}
+
+Test(diagnose, an_effect_outside_the_candidates_stays_unexplained, .timeout = 180)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse);
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    smc_params q = p;
+    apply(&q, drive);
+    smc_measured *r = measured(&q, drive, ringing, dir, "run.csv");
+    smc_diagnosis *d = diagnose(&p, r, NULL);
+    cr_expect(d->before.rms_mm > 1.5 * d->noise_mm, "a real gap");
+    cr_expect(d->verdict == SMC_DIAG_UNEXPLAINED || d->low_confidence, "no winner forced");
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* The paper's explanation of its own gap: data from the heat-transfer model
+ * under the 2.2 A drive (coarse cells), the nominal isothermal model following
+ * the measured surface temperature.  The diagnosis names heat transfer, finds
+ * the gap in the cooling phases, and the shrink is above 90 %. */
+Test(diagnose, heat_transfer_explains_the_isothermal_gap, .timeout = 300)
+{
+    const char *cells = "section.sma_cells=8 section.smp_thickness_cells=6 section.smp_width_cells=8";
+    smc_params truth = nominal("configs/paper-experiment.ini", cells);
+    smc_params iso = truth;
+    apply(&iso, "thermal.model=isothermal protocol.kind=ramp");
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    smc_measured *r = measured(&truth, "", NULL, dir, "experiment.csv");
+    smc_diagnosis *d = diagnose(&iso, r, NULL);
+    int ph = d->before.dominant_phase;
+    cr_expect(d->best >= 0 && !strcmp(d->cand[d->best].name, "heat_transfer"));
+    cr_expect(ph == SMC_PH_COOL_ABOVE_MS || ph == SMC_PH_SMA_FORWARD || ph == SMC_PH_GLASS_TRANSITION ||
+                  ph == SMC_PH_COLD_SETTLE,
+              "the gap lies in cooling (%s)", smc_diag_phase_name(ph));
+    cr_expect(d->best >= 0 && d->cand[d->best].shrink_pct > 90);
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* The first four blind cases (self-weight, viscoelasticity, print prestrain,
+ * measurement; `make blind` runs 24): at least three named, and a median
+ * held-out shrink of 70 % for those. */
+Test(diagnose, small_blind_set, .timeout = 300)
+{
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    blind_opts o = {.cases = 4, .first = 0, .dir = dir, .threads = 1, .seed = 2026, .log = stderr};
+    blind_result r;
+    cr_assert_eq(blind_run(&o, &r), 0);
+    blind_print(&r, stderr);
+    cr_expect(r.correct >= 3, "%d of 4 named", r.correct);
+    cr_expect(r.median_hold_shrink_pct >= 70);
+    fx_rmtree(dir);
+}
+
+/* The command: its files and keys, and bad data stopping before any output. */
+Test(diagnose, command_writes_its_files_and_rejects_bad_data, .timeout = 120)
+{
+    char dir[FX_DIR], data[FX_PATH], out[FX_PATH + 8], bad[FX_PATH];
+    fx_mkdtemp(dir);
+    snprintf(data, sizeof data, "%s/run.csv", dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *synth[] = {"synth", "configs/paper.ini", "--set", "effects.measurement=on", "--set",
+                           "effects.measurement_offset_mm=1", "--noise-mm", "0.2", "--out", data, NULL};
+    cr_assert_eq(fx_run_smc(dir, synth), 0);
+    const char *diag[] = {"diagnose", "configs/paper.ini", data, "--only", "measurement,nominal_refit", "--quiet",
+                          "--out", out, NULL};
+    cr_assert_eq(fx_run_smc(dir, diag), 0);
+    char path[FX_PATH + 32];
+    snprintf(path, sizeof path, "%s/diagnosis.json", out);
+    char *j = fx_slurp(path);
+    cr_assert(j);
+    const char *keys[] = {"\"gap_rms_mm\"", "\"phases\"", "\"ranking\"", "\"effect\"", "\"rms_after_mm\"",
+                          "\"shrink_pct\"", "\"delta_bic\"", "\"params\"", "\"best_effect\": \"measurement\"",
+                          "\"holdout\""};
+    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
+        cr_expect(strstr(j, keys[i]), "diagnosis.json has %s", keys[i]);
+    free(j);
+    const char *files[] = {"report.md", "series.csv", "phases.csv"};
+    for (size_t i = 0; i < 3; i++) {
+        snprintf(path, sizeof path, "%s/%s", out, files[i]);
+        cr_expect(fx_exists(path), "%s written", files[i]);
+    }
+    fx_write(dir, "bad.csv", "time_s,deflection_mm\n0,0\n1,nan\n", bad);
+    char out2[FX_PATH + 8];
+    snprintf(out2, sizeof out2, "%s/out2", dir);
+    const char *diag2[] = {"diagnose", "configs/paper.ini", bad, "--quiet", "--out", out2, NULL};
+    cr_expect_eq(fx_run_smc(dir, diag2), 2);
+    cr_expect(!fx_exists(out2), "nothing written for bad data");
+    fx_rmtree(dir);
+}
