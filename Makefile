@@ -62,8 +62,9 @@ $(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
-bench: deps all $(BUILD)/bench_cycle
+bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose
 	$(BUILD)/bench_cycle configs/paper.ini
+	$(BUILD)/bench_diagnose
 
 # Blind validation of the gap diagnosis: 24 seeded cases (BLIND_CASES=N for more).
 BLIND_CASES ?= 24

@@ -19,12 +19,14 @@
 #define MIN_SIGNATURE_MM 0.1 /* RMS change of the noise-free training run the hidden effect must make */
 #define BASE_CONFIG "configs/paper-self-accommodated.ini"
 
-/* Candidates with a signature in this design.  imperfect_bond has none (the
- * wire on the mid-plane bends the strip by its own curvature, README), the
- * design already has H_cur(sigma), and the runs are temperature-driven, so
- * heat transfer is tested on its own (tests/test_diagnose.c). */
+/* Candidates with a signature in this design.  imperfect_bond and
+ * thermal_expansion have none: the wire lies on the mid-plane, so neither a
+ * slipping interface nor a thermal mismatch bends the strip (0.010 mm RMS
+ * for thermal expansion after 20 draws; README).  The design already has
+ * H_cur(sigma), and the runs are temperature-driven, so heat transfer is
+ * tested on its own (tests/test_diagnose.c). */
 static const char *const labels[BLIND_NLABEL] = {"self_weight", "viscoelastic", "print_prestrain", "measurement",
-                                                 "thermal_expansion", "stress_free_temps", "nominal_refit"};
+                                                 "stress_free_temps", "nominal_refit"};
 
 /* The nominal model's numerical settings (coarse sections keep a case near 20 s). */
 static const char *const model_sets = "section.sma_cells=8 section.smp_thickness_cells=12 output.samples_per_cycle=120";
@@ -65,16 +67,12 @@ static void truth(int label, int off, const smc_params *nom, gsl_rng *r, char *b
         snprintf(buf, len, "effects.measurement=on effects.measurement_lag_s=%.4g effects.measurement_offset_mm=%.4g "
                  "effects.measurement_scale=%.4g", uni(r, 0.5, 3), sgn(r) * uni(r, 0.2, 1), uni(r, 0.9, 1.1));
         break;
-    case 4:
-        snprintf(buf, len, "effects.thermal_expansion=on effects.alpha_smp_g_per_K=%.4g effects.alpha_smp_r_per_K=%.4g",
-                 uni(r, 0.5e-4, 1.5e-4), uni(r, 1.5e-4, 3.5e-4));
-        break;
-    case 5: snprintf(buf, len, "sma.stress_dependent_temps=off"); break;
+    case 4: snprintf(buf, len, "sma.stress_dependent_temps=off"); break;
     default:
         snprintf(buf, len, "smp.Tg_C=%.4g sma.As_C=%.4g", nom->smp.Tg_C + sgn(r) * uni(r, 1.5, 4),
                  nom->sma.As_C + sgn(r) * uni(r, 1.5, 4));
     }
-    if (off && label != 6)
+    if (off && label != 5)
         snprintf(buf + strlen(buf), len - strlen(buf), " smp.Tg_C=%.4g", nom->smp.Tg_C + sgn(r) * uni(r, 0.7, 1.5));
 }
 
@@ -163,7 +161,7 @@ static int named_column(const char *name, int label)
                 continue;
             if (i == label)
                 return i;
-            if (i == 6)
+            if (i == 5)
                 refit = i;
             else if (first < 0)
                 first = i;

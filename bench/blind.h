@@ -10,7 +10,7 @@
 
 #include <stdio.h>
 
-#define BLIND_NLABEL 7
+#define BLIND_NLABEL 6
 
 typedef struct blind_opts {
     int cases;             /* >= 1 */

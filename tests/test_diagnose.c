@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_errno.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
@@ -17,6 +18,11 @@
 #include "smc/diagnose.h"
 #include "smc/model.h"
 #include "smc/solver.h"
+
+/* The library never touches GSL's error handler; this program switches the
+ * aborting default off, as smc's main does. */
+static void setup(void) { gsl_set_error_handler_off(); }
+TestSuite(diagnose, .init = setup);
 
 /* The blind suite's design: the self-accommodated strip, coarse sections,
  * 2 cycles of 30 s + 30 s. */
@@ -167,16 +173,23 @@ Test(diagnose, phases_follow_the_model_state, .timeout = 60)
     fx_rmtree(dir);
 }
 
+/* The nominal model of the blind design on its drive, plus a disturbance,
+ * diagnosed with every candidate (dir receives the data). */
+static smc_diagnosis *diagnose_design_run(double (*extra)(double t), char dir[FX_DIR], smc_measured **r)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse), q = p;
+    fx_mkdtemp(dir);
+    apply(&q, drive);
+    *r = measured(&q, drive, extra, dir, "run.csv");
+    return diagnose(&p, *r, NULL);
+}
+
 /* Data from the nominal model itself: nothing to explain, no winner. */
 Test(diagnose, nominal_data_has_no_gap, .timeout = 120)
 {
-    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse);
     char dir[FX_DIR];
-    fx_mkdtemp(dir);
-    smc_params q = p;
-    apply(&q, drive);
-    smc_measured *r = measured(&q, drive, NULL, dir, "run.csv");
-    smc_diagnosis *d = diagnose(&p, r, NULL);
+    smc_measured *r;
+    smc_diagnosis *d = diagnose_design_run(NULL, dir, &r);
     cr_expect_eq(d->verdict, SMC_DIAG_NO_GAP);
     cr_expect_eq(d->best, -1);
     cr_expect(fabs(d->noise_mm - 0.2) < 0.03);
@@ -196,13 +209,9 @@ static double ringing(double t)
 
 Test(diagnose, an_effect_outside_the_candidates_stays_unexplained, .timeout = 180)
 {
-    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse);
     char dir[FX_DIR];
-    fx_mkdtemp(dir);
-    smc_params q = p;
-    apply(&q, drive);
-    smc_measured *r = measured(&q, drive, ringing, dir, "run.csv");
-    smc_diagnosis *d = diagnose(&p, r, NULL);
+    smc_measured *r;
+    smc_diagnosis *d = diagnose_design_run(ringing, dir, &r);
     cr_expect(d->before.rms_mm > 1.5 * d->noise_mm, "a real gap");
     cr_expect(d->verdict == SMC_DIAG_UNEXPLAINED || d->low_confidence, "no winner forced");
     smc_diagnosis_free(d);

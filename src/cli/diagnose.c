@@ -62,20 +62,23 @@ static int read_runs(const char *const *paths, int n, smc_measured **out)
 
 /* ---- diagnosis.json ---- */
 
+/* ", \"key\": value" (value null when not finite). */
+static void jfield(FILE *f, const char *key, double v)
+{
+    fprintf(f, ", \"%s\": ", key);
+    smc_json_number(f, v);
+}
+
 static void jgap_phases(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
 {
     fputs("  \"phases\": {\n", f);
     for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++) {
-        fprintf(f, "    \"%s\": {\"samples\": %zu, \"bias_mm\": ", smc_diag_phase_name(ph), b->ph_n[ph]);
-        smc_json_number(f, b->ph_bias_mm[ph]);
-        fputs(", \"rms_mm\": ", f);
-        smc_json_number(f, b->ph_rms_mm[ph]);
-        fputs(", \"share\": ", f);
-        smc_json_number(f, b->ph_share[ph]);
-        fputs(", \"rms_after_mm\": ", f);
-        smc_json_number(f, a ? a->ph_rms_mm[ph] : NAN);
-        fputs(", \"share_after\": ", f);
-        smc_json_number(f, a ? a->ph_share[ph] : NAN);
+        fprintf(f, "    \"%s\": {\"samples\": %zu", smc_diag_phase_name(ph), b->ph_n[ph]);
+        jfield(f, "bias_mm", b->ph_bias_mm[ph]);
+        jfield(f, "rms_mm", b->ph_rms_mm[ph]);
+        jfield(f, "share", b->ph_share[ph]);
+        jfield(f, "rms_after_mm", a ? a->ph_rms_mm[ph] : NAN);
+        jfield(f, "share_after", a ? a->ph_share[ph] : NAN);
         fprintf(f, "}%s\n", ph + 1 < SMC_DIAG_NPHASE ? "," : "");
     }
     fputs("  },\n", f);
@@ -87,16 +90,11 @@ static void jfeatures(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
     for (int ft = 0; ft < SMC_DIAG_NFEAT; ft++) {
         fprintf(f, "    \"%s\": {\"data\": ", smc_diag_feature_name(ft));
         smc_json_number(f, b->ft_data[ft]);
-        fputs(", \"nominal\": ", f);
-        smc_json_number(f, b->ft_model[ft]);
-        fputs(", \"error\": ", f);
-        smc_json_number(f, b->ft_err[ft]);
-        fputs(", \"relative_error\": ", f);
-        smc_json_number(f, b->ft_rel[ft]);
-        fputs(", \"corrected\": ", f);
-        smc_json_number(f, a ? a->ft_model[ft] : NAN);
-        fputs(", \"error_after\": ", f);
-        smc_json_number(f, a ? a->ft_err[ft] : NAN);
+        jfield(f, "nominal", b->ft_model[ft]);
+        jfield(f, "error", b->ft_err[ft]);
+        jfield(f, "relative_error", b->ft_rel[ft]);
+        jfield(f, "corrected", a ? a->ft_model[ft] : NAN);
+        jfield(f, "error_after", a ? a->ft_err[ft] : NAN);
         fprintf(f, "}%s\n", ft + 1 < SMC_DIAG_NFEAT ? "," : "");
     }
     fputs("  },\n", f);
@@ -110,12 +108,9 @@ static void jparams(FILE *f, const smc_diag_candidate *c)
         smc_fit_flags_text(c->flags[j], flags, sizeof flags);
         fprintf(f, "%s\"%s\": {\"value\": ", j ? ", " : "", c->key[j]);
         smc_json_number(f, c->x[j]);
-        fputs(", \"std_error\": ", f);
-        smc_json_number(f, c->se[j]);
-        fputs(", \"lower\": ", f);
-        smc_json_number(f, c->lo[j]);
-        fputs(", \"upper\": ", f);
-        smc_json_number(f, c->hi[j]);
+        jfield(f, "std_error", c->se[j]);
+        jfield(f, "lower", c->lo[j]);
+        jfield(f, "upper", c->hi[j]);
         fputs(", \"flags\": ", f);
         smc_json_string(f, flags);
         fputc('}', f);
@@ -140,18 +135,13 @@ static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
     smc_json_string(f, c->sets);
     fprintf(f, ", \"status\": \"%s\", \"message\": ", c->status ? "failed" : "ok");
     smc_json_string(f, c->msg);
-    fprintf(f, ", \"no_signature\": %s, \"rms_after_mm\": ", c->no_signature ? "true" : "false");
-    smc_json_number(f, c->status ? NAN : c->after.rms_mm);
-    fputs(", \"shrink_pct\": ", f);
-    smc_json_number(f, c->status ? NAN : c->shrink_pct);
-    fputs(", \"delta_bic\": ", f);
-    smc_json_number(f, c->status ? NAN : c->delta_bic);
-    fputs(", \"bic\": ", f);
-    smc_json_number(f, c->status ? NAN : c->bic);
-    fputs(", \"aic\": ", f);
-    smc_json_number(f, c->status ? NAN : c->aic);
-    fputs(", \"condition_number\": ", f);
-    smc_json_number(f, c->cond);
+    fprintf(f, ", \"no_signature\": %s", c->no_signature ? "true" : "false");
+    jfield(f, "rms_after_mm", c->status ? NAN : c->after.rms_mm);
+    jfield(f, "shrink_pct", c->status ? NAN : c->shrink_pct);
+    jfield(f, "delta_bic", c->status ? NAN : c->delta_bic);
+    jfield(f, "bic", c->status ? NAN : c->bic);
+    jfield(f, "aic", c->status ? NAN : c->aic);
+    jfield(f, "condition_number", c->cond);
     fprintf(f, ", \"identifiable\": %s, \"dominant_phase_after\": \"%s\", ", c->identifiable ? "true" : "false",
             c->status ? "" : smc_diag_phase_name(c->after.dominant_phase));
     jparams(f, c);
@@ -172,12 +162,11 @@ static void jholdout(FILE *f, const smc_diagnosis *d, const run_files *rf)
         fputs(i ? ", " : "", f);
         smc_json_string(f, rf->hold[i]);
     }
-    fputs("], \"rms_before_mm\": ", f);
-    smc_json_number(f, d->nhold ? d->hold_before.rms_mm : NAN);
-    fputs(", \"rms_after_mm\": ", f);
-    smc_json_number(f, d->nhold ? d->hold_after.rms_mm : NAN);
-    fputs(", \"shrink_pct\": ", f);
-    smc_json_number(f, d->nhold ? d->hold_shrink_pct : NAN);
+    fputc(']', f);
+    jfield(f, "rms_before_mm", d->nhold ? d->hold_before.rms_mm : NAN);
+    jfield(f, "rms_after_mm", d->nhold ? d->hold_after.rms_mm : NAN);
+    jfield(f, "shrink_pct", d->nhold ? d->hold_shrink_pct : NAN);
+    jfield(f, "noise_mm", d->nhold ? d->hold_noise_mm : NAN);
     fprintf(f, ", \"not_transferred\": %s},\n", d->nhold && d->hold_not_transferred ? "true" : "false");
 }
 
