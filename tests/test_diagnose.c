@@ -260,6 +260,54 @@ Test(diagnose, small_blind_set, .timeout = 300)
     fx_rmtree(dir);
 }
 
+/* Two effects at once (self-weight and a camera offset): no single candidate
+ * reaches the noise, the pair does and wins. */
+Test(diagnose, two_effects_are_found_as_a_pair, .timeout = 240)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse), q = p;
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    apply(&q, drive);
+    apply(&q, "effects.self_weight=on smp.density_g_per_cm3=1.2 effects.measurement=on "
+              "effects.measurement_offset_mm=0.8 effects.measurement_lag_s=0");
+    smc_measured *r = measured(&q, drive, NULL, dir, "run.csv");
+    smc_diagnosis *d = diagnose(&p, r, "self_weight,measurement,print_prestrain,nominal_refit");
+    const char *name = d->best >= 0 ? d->cand[d->best].name : "";
+    cr_expect(strstr(name, "self_weight") && strstr(name, "measurement"), "winner %s", name);
+    cr_expect_eq(d->verdict, SMC_DIAG_EXPLAINED);
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* A gain that does not transfer: the camera offset is +0.8 mm in the
+ * training run and -0.8 mm in the held-out one (re-mounted camera); the
+ * fitted offset makes the held-out run worse, and the report flags it. */
+Test(diagnose, a_gain_that_does_not_transfer_is_flagged, .timeout = 120)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse), a = p, b = p;
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    apply(&a, drive);
+    apply(&b, drive);
+    apply(&a, "effects.measurement=on effects.measurement_offset_mm=0.8 effects.measurement_lag_s=0");
+    apply(&b, "effects.measurement=on effects.measurement_offset_mm=-0.8 effects.measurement_lag_s=0");
+    smc_measured *r[2] = {measured(&a, drive, NULL, dir, "train.csv"), measured(&b, drive, NULL, dir, "hold.csv")};
+    smc_error e = {0, ""};
+    smc_diagnosis *d;
+    smc_diag_opts o = {.threads = 1, .seed = 3, .only = "measurement,nominal_refit"};
+    cr_assert_eq(smc_diagnose(&p, &r[0], 1, &r[1], 1, &o, &d, &e), SMC_OK, "%s", e.msg);
+    cr_log_info("winner %s, training shrink %.1f %%, held out %.4f -> %.4f mm (shrink %.1f %%)",
+                d->best >= 0 ? d->cand[d->best].name : "-", d->best >= 0 ? d->cand[d->best].shrink_pct : NAN,
+                d->hold_before.rms_mm, d->hold_after.rms_mm, d->hold_shrink_pct);
+    cr_expect(d->best >= 0 && !strcmp(d->cand[d->best].name, "measurement"));
+    cr_expect(d->hold_not_transferred);
+    smc_diagnosis_free(d);
+    smc_measured_free(r[0]);
+    smc_measured_free(r[1]);
+    fx_rmtree(dir);
+}
+
 /* The command: its files and keys, and bad data stopping before any output. */
 Test(diagnose, command_writes_its_files_and_rejects_bad_data, .timeout = 120)
 {
