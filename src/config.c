@@ -344,21 +344,45 @@ static char *abs_dir(const char *path)
     return dir;
 }
 
-static int ctx_open(cfg_ctx *c, const char *path, smc_params *p, smc_error *err)
+/* A parse context over the open stream f named name (messages), with dir
+ * (malloc'd, owned) the directory relative table files resolve against. */
+static int ctx_init(cfg_ctx *c, const char *name, FILE *f, char *dir, smc_params *p, smc_error *err)
 {
     memset(c, 0, sizeof *c);
-    c->path = path;
+    c->path = name;
     c->p = p;
     c->table = smc_param_table(&c->n);
-    c->f = fopen(path, "r");
-    if (!c->f)
-        return smc_error_set(err, SMC_EIO, "cannot open config '%s': %s", path, strerror(errno));
-    c->dir = abs_dir(path);
+    c->f = f;
+    c->dir = dir;
     c->seen = calloc(c->n, sizeof *c->seen);
     if (!c->dir || !c->seen)
-        return smc_error_set(err, c->seen ? SMC_EIO : SMC_ENOMEM,
-                             "cannot resolve the directory of config '%s'", path);
+        return smc_error_set(err, c->seen ? SMC_EIO : SMC_ENOMEM, "cannot resolve the directory of config '%s'", name);
     return SMC_OK;
+}
+
+static int ctx_open(cfg_ctx *c, const char *path, smc_params *p, smc_error *err)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        memset(c, 0, sizeof *c);
+        return smc_error_set(err, SMC_EIO, "cannot open config '%s': %s", path, strerror(errno));
+    }
+    return ctx_init(c, path, f, abs_dir(path), p, err);
+}
+
+/* The text itself as the stream; relative table files resolve against the
+ * working directory. */
+static int ctx_open_string(cfg_ctx *c, const char *text, smc_params *p, smc_error *err)
+{
+    FILE *f = fmemopen((void *)text, strlen(text), "r");
+    char cwd[SMC_PATH_LEN], *dir = NULL;
+    if (!f) {
+        memset(c, 0, sizeof *c);
+        return smc_error_set(err, SMC_ENOMEM, "config string: cannot open it as a stream");
+    }
+    if (getcwd(cwd, sizeof cwd) && (dir = malloc(strlen(cwd) + 1)))
+        strcpy(dir, cwd);
+    return ctx_init(c, "<string>", f, dir, p, err);
 }
 
 static void ctx_close(cfg_ctx *c)
@@ -425,21 +449,34 @@ static int invalid_set(const cfg_ctx *c, const smc_error *v, smc_error *err)
                          used ? " [" : "", lines, used ? "]" : "");
 }
 
+/* Defaults, the keys of the opened context, validation; p untouched on failure. */
+static int load_ctx(cfg_ctx *c, int rc, smc_params *tmp, smc_params *p, smc_error *err)
+{
+    smc_error v = {0, ""};
+    if (rc == SMC_OK)
+        rc = ctx_parse(c, err);
+    if (rc == SMC_OK && smc_params_validate(tmp, &v) != SMC_OK)
+        rc = invalid_set(c, &v, err);
+    if (rc == SMC_OK)
+        *p = *tmp;
+    ctx_close(c);
+    return rc;
+}
+
 int smc_config_load(const char *path, smc_params *p, smc_error *err)
 {
     cfg_ctx c;
-    smc_error v = {0, ""};
     smc_params tmp;
     smc_params_default(&tmp);
-    int rc = ctx_open(&c, path, &tmp, err);
-    if (rc == SMC_OK)
-        rc = ctx_parse(&c, err);
-    if (rc == SMC_OK && smc_params_validate(&tmp, &v) != SMC_OK)
-        rc = invalid_set(&c, &v, err);
-    if (rc == SMC_OK)
-        *p = tmp; /* p untouched on failure */
-    ctx_close(&c);
-    return rc;
+    return load_ctx(&c, ctx_open(&c, path, &tmp, err), &tmp, p, err);
+}
+
+int smc_config_load_string(const char *text, smc_params *p, smc_error *err)
+{
+    cfg_ctx c;
+    smc_params tmp;
+    smc_params_default(&tmp);
+    return load_ctx(&c, ctx_open_string(&c, text, &tmp, err), &tmp, p, err);
 }
 
 /* ---- --set ------------------------------------------------------------- */

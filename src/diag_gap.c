@@ -244,6 +244,8 @@ void smc_diag_gap_add(smc_diag_gap *g, const double *t, const double *data, cons
     double fm[SMC_DIAG_NFEAT], fd[SMC_DIAG_NFEAT], Tmin = INFINITY, Tmax = -INFINITY;
     for (size_t k = 0; k < n; k++) {
         double e = model[k] - data[k];
+        if (k > 0)
+            g->lag1 += e * (model[k - 1] - data[k - 1]); /* sums until smc_diag_gap_finish */
         g->n++;
         g->bias_mm += e; /* sums until smc_diag_gap_finish */
         g->rms_mm += e * e;
@@ -272,6 +274,7 @@ void smc_diag_gap_finish(smc_diag_gap *g)
     double sse = g->rms_mm, best = -1, bestf = -1;
     g->bias_mm = g->n ? g->bias_mm / (double)g->n : NAN;
     g->rms_mm = g->n ? sqrt(sse / (double)g->n) : NAN;
+    g->lag1 = sse > 0 ? g->lag1 / sse : NAN;
     g->dominant_phase = g->dominant_feature = -1;
     for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++) {
         double s = g->ph_rms_mm[ph];

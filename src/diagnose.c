@@ -646,7 +646,9 @@ static void verdict(smc_diagnosis *r, const diag_ctx *d)
         return;
     }
     const smc_diag_candidate *w = &r->cand[0];
-    if (w->after.rms_mm <= NOISE_FACTOR * d->noise_mm)
+    /* only noise left: small enough, and no structure (a smooth leftover
+     * correlates neighbouring residuals) */
+    if (w->after.rms_mm <= NOISE_FACTOR * d->noise_mm && w->after.lag1 < 3.0 / sqrt((double)w->after.n))
         r->verdict = SMC_DIAG_EXPLAINED;
     else if (w->shrink_pct >= 50.0)
         r->verdict = SMC_DIAG_PARTLY;

@@ -17,6 +17,10 @@
  * the config file's directory and stored as an absolute path. */
 int smc_config_load(const char *path, smc_params *p, smc_error *err);
 
+/* The same from INI text in memory (messages say "<string>:LINE"; a
+ * relative protocol.table_file resolves against the working directory). */
+int smc_config_load_string(const char *text, smc_params *p, smc_error *err);
+
 /* Apply the keys of the file at path on top of p, without validating the set
  * (for layering files or --set before smc_config_finish). */
 int smc_config_read(const char *path, smc_params *p, smc_error *err);

@@ -19,6 +19,7 @@
  * When no single candidate brings the gap to the noise level, pairs of the
  * best ones are tried.  A winner must lower BIC by more than 10; the gap
  * is then "explained" when it leaves a residual RMS within 1.15x the noise
+ * and a residual without structure (lag-1 autocorrelation below 3/sqrt(n))
  * estimated from the data itself (second differences of data less the
  * nominal model, smc_diag_noise), "partly
  * explained" when it removes at least half of the systematic gap
@@ -64,6 +65,7 @@ const char *smc_diag_feature_name(int feat);  /* "max_deflection_mm", ... */
 typedef struct smc_diag_gap {
     size_t n, nruns;         /* samples, runs */
     double rms_mm, bias_mm;  /* bias = mean(model - data) */
+    double lag1;             /* lag-1 autocorrelation of model - data (white noise: 0 +- 1/sqrt(n)) */
     size_t ph_n[SMC_DIAG_NPHASE];
     double ph_bias_mm[SMC_DIAG_NPHASE], ph_rms_mm[SMC_DIAG_NPHASE];
     double ph_share[SMC_DIAG_NPHASE]; /* share of the total squared error */

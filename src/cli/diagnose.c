@@ -137,6 +137,7 @@ static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
     smc_json_string(f, c->msg);
     fprintf(f, ", \"no_signature\": %s", c->no_signature ? "true" : "false");
     jfield(f, "rms_after_mm", c->status ? NAN : c->after.rms_mm);
+    jfield(f, "residual_lag1_autocorrelation", c->status ? NAN : c->after.lag1);
     jfield(f, "shrink_pct", c->status ? NAN : c->shrink_pct);
     jfield(f, "delta_bic", c->status ? NAN : c->delta_bic);
     jfield(f, "bic", c->status ? NAN : c->bic);
@@ -184,6 +185,8 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
     smc_json_number(f, d->before.bias_mm);
     fputs(",\n  \"noise_mm\": ", f);
     smc_json_number(f, d->noise_mm);
+    fputs(",\n  \"gap_lag1_autocorrelation\": ", f);
+    smc_json_number(f, d->before.lag1);
     fprintf(f, ",\n  \"samples\": %zu,\n  \"dominant_phase\": \"%s\",\n  \"dominant_feature\": \"%s\",\n", d->before.n,
             smc_diag_phase_name(d->before.dominant_phase), smc_diag_feature_name(d->before.dominant_feature));
     jgap_phases(f, &d->before, w ? &w->after : NULL);
