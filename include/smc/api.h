@@ -1,0 +1,124 @@
+/* Embedding API for design optimisers (C, or Python through ctypes/cffi).
+ *
+ * One smc_actuator holds a parameter set (every registry key of
+ * configs/README.md), a caller-supplied logger, and the result of its last
+ * run: the sampled series and the metrics.  Parameters are read and written
+ * by their config key ("sma.wire_count", "geometry.thickness_mm").  Nothing
+ * is global: actuators in different threads never interact (each run builds
+ * its own model, protocol and solver workspace).  Every function returns an
+ * smc_status and fills a caller-owned smc_error on failure; nothing prints.
+ *
+ * GSL: call gsl_set_error_handler_off() once in the host program (see
+ * smc/common.h). */
+#ifndef SMC_API_H
+#define SMC_API_H
+
+#include <stddef.h>
+#include "smc/common.h"
+#include "smc/params.h"
+
+typedef struct smc_actuator smc_actuator;
+
+/** Create an actuator with every registry default (the paper's actuator).
+ *  @param out receives the new object (free with smc_actuator_free)
+ *  @param err filled on failure (may be NULL)
+ *  @return SMC_OK or SMC_ENOMEM */
+int smc_actuator_alloc(smc_actuator **out, smc_error *err);
+
+/** Create an actuator from an INI config file (see configs/README.md).
+ *  @return SMC_OK; SMC_EIO, SMC_EPARSE, SMC_EKEY, SMC_ERANGE or SMC_EINVAL
+ *          with file, line and key in err->msg */
+int smc_actuator_alloc_file(const char *path, smc_actuator **out, smc_error *err);
+
+/** Create an actuator from INI text in memory (messages say "<string>:LINE").
+ *  @return as smc_actuator_alloc_file */
+int smc_actuator_alloc_string(const char *ini, smc_actuator **out, smc_error *err);
+
+/** An independent copy (parameters and logger; no run result), e.g. one per thread. */
+int smc_actuator_clone(const smc_actuator *a, smc_actuator **out, smc_error *err);
+
+/** Free an actuator and its last result (NULL is ignored). */
+void smc_actuator_free(smc_actuator *a);
+
+/** Route the library's messages (solver events at debug level) to lg; the
+ *  struct is copied, lg->user must outlive the actuator.  NULL: drop them. */
+void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg);
+
+/** Set a numeric parameter by key: doubles as given, integers must be
+ *  integral, booleans 0/1, enumerations by index (see smc_param_choices).
+ *  The set as a whole is checked for consistency at the next run.
+ *  @return SMC_OK; SMC_EKEY (unknown key), SMC_ERANGE (outside the key's
+ *          bounds, or not integral), SMC_EINVAL (a string key) */
+int smc_actuator_set(smc_actuator *a, const char *key, double value, smc_error *err);
+
+/** Set any parameter from its config text ("round", "on", "1e-6").
+ *  @return as smc_actuator_set, SMC_EPARSE for text that does not parse */
+int smc_actuator_set_text(smc_actuator *a, const char *key, const char *text, smc_error *err);
+
+/** Read a numeric parameter (integers, booleans and enumerations as numbers).
+ *  @return SMC_OK, SMC_EKEY, or SMC_EINVAL for a string key */
+int smc_actuator_get(const smc_actuator *a, const char *key, double *value, smc_error *err);
+
+/** Read any parameter as config text into buf (len bytes). */
+int smc_actuator_get_text(const smc_actuator *a, const char *key, char *buf, size_t len, smc_error *err);
+
+/** The whole parameter set (read-only view, valid until the next set). */
+const smc_params *smc_actuator_params(const smc_actuator *a);
+
+/** Number of registry keys; index i in [0, count) for the functions below. */
+size_t smc_param_count(void);
+
+/** "section.key" of key i into buf; returns buf ("" when i is out of range). */
+const char *smc_param_name(size_t i, char *buf, size_t len);
+
+/** Unit of key i ("" when dimensionless or out of range). */
+const char *smc_param_unit(size_t i);
+
+/** Kind of key i: 0 double, 1 integer, 2 boolean, 3 enumeration, 4 string (-1: out of range). */
+int smc_param_kind(size_t i);
+
+/** Inclusive bounds of a numeric key i (enumerations: 0 .. choices-1).
+ *  @return SMC_OK or SMC_EINVAL (string key or out of range) */
+int smc_param_bounds(size_t i, double *lo, double *hi);
+
+/** Choices of an enumeration key i ("square|round"), else "". */
+const char *smc_param_choices(size_t i);
+
+/** One-line description of key i. */
+const char *smc_param_doc(size_t i);
+
+/** Validate the parameter set and run its protocol (all cycles).  The
+ *  previous result is replaced only on success.
+ *  @return SMC_OK; SMC_EINVAL (inconsistent set), SMC_ESOLVER (with the
+ *          simulated time reached), SMC_ENUMERIC, SMC_ENOMEM */
+int smc_actuator_run(smc_actuator *a, smc_error *err);
+
+/** Samples of the last run (0 before any run). */
+size_t smc_actuator_samples(const smc_actuator *a);
+
+/** Copy n samples of a column of the last run into out: "time_s",
+ *  "temperature_C", "deflection_mm", "true_deflection_mm",
+ *  "curvature_mid_per_mm", "sma_xi_mean", "smp_zeta_g_mean", "current_A",
+ *  "wire_temperature_C".
+ *  @return SMC_OK; SMC_EKEY (unknown column), SMC_EINVAL (no run, or n differs) */
+int smc_actuator_series(const smc_actuator *a, const char *column, double *out, size_t n, smc_error *err);
+
+/** A metric of the last run: "max_deflection_mm", "settled_deflection_mm",
+ *  "stroke_mm" (max - settled), "limit_stroke_mm" (stroke of the last
+ *  cycle), "periodic_from_cycle", "wall_time_s".
+ *  @return SMC_OK; SMC_EKEY (unknown metric), SMC_EINVAL (no run) */
+int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, smc_error *err);
+
+/** Derivatives of a metric with respect to nk continuous (double) keys by
+ *  central differences, each key's two runs on clones in parallel (threads
+ *  > 1): d metric / d key into grad[nk].  The step is rel_step times
+ *  max(|value|, the key's range / 1e4) (rel_step 0: 1e-4), shrunk to stay
+ *  inside the bounds.  Each difference is a full re-simulation, so events
+ *  (phase switches) are re-resolved: the derivative is that of the metric as
+ *  the model computes it, exact to O(step^2) where the metric is smooth.
+ *  Costs 2 nk runs (nk / threads * 2 run times of wall).
+ *  @return SMC_OK; SMC_EKEY, SMC_EINVAL (not a double key), or a run's error */
+int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
+                          double rel_step, int threads, double *grad, smc_error *err);
+
+#endif

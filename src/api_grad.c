@@ -1,0 +1,127 @@
+/* Metric gradients of the embedding API (smc_actuator_gradient): central
+ * differences, every perturbed run on its own clone, in parallel. */
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "smc/api.h"
+
+typedef struct {
+    smc_actuator *a;    /* clone with the key perturbed */
+    double value;       /* metric of its run */
+    int rc;
+    smc_error err;
+} grad_job;
+
+typedef struct {
+    grad_job *jobs;
+    size_t n, next;
+    const char *metric;
+    pthread_mutex_t lock;
+} grad_pool;
+
+static void *grad_worker(void *arg)
+{
+    grad_pool *g = arg;
+    for (;;) {
+        pthread_mutex_lock(&g->lock);
+        size_t i = g->next++;
+        pthread_mutex_unlock(&g->lock);
+        if (i >= g->n)
+            return NULL;
+        grad_job *j = &g->jobs[i];
+        j->rc = smc_actuator_run(j->a, &j->err);
+        if (!j->rc)
+            j->rc = smc_actuator_metric(j->a, g->metric, &j->value, &j->err);
+    }
+}
+
+/* The key's index in the registry and its bounds (double keys only). */
+static int key_bounds(const char *key, double *lo, double *hi, smc_error *err)
+{
+    char name[160];
+    for (size_t i = 0; i < smc_param_count(); i++)
+        if (!strcmp(smc_param_name(i, name, sizeof name), key)) {
+            if (smc_param_kind(i) != SMC_PT_DOUBLE)
+                return smc_error_set(err, SMC_EINVAL, "gradient: %s is not a continuous parameter", key);
+            return smc_param_bounds(i, lo, hi);
+        }
+    return smc_error_set(err, SMC_EKEY, "gradient: unknown parameter '%s'", key);
+}
+
+/* Steps of key k: x - hm and x + hp inside the bounds (one of them may be 0). */
+static int steps(const smc_actuator *a, const char *key, double rel, double *x, double *hm, double *hp, smc_error *err)
+{
+    double lo, hi;
+    int rc = key_bounds(key, &lo, &hi, err);
+    if (rc || (rc = smc_actuator_get(a, key, x, err)))
+        return rc;
+    double range = isfinite(hi - lo) ? hi - lo : 0, h = rel * fmax(fabs(*x), range * 1e-4);
+    if (!(h > 0))
+        h = rel;
+    *hp = fmin(h, hi - *x);
+    *hm = fmin(h, *x - lo);
+    if (!(*hp > 0) && !(*hm > 0))
+        return smc_error_set(err, SMC_EINVAL, "gradient: %s has no room between its bounds", key);
+    return SMC_OK;
+}
+
+static void run_jobs(grad_job *jobs, size_t n, const char *metric, int threads)
+{
+    grad_pool g = {jobs, n, 0, metric, PTHREAD_MUTEX_INITIALIZER};
+    pthread_t th[64];
+    int started = 0;
+    for (int i = 1; i < threads && i < 64; i++)
+        started += pthread_create(&th[started], NULL, grad_worker, &g) == 0;
+    grad_worker(&g);
+    for (int i = 0; i < started; i++)
+        pthread_join(th[i], NULL);
+    pthread_mutex_destroy(&g.lock);
+}
+
+static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double rel, grad_job *jobs, double *h,
+                   smc_error *err)
+{
+    for (size_t k = 0; k < nk; k++) {
+        double x, hm, hp;
+        int rc = steps(a, keys[k], rel, &x, &hm, &hp, err);
+        for (int s = 0; !rc && s < 2; s++) {
+            grad_job *j = &jobs[2 * k + (size_t)s];
+            double v = s ? x + hp : x - hm;
+            if (!(rc = smc_actuator_clone(a, &j->a, err)))
+                rc = smc_actuator_set(j->a, keys[k], v, err);
+        }
+        if (rc)
+            return rc;
+        h[2 * k] = hm;
+        h[2 * k + 1] = hp;
+    }
+    return SMC_OK;
+}
+
+int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
+                          double rel_step, int threads, double *grad, smc_error *err)
+{
+    grad_job *jobs = calloc(2 * nk + 1, sizeof *jobs);
+    double *h = calloc(2 * nk + 1, sizeof *h);
+    int rc = jobs && h ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    if (!rc)
+        rc = prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-4, jobs, h, err);
+    if (!rc)
+        run_jobs(jobs, 2 * nk, metric, threads > 1 ? threads : 1);
+    for (size_t k = 0; !rc && k < nk; k++) {
+        const grad_job *m = &jobs[2 * k], *p = &jobs[2 * k + 1];
+        if (m->rc || p->rc) {
+            const grad_job *bad = m->rc ? m : p;
+            rc = smc_error_set(err, bad->rc, "gradient of %s along %s: %s", metric, keys[k], bad->err.msg);
+        } else {
+            grad[k] = (p->value - m->value) / (h[2 * k] + h[2 * k + 1]);
+        }
+    }
+    for (size_t i = 0; jobs && i < 2 * nk; i++)
+        smc_actuator_free(jobs[i].a);
+    free(jobs);
+    free(h);
+    return rc;
+}

@@ -1,0 +1,206 @@
+/* The embedding API: parameters by key (round trips, rejections with the
+ * right code), configs from text, a run's series and metrics against the
+ * paper's hot equilibrium, 8 threads against serial runs, and gradients
+ * against the closed-form hot equilibrium of the discrete section. */
+#include <criterion/criterion.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+
+#include "fixtures.h"
+#include "smc/api.h"
+#include "smc/section.h"
+
+static void setup(void) { gsl_set_error_handler_off(); }
+TestSuite(api, .init = setup);
+
+/* Every numeric key: its lower and upper bound and a mid value read back
+ * exactly; just outside the bounds is SMC_ERANGE and leaves the value. */
+Test(api, every_numeric_key_round_trips_and_rejects_out_of_range)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc(&a, &e), SMC_OK);
+    int checked = 0;
+    for (size_t i = 0; i < smc_param_count(); i++) {
+        char key[160];
+        double lo, hi, v0, v;
+        smc_param_name(i, key, sizeof key);
+        if (smc_param_bounds(i, &lo, &hi) != SMC_OK)
+            continue;
+        cr_assert_eq(smc_actuator_get(a, key, &v0, &e), SMC_OK, "%s", e.msg);
+        double mid = smc_param_kind(i) == SMC_PT_DOUBLE ? 0.5 * (lo + hi) : floor(0.5 * (lo + hi));
+        if (!isfinite(mid))
+            mid = v0;
+        const double tries[3] = {lo, hi, mid};
+        for (int t = 0; t < 3; t++) {
+            if (!isfinite(tries[t]))
+                continue;
+            cr_expect_eq(smc_actuator_set(a, key, tries[t], &e), SMC_OK, "%s = %g: %s", key, tries[t], e.msg);
+            cr_expect_eq(smc_actuator_get(a, key, &v, &e), SMC_OK);
+            cr_expect(v == tries[t], "%s: set %.17g, got %.17g", key, tries[t], v);
+        }
+        double out = isfinite(hi) ? hi + fmax(1.0, fabs(hi)) : lo - fmax(1.0, fabs(lo));
+        if (isfinite(out)) {
+            cr_expect_eq(smc_actuator_set(a, key, out, &e), SMC_ERANGE, "%s = %g accepted", key, out);
+            cr_expect(strstr(e.msg, key), "message names %s: %s", key, e.msg);
+        }
+        cr_expect_eq(smc_actuator_set(a, key, v0, &e), SMC_OK, "%s back to %g: %s", key, v0, e.msg);
+        checked++;
+    }
+    cr_log_info("%d numeric keys round-tripped", checked);
+    cr_expect(checked > 100);
+    cr_expect_eq(smc_actuator_set(a, "sma.wire_count", 2.5, &e), SMC_ERANGE, "an integer needs an integral value");
+    cr_expect_eq(smc_actuator_set(a, "sma.no_such_key", 1, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_set(a, "nosection", 1, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_set(a, "protocol.table_file", 1, &e), SMC_EINVAL, "a text key takes text");
+    cr_expect_eq(smc_actuator_set_text(a, "sma.wire_shape", "round", &e), SMC_OK);
+    char buf[64];
+    cr_expect_eq(smc_actuator_get_text(a, "sma.wire_shape", buf, sizeof buf, &e), SMC_OK);
+    cr_expect_str_eq(buf, "round");
+    cr_expect_eq(smc_actuator_set_text(a, "sma.Ms_C", "warm", &e), SMC_EPARSE);
+    smc_actuator_free(a);
+}
+
+/* A config as text gives the same parameters as the file; an error in the
+ * text names "<string>" and its line. */
+Test(api, config_text_equals_the_file)
+{
+    char *text = fx_slurp("configs/paper.ini");
+    cr_assert(text);
+    smc_actuator *a, *b;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_alloc_string(text, &b, &e), SMC_OK, "%s", e.msg);
+    cr_expect(!memcmp(smc_actuator_params(a), smc_actuator_params(b), sizeof(smc_params)));
+    smc_actuator *c = NULL;
+    cr_expect_eq(smc_actuator_alloc_string("[sma]\nMs_C = 66\nnope = 1\n", &c, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "<string>:3"), "%s", e.msg);
+    cr_expect(c == NULL);
+    free(text);
+    smc_actuator_free(a);
+    smc_actuator_free(b);
+}
+
+/* The paper's cycle through the API: the hot equilibrium 17.864 mm of the
+ * discrete section (README), series of the right length, unknown names
+ * rejected. */
+Test(api, a_run_gives_series_and_metrics, .timeout = 60)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    double v;
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_EINVAL, "no run yet");
+    cr_assert_eq(smc_actuator_run(a, &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK);
+    cr_expect(fabs(v - 17.864) < 2e-3, "max %g", v);
+    size_t n = smc_actuator_samples(a);
+    cr_expect_eq(n, 241);
+    double *d = malloc(n * sizeof *d);
+    cr_expect_eq(smc_actuator_series(a, "deflection_mm", d, n, &e), SMC_OK);
+    cr_expect(fabs(d[0]) < 1e-9);
+    cr_expect_eq(smc_actuator_series(a, "nope", d, n, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_series(a, "time_s", d, n - 1, &e), SMC_EINVAL);
+    cr_expect_eq(smc_actuator_metric(a, "nope", &v, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_set(a, "sma.Mf_C", 80, &e), SMC_OK); /* above M_s: inconsistent */
+    cr_expect_eq(smc_actuator_run(a, &e), SMC_EINVAL);
+    cr_expect(strstr(e.msg, "sma.Mf_C"), "%s", e.msg);
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK, "the last good result stays");
+    free(d);
+    smc_actuator_free(a);
+}
+
+/* Eight threads, each its own actuator (wire count 1..4, thickness 1.6 or
+ * 2 mm, self-accommodated), give bit-identical metrics to the same runs made
+ * one after the other. */
+typedef struct {
+    int k;
+    double max, settled;
+    int rc;
+} thread_case;
+
+static void run_case(thread_case *c)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    c->rc = smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e);
+    if (c->rc)
+        return;
+    c->rc = smc_actuator_set(a, "sma.wire_count", 1 + c->k % 4, &e) ||
+            smc_actuator_set(a, "geometry.thickness_mm", c->k < 4 ? 2.0 : 1.6, &e) || smc_actuator_run(a, &e) ||
+            smc_actuator_metric(a, "max_deflection_mm", &c->max, &e) ||
+            smc_actuator_metric(a, "settled_deflection_mm", &c->settled, &e);
+    smc_actuator_free(a);
+}
+
+static void *thread_main(void *arg)
+{
+    run_case(arg);
+    return NULL;
+}
+
+Test(api, eight_threads_equal_serial_runs, .timeout = 120)
+{
+    thread_case ser[8], par[8];
+    pthread_t th[8];
+    for (int k = 0; k < 8; k++) {
+        ser[k] = (thread_case){.k = k};
+        par[k] = (thread_case){.k = k};
+        run_case(&ser[k]);
+    }
+    for (int k = 0; k < 8; k++)
+        cr_assert_eq(pthread_create(&th[k], NULL, thread_main, &par[k]), 0);
+    for (int k = 0; k < 8; k++)
+        pthread_join(th[k], NULL);
+    for (int k = 0; k < 8; k++) {
+        cr_log_info("case %d: max %.6f settled %.6f mm", k, ser[k].max, ser[k].settled);
+        cr_expect(ser[k].rc == 0 && par[k].rc == 0);
+        cr_expect(ser[k].max == par[k].max && ser[k].settled == par[k].settled, "case %d differs", k);
+    }
+    cr_expect(ser[0].max != ser[1].max, "the cases differ from one another");
+}
+
+/* The hot equilibrium of the paper's strip is closed form in the discrete
+ * section: kappa = kappa_0 EI_A / (EI_A + EI_r), w = (1 - cos(kappa L/2))/kappa
+ * (README).  Its derivative along E_r (rubbery SMP modulus) and along the
+ * austenite modulus E_A, by central differences of that formula, against
+ * the API's gradient of the simulated max deflection: 1e-3 relative. */
+static double hot_equilibrium(const smc_params *p)
+{
+    smc_section *s;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(p, &s, &e), SMC_OK);
+    double EIA = smc_section_EI(s, SMC_MAT_SMA, p->sma.E_A_MPa), EIr = smc_section_EI(s, SMC_MAT_SMP, p->smp.E_r_MPa);
+    smc_section_free(s);
+    double k = EIA / (EIA + EIr) / p->sma.shape_set_radius_mm, L = p->geometry.length_mm;
+    return (1 - cos(0.5 * k * L)) / k;
+}
+
+Test(api, gradient_matches_the_closed_form_hot_equilibrium, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    const char *keys[2] = {"smp.E_r_MPa", "sma.E_A_MPa"};
+    double g[2];
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", keys, 2, 0, 2, g, &e), SMC_OK, "%s", e.msg);
+    for (int k = 0; k < 2; k++) {
+        smc_params p = *smc_actuator_params(a), q = p;
+        double x, h;
+        smc_actuator_get(a, keys[k], &x, &e);
+        h = 1e-4 * x;
+        double *fp = k ? &p.sma.E_A_MPa : &p.smp.E_r_MPa, *fq = k ? &q.sma.E_A_MPa : &q.smp.E_r_MPa;
+        *fp = x + h;
+        *fq = x - h;
+        double want = (hot_equilibrium(&p) - hot_equilibrium(&q)) / (2 * h);
+        cr_log_info("d max / d %s: API %.6e, closed form %.6e mm/MPa (rel %.1e)", keys[k], g[k], want, fabs(g[k] / want - 1));
+        cr_expect(fabs(g[k] - want) < 1e-3 * fabs(want));
+    }
+    const char *bad[1] = {"sma.wire_count"};
+    cr_expect_eq(smc_actuator_gradient(a, "max_deflection_mm", bad, 1, 0, 1, g, &e), SMC_EINVAL);
+    smc_actuator_free(a);
+}
