@@ -18,7 +18,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test bench blind plots check-mem install clean
+.PHONY: all deps run test bench blind examples plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -44,7 +44,7 @@ $(BUILD)/test_%: $(BUILD)/tests/test_%.o $(BUILD)/libsmc.a
 TEST_BINS := $(TST_SRC:tests/%.c=$(BUILD)/%)
 
 # Tests run with the repo root as working directory; SMC_BIN lets CLI tests find the program.
-test: deps all $(TEST_BINS)
+test: deps all $(TEST_BINS) $(EXAMPLES)
 	@set -e; for t in $(TEST_BINS); do echo "== $$t"; SMC_BIN=$(BUILD)/smc $$t --jobs 2; done
 
 run: deps all
@@ -65,6 +65,12 @@ $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose
 	$(BUILD)/bench_cycle configs/paper.ini
 	$(BUILD)/bench_diagnose
+
+# Examples of the embedding API (examples/*.c), built against the library.
+EXAMPLES := $(patsubst examples/%.c,$(BUILD)/%,$(wildcard examples/*.c))
+examples: $(EXAMPLES)
+$(BUILD)/optimise: $(BUILD)/examples/optimise.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
 # Blind validation of the gap diagnosis: 24 seeded cases (BLIND_CASES=N for more).
 BLIND_CASES ?= 24
@@ -97,3 +103,4 @@ install: all
 
 clean:
 	rm -rf build build-asan out
+include mk/fuzz.mk

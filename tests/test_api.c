@@ -7,6 +7,7 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 
 #include <gsl/gsl_errno.h>
 
@@ -203,4 +204,71 @@ Test(api, gradient_matches_the_closed_form_hot_equilibrium, .timeout = 120)
     const char *bad[1] = {"sma.wire_count"};
     cr_expect_eq(smc_actuator_gradient(a, "max_deflection_mm", bad, 1, 0, 1, g, &e), SMC_EINVAL);
     smc_actuator_free(a);
+}
+
+/* Output of a shell command (run from the repo root) into dir/out.txt; its exit status. */
+static int shell(const char *dir, const char *cmd, char **out)
+{
+    char buf[2048], path[FX_PATH];
+    snprintf(path, sizeof path, "%s/out.txt", dir);
+    snprintf(buf, sizeof buf, "%s > %s 2>&1", cmd, path);
+    int st = system(buf);
+    *out = fx_slurp(path);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* The optimiser example with a small budget: BFGS on thickness and T_g with
+ * the API's gradients raises the limit-cycle stroke of the self-accommodated
+ * strip from its start (the config's 2 mm, 44.59 degC: stroke 3.43 mm,
+ * settled 14.4 mm, outside the 10 mm bound) by more than 0.5 mm and ends
+ * inside the bound (quadratic penalty mu = 100 mm^-1: its slack is a few
+ * hundredths of a mm). */
+Test(api, the_optimiser_example_improves_the_stroke, .timeout = 180)
+{
+    char dir[FX_DIR], *out;
+    fx_mkdtemp(dir);
+    cr_assert_eq(shell(dir, "build/optimise configs/paper-self-accommodated.ini 3 10", &out), 0, "%s", out ? out : "");
+    double th, tg, stroke, settled, bound, start;
+    const char *r = strstr(out, "result:"), *first = strstr(out, "start:");
+    cr_assert(r && first, "%s", out);
+    cr_assert_eq(sscanf(r, "result: thickness %lf mm, T_g %lf degC -> limit-cycle stroke %lf mm, settled %lf mm (bound %lf)",
+                        &th, &tg, &stroke, &settled, &bound), 5, "%s", r);
+    cr_assert_eq(sscanf(first, "start: thickness %*f mm, T_g %*f degC -> limit-cycle stroke %lf", &start), 1);
+    cr_log_info("optimiser: thickness %.4f mm, T_g %.3f degC, stroke %.4f mm (start %.4f), settled %.4f mm (bound %.1f)",
+                th, tg, stroke, start, settled, bound);
+    cr_expect(stroke > start + 0.5, "the stroke grows");
+    cr_expect(settled <= bound + 0.05, "the bound holds to the penalty's slack");
+    free(out);
+    fx_rmtree(dir);
+}
+
+/* The Python example through ctypes: the paper's max deflection for one wire. */
+Test(api, the_python_ctypes_example_runs, .timeout = 120)
+{
+    char dir[FX_DIR], *out;
+    fx_mkdtemp(dir);
+    cr_assert_eq(shell(dir, "python3 examples/ctypes_run.py build/libsmc.so configs/paper.ini", &out), 0, "%s", out ? out : "");
+    cr_expect(strstr(out, "\n1,17.86"), "%s", out);
+    cr_expect(strstr(out, "d max_deflection_mm / d smp.E_r_MPa = -1.41"), "%s", out);
+    free(out);
+    fx_rmtree(dir);
+}
+
+/* make install into a fresh prefix; the optimiser example builds against the
+ * installed copy with pkg-config and runs one iteration on it. */
+Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
+{
+    char dir[FX_DIR], cmd[1536], *out;
+    fx_mkdtemp(dir);
+    snprintf(cmd, sizeof cmd, "make -s install PREFIX=%s/usr", dir);
+    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    free(out);
+    snprintf(cmd, sizeof cmd,
+             "cd %s && cc -std=c11 $OLDPWD/examples/optimise.c $(PKG_CONFIG_PATH=%s/usr/lib/pkgconfig pkg-config --cflags "
+             "--libs smc gsl) -o optimise && cd $OLDPWD && LD_LIBRARY_PATH=%s/usr/lib %s/optimise configs/paper.ini 1 8",
+             dir, dir, dir, dir);
+    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    cr_expect(strstr(out, "result:"), "%s", out);
+    free(out);
+    fx_rmtree(dir);
 }
