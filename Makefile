@@ -18,7 +18,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test bench blind examples plots check-mem install clean
+.PHONY: all deps run test bench blind examples docs plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -65,6 +65,11 @@ $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose
 	$(BUILD)/bench_cycle configs/paper.ini
 	$(BUILD)/bench_diagnose
+
+# API reference from the headers' doc comments (doxygen is optional).
+docs:
+	@if command -v doxygen >/dev/null; then doxygen Doxyfile && echo "build/docs/html/index.html"; \
+	else echo "make docs: doxygen is not installed (apt-get install doxygen); the API is documented in include/smc/api.h"; fi
 
 # Examples of the embedding API (examples/*.c), built against the library.
 EXAMPLES := $(patsubst examples/%.c,$(BUILD)/%,$(wildcard examples/*.c))
