@@ -22,15 +22,21 @@
 
 /* ---- near-miss suggestions ------------------------------------------- */
 
-int smc_config_distance(const char *a, const char *b)
+/* The distance if it is at most limit, else limit + 1: the length difference
+ * bounds it from below and the minimum of a row never falls in later rows
+ * (a suggestion only wants distances up to 3, so most candidates stop early). */
+static int distance_within(const char *a, const char *b, int limit)
 {
     /* Three rolling rows of the optimal-string-alignment table. */
     int r0[NAME_LEN], r1[NAME_LEN], r2[NAME_LEN];
     int *pp = r0, *prev = r1, *cur = r2;
     size_t la = strnlen(a, NAME_LEN - 1), lb = strnlen(b, NAME_LEN - 1);
+    if ((la > lb ? la - lb : lb - la) > (size_t)limit)
+        return limit + 1;
     for (size_t j = 0; j <= lb; j++)
         prev[j] = (int)j;
     for (size_t i = 1; i <= la; i++) {
+        int row_min = (int)i;
         cur[0] = (int)i;
         for (size_t j = 1; j <= lb; j++) {
             int ca = tolower((unsigned char)a[i - 1]), cb = tolower((unsigned char)b[j - 1]);
@@ -43,26 +49,36 @@ int smc_config_distance(const char *a, const char *b)
                 tolower((unsigned char)a[i - 2]) == cb && pp[j - 2] + 1 < d)
                 d = pp[j - 2] + 1; /* transposition */
             cur[j] = d;
+            row_min = d < row_min ? d : row_min;
         }
         int *t = pp;
         pp = prev;
         prev = cur;
         cur = t;
+        if (row_min > limit)
+            return limit + 1;
     }
-    return prev[lb];
+    return prev[lb] > limit ? limit + 1 : prev[lb];
 }
+
+int smc_config_distance(const char *a, const char *b)
+{
+    return distance_within(a, b, 2 * NAME_LEN);
+}
+
+#define SUGGEST_MAX 3 /* the largest distance close_enough accepts */
 
 /* A typo, not a different word: few edits, and not a rewrite of a short word. */
 static int close_enough(int d, const char *word)
 {
-    return d <= 3 && (size_t)d < strlen(word);
+    return d <= SUGGEST_MAX && (size_t)d < strlen(word);
 }
 
 int smc_config_nearest(const char *word, const char *const *cands, size_t n)
 {
     int best = -1, best_d = INT_MAX;
     for (size_t i = 0; i < n; i++) {
-        int d = smc_config_distance(word, cands[i]);
+        int d = distance_within(word, cands[i], SUGGEST_MAX);
         if (d < best_d) {
             best_d = d;
             best = (int)i;
@@ -103,8 +119,8 @@ static void suggest_key(const char *section, const char *key, char *buf, size_t 
     snprintf(full, sizeof full, "%s.%s", section, key);
     for (size_t i = 0; i < n; i++) {
         snprintf(cand, sizeof cand, "%s.%s", t[i].section, t[i].key);
-        int d = smc_config_distance(full, cand);
-        int dk = smc_config_distance(key, t[i].key) + (strcmp(section, t[i].section) != 0);
+        int d = distance_within(full, cand, SUGGEST_MAX);
+        int dk = distance_within(key, t[i].key, SUGGEST_MAX) + (strcmp(section, t[i].section) != 0);
         if (dk < d)
             d = dk;
         if (d < best_d) {
@@ -255,6 +271,11 @@ static void check_section_line(cfg_ctx *c, const char *s)
 static char *read_line(char *str, int num, void *stream)
 {
     cfg_ctx *c = stream;
+    /* Only the first error is reported: stop there rather than compute a
+     * did-you-mean for every later line (a large garbage file would cost
+     * one registry scan per line). */
+    if (c->err_line)
+        return NULL;
     ssize_t n = getline(&c->buf, &c->cap, c->f);
     if (n < 0)
         return NULL;
