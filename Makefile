@@ -7,7 +7,7 @@ CPPFLAGS += -Iinclude -I/usr/include/suitesparse -DSMC_VERSION=\"$(VERSION)\" -D
 CFLAGS   ?= -O2 -g
 # Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
 SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC
-LDLIBS   += -lsundials_ida -lsundials_nvecserial -lsundials_sunlinsolklu \
+LDLIBS   += -lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu \
             -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
 
 BUILD   ?= build
@@ -62,8 +62,9 @@ $(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
-bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose
+bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_gradient
 	$(BUILD)/bench_cycle configs/paper.ini
+	$(BUILD)/bench_gradient
 	$(BUILD)/bench_diagnose
 
 # API reference from the headers' doc comments (doxygen is optional).

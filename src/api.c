@@ -20,6 +20,7 @@ struct smc_actuator {
     smc_trajectory *tr; /* last run, NULL before */
     smc_metrics mt;
     double wall_s;
+    size_t kmax, klast_max; /* samples of the max deflection, overall and in the last cycle */
 };
 
 static double now_s(void)
@@ -220,7 +221,25 @@ int smc_param_bounds(size_t i, double *lo, double *hi)
 
 /* ---- runs ---- */
 
-int smc_actuator_run(smc_actuator *a, smc_error *err)
+/* Samples of the overall and the last cycle's max (as smc_metrics_compute
+ * assigns samples to cycles). */
+static void argmax_samples(smc_actuator *a, const smc_protocol *pr)
+{
+    const smc_trajectory *tr = a->tr;
+    int nc = pr->cycles, c = 0;
+    double tol = 1e-9 * (1 + smc_protocol_t_end(pr)), best = -INFINITY, last = -INFINITY;
+    for (size_t k = 0; k < tr->n; k++) {
+        while (c + 1 < nc && tr->s[k].t_s > pr->cycle_start[c + 1] + tol)
+            c++;
+        double d = tr->s[k].deflection_mm;
+        if (d > best)
+            best = d, a->kmax = k;
+        if (c == nc - 1 && d > last)
+            last = d, a->klast_max = k;
+    }
+}
+
+int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err)
 {
     double t0 = now_s();
     smc_protocol *pr = NULL;
@@ -234,14 +253,14 @@ int smc_actuator_run(smc_actuator *a, smc_error *err)
     if (!rc)
         rc = smc_model_alloc(&a->p, &m, err);
     smc_solve_opts o = {.samples = (size_t)a->p.output.samples_per_cycle * (size_t)a->p.protocol.cycles,
-                        .log = a->log.fn ? &a->log : NULL};
+                        .log = a->log.fn ? &a->log : NULL, .sens_offsets = offsets, .nsens = ns};
     if (!rc)
         rc = smc_solve(m, pr, &o, &tr, err);
     if (!rc)
         rc = smc_metrics_compute(tr, pr, a->p.cycles.periodic_tol_mm, &mt, err);
     smc_model_free(m);
-    smc_protocol_free(pr);
     if (rc) {
+        smc_protocol_free(pr);
         smc_trajectory_free(tr);
         smc_metrics_release(&mt);
         return rc;
@@ -249,7 +268,38 @@ int smc_actuator_run(smc_actuator *a, smc_error *err)
     drop_result(a);
     a->tr = tr;
     a->mt = mt;
+    argmax_samples(a, pr);
+    smc_protocol_free(pr);
     a->wall_s = now_s() - t0;
+    return SMC_OK;
+}
+
+int smc_actuator_run(smc_actuator *a, smc_error *err)
+{
+    return smc_actuator_run_sens(a, NULL, 0, err);
+}
+
+int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d, smc_error *err)
+{
+    const smc_trajectory *tr = a->tr;
+    if (!tr || !tr->nsens)
+        return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
+    size_t ns = tr->nsens, last = tr->n - 1;
+    for (size_t i = 0; i < ns; i++) {
+        double dmax = tr->ddefl_dp[a->kmax * ns + i], dset = tr->ddefl_dp[last * ns + i];
+        double dlast = tr->ddefl_dp[a->klast_max * ns + i];
+        if (!strcmp(name, "max_deflection_mm"))
+            d[i] = dmax;
+        else if (!strcmp(name, "settled_deflection_mm"))
+            d[i] = dset;
+        else if (!strcmp(name, "stroke_mm"))
+            d[i] = dmax - dset;
+        else if (!strcmp(name, "limit_stroke_mm"))
+            d[i] = dlast - dset;
+        else
+            return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (max_deflection_mm, "
+                                 "settled_deflection_mm, stroke_mm, limit_stroke_mm)", name);
+    }
     return SMC_OK;
 }
 

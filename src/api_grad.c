@@ -3,9 +3,12 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "smc/api.h"
+#include "smc/model.h"
+#include "smc/params.h"
 
 typedef struct {
     smc_actuator *a;    /* clone with the key perturbed */
@@ -100,8 +103,9 @@ static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double r
     return SMC_OK;
 }
 
-int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
-                          double rel_step, int threads, double *grad, smc_error *err)
+/* Central differences of the keys (none of them live). */
+static int fd_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk, double rel_step,
+                       int threads, double *grad, smc_error *err)
 {
     grad_job *jobs = calloc(2 * nk + 1, sizeof *jobs);
     double *h = calloc(2 * nk + 1, sizeof *h);
@@ -123,5 +127,75 @@ int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const
         smc_actuator_free(jobs[i].a);
     free(jobs);
     free(h);
+    return rc;
+}
+
+/* The registry offset of a double key (for sensitivities). */
+static size_t key_offset(const char *key)
+{
+    size_t n;
+    const smc_param_info *t = smc_param_table(&n);
+    char name[160];
+    for (size_t i = 0; i < n; i++) {
+        snprintf(name, sizeof name, "%s.%s", t[i].section, t[i].key);
+        if (!strcmp(name, key))
+            return t[i].offset;
+    }
+    return (size_t)-1;
+}
+
+/* The live keys' derivatives from one sensitivity run on a clone. */
+static int sens_part(smc_actuator *a, const char *metric, const char *const *keys, const int *live, size_t nk,
+                     double *grad, smc_error *err)
+{
+    size_t off[64], idx[64], ns = 0;
+    double d[64];
+    for (size_t k = 0; k < nk && ns < 64; k++)
+        if (live[k]) {
+            off[ns] = key_offset(keys[k]);
+            idx[ns++] = k;
+        }
+    if (!ns)
+        return SMC_OK;
+    smc_actuator *c;
+    int rc = smc_actuator_clone(a, &c, err);
+    if (!rc)
+        rc = smc_actuator_run_sens(c, off, ns, err);
+    if (!rc)
+        rc = smc_actuator_metric_sens(c, metric, d, err);
+    for (size_t j = 0; !rc && j < ns; j++)
+        grad[idx[j]] = d[j];
+    smc_actuator_free(c);
+    return rc;
+}
+
+int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
+                          double rel_step, int threads, double *grad, smc_error *err)
+{
+    int *live = calloc(nk + 1, sizeof *live);
+    const char **fd = calloc(nk + 1, sizeof *fd);
+    size_t nfd = 0, *fdi = calloc(nk + 1, sizeof *fdi);
+    double *g = calloc(nk + 1, sizeof *g);
+    int rc = live && fd && fdi && g ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    for (size_t k = 0; !rc && k < nk; k++) {
+        double lo, hi;
+        if ((rc = key_bounds(keys[k], &lo, &hi, err)))
+            break;
+        live[k] = nk <= 64 && smc_model_param_is_live(key_offset(keys[k]));
+        if (!live[k]) {
+            fdi[nfd] = k;
+            fd[nfd++] = keys[k];
+        }
+    }
+    if (!rc)
+        rc = sens_part(a, metric, keys, live, nk, grad, err);
+    if (!rc && nfd)
+        rc = fd_gradient(a, metric, fd, nfd, rel_step > 0 ? rel_step : 1e-3, threads, g, err);
+    for (size_t j = 0; !rc && j < nfd; j++)
+        grad[fdi[j]] = g[j];
+    free(live);
+    free(fd);
+    free(fdi);
+    free(g);
     return rc;
 }

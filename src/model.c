@@ -2,6 +2,7 @@
 #include "smc/model.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -40,6 +41,31 @@ struct smc_model {
 };
 
 const smc_params *smc_model_params(const smc_model *m) { return &m->p; }
+
+double *smc_model_param_field(smc_model *m, size_t offset)
+{
+    return (double *)((char *)&m->p + offset);
+}
+
+#define OFF(f) offsetof(smc_params, f)
+/* Double parameters the residual reads through m->p on every call. */
+static const size_t live_fields[] = {
+    OFF(sma.Ms_C), OFF(sma.Mf_C), OFF(sma.As_C), OFF(sma.Af_C), OFF(sma.CA_MPa_per_C), OFF(sma.CM_MPa_per_C),
+    OFF(sma.H), OFF(sma.H_min), OFF(sma.H_sat), OFF(sma.k_t_per_MPa), OFF(sma.sigma_crit_MPa), OFF(sma.E_A_MPa),
+    OFF(sma.E_M_MPa), OFF(sma.n1), OFF(sma.n2), OFF(sma.n3), OFF(sma.n4), OFF(smp.E_g_MPa), OFF(smp.E_r_MPa),
+    OFF(smp.Tg_C), OFF(smp.u_per_C), OFF(smp.v_per_C), OFF(smp.Th_C), OFF(smp.Tl_C),
+    OFF(effects.alpha_sma_M_per_K), OFF(effects.alpha_sma_A_per_K), OFF(effects.alpha_smp_g_per_K),
+    OFF(effects.alpha_smp_r_per_K), OFF(effects.visco_modulus_MPa), OFF(effects.visco_tau_s), OFF(effects.wlf_C1),
+    OFF(effects.wlf_C2_K), OFF(effects.bond_stiffness_N_per_mm2)};
+#undef OFF
+
+int smc_model_param_is_live(size_t offset)
+{
+    for (size_t i = 0; i < sizeof live_fields / sizeof live_fields[0]; i++)
+        if (live_fields[i] == offset)
+            return 1;
+    return 0;
+}
 const smc_beam *smc_model_beam(const smc_model *m) { return &m->beam; }
 const smc_section *smc_model_section(const smc_model *m) { return m->sec; }
 size_t smc_model_size(const smc_model *m) { return m->n; }

@@ -7,7 +7,7 @@
 #include <string.h>
 #include <time.h>
 
-#include <ida/ida.h>
+#include <idas/idas.h> /* IDA with forward sensitivities; the same IDA calls */
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <sunmatrix/sunmatrix_sparse.h>
@@ -33,6 +33,12 @@ typedef struct ws {
     SUNLinearSolver LS[KLU_N];
     char idamsg[512];
     smc_solver_stats st;
+    /* forward sensitivities (smc_solve_opts.sens_offsets) */
+    size_t ns;
+    const size_t *soff;
+    N_Vector *yS, *ypS;
+    double *ys, *yps, *Fs; /* perturbed state, rates and residual */
+    double *yp_before, *g0, *g1, *dtau; /* rates before an event, root values, dtau/dp */
 } ws;
 
 static double now_s(void)
@@ -109,6 +115,12 @@ static void ws_free(ws *w)
             N_VDestroy(v[i]);
     free(w->F0);
     free(w->F1);
+    if (w->yS)
+        N_VDestroyVectorArray(w->yS, (int)w->ns);
+    if (w->ypS)
+        N_VDestroyVectorArray(w->ypS, (int)w->ns);
+    free(w->ys);
+    free(w->yp_before);
     smc_jac_release(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
@@ -299,13 +311,25 @@ static int honour_roots(ws *w, double t, int *entered, smc_error *err)
     return n ? project_rates(w, t, err) : SMC_OK;
 }
 
-/* Re-decide modes and restart IDA with the last step size. */
+static int sens_restart(ws *w, double t, smc_error *err);
+static int sens_event_times(ws *w, double t, double *dtau);
+static void sens_jump(ws *w, const double *dtau);
+
+/* Re-decide modes and restart IDA with the last step size.  With
+ * sensitivities, an event found by a root moves with the parameters: the
+ * state's rates jump there, so its sensitivities jump by
+ * (yp- - yp+) dtau/dp (sens_event_times before the modes change, sens_jump
+ * after). */
 static int restart(ws *w, double t, int at_root, smc_error *err)
 {
     realtype h = 0;
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
-    int entered = 0, rc = correct_algebraic(w, t, err);
+    int entered = 0, rc = correct_algebraic(w, t, err), jump = 0;
+    if (!rc && w->ns && IDAGetSens(w->ida, &(realtype){t}, w->yS))
+        rc = smc_error_set(err, SMC_ESOLVER, "IDAGetSens failed at t = %.6g s: %s", t, w->idamsg);
+    if (!rc && w->ns && at_root)
+        jump = sens_event_times(w, t, w->dtau);
     smc_model_snapshot_modes(w->m);
     if (!rc)
         rc = select_modes(w, t, &entered, err);
@@ -313,13 +337,222 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
         rc = honour_roots(w, t, &entered, err);
     if (rc)
         return rc;
+    if (jump)
+        sens_jump(w, w->dtau);
     if (IDAReInit(w->ida, t, w->y, w->yp))
         return smc_error_set(err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t, w->idamsg);
+    if ((rc = sens_restart(w, t, err)))
+        return rc;
     if (entered)
         h = fmin(h > 0 ? h : INFINITY, 1e-3 * smc_model_band_time(w->m, t));
     if (h > 0)
         IDASetInitStep(w->ida, h);
     return SMC_OK;
+}
+
+/* ---- forward sensitivities ------------------------------------------------- */
+
+/* F(y + d s, yp + d sp, p + d e_i) - F(y, yp, p), over d: the directional
+ * derivative F_y s + F_yp sp + F_p_i (sp NULL: without the rate term). */
+static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
+                          const double *sv, const double *spv, double *out)
+{
+    size_t n = smc_model_size(w->m);
+    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field, smax = 0, ymax = 1;
+    for (size_t k = 0; k < n; k++) {
+        smax = fmax(smax, fabs(sv[k]));
+        ymax = fmax(ymax, fabs(y[k]));
+    }
+    /* relative change 1e-5 of the parameter and of the state, the larger
+     * binding: smaller steps drown the difference in round-off (the residual
+     * rows sum stresses times areas far larger than their balance) */
+    double d = 1e-5 / fmax(1.0 / fmax(fabs(p0), 1e-12), smax / ymax);
+    for (size_t k = 0; k < n; k++) {
+        w->ys[k] = y[k] + d * sv[k];
+        w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
+    }
+    *field = p0 + d;
+    int rc = smc_model_residual(w->m, t, w->ys, w->yps, w->Fs);
+    *field = p0;
+    for (size_t k = 0; k < n; k++)
+        out[k] = (w->Fs[k] - F[k]) / d;
+    return rc;
+}
+
+static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Vector *yS, N_Vector *ypS,
+                   N_Vector *rS, void *ud, N_Vector t1, N_Vector t2, N_Vector t3)
+{
+    (void)t1, (void)t2, (void)t3;
+    ws *w = ud;
+    for (int i = 0; i < Ns; i++)
+        if (sens_direction(w, t, (size_t)i, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
+                           N_VGetArrayPointer(yS[i]), N_VGetArrayPointer(ypS[i]), N_VGetArrayPointer(rS[i])))
+            return 1;
+    return 0;
+}
+
+/* Consistent sensitivities for the current modes, as correct_algebraic and
+ * project_rates do for the state: the algebraic part of s solves the
+ * linearised equilibrium with the differential part held, then the rates
+ * sp solve F_yp sp = -(F_y s + F_p) on the differential rows.  The jump
+ * an event's parameter-dependent time would add, (yp- - yp+) dtau/dp, is
+ * not included (see smc/api.h). */
+static int sens_consistent(ws *w, double t, smc_error *err)
+{
+    size_t n = smc_model_size(w->m);
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp), *id = N_VGetArrayPointer(w->id);
+    double *rhs = N_VGetArrayPointer(w->rhs), *x = N_VGetArrayPointer(w->x);
+    if (smc_model_residual(w->m, t, y, yp, w->F0))
+        return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
+    for (size_t i = 0; i < w->ns; i++) {
+        double *sv = N_VGetArrayPointer(w->yS[i]);
+        for (int pass = 0; pass < 2; pass++) { /* 0: algebraic part of s, 1: rates */
+            if (sens_direction(w, t, i, y, yp, w->F0, sv, NULL, w->F1))
+                return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
+            for (size_t k = 0; k < n; k++)
+                rhs[k] = (id[k] > 0) == pass ? -w->F1[k] : 0.0;
+            if (sparse_solve(w, t, y, yp, 0.0, pass ? 1.0 : 0.0, !pass))
+                return smc_error_set(err, SMC_ESOLVER, "sensitivity projection failed at t = %.6g s", t);
+            if (!pass)
+                for (size_t k = 0; k < n; k++)
+                    sv[k] += x[k];
+            else
+                N_VScale(1.0, w->x, w->ypS[i]);
+        }
+    }
+    return SMC_OK;
+}
+
+static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_error *err)
+{
+    if (!o->nsens)
+        return SMC_OK;
+    size_t n = smc_model_size(w->m);
+    w->ns = o->nsens;
+    w->soff = o->sens_offsets;
+    w->yS = N_VCloneVectorArray((int)w->ns, w->y);
+    w->ypS = N_VCloneVectorArray((int)w->ns, w->y);
+    size_t nr = smc_model_nroots(w->m);
+    w->ys = malloc(3 * n * sizeof *w->ys);
+    w->yp_before = malloc((n + 2 * nr + w->ns + 1) * sizeof *w->yp_before);
+    double *atol = malloc(w->ns * sizeof *atol);
+    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !atol) {
+        free(atol);
+        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
+    }
+    w->yps = w->ys + n;
+    w->Fs = w->yps + n;
+    w->g0 = w->yp_before + n;
+    w->g1 = w->g0 + nr;
+    w->dtau = w->g1 + nr;
+    for (size_t i = 0; i < w->ns; i++) {
+        N_VConst(0.0, w->yS[i]); /* the flat start does not depend on the law constants */
+        atol[i] = p->solver.atol;
+    }
+    int rc = sens_consistent(w, 0.0, err);
+    if (!rc && (IDASensInit(w->ida, (int)w->ns, IDA_STAGGERED, resS_fn, w->yS, w->ypS) ||
+                IDASensSStolerances(w->ida, p->solver.rtol, atol) || IDASetSensErrCon(w->ida, SUNFALSE) ||
+                IDASetSensMaxNonlinIters(w->ida, 10)))
+        rc = smc_error_set(err, SMC_ESOLVER, "IDAS sensitivity set-up failed: %s", w->idamsg);
+    free(atol);
+    return rc;
+}
+
+/* After an event (restart took the sensitivities IDAS carried before its
+ * IDAReInit): made consistent with the new modes again. */
+static int sens_restart(ws *w, double t, smc_error *err)
+{
+    if (!w->ns)
+        return SMC_OK;
+    int rc = sens_consistent(w, t, err);
+    if (!rc && IDASensReInit(w->ida, IDA_STAGGERED, w->yS, w->ypS))
+        rc = smc_error_set(err, SMC_ESOLVER, "IDASensReInit failed at t = %.6g s: %s", t, w->idamsg);
+    return rc;
+}
+
+/* At a root event, before the modes change: dtau/dp_i of the root g that
+ * fired, -(g_y s_i + g_yp sp_i + g_p_i) / (g_y yp + g_t), by directional
+ * differences of the root functions; also keeps yp- for sens_jump.
+ * Returns 0 when no root qualifies (then nothing jumps). */
+static int sens_event_times(ws *w, double t, double *dtau)
+{
+    size_t n = smc_model_size(w->m), nr = smc_model_nroots(w->m);
+    int *info = malloc((nr + 1) * sizeof *info), r = -1;
+    double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
+    if (!info || IDAGetRootInfo(w->ida, info)) {
+        free(info);
+        return 0;
+    }
+    for (size_t k = 0; k < nr && r < 0; k++)
+        if (info[k])
+            r = (int)k;
+    free(info);
+    if (r < 0 || IDAGetSensDky(w->ida, t, 1, w->ypS))
+        return 0;
+    memcpy(w->yp_before, yp, n * sizeof *yp);
+    smc_model_roots(w->m, t, y, yp, w->g0);
+    double dt = 1e-7 * fmax(1.0, fabs(t)); /* g along the trajectory: y + dt yp at t + dt */
+    for (size_t k = 0; k < n; k++)
+        w->ys[k] = y[k] + dt * yp[k];
+    smc_model_roots(w->m, t + dt, w->ys, yp, w->g1);
+    double gdot = (w->g1[r] - w->g0[r]) / dt;
+    if (!(fabs(gdot) > 1e-12))
+        return 0;
+    for (size_t i = 0; i < w->ns; i++) {
+        double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
+        const double *sv = N_VGetArrayPointer(w->yS[i]), *spv = N_VGetArrayPointer(w->ypS[i]);
+        double smax = 0, ymax = 1;
+        for (size_t k = 0; k < n; k++) {
+            smax = fmax(smax, fabs(sv[k]));
+            ymax = fmax(ymax, fabs(y[k]));
+        }
+        double d = 1e-5 / fmax(1.0 / fmax(fabs(p0), 1e-12), smax / ymax);
+        for (size_t k = 0; k < n; k++) {
+            w->ys[k] = y[k] + d * sv[k];
+            w->yps[k] = yp[k] + d * spv[k];
+        }
+        *field = p0 + d;
+        smc_model_roots(w->m, t, w->ys, w->yps, w->g1);
+        *field = p0;
+        dtau[i] = -(w->g1[r] - w->g0[r]) / d / gdot;
+    }
+    return 1;
+}
+
+/* After the modes changed: s_i += (yp- - yp+) dtau_i on the differential
+ * unknowns (sens_consistent then restores the algebraic part). */
+static void sens_jump(ws *w, const double *dtau)
+{
+    size_t n = smc_model_size(w->m);
+    const double *yp = N_VGetArrayPointer(w->yp), *id = N_VGetArrayPointer(w->id);
+    for (size_t i = 0; i < w->ns; i++) {
+        double *sv = N_VGetArrayPointer(w->yS[i]);
+        for (size_t k = 0; k < n; k++)
+            if (id[k] > 0)
+                sv[k] += (w->yp_before[k] - yp[k]) * dtau[i];
+    }
+}
+
+/* d deflection / d p_i at the current sample: the deflection along s_i. */
+static void record_sens(ws *w, smc_trajectory *tr, double t)
+{
+    size_t n = smc_model_size(w->m), k = tr->n - 1;
+    realtype tt = t;
+    const double *y = N_VGetArrayPointer(w->y);
+    IDAGetSens(w->ida, &tt, w->yS);
+    for (size_t i = 0; i < w->ns; i++) {
+        const double *sv = N_VGetArrayPointer(w->yS[i]);
+        double smax = 0, f[2];
+        for (size_t j = 0; j < n; j++)
+            smax = fmax(smax, fabs(sv[j]));
+        double e = smax > 0 ? 1e-6 / smax : 1.0;
+        for (int sgn = 0; sgn < 2; sgn++) {
+            for (size_t j = 0; j < n; j++)
+                w->ys[j] = y[j] + (sgn ? e : -e) * sv[j];
+            f[sgn] = smc_beam_deflection(smc_model_beam(w->m), w->ys);
+        }
+        tr->ddefl_dp[k * w->ns + i] = (f[1] - f[0]) / (2 * e);
+    }
 }
 
 /* ---- output ---------------------------------------------------------------- */
@@ -391,6 +624,7 @@ void smc_trajectory_free(smc_trajectory *tr)
     free(tr->cell_y);
     free(tr->cell_z);
     free(tr->cell_T);
+    free(tr->ddefl_dp);
     free(tr);
 }
 
@@ -407,6 +641,8 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
     const smc_beam *b = smc_model_beam(w->m);
     const double *y = N_VGetArrayPointer(w->y);
     smc_sample *s = &tr->s[tr->n++];
+    if (w->ns)
+        record_sens(w, tr, t);
     s->t_s = t;
     s->T_C = smc_model_temperature(w->m, t, NULL);
     s->current_A = w->pr ? smc_protocol_current(w->pr, t) : 0.0;
@@ -526,6 +762,11 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
     }
     if (!rc)
         rc = ida_setup(&w, smc_model_params(m), err);
+    if (!rc && o->nsens && !(tr->ddefl_dp = calloc(nout * o->nsens, sizeof(double))))
+        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    if (!rc)
+        rc = sens_setup(&w, o, smc_model_params(m), err);
+    tr->nsens = o->nsens;
     if (!rc)
         rc = integrate(&w, tr, o, tout, nout, err);
     if (w.ida)

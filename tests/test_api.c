@@ -206,6 +206,62 @@ Test(api, gradient_matches_the_closed_form_hot_equilibrium, .timeout = 120)
     smc_actuator_free(a);
 }
 
+/* IDAS sensitivities against central differences of the simulated metric on
+ * the self-accommodated strip: the max deflection (set at the hot
+ * equilibrium, smooth) along E_r and E_A to 1e-3 (differences with 1e-3
+ * and 1e-2 relative steps: the max moves only 2e-3 mm per 1e-3 of E_A, too
+ * little above the integrator's noise); the settled deflection along E_r, which depends on when
+ * the SMP froze, against a 1 % step (the integrator's event-location noise,
+ * about 1e-4 mm, swamps smaller ones; the step's own O(h^2) error is about
+ * 0.6 % here) to 2 %; and a mixed call where the thickness goes by
+ * differences and T_g by sensitivities. */
+static double metric_at(const smc_actuator *a, const char *metric, const char *key, double v)
+{
+    smc_actuator *b;
+    smc_error e = {0, ""};
+    double m = NAN;
+    cr_assert_eq(smc_actuator_clone(a, &b, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(b, key, v, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_run(b, &e), SMC_OK, "%s", e.msg);
+    smc_actuator_metric(b, metric, &m, &e);
+    smc_actuator_free(b);
+    return m;
+}
+
+static double central(const smc_actuator *a, const char *metric, const char *key, double rel)
+{
+    double x;
+    smc_error e = {0, ""};
+    smc_actuator_get(a, key, &x, &e);
+    return (metric_at(a, metric, key, x * (1 + rel)) - metric_at(a, metric, key, x * (1 - rel))) / (2 * rel * x);
+}
+
+Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
+    const char *keys[2] = {"smp.E_r_MPa", "sma.E_A_MPa"};
+    double g[2], s[1];
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", keys, 2, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    for (int k = 0; k < 2; k++) {
+        double fd = central(a, "max_deflection_mm", keys[k], k ? 1e-2 : 1e-3);
+        cr_log_info("d max / d %s: sensitivity %.6e, differences %.6e (rel %.1e)", keys[k], g[k], fd, fabs(g[k] / fd - 1));
+        cr_expect(fabs(g[k] - fd) < 1e-3 * fabs(fd));
+    }
+    cr_assert_eq(smc_actuator_gradient(a, "settled_deflection_mm", keys, 1, 0, 1, s, &e), SMC_OK, "%s", e.msg);
+    double fd = central(a, "settled_deflection_mm", keys[0], 1e-2);
+    cr_log_info("d settled / d E_r: sensitivity %.5f, 1 %% differences %.5f mm/MPa (rel %.1e)", s[0], fd, fabs(s[0] / fd - 1));
+    cr_expect(fabs(s[0] - fd) < 2e-2 * fabs(fd));
+    const char *mixed[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", mixed, 2, 0, 2, g, &e), SMC_OK, "%s", e.msg);
+    double fdt = central(a, "max_deflection_mm", mixed[0], 1e-3);
+    cr_log_info("d max / d thickness %.5f (differences %.5f) mm/mm, d max / d T_g %.3e mm/degC", g[0], fdt, g[1]);
+    cr_expect(fabs(g[0] - fdt) < 1e-3 * fabs(fdt), "the difference path is the same computation");
+    cr_expect(fabs(g[1]) < 1e-3, "the hot equilibrium does not depend on T_g");
+    smc_actuator_free(a);
+}
+
 /* Output of a shell command (run from the repo root) into dir/out.txt; its exit status. */
 static int shell(const char *dir, const char *cmd, char **out)
 {

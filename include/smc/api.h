@@ -93,6 +93,18 @@ const char *smc_param_doc(size_t i);
  *          simulated time reached), SMC_ENUMERIC, SMC_ENOMEM */
 int smc_actuator_run(smc_actuator *a, smc_error *err);
 
+/** smc_actuator_run with IDAS forward sensitivities with respect to ns
+ *  double parameters the residual reads (offsetof(smc_params, ...), see
+ *  smc_model_param_is_live); smc_actuator_metric_sens then gives the
+ *  metrics' derivatives.  Used by smc_actuator_gradient. */
+int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err);
+
+/** d metric / d parameter (ns values, in the order of the last
+ *  smc_actuator_run_sens) for max_deflection_mm, settled_deflection_mm,
+ *  stroke_mm and limit_stroke_mm: the sensitivity of the deflection at the
+ *  sample that defines the metric (the max's sample held fixed: envelope). */
+int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d, smc_error *err);
+
 /** Samples of the last run (0 before any run). */
 size_t smc_actuator_samples(const smc_actuator *a);
 
@@ -109,15 +121,23 @@ int smc_actuator_series(const smc_actuator *a, const char *column, double *out, 
  *  @return SMC_OK; SMC_EKEY (unknown metric), SMC_EINVAL (no run) */
 int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, smc_error *err);
 
-/** Derivatives of a metric with respect to nk continuous (double) keys by
- *  central differences, each key's two runs on clones in parallel (threads
- *  > 1): d metric / d key into grad[nk].  The step is rel_step times
- *  max(|value|, the key's range / 1e4) (rel_step 0: 1e-4), shrunk to stay
- *  inside the bounds.  Each difference is a full re-simulation, so events
- *  (phase switches) are re-resolved: the derivative is that of the metric as
- *  the model computes it, exact to O(step^2) where the metric is smooth.
- *  Costs 2 nk runs (nk / threads * 2 run times of wall).
- *  @return SMC_OK; SMC_EKEY, SMC_EINVAL (not a double key), or a run's error */
+/** Derivatives of a metric with respect to nk continuous (double) keys into
+ *  grad[nk].  Keys the residual reads as it runs (SMA and SMP law constants,
+ *  the effects' law parameters) come from one run with IDAS forward
+ *  sensitivities; the others (geometry, wire layout, densities, the drive)
+ *  by central differences, each key's two runs on clones in parallel
+ *  (threads > 1), with step rel_step times max(|value|, range / 1e4)
+ *  (rel_step 0: 1e-3: smaller steps meet the integrator's event-location
+ *  noise, about 1e-4 mm) shrunk to stay inside the bounds.
+ *  Events: at a root event (a fibre entering or leaving a transformation
+ *  branch) the event time moves with the parameter, dtau/dp = -(g_y s + g_p)
+ *  / (dg/dt) for the root g that fired, and the differential sensitivities
+ *  jump by (yp- - yp+) dtau/dp; after every event the algebraic part and the
+ *  rates of the sensitivities are made consistent with the new modes.
+ *  Breakpoints of the drive do not move.  Fibres that switch at the same
+ *  event through the active-set step share the fired root's dtau.
+ *  @return SMC_OK; SMC_EKEY, SMC_EINVAL (not a double key, or a metric
+ *          without derivative), or a run's error */
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
                           double rel_step, int threads, double *grad, smc_error *err);
 

@@ -35,6 +35,16 @@ int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error
 int smc_model_set_elastic_fibre(smc_model *m, size_t i, double E_MPa, double alpha_per_K, smc_error *err);
 
 const smc_params *smc_model_params(const smc_model *m);
+
+/* The model's own copy of the double parameter at offsetof(smc_params, ...)
+ * (sensitivities perturb it in place). */
+double *smc_model_param_field(smc_model *m, size_t offset);
+
+/* Does the residual read the double parameter at this offset as it runs?
+ * SMA and SMP law constants and the effects' law parameters do; geometry,
+ * wire layout, densities, the drive and numerical settings are built into
+ * the section, loads and protocol at allocation and do not. */
+int smc_model_param_is_live(size_t offset);
 const smc_beam *smc_model_beam(const smc_model *m);
 const smc_section *smc_model_section(const smc_model *m);
 size_t smc_model_size(const smc_model *m);

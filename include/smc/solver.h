@@ -34,6 +34,8 @@ typedef struct smc_trajectory {
     double *shape_t, *shape_s, *shape_x, *shape_y; /* shape_x[k*npts + j] */
     smc_solver_stats stats;
     size_t nstates;      /* unknowns of the DAE */
+    size_t nsens;        /* forward sensitivities (smc_solve_opts.sens_offsets) */
+    double *ddefl_dp;    /* [n * nsens]: d deflection_mm / d parameter j at sample k (k * nsens + j) */
     size_t ncell;        /* SMP cells of the cross-section map */
     double *cell_y, *cell_z, *cell_T; /* cell_T[k*ncell + c] at shape k */
 } smc_trajectory;
@@ -45,6 +47,12 @@ typedef struct smc_solve_opts {
     const smc_logger *log;     /* event diagnostics at debug level (may be NULL) */
     void (*progress)(void *user, double t_s, double t_end_s); /* per sample (may be NULL) */
     void *progress_user;
+    /* forward sensitivities (IDAS) of the state with respect to nsens double
+     * fields of the model's parameters, given by offsetof(smc_params, ...);
+     * only fields the residual reads as it runs (material constants, not
+     * geometry or the drive: smc_model_param_is_live) */
+    const size_t *sens_offsets;
+    size_t nsens;
     /* called at every sample with the full state (may be NULL); user = progress_user */
     void (*on_sample)(void *user, const smc_model *m, double t_s, const double *y, const double *yp);
 } smc_solve_opts;
