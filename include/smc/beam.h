@@ -38,33 +38,33 @@ void smc_beam_init(smc_beam *b, int ne, double L_mm, int supports, size_t nstate
 static inline size_t smc_beam_node(const smc_beam *b, int i) { return (size_t)i * b->stride; }
 static inline size_t smc_beam_sec(const smc_beam *b, int e) { return (size_t)e * b->stride + 5; }
 
-/* Straight, unloaded reference configuration along +x. */
+/** Straight, unloaded reference configuration along +x. */
 void smc_beam_reference(const smc_beam *b, double *y);
 
-/* Curvature and axial strain of element e from y (or their rates from yp). */
+/** Curvature and axial strain of element e from y (or their rates from yp). */
 double smc_beam_kappa(const smc_beam *b, const double *y, int e);
 
-/* Sparse accumulator used for both the sparsity pattern and the values. */
+/** Sparse accumulator used for both the sparsity pattern and the values. */
 typedef struct smc_jac smc_jac;
 void smc_jac_add(smc_jac *J, size_t row, size_t col, double v);
 
-/* Beam rows of the residual, given each section's resultants N[e], M[e]. */
+/** Beam rows of the residual, given each section's resultants N[e], M[e]. */
 void smc_beam_residual(const smc_beam *b, const smc_beam_loads *ld, double scale,
                        const double *y, const double *N, const double *M, double *F);
 
-/* Their Jacobian, given dN/d(eps0, kappa) and dM/d(eps0, kappa) per section
+/** Their Jacobian, given dN/d(eps0, kappa) and dM/d(eps0, kappa) per section
  * (dNk[2e], dNk[2e+1], ...). */
 void smc_beam_jacobian(const smc_beam *b, const smc_beam_loads *ld, double scale, const double *y,
                        const double *dN, const double *dM, smc_jac *J);
 
-/* Rows in which the section moment M_e appears, with their coefficients. */
+/** Rows in which the section moment M_e appears, with their coefficients. */
 int smc_beam_moment_rows(const smc_beam *b, int e, size_t rows[2], double coef[2]);
 
-/* Mid-span deflection: distance of s = L/2 from the chord through the ends (mm),
+/** Mid-span deflection: distance of s = L/2 from the chord through the ends (mm),
  * positive on the side a positive curvature bends the strip to. */
 double smc_beam_deflection(const smc_beam *b, const double *y);
 
-/* Position of arc length s (mm) on the deformed reference line. */
+/** Position of arc length s (mm) on the deformed reference line. */
 void smc_beam_point(const smc_beam *b, const double *y, double s, double *x, double *yy);
 
 #endif

@@ -79,11 +79,11 @@ typedef struct smc_calibration {
     char note[256];     /* a law switch the calibration set, "" if none */
 } smc_calibration;
 
-/* Fit the SMP law (with the given enum smc_smp_mixture) to a DMA sweep. */
+/** Fit the SMP law (with the given enum smc_smp_mixture) to a DMA sweep. */
 int smc_calibrate_smp(const smc_params *base, const smc_dma *d, int mixture, const smc_cal_opts *o,
                       smc_calibration *c, smc_error *err);
 
-/* Fit the SMA law to isobaric cycles (nsets >= 1); dsc (may be NULL) gives
+/** Fit the SMA law to isobaric cycles (nsets >= 1); dsc (may be NULL) gives
  * the zero-stress transformation temperatures. */
 int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t nsets,
                       const smc_ttemps *dsc, const smc_cal_opts *o, smc_calibration *c,
@@ -91,12 +91,12 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
 
 void smc_calibration_free(smc_calibration *c);
 
-/* Strain along a temperature path at constant stress, relative to the
+/** Strain along a temperature path at constant stress, relative to the
  * hottest row (the isobaric model above).  strain has n entries. */
 int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
                           int heating_first, double *strain, smc_error *err);
 
-/* A law against a measured cycle: the model along the file's temperature
+/** A law against a measured cycle: the model along the file's temperature
  * path at stress_MPa, its strain RMS error and the tangent-construction
  * temperatures of both curves. */
 typedef struct smc_isobaric_cmp {

@@ -27,22 +27,22 @@ typedef struct smc_error {
     char msg[SMC_ERROR_LEN];
 } smc_error;
 
-/* Fill err (if not NULL) with a printf-style message; returns code. */
+/** Fill err (if not NULL) with a printf-style message; returns code. */
 int smc_error_set(smc_error *err, int code, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
-/* Short name of a status code ("SMC_ERANGE"). */
+/** Short name of a status code ("SMC_ERANGE"). */
 const char *smc_status_name(int code);
 
 enum smc_log_level { SMC_LOG_ERROR = 0, SMC_LOG_WARN = 1, SMC_LOG_INFO = 2, SMC_LOG_DEBUG = 3 };
 
-/* GSL: the library uses GSL's root finders and least squares with finite
+/** GSL: the library uses GSL's root finders and least squares with finite
  * inputs only, but GSL's default error handler aborts the process on any
  * error; a host program should call gsl_set_error_handler_off() once at
  * start-up (smc's own programs do), as the handler is process-wide state the
  * library does not change. */
 
-/* Caller-supplied logger. The library never prints by itself. */
+/** Caller-supplied logger. The library never prints by itself. */
 typedef void (*smc_log_fn)(void *user, int level, const char *msg);
 
 typedef struct smc_logger {

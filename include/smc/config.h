@@ -12,36 +12,36 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
-/* smc_params_default, then every key of the file at path, then
+/** smc_params_default, then every key of the file at path, then
  * smc_params_validate.  A relative protocol.table_file is resolved against
  * the config file's directory and stored as an absolute path. */
 int smc_config_load(const char *path, smc_params *p, smc_error *err);
 
-/* The same from INI text in memory (messages say "<string>:LINE"; a
+/** The same from INI text in memory (messages say "<string>:LINE"; a
  * relative protocol.table_file resolves against the working directory). */
 int smc_config_load_string(const char *text, smc_params *p, smc_error *err);
 
-/* Apply the keys of the file at path on top of p, without validating the set
+/** Apply the keys of the file at path on top of p, without validating the set
  * (for layering files or --set before smc_config_finish). */
 int smc_config_read(const char *path, smc_params *p, smc_error *err);
 
-/* Apply one command-line assignment "section.key=value" (no validation of the
+/** Apply one command-line assignment "section.key=value" (no validation of the
  * whole set: call smc_config_finish after the last one). */
 int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err);
 
-/* Cross-parameter consistency of the final set (smc_params_validate). */
+/** Cross-parameter consistency of the final set (smc_params_validate). */
 int smc_config_finish(const smc_params *p, smc_error *err);
 
-/* Write every registry key, grouped by section, each preceded by a
+/** Write every registry key, grouped by section, each preceded by a
  * "; unit, doc" comment.  smc_config_load reads it back to the same p. */
 int smc_config_write(const smc_params *p, FILE *f, smc_error *err);
 
-/* Optimal-string-alignment (Damerau-Levenshtein) distance, ASCII
+/** Optimal-string-alignment (Damerau-Levenshtein) distance, ASCII
  * case-insensitive; strings longer than 63 characters compare by their first
  * 63. */
 int smc_config_distance(const char *a, const char *b);
 
-/* Index of the candidate nearest to word when it is close enough to be a
+/** Index of the candidate nearest to word when it is close enough to be a
  * likely typo (distance <= 3 and less than the word's length, or a
  * case-only difference), else -1. */
 int smc_config_nearest(const char *word, const char *const *cands, size_t n);

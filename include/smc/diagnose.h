@@ -61,7 +61,7 @@ enum smc_diag_feature {
 const char *smc_diag_phase_name(int phase);   /* "heating_below_As", ... */
 const char *smc_diag_feature_name(int feat);  /* "max_deflection_mm", ... */
 
-/* A gap between model and data over a set of runs. */
+/** A gap between model and data over a set of runs. */
 typedef struct smc_diag_gap {
     size_t n, nruns;         /* samples, runs */
     double rms_mm, bias_mm;  /* bias = mean(model - data) */
@@ -99,7 +99,7 @@ typedef struct smc_diag_candidate {
     double wall_s;
 } smc_diag_candidate;
 
-/* One run's series, for plots: data, nominal and corrected (the winner,
+/** One run's series, for plots: data, nominal and corrected (the winner,
  * NAN when there is none) at the data's times, the drive temperature and
  * the nominal model's phase. */
 typedef struct smc_diag_series {
@@ -145,7 +145,7 @@ typedef struct smc_diag_opts {
     const smc_logger *log;   /* progress lines at info level */
 } smc_diag_opts;
 
-/* A candidate the diagnosis can switch on: an effect of smc/effects.h (or
+/** A candidate the diagnosis can switch on: an effect of smc/effects.h (or
  * the nominal refit) with the parameters it fits and their bounds. */
 typedef struct smc_diag_param_info {
     const char *key;
@@ -165,18 +165,18 @@ typedef struct smc_diag_candidate_info {
 
 const smc_diag_candidate_info *smc_diag_candidate_table(size_t *n);
 
-/* Diagnose the gap of the nominal model p on the training runs (ntrain >= 1),
+/** Diagnose the gap of the nominal model p on the training runs (ntrain >= 1),
  * and check the winner on the held-out runs (nhold >= 0). */
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
                  size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err);
 void smc_diagnosis_free(smc_diagnosis *d);
 
-/* Shrink of the systematic gap, 100 (1 - g_after / g_before) with
+/** Shrink of the systematic gap, 100 (1 - g_after / g_before) with
  * g = sqrt(max(rms^2 - noise^2, 0)): noise no model can remove is left out
  * (NAN when the gap before is within the noise). */
 double smc_diag_shrink_pct(double rms_before, double rms_after, double noise);
 
-/* Noise of a series from its second differences: their mean square over
+/** Noise of a series from its second differences: their mean square over
  * the lower 95 % (which drops the few kinks of a smooth gap), corrected for
  * the trimming and divided by 6, the variance of a second difference of
  * white noise (mm). */

@@ -22,13 +22,13 @@ typedef struct smc_effect_info {
 
 const smc_effect_info *smc_effect_table(size_t *n);
 
-/* The measurement effect: replace each sample's deflection by
+/** The measurement effect: replace each sample's deflection by
  * scale * (first-order lag of the true deflection, time constant lag) + offset,
  * exact for a deflection linear between samples; the true value is kept in
  * true_deflection_mm.  No-op when effects.measurement is off. */
 int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *err);
 
-/* First-order lag y' = (u - y)/tau of samples u at times t (n), exact for u
+/** First-order lag y' = (u - y)/tau of samples u at times t (n), exact for u
  * linear between samples, y(t0) = u(t0); tau = 0 copies. */
 void smc_lag_filter(const double *t, const double *u, size_t n, double tau, double *y);
 

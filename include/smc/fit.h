@@ -25,7 +25,7 @@
 #include <stddef.h>
 #include "smc/common.h"
 
-/* Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
+/** Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
 typedef int (*smc_fit_fn)(const double *x, double *r, void *user);
 
 typedef struct smc_fit_param {
@@ -59,7 +59,7 @@ typedef struct smc_fit_opts {
     double xtol;         /* converged when steps in z fall below this relative size (0: 1e-9) */
 } smc_fit_opts;
 
-/* Per-parameter diagnostics (bit flags). */
+/** Per-parameter diagnostics (bit flags). */
 enum {
     SMC_FIT_FIXED = 1,        /* held, not fitted */
     SMC_FIT_AT_BOUND = 2,     /* ended on a bound: no standard error */
@@ -92,7 +92,7 @@ typedef struct smc_fit_result {
     double *cand_rss;      /* ncand */
 } smc_fit_result;
 
-/* Fit np parameters to n residuals.  Fails (SMC_EINVAL) on bad bounds or
+/** Fit np parameters to n residuals.  Fails (SMC_EINVAL) on bad bounds or
  * starts, n <= number of free parameters, or a start the function refuses;
  * SMC_ESOLVER when no run produced finite residuals.  res is owned by the
  * caller: release with smc_fit_result_free (also after a failure). */
@@ -101,7 +101,7 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
 
 void smc_fit_result_free(smc_fit_result *res);
 
-/* "at bound, se > |value|" etc. for flags (empty for none). */
+/** "at bound, se > |value|" etc. for flags (empty for none). */
 void smc_fit_flags_text(int flags, char *buf, size_t len);
 
 #endif

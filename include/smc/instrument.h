@@ -59,7 +59,7 @@ typedef struct smc_dsc {
     int *line;
 } smc_dsc;
 
-/* Each reader fills *d (release with the matching _free, also after a
+/** Each reader fills *d (release with the matching _free, also after a
  * failure) or fails with SMC_EPARSE / SMC_EINVAL (bad content) or SMC_EIO. */
 int smc_dma_read(const char *path, smc_dma *d, smc_error *err);
 void smc_dma_free(smc_dma *d);
@@ -68,16 +68,16 @@ void smc_isobaric_free(smc_isobaric *d);
 int smc_dsc_read(const char *path, smc_dsc *d, smc_error *err);
 void smc_dsc_free(smc_dsc *d);
 
-/* Temperature of the tan-delta maximum (parabola through the peak row and
+/** Temperature of the tan-delta maximum (parabola through the peak row and
  * its neighbours) and the peak value.  SMC_EINVAL without tan delta. */
 int smc_dma_tan_delta_peak(const smc_dma *d, double *T_peak_C, double *peak, smc_error *err);
 
-/* The four transformation temperatures of one heating and one cooling run. */
+/** The four transformation temperatures of one heating and one cooling run. */
 typedef struct smc_ttemps {
     double Ms_C, Mf_C, As_C, Af_C;
 } smc_ttemps;
 
-/* Tangent construction on a strain-temperature cycle (T, strain in time
+/** Tangent construction on a strain-temperature cycle (T, strain in time
  * order, branches split at row turn, heating_first as in smc_isobaric): on
  * each branch the tangent at the steepest point (local linear regression over
  * +-1 degC) is
@@ -88,7 +88,7 @@ typedef struct smc_ttemps {
 int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, size_t turn,
                             int heating_first, smc_ttemps *t, smc_error *err);
 
-/* Tangent construction on a DSC run (the paper's Fig. 3, ASTM F2004): per
+/** Tangent construction on a DSC run (the paper's Fig. 3, ASTM F2004): per
  * segment (the last heating and the last cooling one) a straight baseline
  * through the outer 10 % of its temperature range at each end, the largest
  * peak of heat flow minus baseline, and the tangents at the steepest points

@@ -12,27 +12,27 @@
 
 typedef struct smc_atomic_file smc_atomic_file;
 
-/* Create "path.tmp.XXXXXX" (mode 0644) and return it open for writing in *fp.
+/** Create "path.tmp.XXXXXX" (mode 0644) and return it open for writing in *fp.
  * The directory of path must exist. */
 int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err);
 
-/* Flush, fsync, close and rename the temporary file over path; frees af
+/** Flush, fsync, close and rename the temporary file over path; frees af
  * (also on failure, when the temporary file is removed). */
 int smc_atomic_commit(smc_atomic_file *af, smc_error *err);
 
-/* Close and remove the temporary file; frees af.  NULL is a no-op. */
+/** Close and remove the temporary file; frees af.  NULL is a no-op. */
 void smc_atomic_abort(smc_atomic_file *af);
-/* Flush and sync the temporary file without renaming it (to finish a set of
+/** Flush and sync the temporary file without renaming it (to finish a set of
  * files before committing any of them). */
 int smc_atomic_sync(smc_atomic_file *af, smc_error *err);
 
-/* mkdir -p: create dir and its missing parents (mode 0777 & ~umask). */
+/** mkdir -p: create dir and its missing parents (mode 0777 & ~umask). */
 int smc_mkdir_p(const char *dir, smc_error *err);
 
-/* A numeric table read from CSV: columns by header name. */
+/** A numeric table read from CSV: columns by header name. */
 typedef struct smc_table smc_table;
 
-/* Read a comma-separated file with a header line.  Blank lines and lines
+/** Read a comma-separated file with a header line.  Blank lines and lines
  * starting with '#' are skipped; every cell must be a finite number; each
  * name of required_cols (ncols of them) must be in the header.  Errors name
  * the file, the line and the column. */
@@ -41,25 +41,25 @@ int smc_csv_read(const char *path, const char *const *required_cols, size_t ncol
 
 void smc_table_free(smc_table *t);
 
-/* The column called name (rows values), or NULL if the header has none. */
+/** The column called name (rows values), or NULL if the header has none. */
 const double *smc_table_col(const smc_table *t, const char *name);
 
 size_t smc_table_rows(const smc_table *t);
-/* Line of the file that data row `row` came from (0 if out of range), and the
+/** Line of the file that data row `row` came from (0 if out of range), and the
  * header's line (comment and blank lines count, so messages can cite them). */
 int smc_table_line(const smc_table *t, size_t row);
 int smc_table_header_line(const smc_table *t);
 size_t smc_table_ncols(const smc_table *t);
-/* Header name of column i (NULL if out of range). */
+/** Header name of column i (NULL if out of range). */
 const char *smc_table_col_name(const smc_table *t, size_t i);
 
-/* s without leading and trailing white space (in place; returns the start). */
+/** s without leading and trailing white space (in place; returns the start). */
 char *smc_trim(char *s);
 
-/* A JSON string literal of s (quotes and backslashes escaped, control
+/** A JSON string literal of s (quotes and backslashes escaped, control
  * characters dropped). */
 void smc_json_string(FILE *f, const char *s);
-/* A number with 10 significant digits, or null when it is not finite. */
+/** A number with 10 significant digits, or null when it is not finite. */
 void smc_json_number(FILE *f, double v);
 
 #endif

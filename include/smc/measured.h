@@ -24,15 +24,15 @@ typedef struct smc_measured {
     int set_line[SMC_MEASURED_MAX_META];
 } smc_measured;
 
-/* Read and check a run: a non-numeric cell, NaN, a missing column or a time
+/** Read and check a run: a non-numeric cell, NaN, a missing column or a time
  * that does not increase is an error naming the file and line. */
 int smc_measured_read(const char *path, smc_measured **out, smc_error *err);
 void smc_measured_free(smc_measured *m);
 
-/* Apply the run's "set" overrides to p (errors name the file and line). */
+/** Apply the run's "set" overrides to p (errors name the file and line). */
 int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err);
 
-/* The data part of a measured run from a simulated trajectory: the header
+/** The data part of a measured run from a simulated trajectory: the header
  * time_s,deflection_mm,current_A,temperature_C and one row per sample, the
  * deflection with Gaussian noise of standard deviation noise_mm (GSL
  * MT19937 seeded with seed); temperature_C is the uniform temperature, or

@@ -18,7 +18,7 @@ typedef struct smc_metrics {
     double limit_stroke_mm;   /* stroke of the last cycle */
 } smc_metrics;
 
-/* periodic_tol_mm: the stroke change below which the cycle counts as periodic. */
+/** periodic_tol_mm: the stroke change below which the cycle counts as periodic. */
 int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double periodic_tol_mm,
                         smc_metrics *m, smc_error *err);
 void smc_metrics_release(smc_metrics *m);

@@ -18,29 +18,29 @@
 
 typedef struct smc_model smc_model;
 
-/* The composite actuator described by p. */
+/** The composite actuator described by p. */
 int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err);
-/* A homogeneous linear-elastic strip (beam verification): geometry, beam and
+/** A homogeneous linear-elastic strip (beam verification): geometry, beam and
  * solver settings from p, modulus E, nz layers. */
 int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model **out,
                             smc_error *err);
 void smc_model_free(smc_model *m);
 
-/* Elastic models only: a stress-free natural curvature kappa (1/mm), i.e. the
+/** Elastic models only: a stress-free natural curvature kappa (1/mm), i.e. the
  * eigenstrain -kappa z in every fibre (pin-roller sagitta check). */
 int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error *err);
 
-/* Elastic models only: modulus and expansion coefficient of fibre i (a
+/** Elastic models only: modulus and expansion coefficient of fibre i (a
  * two-material strip for the bimetal check). */
 int smc_model_set_elastic_fibre(smc_model *m, size_t i, double E_MPa, double alpha_per_K, smc_error *err);
 
 const smc_params *smc_model_params(const smc_model *m);
 
-/* The model's own copy of the double parameter at offsetof(smc_params, ...)
+/** The model's own copy of the double parameter at offsetof(smc_params, ...)
  * (sensitivities perturb it in place). */
 double *smc_model_param_field(smc_model *m, size_t offset);
 
-/* Does the residual read the double parameter at this offset as it runs?
+/** Does the residual read the double parameter at this offset as it runs?
  * SMA and SMP law constants and the effects' law parameters do; geometry,
  * wire layout, densities, the drive and numerical settings are built into
  * the section, loads and protocol at allocation and do not. */
@@ -49,27 +49,27 @@ const smc_beam *smc_model_beam(const smc_model *m);
 const smc_section *smc_model_section(const smc_model *m);
 size_t smc_model_size(const smc_model *m);
 
-/* Loads are scaled by scale (load continuation). */
+/** Loads are scaled by scale (load continuation). */
 void smc_model_set_loads(smc_model *m, const smc_beam_loads *ld, double scale);
 void smc_model_get_loads(const smc_model *m, smc_beam_loads *ld);
-/* Temperature source: the protocol (not owned), or a constant when pr is NULL. */
+/** Temperature source: the protocol (not owned), or a constant when pr is NULL. */
 void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_const_C);
 double smc_model_temperature(const smc_model *m, double t, double *T_dot);
 
-/* Stress-free flat start (prestrained SMA, SMP memorised flat). */
+/** Stress-free flat start (prestrained SMA, SMP memorised flat). */
 void smc_model_initial_state(smc_model *m, double *y);
-/* 1 for differential components, 0 for algebraic. */
+/** 1 for differential components, 0 for algebraic. */
 void smc_model_id(const smc_model *m, double *id);
 
-/* Residual; returns SMC_ENUMERIC if any component is not finite. */
+/** Residual; returns SMC_ENUMERIC if any component is not finite. */
 int smc_model_residual(smc_model *m, double t, const double *y, const double *yp, double *F);
 
-/* Jacobian a_diff dF/dy + b dF/dy' on the differential rows and dF/dy on the
+/** Jacobian a_diff dF/dy + b dF/dy' on the differential rows and dF/dy on the
  * algebraic rows, accumulated into J (pattern mode records the structure). */
 void smc_model_jacobian(smc_model *m, double t, const double *y, const double *yp,
                         double a_diff, double b, smc_jac *J);
 
-/* Root functions: 2 per SMA fibre; every event is a crossing from + to -.
+/** Root functions: 2 per SMA fibre; every event is a crossing from + to -.
  * Elastic fibre: entry into the forward / reverse surface of its current xi.
  * Transforming fibre: exit (the driving rate reverses) / the band's far edge
  * (M_f or A_f shifted by stress), where the branch rate has a kink that IDA
@@ -77,39 +77,39 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
 size_t smc_model_nroots(const smc_model *m);
 void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g);
 
-/* Re-decide the mode of every fibre from the current values and rates
+/** Re-decide the mode of every fibre from the current values and rates
  * (active-set step); returns the number of fibres whose mode changed and adds
  * to *entered those that entered a transformation branch. */
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered);
 
-/* Remember the modes before an active-set step (for smc_model_apply_roots). */
+/** Remember the modes before an active-set step (for smc_model_apply_roots). */
 void smc_model_snapshot_modes(smc_model *m);
 
-/* Apply the switch a fired root stands for (entry -> branch, exit -> elastic,
+/** Apply the switch a fired root stands for (entry -> branch, exit -> elastic,
  * ) to each fibre whose root fired and whose mode
  * the active-set step since the snapshot left alone: IDA located a crossing
  * there, which would otherwise be found again at once.  Returns the number of
  * switches. */
 int smc_model_apply_roots(smc_model *m, const int *rootsfound);
 
-/* Heat transfer: the number of SMP cells whose branch no longer matches the
+/** Heat transfer: the number of SMP cells whose branch no longer matches the
  * sign of their temperature rate (the solver restarts when it is not 0). */
 int smc_model_smp_stale(smc_model *m, double t, const double *y, const double *yp);
 
-/* Time over which the drive sweeps the narrower SMA band (s); a restart that
+/** Time over which the drive sweeps the narrower SMA band (s); a restart that
  * enters a band starts with a fraction of it, since the branch rate is zero
  * at the band edge and a large first step would jump the whole band. */
 double smc_model_band_time(const smc_model *m, double t);
 
-/* Number of SMA fibres (all elements) in each enum smc_sma_mode. */
+/** Number of SMA fibres (all elements) in each enum smc_sma_mode. */
 void smc_model_mode_counts(const smc_model *m, long counts[3]);
 
-/* Area-weighted means over all sections: martensite fraction of the wires,
+/** Area-weighted means over all sections: martensite fraction of the wires,
  * glassy fraction of the SMP. */
 void smc_model_means(smc_model *m, double t, const double *y, double *xi_mean, double *zeta_mean);
 
-/* Temperatures and heat flows at one time (isothermal: the uniform T, no flows). */
+/** Temperatures and heat flows at one time (isothermal: the uniform T, no flows). */
 typedef struct smc_thermal_sample {
     double T_wire_C, T_smp_min_C, T_smp_mean_C, T_smp_max_C, T_top_C;
     double rubbery_fraction; /* SMP area share with zeta_g < 0.5 */
@@ -119,7 +119,7 @@ typedef struct smc_thermal_sample {
 void smc_model_thermal_sample(smc_model *m, double t, const double *y, const double *yp,
                               smc_thermal_sample *ts);
 
-/* Temperature of every SMP cell (section order) at t: T[n_smp]. */
+/** Temperature of every SMP cell (section order) at t: T[n_smp]. */
 void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double *T);
 
 #endif

@@ -122,31 +122,31 @@ typedef struct smc_param_info {
     const char *doc;
 } smc_param_info;
 
-/* The registry: n entries. */
+/** The registry: n entries. */
 const smc_param_info *smc_param_table(size_t *n);
 
-/* Look up "section.key" (or section and key separately). NULL if unknown. */
+/** Look up "section.key" (or section and key separately). NULL if unknown. */
 const smc_param_info *smc_param_find(const char *section, const char *key);
 
-/* Fill p with every registry default. */
+/** Fill p with every registry default. */
 void smc_params_default(smc_params *p);
 
-/* Parse text into the field of p described by info (checks type and bounds).
+/** Parse text into the field of p described by info (checks type and bounds).
  * On failure fills err with the key, the offending text and the allowed range. */
 int smc_param_set_text(smc_params *p, const smc_param_info *info, const char *text,
                        smc_error *err);
 
-/* Format the field's current value as config text. */
+/** Format the field's current value as config text. */
 void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf,
                         size_t len);
 
-/* Numeric view of a field (enum/bool/int as double); string fields give NAN. */
+/** Numeric view of a field (enum/bool/int as double); string fields give NAN. */
 double smc_param_get_number(const smc_params *p, const smc_param_info *info);
 
-/* Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
+/** Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
 void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
 
-/* Cross-parameter physical consistency (M_f < M_s, A_s < A_f, T_l < T_h,
+/** Cross-parameter physical consistency (M_f < M_s, A_s < A_f, T_l < T_h,
  * wire inside the strip, ...). */
 int smc_params_validate(const smc_params *p, smc_error *err);
 

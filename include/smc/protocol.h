@@ -19,18 +19,18 @@ typedef struct smc_protocol {
 } smc_protocol;
 
 int smc_protocol_alloc(const smc_params *p, smc_protocol **out, smc_error *err);
-/* From explicit knots (tables, tests). One cycle. */
+/** From explicit knots (tables, tests). One cycle. */
 int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_protocol **out,
                              smc_error *err);
 void smc_protocol_free(smc_protocol *pr);
 
-/* Temperature (uniform, or the ambient of a current drive) at t and its rate
+/** Temperature (uniform, or the ambient of a current drive) at t and its rate
  * (right-continuous). */
 double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot);
-/* Wire current at t (A); 0 for temperature protocols. */
+/** Wire current at t (A); 0 for temperature protocols. */
 double smc_protocol_current(const smc_protocol *pr, double t);
 double smc_protocol_t_end(const smc_protocol *pr);
-/* First knot strictly after t (t_end if none). */
+/** First knot strictly after t (t_end if none). */
 double smc_protocol_next_break(const smc_protocol *pr, double t);
 
 #endif

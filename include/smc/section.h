@@ -38,19 +38,19 @@ typedef struct smc_section {
     double dy_mm, dz_mm;          /* SMP cell size */
 } smc_section;
 
-/* Composite section of the actuator from geometry, sma and section params. */
+/** Composite section of the actuator from geometry, sma and section params. */
 int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err);
 
-/* Homogeneous linear-elastic rectangle b x h with nz layers (beam verification). */
+/** Homogeneous linear-elastic rectangle b x h with nz layers (beam verification). */
 int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
                               smc_section **out, smc_error *err);
 
 void smc_section_free(smc_section *s);
 
-/* Elastic bending stiffness sum E A z^2 of the fibres of one material (N mm^2). */
+/** Elastic bending stiffness sum E A z^2 of the fibres of one material (N mm^2). */
 double smc_section_EI(const smc_section *s, int material, double E_MPa);
 
-/* Area of a circle of radius r centred at the origin inside [y1,y2] x [z1,z2],
+/** Area of a circle of radius r centred at the origin inside [y1,y2] x [z1,z2],
  * and its first moment about z = 0 (exposed for tests). */
 void smc_circle_rect(double r, double y1, double y2, double z1, double z2, double *area,
                      double *zmoment);

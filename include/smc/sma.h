@@ -22,7 +22,7 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
-/* Plain data: a fibre's state can sit in a slice of an IDA vector. */
+/** Plain data: a fibre's state can sit in a slice of an IDA vector. */
 typedef struct smc_sma_state {
     double xi;    /* martensite volume fraction */
     double eps_t; /* transformation strain */
@@ -32,23 +32,23 @@ typedef struct smc_sma_state {
 
 enum smc_sma_mode { SMC_SMA_ELASTIC = 0, SMC_SMA_FORWARD = 1, SMC_SMA_REVERSE = 2 };
 
-/* Smoothed |sigma| and its derivative. */
+/** Smoothed |sigma| and its derivative. */
 double smc_sma_abs(const smc_sma_params *p, double sigma);
 double smc_sma_dabs(const smc_sma_params *p, double sigma);
 
-/* Compliance S(xi) (1/MPa). */
+/** Compliance S(xi) (1/MPa). */
 double smc_sma_compliance(const smc_sma_params *p, double xi);
 
-/* Memory strain at temperature T for a fibre whose full shape-set strain is
+/** Memory strain at temperature T for a fibre whose full shape-set strain is
  * eps_mem_full (prestrain memory: eps_mem_full; comsol_ramp: ramped A_s -> A_f). */
 double smc_sma_eps_mem(const smc_sma_params *p, double eps_mem_full, double T);
-/* d eps_mem / dT */
+/** d eps_mem / dT */
 double smc_sma_deps_mem_dT(const smc_sma_params *p, double eps_mem_full, double T);
 
-/* Stress of a fibre with total strain eps. */
+/** Stress of a fibre with total strain eps. */
 double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double eps, double eps_mem);
 
-/* Effective temperatures (T itself when stress_dependent_temps is off).
+/** Effective temperatures (T itself when stress_dependent_temps is off).
  * Forward: T - |sigma|/C_M.  Reverse (reverse_shift = directional, default):
  * T - sigma (eps_t/xi)/(H C_A), the Lagoudas reverse driving force, which is
  * T - |sigma|/C_A for fully oriented martensite (eps_t = H xi sgn sigma) and
@@ -57,23 +57,23 @@ double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double ep
 double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma);
 double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma, const smc_sma_state *s);
 
-/* Surface temperatures for a given xi, and their inverses X(T_eff) in [0,1]. */
+/** Surface temperatures for a given xi, and their inverses X(T_eff) in [0,1]. */
 double smc_sma_surface_fwd(const smc_sma_params *p, double xi);
 double smc_sma_surface_rev(const smc_sma_params *p, double xi);
 double smc_sma_xi_fwd(const smc_sma_params *p, double teff);
 double smc_sma_xi_rev(const smc_sma_params *p, double teff);
-/* dX/dT_eff on each branch, evaluated at T_eff (zero outside the band). */
+/** dX/dT_eff on each branch, evaluated at T_eff (zero outside the band). */
 double smc_sma_dxi_fwd(const smc_sma_params *p, double teff);
 double smc_sma_dxi_rev(const smc_sma_params *p, double teff);
 
-/* Current maximum transformation strain H_cur(|sigma|). */
+/** Current maximum transformation strain H_cur(|sigma|). */
 double smc_sma_hcur(const smc_sma_params *p, double sigma);
 
-/* Prestrained flat start: xi = 1, eps_t = -eps_mem_full (stress free when flat);
+/** Prestrained flat start: xi = 1, eps_t = -eps_mem_full (stress free when flat);
  * with comsol_ramp memory, eps_t = 0 (the memory is carried by the ramp). */
 void smc_sma_state_init_flat(const smc_sma_params *p, double eps_mem_full, smc_sma_state *s);
 
-/* Material-point results of an increment. */
+/** Material-point results of an increment. */
 typedef struct smc_sma_result {
     double sigma;   /* MPa */
     double eps;     /* total strain */
@@ -81,22 +81,22 @@ typedef struct smc_sma_result {
     int mode;       /* enum smc_sma_mode active in the increment */
 } smc_sma_result;
 
-/* Advance s to the new total strain eps and temperature T (strain control). */
+/** Advance s to the new total strain eps and temperature T (strain control). */
 int smc_sma_update_strain(const smc_sma_params *p, smc_sma_state *s, double eps,
                           double eps_mem_full, double T, smc_sma_result *out, smc_error *err);
 
-/* Advance s to the new stress sigma and temperature T (stress control). */
+/** Advance s to the new stress sigma and temperature T (stress control). */
 int smc_sma_update_stress(const smc_sma_params *p, smc_sma_state *s, double sigma,
                           double eps_mem_full, double T, smc_sma_result *out, smc_error *err);
 
-/* Inputs of the rate form at one fibre. */
+/** Inputs of the rate form at one fibre. */
 typedef struct smc_sma_point {
     double eps, eps_dot;   /* total strain and its rate */
     double T, T_dot;       /* temperature and its rate */
     double eps_mem_full;   /* shape-set strain of this fibre */
 } smc_sma_point;
 
-/* Residual of the rate form in the given mode:
+/** Residual of the rate form in the given mode:
  *   r[0] = xi' - X'(T_eff) T_eff'   (0 rate in elastic mode)
  *   r[1] = eps_t' - (dir) xi'
  * Linear in the rates (s_dot, eps_dot, T_dot) for fixed values, as the
@@ -104,7 +104,7 @@ typedef struct smc_sma_point {
 double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
                      const smc_sma_state *s_dot, const smc_sma_point *pt, double r[2]);
 
-/* The driving rate T_eff' of the active branch (forward: T_eff,M', reverse:
+/** The driving rate T_eff' of the active branch (forward: T_eff,M', reverse:
  * T_eff,A'); used for mode exit events. */
 double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
                          const smc_sma_state *s_dot, const smc_sma_point *pt);

@@ -19,11 +19,11 @@ typedef struct smc_smp_state {
 
 enum smc_smp_mode { SMC_SMP_HOLD = 0, SMC_SMP_COOLING = 1, SMC_SMP_HEATING = 2 };
 
-/* Glassy fraction zeta_g(T), clamped to [0,1], and d zeta_g/dT. */
+/** Glassy fraction zeta_g(T), clamped to [0,1], and d zeta_g/dT. */
 double smc_smp_zeta(const smc_smp_params *p, double T);
 double smc_smp_dzeta_dT(const smc_smp_params *p, double T);
 
-/* Modulus C_e(zeta) (MPa): Reuss (paper, default) or Voigt (smp.mixture). */
+/** Modulus C_e(zeta) (MPa): Reuss (paper, default) or Voigt (smp.mixture). */
 double smc_smp_modulus(const smc_smp_params *p, double zeta);
 
 double smc_smp_stress(const smc_smp_params *p, const smc_smp_state *s, double eps, double T);
@@ -32,14 +32,14 @@ typedef struct smc_smp_result {
     double sigma, eps, tangent, zeta;
 } smc_smp_result;
 
-/* Backward-Euler increment (P8)-(P9) from T_old to T (strain control). */
+/** Backward-Euler increment (P8)-(P9) from T_old to T (strain control). */
 int smc_smp_update_strain(const smc_smp_params *p, smc_smp_state *s, double eps, double T_old,
                           double T, smc_smp_result *out, smc_error *err);
-/* Same, stress control. */
+/** Same, stress control. */
 int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigma,
                           double T_old, double T, smc_smp_result *out, smc_error *err);
 
-/* Temperature-only quantities, evaluated once per temperature (the residual
+/** Temperature-only quantities, evaluated once per temperature (the residual
  * reuses them across fibres that share a temperature). */
 typedef struct smc_smp_thermo {
     double T, zeta, dzeta_dT, dlogzeta_dT, C;
@@ -47,18 +47,18 @@ typedef struct smc_smp_thermo {
 
 void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th);
 
-/* Rate-form residual with precomputed temperature quantities. */
+/** Rate-form residual with precomputed temperature quantities. */
 double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *s,
                         const smc_smp_state *s_dot, double eps, const smc_smp_thermo *th,
                         double T_dot, double *r);
 
-/* Viscoelastic Maxwell branch (effects.viscoelastic): overstress q with
+/** Viscoelastic Maxwell branch (effects.viscoelastic): overstress q with
  * q' = E_v eps' - q/tau(T), tau = tau_g a_T, WLF log10 a_T = -C1 (T - T_g)/(C2 + T - T_g)
  * (the exponent is clamped to +-30 decades where WLF leaves its range). */
 double smc_smp_visco_shift(double C1, double C2, double T, double Tg);
 double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, double eps_dot);
 
-/* Rate-form residual r = eps_in' - rate(mode); returns sigma. */
+/** Rate-form residual r = eps_in' - rate(mode); returns sigma. */
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
                      double *r);

@@ -57,12 +57,12 @@ typedef struct smc_solve_opts {
     void (*on_sample)(void *user, const smc_model *m, double t_s, const double *y, const double *yp);
 } smc_solve_opts;
 
-/* Integrate the model over the whole protocol. */
+/** Integrate the model over the whole protocol. */
 int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
               smc_trajectory **out, smc_error *err);
 void smc_trajectory_free(smc_trajectory *tr);
 
-/* Static equilibrium of a model without differential states (elastic beam
+/** Static equilibrium of a model without differential states (elastic beam
  * verification) by Newton with load continuation 0 -> 1 in nsteps; y holds
  * the start and returns the solution. */
 int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err);

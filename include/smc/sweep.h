@@ -43,18 +43,18 @@ typedef struct smc_sweep {
     double periodic_tol_mm;
 } smc_sweep;
 
-/* Parse and check the whole sweep (every point's parameter set is validated)
+/** Parse and check the whole sweep (every point's parameter set is validated)
  * before any work; errors name file, line and key. */
 int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err);
 void smc_sweep_free(smc_sweep *s);
 
-/* Parameters and axis values (naxes) of point i. */
+/** Parameters and axis values (naxes) of point i. */
 int smc_sweep_point(const smc_sweep *s, size_t i, smc_params *p, double *inputs, smc_error *err);
 
-/* Volume fraction of SMA in the strip (derived input reported by sweeps). */
+/** Volume fraction of SMA in the strip (derived input reported by sweeps). */
 double smc_sma_volume_ratio(const smc_params *p);
 
-/* Metrics of one simulated design (thread-safe: all state is local). */
+/** Metrics of one simulated design (thread-safe: all state is local). */
 typedef struct smc_point_result {
     int status;                 /* SMC_OK or the error code */
     char error[256];
@@ -67,11 +67,11 @@ typedef struct smc_point_result {
 
 void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r);
 
-/* Point i of s: its parameters, then smc_point_evaluate; a point whose set
+/** Point i of s: its parameters, then smc_point_evaluate; a point whose set
  * does not validate becomes a failed result carrying the message. */
 void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r);
 
-/* Running a sweep: every point not yet in DIR/sweep.journal is computed on
+/** Running a sweep: every point not yet in DIR/sweep.journal is computed on
  * `threads` threads and appended to the journal (flushed and synced) as it
  * finishes, so an interrupted sweep loses nothing and the next run computes
  * only the missing points; then DIR/sweep.csv is written atomically, in point
@@ -93,9 +93,9 @@ typedef struct smc_sweep_stats {
 int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
                   smc_sweep_stats *st, smc_error *err);
 
-/* Journal of finished points (also used by smc-mpi). */
+/** Journal of finished points (also used by smc-mpi). */
 typedef struct smc_sweep_journal smc_sweep_journal;
-/* Open DIR/sweep.journal for s, reading the points already there into res
+/** Open DIR/sweep.journal for s, reading the points already there into res
  * and done[] (n = npoints); refuses a journal of another sweep. */
 int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result *res,
                            unsigned char *done, smc_sweep_journal **out, smc_error *err);
@@ -103,7 +103,7 @@ int smc_sweep_journal_append(smc_sweep_journal *j, size_t i, const smc_point_res
                              smc_error *err);
 void smc_sweep_journal_close(smc_sweep_journal *j);
 
-/* DIR/sweep.csv from a complete result set (atomic). */
+/** DIR/sweep.csv from a complete result set (atomic). */
 int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const char *dir,
                         smc_error *err);
 

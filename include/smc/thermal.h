@@ -36,17 +36,17 @@ int smc_thermal_alloc(const smc_params *p, const smc_section *sec, smc_thermal *
                       smc_error *err);
 void smc_thermal_free(smc_thermal *th);
 
-/* Joule heat per length of wire k (mW/mm) at current I (A) and mean martensite xi. */
+/** Joule heat per length of wire k (mW/mm) at current I (A) and mean martensite xi. */
 double smc_thermal_joule(const smc_thermal *th, size_t k, double I_A, double xi);
-/* d(joule)/d(xi) */
+/** d(joule)/d(xi) */
 double smc_thermal_djoule(const smc_thermal *th, size_t k, double I_A);
 
-/* Residual rows F[0..n) for temperatures T, rates Td; xi, xid: each wire's
+/** Residual rows F[0..n) for temperatures T, rates Td; xi, xid: each wire's
  * mean martensite fraction and its rate. */
 void smc_thermal_residual(const smc_thermal *th, double I_A, double T_amb, const double *T,
                           const double *Td, const double *xi, const double *xid, double *F);
 
-/* Heat flows per length (mW/mm): Joule input, losses to the ambient, and the
+/** Heat flows per length (mW/mm): Joule input, losses to the ambient, and the
  * latent heat released; stored heat per length relative to T0 (mJ/mm). */
 void smc_thermal_balance(const smc_thermal *th, double I_A, double T_amb, double T0,
                          const double *T, const double *xi, const double *xid, double *P_joule,
