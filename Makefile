@@ -14,6 +14,7 @@ BUILD   ?= build
 LIB_SRC := $(sort $(wildcard src/*.c))
 CLI_SRC := $(sort $(wildcard src/cli/*.c))
 TST_SRC := $(sort $(wildcard tests/test_*.c))
+EXAMPLES := $(patsubst examples/%.c,$(BUILD)/%,$(wildcard examples/*.c))
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
@@ -73,7 +74,6 @@ docs:
 	else echo "make docs: doxygen is not installed (apt-get install doxygen); the API is documented in include/smc/api.h"; fi
 
 # Examples of the embedding API (examples/*.c), built against the library.
-EXAMPLES := $(patsubst examples/%.c,$(BUILD)/%,$(wildcard examples/*.c))
 examples: $(EXAMPLES)
 $(BUILD)/optimise: $(BUILD)/examples/optimise.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
