@@ -163,14 +163,14 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
     return SMC_OK;
 }
 
-/* Solve A x = rhs with a freshly assembled matrix; with pin_diff the
- * differential rows become unit rows (their unknowns held fixed). */
-static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b,
-                        int pin_diff)
+/* Assemble and factor the matrix of a solve (see sparse_solve); returns the
+ * KLU slot for sparse_back_solve.  One solver per kind of matrix (rate
+ * projection; equilibrium correction and statics), so that KLU's
+ * refactorisation reuses pivots of a similar matrix; should a
+ * refactorisation still meet a zero pivot, factor afresh once. */
+static int sparse_factor(ws *w, double t, const double *y, const double *yp, double a, double b, int pin_diff,
+                         int *slot)
 {
-    /* one solver per kind of matrix (rate projection; equilibrium correction and
-     * statics), so that KLU's refactorisation reuses pivots of a similar matrix;
-     * should a refactorisation still meet a zero pivot, factor afresh once */
     int k = a == 0 && b == 1 ? KLU_PROJ : KLU_CORR;
     SUNMatrix A = w->A[k];
     SUNLinearSolver LS = w->LS[k];
@@ -181,9 +181,23 @@ static int sparse_solve(ws *w, double t, const double *y, const double *yp, doub
         if (SUNLinSolSetup(LS, A))
             return SMC_ESOLVER;
     }
-    if (SUNLinSolSolve(LS, A, w->x, w->rhs, 0.0))
-        return SMC_ESOLVER;
+    *slot = k;
     return SMC_OK;
+}
+
+/* x = A^-1 rhs with the factors of sparse_factor. */
+static int sparse_back_solve(ws *w, int slot)
+{
+    return SUNLinSolSolve(w->LS[slot], w->A[slot], w->x, w->rhs, 0.0) ? SMC_ESOLVER : SMC_OK;
+}
+
+/* Solve A x = rhs with a freshly assembled matrix; with pin_diff the
+ * differential rows become unit rows (their unknowns held fixed). */
+static int sparse_solve(ws *w, double t, const double *y, const double *yp, double a, double b,
+                        int pin_diff)
+{
+    int slot, rc = sparse_factor(w, t, y, yp, a, b, pin_diff, &slot);
+    return rc ? rc : sparse_back_solve(w, slot);
 }
 
 /* Consistent rates for the current modes (see solver.h). */
@@ -404,14 +418,17 @@ static int sens_consistent(ws *w, double t, smc_error *err)
     double *rhs = N_VGetArrayPointer(w->rhs), *x = N_VGetArrayPointer(w->x);
     if (smc_model_residual(w->m, t, y, yp, w->F0))
         return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
-    for (size_t i = 0; i < w->ns; i++) {
-        double *sv = N_VGetArrayPointer(w->yS[i]);
-        for (int pass = 0; pass < 2; pass++) { /* 0: algebraic part of s, 1: rates */
+    for (int pass = 0; pass < 2; pass++) { /* 0: algebraic part of s, 1: rates; one factorisation each */
+        int slot;
+        if (sparse_factor(w, t, y, yp, 0.0, pass ? 1.0 : 0.0, !pass, &slot))
+            return smc_error_set(err, SMC_ESOLVER, "sensitivity projection failed at t = %.6g s", t);
+        for (size_t i = 0; i < w->ns; i++) {
+            double *sv = N_VGetArrayPointer(w->yS[i]);
             if (sens_direction(w, t, i, y, yp, w->F0, sv, NULL, w->F1))
                 return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
             for (size_t k = 0; k < n; k++)
                 rhs[k] = (id[k] > 0) == pass ? -w->F1[k] : 0.0;
-            if (sparse_solve(w, t, y, yp, 0.0, pass ? 1.0 : 0.0, !pass))
+            if (sparse_back_solve(w, slot))
                 return smc_error_set(err, SMC_ESOLVER, "sensitivity projection failed at t = %.6g s", t);
             if (!pass)
                 for (size_t k = 0; k < n; k++)
