@@ -366,10 +366,13 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
 
 /* ---- forward sensitivities ------------------------------------------------- */
 
-/* F(y + d s, yp + d sp, p + d e_i) - F(y, yp, p), over d: the directional
- * derivative F_y s + F_yp sp + F_p_i (sp NULL: without the rate term). */
-static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
-                          const double *sv, const double *spv, double *out)
+/* The perturbed point of a directional difference along (s, sp, e_i): the
+ * state and rates into w->ys, w->yps, parameter i moved by the step d in
+ * place (the caller restores it); returns d.  Relative change 1e-5 of the
+ * parameter and of the state, the larger binding: smaller steps drown the
+ * difference in round-off (the residual rows sum stresses times areas far
+ * larger than their balance). */
+static double sens_perturb(ws *w, size_t i, const double *y, const double *yp, const double *sv, const double *spv)
 {
     size_t n = smc_model_size(w->m);
     double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field, smax = 0, ymax = 1;
@@ -377,15 +380,23 @@ static int sens_direction(ws *w, double t, size_t i, const double *y, const doub
         smax = fmax(smax, fabs(sv[k]));
         ymax = fmax(ymax, fabs(y[k]));
     }
-    /* relative change 1e-5 of the parameter and of the state, the larger
-     * binding: smaller steps drown the difference in round-off (the residual
-     * rows sum stresses times areas far larger than their balance) */
     double d = 1e-5 / fmax(1.0 / fmax(fabs(p0), 1e-12), smax / ymax);
     for (size_t k = 0; k < n; k++) {
         w->ys[k] = y[k] + d * sv[k];
         w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
     }
     *field = p0 + d;
+    return d;
+}
+
+/* F(y + d s, yp + d sp, p + d e_i) - F(y, yp, p), over d: the directional
+ * derivative F_y s + F_yp sp + F_p_i (sp NULL: without the rate term). */
+static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
+                          const double *sv, const double *spv, double *out)
+{
+    size_t n = smc_model_size(w->m);
+    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
+    double d = sens_perturb(w, i, y, yp, sv, spv);
     int rc = smc_model_residual(w->m, t, w->ys, w->yps, w->Fs);
     *field = p0;
     for (size_t k = 0; k < n; k++)
@@ -517,18 +528,7 @@ static int sens_event_times(ws *w, double t, double *dtau)
         return 0;
     for (size_t i = 0; i < w->ns; i++) {
         double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
-        const double *sv = N_VGetArrayPointer(w->yS[i]), *spv = N_VGetArrayPointer(w->ypS[i]);
-        double smax = 0, ymax = 1;
-        for (size_t k = 0; k < n; k++) {
-            smax = fmax(smax, fabs(sv[k]));
-            ymax = fmax(ymax, fabs(y[k]));
-        }
-        double d = 1e-5 / fmax(1.0 / fmax(fabs(p0), 1e-12), smax / ymax);
-        for (size_t k = 0; k < n; k++) {
-            w->ys[k] = y[k] + d * sv[k];
-            w->yps[k] = yp[k] + d * spv[k];
-        }
-        *field = p0 + d;
+        double d = sens_perturb(w, i, y, yp, N_VGetArrayPointer(w->yS[i]), N_VGetArrayPointer(w->ypS[i]));
         smc_model_roots(w->m, t, w->ys, w->yps, w->g1);
         *field = p0;
         dtau[i] = -(w->g1[r] - w->g0[r]) / d / gdot;
