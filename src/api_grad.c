@@ -1,11 +1,11 @@
 /* Metric gradients of the embedding API (smc_actuator_gradient): central
  * differences, every perturbed run on its own clone, in parallel. */
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "pool.h"
 #include "smc/api.h"
 #include "smc/model.h"
 #include "smc/params.h"
@@ -19,25 +19,16 @@ typedef struct {
 
 typedef struct {
     grad_job *jobs;
-    size_t n, next;
     const char *metric;
-    pthread_mutex_t lock;
-} grad_pool;
+} grad_jobs;
 
-static void *grad_worker(void *arg)
+static void grad_one(size_t i, void *user)
 {
-    grad_pool *g = arg;
-    for (;;) {
-        pthread_mutex_lock(&g->lock);
-        size_t i = g->next++;
-        pthread_mutex_unlock(&g->lock);
-        if (i >= g->n)
-            return NULL;
-        grad_job *j = &g->jobs[i];
-        j->rc = smc_actuator_run(j->a, &j->err);
-        if (!j->rc)
-            j->rc = smc_actuator_metric(j->a, g->metric, &j->value, &j->err);
-    }
+    grad_jobs *g = user;
+    grad_job *j = &g->jobs[i];
+    j->rc = smc_actuator_run(j->a, &j->err);
+    if (!j->rc)
+        j->rc = smc_actuator_metric(j->a, g->metric, &j->value, &j->err);
 }
 
 /* The key's index in the registry and its bounds (double keys only). */
@@ -72,15 +63,8 @@ static int steps(const smc_actuator *a, const char *key, double rel, double *x, 
 
 static void run_jobs(grad_job *jobs, size_t n, const char *metric, int threads)
 {
-    grad_pool g = {jobs, n, 0, metric, PTHREAD_MUTEX_INITIALIZER};
-    pthread_t th[64];
-    int started = 0;
-    for (int i = 1; i < threads && i < 64; i++)
-        started += pthread_create(&th[started], NULL, grad_worker, &g) == 0;
-    grad_worker(&g);
-    for (int i = 0; i < started; i++)
-        pthread_join(th[i], NULL);
-    pthread_mutex_destroy(&g.lock);
+    grad_jobs g = {jobs, metric};
+    smc_pool_run(n, threads, grad_one, &g);
 }
 
 static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double rel, grad_job *jobs, double *h,

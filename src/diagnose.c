@@ -2,9 +2,9 @@
  * fitted, ranked by BIC, pairs when no single one explains the gap, the
  * verdict and the held-out check (smc/diagnose.h). */
 #include "diag.h"
+#include "pool.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -461,35 +461,19 @@ static int init_pair(const smc_diag_candidate *a, const smc_diag_candidate *b, s
 typedef struct {
     const diag_ctx *d;
     smc_diag_candidate *c;
-    size_t n, next;
-    pthread_mutex_t lock;
-} pool;
+} cand_jobs;
 
-static void *worker(void *arg)
+static void cand_job(size_t i, void *user)
 {
-    pool *pl = arg;
-    for (;;) {
-        pthread_mutex_lock(&pl->lock);
-        size_t i = pl->next++;
-        pthread_mutex_unlock(&pl->lock);
-        if (i >= pl->n)
-            return NULL;
-        if (pl->c[i].status == SMC_OK)
-            run_candidate(pl->d, &pl->c[i]);
-    }
+    cand_jobs *j = user;
+    if (j->c[i].status == SMC_OK)
+        run_candidate(j->d, &j->c[i]);
 }
 
 static void run_all(const diag_ctx *d, smc_diag_candidate *c, size_t n)
 {
-    pool pl = {d, c, n, 0, PTHREAD_MUTEX_INITIALIZER};
-    int nt = d->o->threads > 1 ? d->o->threads : 1, started = 0;
-    pthread_t th[64];
-    for (int i = 1; i < nt && i < 64; i++)
-        started += pthread_create(&th[started], NULL, worker, &pl) == 0;
-    worker(&pl);
-    for (int i = 0; i < started; i++)
-        pthread_join(th[i], NULL);
-    pthread_mutex_destroy(&pl.lock);
+    cand_jobs j = {d, c};
+    smc_pool_run(n, d->o->threads, cand_job, &j);
 }
 
 static int by_bic(const void *a, const void *b)
