@@ -24,12 +24,12 @@ static int cmp(const void *a, const void *b)
 }
 
 /* Median wall time of 5 calls: nk = 0 a plain run, else a gradient of nk keys. */
-static double median_time(smc_actuator *a, const char *const *keys, size_t nk, double *g, smc_error *e)
+static double median_time(smc_actuator *a, const char *const *keys, size_t nk, int threads, double *g, smc_error *e)
 {
     double t[5];
     for (int r = 0; r < 5; r++) {
         double t0 = now_s();
-        int rc = nk ? smc_actuator_gradient(a, "limit_stroke_mm", keys, nk, 0, 1, g, e) : smc_actuator_run(a, e);
+        int rc = nk ? smc_actuator_gradient(a, "limit_stroke_mm", keys, nk, 0, threads, g, e) : smc_actuator_run(a, e);
         if (rc)
             return -1;
         t[r] = now_s() - t0;
@@ -50,18 +50,20 @@ int main(void)
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
         return 1;
     }
-    double run = median_time(a, keys, 0, g, &e);
-    printf("gradient of limit_stroke_mm (self-accommodated cycle, IDAS forward sensitivities, 1 thread); one run %.1f ms\n",
+    double run = median_time(a, keys, 0, 1, g, &e);
+    printf("gradient of limit_stroke_mm (self-accommodated cycle, IDAS forward sensitivities); one run %.1f ms\n",
            1e3 * run);
     const size_t counts[] = {1, 2, 4, 8};
-    for (size_t i = 0; i < 4; i++) {
-        double t = median_time(a, keys, counts[i], g, &e);
-        if (t < 0) {
-            fprintf(stderr, "bench_gradient: %s\n", e.msg);
-            return 1;
+    for (int th = 1; th <= 2; th++)
+        for (size_t i = 0; i < 4; i++) {
+            double t = median_time(a, keys, counts[i], th, g, &e);
+            if (t < 0) {
+                fprintf(stderr, "bench_gradient: %s\n", e.msg);
+                return 1;
+            }
+            printf("  %zu keys, %d thread%s: %.1f ms = %.2fx one run (target < 3x)\n", counts[i], th, th > 1 ? "s" : "",
+                   1e3 * t, t / run);
         }
-        printf("  %zu keys: %.1f ms = %.2fx one run (target < 3x)\n", counts[i], 1e3 * t, t / run);
-    }
     smc_actuator_free(a);
     return 0;
 }

@@ -128,28 +128,64 @@ static size_t key_offset(const char *key)
     return (size_t)-1;
 }
 
-/* The live keys' derivatives from one sensitivity run on a clone. */
-static int sens_part(smc_actuator *a, const char *metric, const char *const *keys, const int *live, size_t nk,
-                     double *grad, smc_error *err)
-{
-    size_t off[64], idx[64], ns = 0;
+/* One group of live keys: a sensitivity run on its own clone. */
+typedef struct {
+    smc_actuator *a;
+    size_t off[64], idx[64], ns;
     double d[64];
-    for (size_t k = 0; k < nk && ns < 64; k++)
-        if (live[k]) {
-            off[ns] = key_offset(keys[k]);
-            idx[ns++] = k;
-        }
-    if (!ns)
+    int rc;
+    smc_error err;
+} sens_group;
+
+typedef struct {
+    sens_group *g;
+    const char *metric;
+} sens_jobs;
+
+static void sens_one(size_t i, void *user)
+{
+    sens_jobs *j = user;
+    sens_group *g = &j->g[i];
+    g->rc = smc_actuator_run_sens(g->a, g->off, g->ns, &g->err);
+    if (!g->rc)
+        g->rc = smc_actuator_metric_sens(g->a, j->metric, g->d, &g->err);
+}
+
+/* The live keys' derivatives: split into one group per thread (a
+ * sensitivity costs about 0.4 run, so groups in parallel cut the wall
+ * time), each a sensitivity run on a clone. */
+static int sens_part(smc_actuator *a, const char *metric, const char *const *keys, const int *live, size_t nk,
+                     int threads, double *grad, smc_error *err)
+{
+    size_t nl = 0;
+    for (size_t k = 0; k < nk; k++)
+        nl += live[k] != 0;
+    size_t ng = nl < (size_t)(threads > 1 ? threads : 1) ? nl : (size_t)(threads > 1 ? threads : 1);
+    if (!ng)
         return SMC_OK;
-    smc_actuator *c;
-    int rc = smc_actuator_clone(a, &c, err);
-    if (!rc)
-        rc = smc_actuator_run_sens(c, off, ns, err);
-    if (!rc)
-        rc = smc_actuator_metric_sens(c, metric, d, err);
-    for (size_t j = 0; !rc && j < ns; j++)
-        grad[idx[j]] = d[j];
-    smc_actuator_free(c);
+    sens_group *g = calloc(ng, sizeof *g);
+    int rc = g ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    for (size_t k = 0, j = 0; !rc && k < nk; k++)
+        if (live[k]) {
+            sens_group *q = &g[j++ % ng];
+            q->off[q->ns] = key_offset(keys[k]);
+            q->idx[q->ns++] = k;
+        }
+    for (size_t i = 0; !rc && i < ng; i++)
+        rc = smc_actuator_clone(a, &g[i].a, err);
+    if (!rc) {
+        sens_jobs jobs = {g, metric};
+        smc_pool_run(ng, (int)ng, sens_one, &jobs);
+    }
+    for (size_t i = 0; !rc && i < ng; i++) {
+        if (g[i].rc)
+            rc = smc_error_set(err, g[i].rc, "gradient of %s: %s", metric, g[i].err.msg);
+        for (size_t j = 0; !rc && j < g[i].ns; j++)
+            grad[g[i].idx[j]] = g[i].d[j];
+    }
+    for (size_t i = 0; g && i < ng; i++)
+        smc_actuator_free(g[i].a);
+    free(g);
     return rc;
 }
 
@@ -172,7 +208,7 @@ int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const
         }
     }
     if (!rc)
-        rc = sens_part(a, metric, keys, live, nk, grad, err);
+        rc = sens_part(a, metric, keys, live, nk, threads, grad, err);
     if (!rc && nfd)
         rc = fd_gradient(a, metric, fd, nfd, rel_step > 0 ? rel_step : 1e-3, threads, g, err);
     for (size_t j = 0; !rc && j < nfd; j++)
