@@ -19,6 +19,7 @@
 #define NAME_LEN 64    /* longest section or key compared for suggestions */
 #define MAX_SECTIONS 32
 #define SUGGEST_LEN 160
+#define LONG_LINE_MAX (2 * SMC_PATH_LEN) /* key lines longer than inih's buffer, read here */
 
 /* ---- near-miss suggestions ------------------------------------------- */
 
@@ -228,6 +229,8 @@ typedef struct cfg_ctx {
     int *seen;        /* line that set each registry entry, 0 = not set */
     smc_error err;    /* first error */
     int err_line;     /* its line, 0 = none */
+    char *long_value; /* value of a key line too long for inih (see long_key_line) */
+    int long_line;    /* its line, 0 = none */
 } cfg_ctx;
 
 /* Keep only the first (lowest-line) error. */
@@ -267,6 +270,63 @@ static void check_section_line(cfg_ctx *c, const char *s)
     ctx_keep(c, c->lineno, &e);
 }
 
+/* inih's end of a name or value: the first of chars, or an inline comment
+ * (';' after a blank), as ini.c's find_chars_or_comment (inline comments on). */
+static const char *ini_end(const char *s, const char *chars)
+{
+    int was_space = 0;
+    while (*s && (!chars || !strchr(chars, *s)) && !(was_space && *s == ';')) {
+        was_space = isspace((unsigned char)*s);
+        s++;
+    }
+    return s;
+}
+
+/* Is key[0..kl) the name of a text-valued registry key (table_file,
+ * shape_times_s)?  Only those can need long lines; a number never does. */
+static int string_key(const cfg_ctx *c, const char *key, size_t kl)
+{
+    for (size_t i = 0; i < c->n; i++)
+        if (c->table[i].type == SMC_PT_STRING && strlen(c->table[i].key) == kl && !strncmp(c->table[i].key, key, kl))
+            return 1;
+    return 0;
+}
+
+/* A "key = value" line longer than inih's line buffer (the distro library
+ * has 200 characters, a table_file path may have SMC_PATH_LEN - 1): split it
+ * here the way inih would, keep the value in c->long_value and hand inih a
+ * stand-in "key = -" line; on_key takes the kept value for this line.  So
+ * that whatever smc_config_write writes reads back.  -1: not a line of a
+ * text key; SMC_ERANGE: longer than LONG_LINE_MAX. */
+static int long_key_line(cfg_ctx *c, const char *t, char *str, int num)
+{
+    if (*t == '[')
+        return -1;
+    if (strcspn(t, "\r\n") > LONG_LINE_MAX)
+        return SMC_ERANGE;
+    const char *end = ini_end(t, "=:");
+    size_t kl = (size_t)(end - t);
+    while (kl && isspace((unsigned char)t[kl - 1]))
+        kl--;
+    if ((*end != '=' && *end != ':') || kl == 0 || kl + 6 > (size_t)num || !string_key(c, t, kl))
+        return -1;
+    const char *v = end + 1, *ve = ini_end(v, NULL);
+    while (v < ve && isspace((unsigned char)*v))
+        v++;
+    while (ve > v && isspace((unsigned char)ve[-1]))
+        ve--;
+    char *val = malloc((size_t)(ve - v) + 1);
+    if (!val)
+        return SMC_ENOMEM;
+    memcpy(val, v, (size_t)(ve - v));
+    val[ve - v] = '\0';
+    free(c->long_value);
+    c->long_value = val;
+    c->long_line = c->lineno;
+    snprintf(str, (size_t)num, "%.*s = -\n", (int)kl, t);
+    return SMC_OK;
+}
+
 /* fgets-style reader for inih that counts lines and inspects them first. */
 static char *read_line(char *str, int num, void *stream)
 {
@@ -285,10 +345,15 @@ static char *read_line(char *str, int num, void *stream)
     c->indented = t > s && *t && !strchr(";#\r\n", *t);
     if (*t == '[')
         check_section_line(c, t);
-    if (n >= num) { /* inih would split it: refuse instead (comments may be long) */
-        if (!strchr(";#", *t))
+    if (n >= num) { /* inih would split it (comments may be long) */
+        int lk = !strchr(";#", *t) && t == s ? long_key_line(c, t, str, num) : -1;
+        if (lk == SMC_OK)
+            return str;
+        if (lk == SMC_ENOMEM)
+            ctx_fail(c, c->lineno, SMC_ENOMEM, "%s:%d: out of memory", c->path, c->lineno);
+        else if (!strchr(";#", *t))
             ctx_fail(c, c->lineno, SMC_EPARSE, "%s:%d: line longer than %d characters",
-                     c->path, c->lineno, num - 2);
+                     c->path, c->lineno, lk == SMC_ERANGE ? LONG_LINE_MAX : num - 2);
         n = num - 1;
     }
     memcpy(str, c->buf, (size_t)n);
@@ -299,6 +364,8 @@ static char *read_line(char *str, int num, void *stream)
 static int on_key(void *user, const char *section, const char *name, const char *value)
 {
     cfg_ctx *c = user;
+    if (c->long_line == c->lineno && c->long_value)
+        value = c->long_value; /* the line inih saw was a stand-in */
     char where[SMC_PATH_LEN + 2 * NAME_LEN + SMC_PATH_LEN + 32];
     smc_error e;
     snprintf(where, sizeof where, "%s:%d", c->path, c->lineno);
@@ -413,6 +480,7 @@ static void ctx_close(cfg_ctx *c)
     free(c->dir);
     free(c->seen);
     free(c->buf);
+    free(c->long_value);
 }
 
 static int ctx_parse(cfg_ctx *c, smc_error *err)

@@ -2,7 +2,9 @@
 #include "smc/io.h"
 
 #include <ctype.h>
+#include <dirent.h>
 #include <errno.h>
+#include <signal.h>
 #include <fcntl.h>
 #include <math.h>
 #include <stdlib.h>
@@ -26,18 +28,56 @@ static void atomic_free(smc_atomic_file *af)
     free(af);
 }
 
+/* Remove the temporary files of path ("path.tmp.PID.XXXXXX") that a process
+ * killed before its commit left behind: those whose PID no longer exists.
+ * A live writer's file (or a PID reused since) is left alone. */
+static void remove_stale(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t bl = strlen(base), dl = slash ? (size_t)(slash - path) : 0;
+    char dir[4096], full[4096 + 256];
+    if (dl >= sizeof dir)
+        return;
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == path)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)dl, path);
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    if (!d)
+        return;
+    while ((e = readdir(d))) {
+        const char *n = e->d_name;
+        if (strncmp(n, base, bl) || strncmp(n + bl, ".tmp.", 5))
+            continue;
+        char *end;
+        long pid = strtol(n + bl + 5, &end, 10);
+        if (end == n + bl + 5 || *end != '.' || strlen(end) != 7 || pid <= 0 || (pid_t)pid == getpid())
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue;
+        if (snprintf(full, sizeof full, "%s/%s", dir, n) < (int)sizeof full)
+            unlink(full);
+    }
+    closedir(d);
+}
+
 int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err)
 {
     smc_atomic_file *a = calloc(1, sizeof *a);
-    size_t l = strlen(path);
+    size_t l = strlen(path), tl = l + 40;
     *af = NULL;
     *fp = NULL;
-    if (!a || !(a->path = strdup(path)) || !(a->tmp = malloc(l + 12))) {
+    if (!a || !(a->path = strdup(path)) || !(a->tmp = malloc(tl))) {
         if (a)
             atomic_free(a);
         return smc_error_set(err, SMC_ENOMEM, "out of memory opening '%s'", path);
     }
-    snprintf(a->tmp, l + 12, "%s.tmp.XXXXXX", path);
+    remove_stale(path);
+    snprintf(a->tmp, tl, "%s.tmp.%ld.XXXXXX", path, (long)getpid());
     int fd = mkstemp(a->tmp);
     if (fd < 0) {
         int e = errno;

@@ -21,23 +21,27 @@
 #define LINE_LEN 1024
 
 
-/* Parse one numeric value of the axis' key (names for enum/bool keys). */
-static int axis_value(const smc_param_info *info, const char *text, double *v, smc_error *err)
+/* Parse one numeric value of the axis' key (names for enum/bool keys) into
+ * the key's field of scratch (any parameter set: only that field is used). */
+static int axis_value(smc_params *scratch, const smc_param_info *info, const char *text, double *v,
+                      smc_error *err)
 {
-    smc_params scratch;
-    smc_params_default(&scratch);
-    int rc = smc_param_set_text(&scratch, info, text, err);
+    int rc = smc_param_set_text(scratch, info, text, err);
     if (!rc)
-        *v = smc_param_get_number(&scratch, info);
+        *v = smc_param_get_number(scratch, info);
     return rc;
 }
 
+/* Append v; the array doubles whenever n reaches a power of two (a range of
+ * a million values must not cost a million reallocations). */
 static int push_value(smc_sweep_axis *ax, double v)
 {
-    double *nv = realloc(ax->values, (ax->n + 1) * sizeof *nv);
-    if (!nv)
-        return SMC_ENOMEM;
-    ax->values = nv;
+    if ((ax->n & (ax->n - 1)) == 0) {
+        double *nv = realloc(ax->values, (ax->n ? 2 * ax->n : 1) * sizeof *nv);
+        if (!nv)
+            return SMC_ENOMEM;
+        ax->values = nv;
+    }
     ax->values[ax->n++] = v;
     return SMC_OK;
 }
@@ -54,16 +58,18 @@ static int split_range(char *spec, double part[3], int *bad)
         if (n < 3) {
             errno = 0;
             part[n] = strtod(smc_trim(tok), &end);
-            if (end == smc_trim(tok) || *end || errno)
-                *bad = 1;
+            if (end == smc_trim(tok) || *end || errno || !isfinite(part[n]))
+                *bad = 1; /* nan or inf would make the value count meaningless */
         }
         tok = colon ? colon + 1 : NULL;
     }
     return n;
 }
 
-/* Fill an axis from its specification text. */
-static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_error *err)
+/* Fill an axis from its specification text (scratch: a parameter set for
+ * parsing the values, made once per axis). */
+static int parse_axis_with(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_params *scratch,
+                           smc_error *err)
 {
     char spec[LINE_LEN], where[SMC_PATH_LEN + 160];
     snprintf(spec, sizeof spec, "%s", spec_in);
@@ -85,7 +91,7 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
                 char t[64];
                 smc_error e;
                 snprintf(t, sizeof t, "%.17g", end ? b : a);
-                if (axis_value(ax->info, t, &v, &e))
+                if (axis_value(scratch, ax->info, t, &v, &e))
                     return smc_error_set(err, e.code, "%s: %s", where, e.msg);
             }
             return SMC_OK;
@@ -104,7 +110,7 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
             double v;
             snprintf(t, sizeof t, "%.15g", a + k * step);
             smc_error e;
-            if (axis_value(ax->info, t, &v, &e))
+            if (axis_value(scratch, ax->info, t, &v, &e))
                 return smc_error_set(err, e.code, "%s: value %s: %s", where, t, e.msg);
             if (push_value(ax, v))
                 return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
@@ -119,7 +125,7 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
         smc_error e;
         if (!*smc_trim(tok))
             return smc_error_set(err, SMC_EPARSE, "%s: empty list entry", where);
-        if (axis_value(ax->info, smc_trim(tok), &v, &e))
+        if (axis_value(scratch, ax->info, smc_trim(tok), &v, &e))
             return smc_error_set(err, e.code, "%s: %s", where, e.msg);
         if (push_value(ax, v))
             return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
@@ -127,6 +133,17 @@ static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc
     if (ax->n == 0)
         return smc_error_set(err, SMC_EINVAL, "%s: empty list", where);
     return SMC_OK;
+}
+
+static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_error *err)
+{
+    smc_params *scratch = malloc(sizeof *scratch);
+    if (!scratch)
+        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+    smc_params_default(scratch);
+    int rc = parse_axis_with(s, ax, spec_in, scratch, err);
+    free(scratch);
+    return rc;
 }
 
 static const smc_param_info *lookup_key(const smc_sweep *s, int line, const char *name, smc_error *err)

@@ -1,7 +1,10 @@
 /* Helpers shared by the smc commands. */
 #include "cli.h"
 
+#include <dirent.h>
+#include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -242,15 +245,45 @@ static void plots_dir(char *dir, size_t len)
         snprintf(dir, len, "%.400s/../share/smc/plots", exe);
 }
 
+/* Remove DIR/.NAME.png.tmp.PID files of processes that no longer exist (a
+ * run killed while gnuplot drew: its gnuplot may still finish the file, but
+ * nobody will rename it).  Each run draws into a file of its own PID, so a
+ * run never renames a file another run's gnuplot is still writing. */
+static void remove_stale_plots(const char *dir, const char *name)
+{
+    char prefix[128], full[SMC_PATH_LEN + 256];
+    int pl = snprintf(prefix, sizeof prefix, ".%s.png.tmp.", name);
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    if (!d || pl <= 0 || pl >= (int)sizeof prefix) {
+        if (d)
+            closedir(d);
+        return;
+    }
+    while ((e = readdir(d))) {
+        char *end;
+        if (strncmp(e->d_name, prefix, (size_t)pl))
+            continue;
+        long pid = strtol(e->d_name + pl, &end, 10);
+        if (end == e->d_name + pl || *end || pid <= 0 || (pid_t)pid == getpid() ||
+            kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue;
+        if (snprintf(full, sizeof full, "%s/%s", dir, e->d_name) < (int)sizeof full)
+            unlink(full);
+    }
+    closedir(d);
+}
+
 void smc_cli_plot(const char *cmd_name, const char *dir, const char *name, const char *vars)
 {
-    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 64], png[SMC_PATH_LEN + 64];
+    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 96], png[SMC_PATH_LEN + 64];
     plots_dir(pd, sizeof pd);
     if (strpbrk(dir, "'\"\\$`") || strpbrk(pd, "'\"\\$`")) { /* the paths go through a shell */
         fprintf(stderr, "smc %s: warning: no %s.png: the output path has quote or shell characters\n", cmd_name, name);
         return;
     }
-    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp", dir, name);
+    remove_stale_plots(dir, name);
+    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp.%ld", dir, name, (long)getpid());
     snprintf(png, sizeof png, "%s/%s.png", dir, name);
     snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s/%s.gp' 2>/dev/null", dir, tmp, vars, pd, name);
     if (system(cmd) != 0 || rename(tmp, png) != 0) {

@@ -64,7 +64,11 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     smc_metrics mt = {0};
     double st[MAX_SHAPES];
     size_t ns;
-    int last = -1, rc = smc_protocol_alloc(p, &pr, &err);
+    /* An output folder that cannot be made fails now, not after the run. */
+    int last = -1, rc = smc_mkdir_p(out, &err);
+    if (rc)
+        return smc_cli_fail("run", &err, SMC_EXIT_IO);
+    rc = smc_protocol_alloc(p, &pr, &err);
     if (rc)
         return smc_cli_fail("run", &err, smc_cli_exit_code(rc));
     int ex = shape_times(p, pr, st, &ns);

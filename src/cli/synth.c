@@ -57,6 +57,11 @@ int smc_cmd_synth(int argc, char **argv)
     smc_model *m = NULL;
     smc_protocol *pr = NULL;
     smc_trajectory *tr = NULL;
+    smc_cli_out out;
+    /* open (a temporary file next to) DATA.csv first: an unwritable place
+     * fails before the simulation; a failed simulation removes it */
+    if ((ex = smc_cli_out_open("synth", a.out, &out)))
+        return ex;
     int rc = smc_protocol_alloc(&p, &pr, &err);
     if (!rc)
         rc = smc_model_alloc(&p, &m, &err);
@@ -64,11 +69,9 @@ int smc_cmd_synth(int argc, char **argv)
     if (!rc)
         rc = smc_solve(m, pr, &o, &tr, &err);
     if (!rc) {
-        smc_cli_out out;
-        ex = smc_cli_out_open("synth", a.out, &out);
-        if (!ex)
-            ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
+        ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
     } else {
+        smc_cli_out_close("synth", &out, 0);
         ex = smc_cli_fail("synth", &err, smc_cli_exit_code(rc));
     }
     smc_trajectory_free(tr);

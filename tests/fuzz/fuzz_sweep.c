@@ -86,9 +86,61 @@ static void write_csv(const smc_sweep *s)
     }
 }
 
+/* A generous estimate of the points the text asks for (factorial product of
+ * the axes' value counts, or lhs samples).  Loading a sweep checks every
+ * point, so a legitimate 10-million-point sweep takes a minute under the
+ * sanitizers: such inputs are left out (tests/test_hardening.c loads a
+ * million-point sweep against a time limit instead). */
+static double estimated_points(const uint8_t *data, size_t size)
+{
+    double total = 1, samples = 0;
+    size_t i = 0;
+    while (i < size) {
+        char line[1100];
+        size_t k = 0;
+        while (i < size && data[i] != '\n') {
+            if (k + 1 < sizeof line)
+                line[k++] = data[i] ? (char)data[i] : ' ';
+            i++;
+        }
+        i++;
+        line[k] = '\0';
+        char *eq = strchr(line, '='), *semi = strstr(line, " ;");
+        if (semi)
+            *semi = '\0';
+        if (!eq)
+            continue;
+        *eq = '\0';
+        char *key = line + strspn(line, " \t"), *val = eq + 1;
+        if (!strncmp(key, "samples", 7)) {
+            samples = strtod(val, NULL);
+            continue;
+        }
+        if (!strchr(key, '.'))
+            continue; /* base, mode, seed */
+        double n = 1;
+        if (strchr(val, ':')) {
+            double p[3] = {0, 1, 0};
+            int np = 0;
+            for (char *t = val; t && np < 3; np++) {
+                p[np] = strtod(t, NULL);
+                t = strchr(t, ':');
+                t = t ? t + 1 : NULL;
+            }
+            double a = p[0], step = np == 3 ? p[1] : 1, b = np == 3 ? p[2] : p[1];
+            n = step != 0 && isfinite((b - a) / step) ? fabs((b - a) / step) + 1 : 1;
+        } else {
+            for (char *c = val; *c; c++)
+                n += *c == ',';
+        }
+        total *= n;
+    }
+    return total > samples ? total : samples;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    if (size > 1 << 14)
+    if (size > 1 << 14 || estimated_points(data, size) > 2e5)
         return -1;
     FILE *f = fopen(sweep_path, "w");
     if (!f || (size && fwrite(data, 1, size, f) != size) || fclose(f))

@@ -1,0 +1,629 @@
+/* Hardening (issue 10): regressions of what the fuzzers and reviews found,
+ * forced failures through the CLI (absurd parameters, a step budget, a table
+ * with a jump, NaN in the residual, unwritable outputs; alone and as sweep
+ * points), SIGKILL at random moments of smc run / sweep / diagnose, and a
+ * table of bad inputs with their messages and exit codes.
+ *
+ * Everything runs on a tiny model (2 elements, 4 + 4 fibre layers, 5 s + 5 s
+ * ramp, 20 samples): one run is a few milliseconds. */
+#include <criterion/criterion.h>
+#include <criterion/logging.h>
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <time.h>
+
+#include "fixtures.h"
+#include "smc/config.h"
+#include "smc/diagnose.h"
+#include "smc/instrument.h"
+#include "smc/measured.h"
+#include "smc/sweep.h"
+
+#define TINY "[beam]\nelements = 2\n[section]\nsma_cells = 4\nsmp_thickness_cells = 4\n" \
+             "[protocol]\nheat_time_s = 5\ncool_time_s = 5\n[output]\nsamples_per_cycle = 20\n"
+
+/* ---- helpers --------------------------------------------------------------------- */
+
+static char *slurp_at(const char *dir, const char *name)
+{
+    char p[FX_PATH + 64];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    return fx_slurp(p);
+}
+
+/* Every needle must be in hay (NULL-terminated list). */
+static void expect_in(const char *what, const char *hay, const char *const *needles)
+{
+    for (size_t k = 0; needles[k]; k++)
+        cr_expect(hay && strstr(hay, needles[k]), "%s lacks '%s':\n%s", what, needles[k], hay ? hay : "(none)");
+}
+
+/* Run smc (args NULL-terminated) in dir, expect exit code ex and every needle
+ * in its stderr. */
+static void expect_smc(const char *dir, const char *const *args, int ex, const char *const *needles)
+{
+    int rc = fx_run_smc(dir, args);
+    char *err = slurp_at(dir, "stderr.txt");
+    cr_expect_eq(rc, ex, "smc %s ...: exit %d, expected %d; stderr:\n%s", args[0], rc, ex, err ? err : "");
+    expect_in("stderr", err, needles);
+    free(err);
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* ---- fuzz and review regressions ------------------------------------------------ */
+
+/* fuzz_config: a table_file path longer than inih's 200-character line loaded
+ * through --set or a short relative name in a deep directory, but the file
+ * smc_config_write wrote (calibration.ini is written that way) could not be
+ * read back ("line longer than 198 characters").  Long key lines are now read
+ * by the config reader itself. */
+Test(fuzz_regressions, config_with_a_long_table_file_reads_back_after_write)
+{
+    /* the crashing input, byte for byte (a relative table_file resolved against
+     * the memfd's directory came out longer than inih's line) */
+    static const unsigned char crash[] =
+        "\000\000\000\000\020\223kness= 4\n[protocol]]he\377\377\377\377\377\377\377\377\377cycles\377\377\377\n"
+        "kind = table\ntable_file = t.csv*********'************************************************"
+        "jjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjjj"
+        "*********************************************************\n";
+    char dir[FX_DIR], in[FX_PATH], back[FX_PATH], deep[FX_PATH];
+    fx_mkdtemp(dir);
+    snprintf(in, sizeof in, "%s/crash.ini", dir);
+    FILE *f = fopen(in, "wb");
+    cr_assert(f);
+    fwrite(crash, 1, sizeof crash - 1, f);
+    fclose(f);
+    /* the same in a clean form: a 300-character path, comment after it */
+    char text[1200], path[400];
+    memset(path, 'p', 300);
+    path[0] = '/';
+    path[300] = '\0';
+    snprintf(text, sizeof text, "[protocol]\nkind = table\ntable_file = %s ; a comment\n[sma]\nMs_C = 60\n", path);
+    cr_assert_eq(fx_write(dir, "long.ini", text, deep), 0);
+    const char *inputs[2] = {in, deep};
+    for (int k = 0; k < 2; k++) {
+        smc_params p, q;
+        smc_error e = {0, ""};
+        cr_assert_eq(smc_config_load(inputs[k], &p, &e), SMC_OK, "%s: %s", inputs[k], e.msg);
+        if (k == 1) {
+            cr_expect_str_eq(p.protocol.table_file, path);
+            cr_expect_eq(p.sma.Ms_C, 60);
+        }
+        snprintf(back, sizeof back, "%s/back%d.ini", dir, k);
+        f = fopen(back, "w");
+        cr_assert(f);
+        cr_assert_eq(smc_config_write(&p, f, &e), SMC_OK, "%s", e.msg);
+        fclose(f);
+        cr_assert_eq(smc_config_load(back, &q, &e), SMC_OK, "written config does not read back: %s", e.msg);
+        cr_expect_str_eq(q.protocol.table_file, p.protocol.table_file);
+    }
+    /* still refused: a key line over 1024 characters, and long non-key lines */
+    char huge[1200];
+    memset(huge, 'x', 1100);
+    huge[1100] = '\0';
+    snprintf(text, sizeof text, "[protocol]\ntable_file = %.1000s%s\n", huge, "yyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyyy");
+    cr_assert_eq(fx_write(dir, "huge.ini", text, back), 0);
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_expect_eq(smc_config_load(back, &p, &e), SMC_EPARSE);
+    cr_expect(strstr(e.msg, "huge.ini:2: line longer than 1024 characters"), "%s", e.msg);
+    snprintf(text, sizeof text, "[sma]\n%.300s\n", huge);
+    cr_assert_eq(fx_write(dir, "junk.ini", text, back), 0);
+    cr_expect_eq(smc_config_load(back, &p, &e), SMC_EPARSE);
+    cr_expect(strstr(e.msg, "junk.ini:2: line longer than 198 characters"), "%s", e.msg);
+    fx_rmtree(dir);
+}
+
+/* Review of the sweep parser (UBSan's float-cast-overflow under clang): a
+ * range bound or step of nan/inf made the value count NaN, the cast to long
+ * undefined, and the sweep loaded with 0 points (smc sweep exit 0, an empty
+ * sweep.csv).  Ranges take finite numbers only. */
+Test(fuzz_regressions, sweep_range_with_nan_or_inf_is_refused)
+{
+    char dir[FX_DIR], base[FX_PATH], sw[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "base.ini", TINY, base), 0);
+    const char *specs[] = {"nan:1", "0:nan:1", "0:inf", "-inf:0", "0:1e308:inf"};
+    for (size_t k = 0; k < sizeof specs / sizeof specs[0]; k++) {
+        char text[256];
+        snprintf(text, sizeof text, "[sweep]\nbase = base.ini\nsmp.Tg_C = %s\n", specs[k]);
+        cr_assert_eq(fx_write(dir, "s.ini", text, sw), 0);
+        smc_sweep *s = NULL;
+        smc_error e = {0, ""};
+        cr_expect_eq(smc_sweep_load(sw, &s, &e), SMC_EPARSE, "'%s' loaded (%zu points)", specs[k], s ? s->npoints : 0);
+        cr_expect(strstr(e.msg, "s.ini:3: smp.Tg_C") && strstr(e.msg, "a range is a:b or a:step:b with numbers"),
+                  "'%s': %s", specs[k], e.msg);
+        smc_sweep_free(s);
+    }
+    fx_rmtree(dir);
+}
+
+/* fuzz_sweep (a timeout under ASan): every value of a range cost a
+ * reallocation and a full registry default set, so a million-value axis took
+ * 3 s to load (and more than 10 minutes under ASan, quadratic).  Now 0.3 s. */
+Test(fuzz_regressions, million_value_sweep_axis_loads_quickly, .timeout = 120)
+{
+    char dir[FX_DIR], base[FX_PATH], sw[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "base.ini", TINY, base), 0);
+    cr_assert_eq(fx_write(dir, "s.ini", "[sweep]\nbase = base.ini\nsmp.Tg_C = 0:0.0001:100\n", sw), 0);
+    smc_sweep *s = NULL;
+    smc_error e = {0, ""};
+    double t0 = now_s();
+    cr_assert_eq(smc_sweep_load(sw, &s, &e), SMC_OK, "%s", e.msg);
+    double dt = now_s() - t0;
+    cr_expect_eq(s->npoints, 1000001);
+    cr_expect(fabs(s->axes[0].values[1000000] - 100) < 1e-9 && fabs(s->axes[0].values[123457] - 12.3457) < 1e-12,
+              "values %.17g %.17g", s->axes[0].values[1000000], s->axes[0].values[123457]);
+    cr_log_info("million-value axis loaded in %.2f s", dt);
+    cr_expect(dt < 30, "load took %.1f s", dt); /* 0.3 s; the limit leaves room for sanitizers */
+    smc_sweep_free(s);
+    fx_rmtree(dir);
+}
+
+/* ---- forced failures ------------------------------------------------------------ */
+
+/* smc run TINY --set each of sets (NULL-terminated) --out DIR/out: expect exit
+ * ex, every needle in stderr, and no file at all in the output folder. */
+static void forced_run(const char *const *sets, int ex, const char *const *needles)
+{
+    char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH];
+    const char *args[32] = {"run", cfg, "--out", out};
+    int n = 4;
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    for (size_t k = 0; sets[k] && n < 30; k++) {
+        args[n++] = "--set";
+        args[n++] = sets[k];
+    }
+    args[n] = NULL;
+    expect_smc(dir, args, ex, needles);
+    cr_expect_eq(fx_count(out, ""), 0, "files in %s after a failed run", out);
+    fx_rmtree(dir);
+}
+
+/* Every modulus at its lower bound and the strip's own weight: no equilibrium
+ * at the start.  (The SMP moduli alone at their bounds still run: the wire
+ * carries the strip; see the next test.) */
+Test(forced, moduli_near_zero_under_self_weight_fail_at_t0)
+{
+    const char *sets[] = {"smp.E_g_MPa=1e-3", "smp.E_r_MPa=1e-4", "sma.E_A_MPa=1", "sma.E_M_MPa=1",
+                          "effects.self_weight=on", NULL};
+    const char *want[] = {"smc run: equilibrium correction did not converge at t = 0 s", NULL};
+    forced_run(sets, 1, want);
+}
+
+Test(forced, smp_moduli_at_their_lower_bounds_still_give_complete_results)
+{
+    char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"run", cfg, "--set", "smp.E_g_MPa=1e-3", "--set", "smp.E_r_MPa=1e-4", "--out", out, NULL};
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    char *js = slurp_at(out, "summary.json"), *ts = slurp_at(out, "timeseries.csv");
+    cr_assert(js && ts);
+    double mx = NAN;
+    const char *k = strstr(js, "\"max_deflection_mm\": ");
+    cr_assert(k && sscanf(k + 21, "%lf", &mx) == 1);
+    cr_expect(isfinite(mx) && fabs(mx) < 80, "max deflection %g", mx);
+    cr_expect(!strstr(ts, "nan") && !strstr(ts, "inf"), "non-finite values in timeseries.csv");
+    free(js);
+    free(ts);
+    fx_rmtree(dir);
+}
+
+/* rtol = 1e-16 is outside the registry's range: a config error, nothing run. */
+Test(forced, tolerance_1e_16_is_refused_as_out_of_range)
+{
+    const char *sets[] = {"solver.rtol=1e-16", NULL};
+    const char *want[] = {"--set solver.rtol=1e-16", "out of range", "allowed: [1e-12, 0.1]", NULL};
+    forced_run(sets, 2, want);
+}
+
+/* atol = 1e-16 (its lower bound) with rtol 1e-12: IDA cannot meet it. */
+Test(forced, tolerances_at_their_bounds_fail_naming_the_time)
+{
+    const char *sets[] = {"solver.rtol=1e-12", "solver.atol=1e-16", NULL};
+    const char *want[] = {"smc run: IDA failed at t = ", NULL};
+    forced_run(sets, 1, want);
+}
+
+Test(forced, step_budget_of_10_fails_naming_the_time)
+{
+    const char *sets[] = {"solver.max_steps=10", NULL};
+    const char *want[] = {"smc run: IDA failed at t = ", "IDA_TOO_MUCH_WORK", "mxstep", NULL};
+    forced_run(sets, 1, want);
+}
+
+/* A temperature table that jumps: at one instant (two rows with one time)
+ * it is bad data naming file and row; over 1e-12 s the solver cannot follow
+ * and says where. */
+Test(forced, temperature_table_with_a_jump)
+{
+    char dir[FX_DIR], cfg[FX_PATH], tab[FX_PATH], set[FX_PATH + 32], out[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    cr_assert_eq(fx_write(dir, "jump0.csv", "time_s,temperature_C\n0,26\n2,26\n2,100\n6,100\n10,26\n", tab), 0);
+    snprintf(set, sizeof set, "protocol.table_file=%s", tab);
+    const char *args[] = {"run", cfg, "--set", "protocol.kind=table", "--set", set, "--out", out, NULL};
+    const char *want0[] = {"jump0.csv: temperature table row 3: time_s 2 not after 2", NULL};
+    expect_smc(dir, args, 2, want0);
+    cr_expect_eq(fx_count(out, ""), 0);
+    cr_assert_eq(fx_write(dir, "jump.csv", "time_s,temperature_C\n0,26\n2,26\n2.000000000001,100\n6,100\n10,26\n", tab), 0);
+    snprintf(set, sizeof set, "protocol.table_file=%s", tab);
+    const char *want1[] = {"smc run: ", "at t = 2 s", NULL};
+    expect_smc(dir, args, 1, want1);
+    cr_expect_eq(fx_count(out, ""), 0);
+    fx_rmtree(dir);
+}
+
+/* NaN produced inside the residual, three ways through the public config:
+ *  - u T_g = 3000 makes the glassy fraction's tanh differences 0/0 at every
+ *    temperature (smp.c falls back to tanh(a) - tanh(b) beyond |a| = 300):
+ *    caught at the start;
+ *  - sma.H = 0 with thermal expansion and viscoelasticity: the residual turns
+ *    NaN at the first restart (end of heating, t = 5 s);
+ *  - the same 0/0 only at and below 0 degC (u T_g = 300, v = 1, T_l = -10)
+ *    under a table that cools to -20 degC: the residual is NaN from
+ *    t = 9.1667 s on.  IDA cuts its step towards that time until the step
+ *    budget is spent; the message names the time but not yet the NaN (that
+ *    needs the solver to keep the residual's status: see the issue notes). */
+Test(forced, nan_in_the_residual_at_the_start)
+{
+    const char *sets[] = {"smp.u_per_C=10", "smp.Tg_C=300", NULL};
+    const char *want[] = {"smc run: non-finite residual at t = 0 s", NULL};
+    forced_run(sets, 1, want);
+}
+
+Test(forced, nan_in_the_residual_at_the_first_restart)
+{
+    const char *sets[] = {"sma.H=0", "effects.thermal_expansion=on", "effects.viscoelastic=on", NULL};
+    const char *want[] = {"smc run: non-finite residual at t = 5 s", NULL};
+    forced_run(sets, 1, want);
+}
+
+Test(forced, nan_in_the_residual_mid_run)
+{
+    char dir[FX_DIR], tab[FX_PATH], set[FX_PATH + 32];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "cold.csv", "time_s,temperature_C\n0,26\n5,100\n10,-20\n", tab), 0);
+    snprintf(set, sizeof set, "protocol.table_file=%s", tab);
+    const char *sets[] = {"protocol.kind=table", set, "smp.u_per_C=1", "smp.Tg_C=300", "smp.v_per_C=1",
+                          "smp.Tl_C=-10", NULL};
+    const char *want[] = {"smc run: IDA failed at t = 9.1666", NULL};
+    forced_run(sets, 1, want);
+    fx_rmtree(dir);
+}
+
+/* An output folder that cannot exist (its parent is a regular file; /proc
+ * takes no new directories, even from root): exit 3 naming the folder, before
+ * any simulation, for run, synth, sweep and diagnose. */
+Test(forced, unwritable_output_folder)
+{
+    char dir[FX_DIR], cfg[FX_PATH], file[FX_PATH], bad[FX_PATH + 16], badcsv[FX_PATH + 16], sw[FX_PATH], data[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    cr_assert_eq(fx_write(dir, "afile", "not a directory\n", file), 0);
+    cr_assert_eq(fx_write(dir, "s.ini", "[sweep]\nbase = tiny.ini\nsmp.Tg_C = 40, 44\n", sw), 0);
+    snprintf(bad, sizeof bad, "%s/out", file);
+    snprintf(badcsv, sizeof badcsv, "%s/out/data.csv", file);
+    const char *want[] = {"cannot create directory", "afile", "exists and is not a directory", NULL};
+    const char *run[] = {"run", cfg, "--out", bad, NULL};
+    expect_smc(dir, run, 3, want);
+    const char *runp[] = {"run", cfg, "--out", "/proc/forbidden/out", NULL};
+    const char *wantp[] = {"cannot create directory '/proc/forbidden'", NULL};
+    expect_smc(dir, runp, 3, wantp);
+    const char *synth[] = {"synth", cfg, "--out", badcsv, NULL};
+    expect_smc(dir, synth, 3, want);
+    const char *sweep[] = {"sweep", sw, "--out", bad, "--threads", "1", NULL};
+    expect_smc(dir, sweep, 3, want);
+    snprintf(data, sizeof data, "%s/data.csv", dir);
+    const char *mk[] = {"synth", cfg, "--out", data, NULL};
+    cr_assert_eq(fx_run_smc(dir, mk), 0);
+    const char *diag[] = {"diagnose", cfg, data, "--only", "measurement", "--threads", "1", "--quiet", "--out", bad, NULL};
+    const char *wantd[] = {"afile", NULL};
+    expect_smc(dir, diag, 3, wantd);
+    cr_expect(fx_exists(file) && fx_count(dir, "") == 6, "unexpected files in %s", dir); /* tiny, afile, s, data, std* */
+    fx_rmtree(dir);
+}
+
+/* The same failures as sweep points: each failed row records its error, the
+ * others are computed, the sweep ends with exit 0; a resumed run keeps the
+ * errors (from the journal). */
+Test(forced, failing_points_record_their_error_and_the_sweep_goes_on, .timeout = 60)
+{
+    char dir[FX_DIR], cfg[FX_PATH], sw[FX_PATH], out[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    /* points: 0 nominal, 1 step budget 10, 2 NaN at t = 0, 3 tolerances at
+     * their bounds, 4 moduli at their bounds under self weight, 5 nominal */
+    cr_assert_eq(fx_write(dir, "s.ini",
+                          "[sweep]\nbase = tiny.ini\nmode = zip\n"
+                          "solver.max_steps = 100000, 10, 100000, 100000, 100000, 100000\n"
+                          "smp.u_per_C = 0.1975, 0.1975, 10, 0.1975, 0.1975, 0.1975\n"
+                          "smp.Tg_C = 44.59, 44.59, 300, 44.59, 44.59, 44.59\n"
+                          "solver.rtol = 1e-6, 1e-6, 1e-6, 1e-12, 1e-6, 1e-6\n"
+                          "solver.atol = 1e-8, 1e-8, 1e-8, 1e-16, 1e-8, 1e-8\n"
+                          "smp.E_g_MPa = 1668.1, 1668.1, 1668.1, 1668.1, 1e-3, 1668.1\n"
+                          "smp.E_r_MPa = 1.64715, 1.64715, 1.64715, 1.64715, 1e-4, 1.64715\n"
+                          "sma.E_A_MPa = 78000, 78000, 78000, 78000, 1, 78000\n"
+                          "sma.E_M_MPa = 28000, 28000, 28000, 28000, 1, 28000\n"
+                          "effects.self_weight = off, off, off, off, on, off\n",
+                          sw),
+                 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"sweep", sw, "--out", out, "--threads", "2", NULL};
+    const char *want[] = {NULL};
+    for (int pass = 0; pass < 2; pass++) {
+        expect_smc(dir, args, 0, want);
+        char *csv = slurp_at(out, "sweep.csv"), *so = slurp_at(dir, "stdout.txt");
+        cr_assert(csv);
+        cr_expect(so && strstr(so, pass ? "computed 0, resumed 6, failed 4" : "computed 6, resumed 0, failed 4"),
+                  "stdout: %s", so ? so : "");
+        const char *status[6] = {",ok,\"\"", ",failed,\"IDA failed at t = ", ",failed,\"non-finite residual at t = 0 s",
+                                 ",failed,\"IDA failed at t = ", ",failed,\"equilibrium correction did not converge at t = 0 s",
+                                 ",ok,\"\""};
+        const char *line = strchr(csv, '\n');
+        cr_assert(line && !strncmp(csv, "point,solver.max_steps,smp.u_per_C", 34));
+        for (int i = 0; i < 6; i++) {
+            cr_assert(line);
+            line++;
+            const char *eol = strchr(line, '\n');
+            char row[1024];
+            snprintf(row, sizeof row, "%.*s", eol ? (int)(eol - line) : (int)strlen(line), line);
+            cr_expect(strstr(row, status[i]), "row %d: %s (expected %s)", i, row, status[i]);
+            cr_expect(i == 0 || i == 5 ? !strstr(row, "nan") : strstr(row, ",nan,nan,nan,nan,0,") != NULL,
+                      "row %d metrics: %s", i, row);
+            line = eol;
+        }
+        free(csv);
+        free(so);
+    }
+    fx_rmtree(dir);
+}
+
+/* ---- nothing lost: SIGKILL at random moments ------------------------------------ */
+
+/* Start $SMC_BIN with args (stdout, stderr to /dev/null); returns the pid. */
+static pid_t spawn_smc(const char *const *args)
+{
+    const char *bin = getenv("SMC_BIN") ? getenv("SMC_BIN") : "build/smc";
+    const char *argv[32] = {bin};
+    int n = 1;
+    for (; args[n - 1] && n < 31; n++)
+        argv[n] = args[n - 1];
+    argv[n] = NULL;
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        int fd = open("/dev/null", O_WRONLY);
+        if (fd < 0 || dup2(fd, 1) < 0 || dup2(fd, 2) < 0)
+            _exit(126);
+        execv(bin, (char *const *)argv);
+        _exit(127);
+    }
+    return pid;
+}
+
+/* Run args to the end; wall time in *dt.  Returns the exit status. */
+static int run_timed(const char *const *args, double *dt)
+{
+    double t0 = now_s();
+    int st;
+    pid_t pid = spawn_smc(args);
+    cr_assert(pid > 0 && waitpid(pid, &st, 0) == pid);
+    *dt = now_s() - t0;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* Seeded uniform in [0, 1) (a private LCG: the kill moments repeat). */
+static double lcg(unsigned long long *s)
+{
+    *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (double)(*s >> 11) / 9007199254740992.0;
+}
+
+/* Start args, SIGKILL after delay_s; 1 if it was still running then. */
+static int kill_after(const char *const *args, double delay_s)
+{
+    int st;
+    pid_t pid = spawn_smc(args);
+    cr_assert(pid > 0);
+    struct timespec ts = {(time_t)delay_s, (long)((delay_s - floor(delay_s)) * 1e9)};
+    nanosleep(&ts, NULL);
+    int killed = kill(pid, SIGKILL) == 0;
+    cr_assert_eq(waitpid(pid, &st, 0), pid);
+    return killed && WIFSIGNALED(st);
+}
+
+/* text without the number after each `key` (a wall time, a count). */
+static char *mask_after(char *text, const char *const *keys)
+{
+    for (size_t k = 0; text && keys[k]; k++)
+        for (char *s = strstr(text, keys[k]); s; s = strstr(s + 1, keys[k])) {
+            char *v = s + strlen(keys[k]), *e = v;
+            while (*e && (isdigit((unsigned char)*e) || strchr(".-+e", *e)))
+                e++;
+            memmove(v, e, strlen(e) + 1);
+        }
+    return text;
+}
+
+static const char *const wall_keys[] = {"\"wall_time_s\": ", "\"wall_s\": ", "Wall time ", "\"computed\": ",
+                                        "\"resumed\": ", NULL};
+
+/* A PNG ends with its IEND chunk; anything shorter is a torn file. */
+static int png_complete(const char *path)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+    unsigned char head[8], tail[12];
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    int ok = fread(head, 1, 8, f) == 8 && !memcmp(head, sig, 8) && fseek(f, -12, SEEK_END) == 0 &&
+             fread(tail, 1, 12, f) == 12 && !memcmp(tail, iend, 12);
+    fclose(f);
+    return ok;
+}
+
+/* Each output file of out is absent or equal to the one in ref (text files,
+ * wall times masked; PNGs complete); other entries are only temporaries. */
+static void check_outputs(const char *out, const char *ref, const char *const *names, int iter, int *present)
+{
+    for (size_t k = 0; names[k]; k++) {
+        char p[FX_PATH + 64];
+        snprintf(p, sizeof p, "%s/%s", out, names[k]);
+        if (!fx_exists(p))
+            continue;
+        (*present)++;
+        if (strstr(names[k], ".png")) {
+            cr_expect(png_complete(p), "kill %d: %s is not a complete PNG", iter, p);
+            continue;
+        }
+        char *a = mask_after(slurp_at(out, names[k]), wall_keys), *b = mask_after(slurp_at(ref, names[k]), wall_keys);
+        cr_expect(a && b && !strcmp(a, b), "kill %d: %s differs from the uninterrupted run's", iter, p);
+        free(a);
+        free(b);
+    }
+}
+
+/* Entries of dir that are neither one of names nor a temporary file (".tmp."
+ * in the name: an atomic file's or a plot's, of a killed run); *tmps counts
+ * those. */
+static int strangers(const char *dir, const char *const *names, int *tmps)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return 0;
+    while ((e = readdir(d))) {
+        int known = !strcmp(e->d_name, ".") || !strcmp(e->d_name, "..");
+        for (size_t k = 0; !known && names[k]; k++)
+            known = !strcmp(e->d_name, names[k]);
+        if (!known && strstr(e->d_name, ".tmp.")) {
+            (*tmps)++;
+            known = 1;
+        }
+        n += !known;
+    }
+    closedir(d);
+    return n;
+}
+
+#define KILLS 20
+
+/* Kill args KILLS times at seeded random moments in [0, 1.3 T) (T: the
+ * uninterrupted run's wall time), checking after each kill that out holds
+ * only files of `allowed` (and temporaries) and that each of `compared` is
+ * absent or equal to ref's. */
+static void kill_loop(const char *what, const char *const *args, const char *out, const char *ref,
+                      const char *const *allowed, const char *const *compared, double t_ref,
+                      unsigned long long seed)
+{
+    int killed = 0, present = 0, tmps = 0;
+    double t0 = now_s();
+    for (int i = 0; i < KILLS; i++) {
+        killed += kill_after(args, 1.3 * t_ref * lcg(&seed));
+        check_outputs(out, ref, compared, i, &present);
+        cr_expect_eq(strangers(out, allowed, &tmps), 0, "kill %d: unexpected files in %s", i, out);
+    }
+    cr_log_info("%s: %d kills at seeded random moments in [0, %.3f s), %d of them mid-run; %d complete output "
+                "files and %d temporaries seen after them; %.1f s", what, KILLS, 1.3 * t_ref, killed, present, tmps,
+                now_s() - t0);
+    /* orphaned gnuplots of killed runs may still be drawing into their own
+     * temporaries: let them finish before the run that must clean up */
+    struct timespec ts = {0, 300000000L};
+    nanosleep(&ts, NULL);
+}
+
+/* The run after the kills completes, matches ref and leaves no temporary. */
+static void final_run(const char *const *args, const char *out, const char *ref, const char *const *allowed,
+                      const char *const *compared)
+{
+    double t;
+    int present = 0, tmps = 0, n = 0;
+    cr_assert_eq(run_timed(args, &t), 0);
+    check_outputs(out, ref, compared, KILLS, &present);
+    cr_expect_eq(strangers(out, allowed, &tmps), 0);
+    cr_expect_eq(tmps, 0, "%d stale temporaries left in %s after a complete run", tmps, out);
+    while (compared[n])
+        n++;
+    cr_expect_eq(present, n, "%d of %d files after a complete run", present, n);
+}
+
+Test(killed, run_outputs_are_absent_or_complete, .timeout = 120)
+{
+    static const char *const names[] = {"timeseries.csv", "shapes.csv", "cycles.csv", "thermal_map.csv",
+                                        "summary.json",   "deflection.png", "shapes.png", NULL};
+    char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH], ref[FX_PATH];
+    double t_ref;
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    snprintf(ref, sizeof ref, "%s/ref", dir);
+    const char *rargs[] = {"run", cfg, "--out", ref, NULL}, *args[] = {"run", cfg, "--out", out, NULL};
+    cr_assert_eq(run_timed(rargs, &t_ref), 0);
+    kill_loop("smc run", args, out, ref, names, names, t_ref, 2026);
+    final_run(args, out, ref, names, names);
+    fx_rmtree(dir);
+}
+
+/* sweep.csv is written once, at the end; the journal carries the finished
+ * points from one killed run to the next. */
+Test(killed, sweep_resumes_to_the_uninterrupted_sweep_csv, .timeout = 120)
+{
+    static const char *const names[] = {"sweep.csv", "sweep.json", "sweep.png", "sweep.journal", NULL};
+    static const char *const compared[] = {"sweep.csv", "sweep.json", "sweep.png", NULL};
+    char dir[FX_DIR], cfg[FX_PATH], sw[FX_PATH], out[FX_PATH], ref[FX_PATH];
+    double t_ref;
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    cr_assert_eq(fx_write(dir, "s.ini", "[sweep]\nbase = tiny.ini\nsma.wire_count = 1:3\nsmp.Tg_C = 40, 44.59, 48\n", sw), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    snprintf(ref, sizeof ref, "%s/ref", dir);
+    const char *rargs[] = {"sweep", sw, "--out", ref, "--threads", "2", NULL};
+    const char *args[] = {"sweep", sw, "--out", out, "--threads", "2", NULL};
+    cr_assert_eq(run_timed(rargs, &t_ref), 0);
+    kill_loop("smc sweep", args, out, ref, names, compared, t_ref, 7);
+    final_run(args, out, ref, names, compared);
+    char *a = slurp_at(out, "sweep.csv"), *b = slurp_at(ref, "sweep.csv");
+    cr_expect(a && b && !strcmp(a, b), "resumed sweep.csv differs:\n%s\nuninterrupted:\n%s", a ? a : "", b ? b : "");
+    free(a);
+    free(b);
+    fx_rmtree(dir);
+}
+
+Test(killed, diagnose_outputs_are_absent_or_complete, .timeout = 120)
+{
+    static const char *const names[] = {"series.csv", "phases.csv", "report.md", "diagnosis.json", "diagnosis.png",
+                                        "diagnosis_phases.png", NULL};
+    char dir[FX_DIR], cfg[FX_PATH], data[FX_PATH], out[FX_PATH], ref[FX_PATH];
+    double t_ref;
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "tiny.ini", TINY, cfg), 0);
+    snprintf(data, sizeof data, "%s/data.csv", dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    snprintf(ref, sizeof ref, "%s/ref", dir);
+    const char *mk[] = {"synth", cfg, "--set", "effects.measurement=on", "--set", "effects.measurement_offset_mm=0.5",
+                        "--noise-mm", "0.05", "--seed", "3", "--out", data, NULL};
+    cr_assert_eq(fx_run_smc(dir, mk), 0);
+    const char *rargs[] = {"diagnose", cfg, data, "--only", "measurement", "--threads", "2", "--quiet", "--out", ref, NULL};
+    const char *args[] = {"diagnose", cfg, data, "--only", "measurement", "--threads", "2", "--quiet", "--out", out, NULL};
+    cr_assert_eq(run_timed(rargs, &t_ref), 0);
+    kill_loop("smc diagnose", args, out, ref, names, names, t_ref, 99);
+    final_run(args, out, ref, names, names);
+    fx_rmtree(dir);
+}
