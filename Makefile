@@ -93,10 +93,12 @@ $(BUILD)/test_diagnose: $(BUILD)/tests/test_diagnose.o $(BUILD)/bench/blind.o $(
 plots: run
 	@sh plots/make-plots.sh out/paper
 
-# Whole test suite under ASan + UBSan in a separate build tree.
+# Whole test suite under ASan + UBSan in a separate build tree, then the
+# threaded parts under ThreadSanitizer (check-tsan, mk/fuzz.mk).
 check-mem: deps
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 $(MAKE) BUILD=build-asan CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	        LDFLAGS="-fsanitize=address,undefined" test
+	$(MAKE) check-tsan
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/smc $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/pkgconfig
