@@ -401,8 +401,27 @@ int smc_sweep_point(const smc_sweep *s, size_t i, smc_params *p, double *inputs,
     }
     smc_error e;
     int rc = smc_params_validate(p, &e);
-    if (rc)
-        smc_error_set(err, rc, "%s: point %zu: %s", s->path, i, e.msg);
+    if (rc && err) {
+        /* name the line of the (first) swept key the message is about, and
+         * every swept value of the point */
+        char vals[400] = "";
+        size_t used = 0;
+        int line = s->naxes ? s->axes[0].line : 0, found = 0;
+        for (size_t k = 0; k < s->naxes; k++) {
+            char full[160], v[64];
+            snprintf(full, sizeof full, "%s.%s", s->axes[k].info->section, s->axes[k].info->key);
+            if (!found && strstr(e.msg, full)) {
+                line = s->axes[k].line;
+                found = 1;
+            }
+            smc_param_get_text(p, s->axes[k].info, v, sizeof v);
+            if (used < sizeof vals) {
+                int w = snprintf(vals + used, sizeof vals - used, "%s%s = %s", k ? ", " : "", full, v);
+                used += w > 0 ? (size_t)w : 0;
+            }
+        }
+        smc_error_set(err, rc, "%s:%d: point %zu (%s): %s", s->path, line, i, vals, e.msg);
+    }
     return rc;
 }
 
