@@ -584,8 +584,12 @@ int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err)
     char where[SMC_PATH_LEN + 2 * NAME_LEN + 16], name[2 * NAME_LEN + 2], value[SMC_PATH_LEN], hint[SUGGEST_LEN];
     const char *eq = strchr(assignment, '=');
     snprintf(where, sizeof where, "--set %s", assignment);
-    if (!eq || (size_t)(eq - assignment) >= sizeof name || strlen(eq + 1) >= sizeof value)
+    if (!eq)
         return smc_error_set(err, SMC_EPARSE, "%s: expected section.key=value", where);
+    if ((size_t)(eq - assignment) >= sizeof name)
+        return smc_error_set(err, SMC_EKEY, "%s: key longer than %zu characters", where, sizeof name - 1);
+    if (strlen(eq + 1) >= sizeof value)
+        return smc_error_set(err, SMC_ERANGE, "%s: value longer than %zu characters", where, sizeof value - 1);
     snprintf(name, sizeof name, "%.*s", (int)(eq - assignment), assignment);
     snprintf(value, sizeof value, "%s", eq + 1);
     trim(name);

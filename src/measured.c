@@ -14,15 +14,19 @@
 #include "smc/io.h"
 
 
-/* "# key = value" and "# set key = value" lines. */
+/* "# key = value" and "# set key = value" lines.  A "set" line changes the
+ * simulation, so one that does not fit (longer than the sets[] entry, or
+ * more than SMC_MEASURED_MAX_META of them) is an error, not cut short;
+ * metadata beyond the table is informational and dropped. */
 static int read_meta(smc_measured *m, smc_error *err)
 {
     FILE *f = fopen(m->path, "r");
     if (!f)
         return smc_error_set(err, SMC_EIO, "%s: %s", m->path, strerror(errno));
-    char line[1024];
-    int ln = 0;
-    while (fgets(line, sizeof line, f)) {
+    char *line = NULL;
+    size_t cap = 0;
+    int ln = 0, rc = SMC_OK;
+    while (rc == SMC_OK && getline(&line, &cap, f) >= 0) {
         ln++;
         char *l = smc_trim(line), *eq;
         if (*l != '#' || !(eq = strchr(l, '=')))
@@ -30,17 +34,25 @@ static int read_meta(smc_measured *m, smc_error *err)
         *eq = '\0';
         char *key = smc_trim(l + 1), *val = smc_trim(eq + 1);
         if (!strncmp(key, "set ", 4)) {
-            if (m->nsets < SMC_MEASURED_MAX_META) {
-                snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", smc_trim(key + 4), val);
+            if (m->nsets == SMC_MEASURED_MAX_META)
+                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: more than %d '# set' lines", m->path, ln,
+                                   SMC_MEASURED_MAX_META);
+            else if (snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", smc_trim(key + 4), val) >=
+                     (int)sizeof m->sets[0])
+                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: '# set' override longer than %zu characters", m->path, ln,
+                                   sizeof m->sets[0] - 1);
+            else
                 m->set_line[m->nsets++] = ln;
-            }
         } else if (m->nmeta < SMC_MEASURED_MAX_META) {
             snprintf(m->meta_key[m->nmeta], sizeof m->meta_key[0], "%s", key);
             snprintf(m->meta_value[m->nmeta++], sizeof m->meta_value[0], "%s", val);
         }
     }
+    if (rc == SMC_OK && ferror(f))
+        rc = smc_error_set(err, SMC_EIO, "%s: read error", m->path);
+    free(line);
     fclose(f);
-    return SMC_OK;
+    return rc;
 }
 
 /* Copy a column (NULL if absent). */

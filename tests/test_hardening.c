@@ -171,6 +171,64 @@ Test(fuzz_regressions, million_value_sweep_axis_loads_quickly, .timeout = 120)
     fx_rmtree(dir);
 }
 
+/* Review of the measured-run reader: a "# set" override longer than its
+ * 319-character slot was cut short and applied (a different number or path,
+ * silently), and a 65th one was dropped; the metadata lines were read with a
+ * 1024-byte fgets, so after a longer line every line number was off.  Now
+ * both are errors naming file and line, and line numbers count real lines. */
+Test(review_regressions, measured_set_lines_that_do_not_fit_are_errors)
+{
+    char dir[FX_DIR], path[FX_PATH], text[8192];
+    smc_measured *m = NULL;
+    smc_error e = {0, ""};
+    fx_mkdtemp(dir);
+    int n = snprintf(text, sizeof text, "# set protocol.heat_time_s = 5.");
+    memset(text + n, '0', 330);
+    snprintf(text + n + 330, sizeof text - (size_t)n - 330, "1\ntime_s,deflection_mm\n0,0\n1,1\n");
+    cr_assert_eq(fx_write(dir, "long.csv", text, path), 0);
+    cr_expect_eq(smc_measured_read(path, &m, &e), SMC_EPARSE);
+    cr_expect(strstr(e.msg, "long.csv:1: '# set' override longer than 319 characters"), "%s", e.msg);
+    n = 0;
+    for (int k = 0; k < 65; k++)
+        n += snprintf(text + n, sizeof text - (size_t)n, "# set protocol.cycles = %d\n", k % 3 + 1);
+    snprintf(text + n, sizeof text - (size_t)n, "time_s,deflection_mm\n0,0\n1,1\n");
+    cr_assert_eq(fx_write(dir, "many.csv", text, path), 0);
+    cr_expect_eq(smc_measured_read(path, &m, &e), SMC_EPARSE);
+    cr_expect(strstr(e.msg, "many.csv:65: more than 64 '# set' lines"), "%s", e.msg);
+    /* a 2000-character comment before a bad override: the line number is right */
+    n = snprintf(text, sizeof text, "# ");
+    memset(text + n, 'c', 2000);
+    snprintf(text + n + 2000, sizeof text - (size_t)n - 2000, "\n# set sma.Ms_CC = 3\ntime_s,deflection_mm\n0,0\n1,1\n");
+    cr_assert_eq(fx_write(dir, "comment.csv", text, path), 0);
+    cr_assert_eq(smc_measured_read(path, &m, &e), SMC_OK, "%s", e.msg);
+    smc_params p;
+    smc_params_default(&p);
+    cr_expect_eq(smc_measured_apply_sets(m, &p, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "comment.csv:2: --set sma.Ms_CC=3: unknown key"), "%s", e.msg);
+    smc_measured_free(m);
+    fx_rmtree(dir);
+}
+
+/* Review of --set: a value longer than 511 characters (or a key longer than
+ * 129) was refused as "expected section.key=value"; now the message says
+ * what is wrong. */
+Test(review_regressions, long_set_value_says_it_is_too_long)
+{
+    char a[700];
+    smc_params p;
+    smc_error e = {0, ""};
+    smc_params_default(&p);
+    int n = snprintf(a, sizeof a, "protocol.table_file=");
+    memset(a + n, 'a', 600);
+    a[n + 600] = '\0';
+    cr_expect_eq(smc_config_apply_set(&p, a, &e), SMC_ERANGE);
+    cr_expect(strstr(e.msg, "value longer than 511 characters"), "%s", e.msg);
+    memset(a, 's', 200);
+    snprintf(a + 200, sizeof a - 200, ".key=1");
+    cr_expect_eq(smc_config_apply_set(&p, a, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "key longer than 129 characters"), "%s", e.msg);
+}
+
 /* ---- forced failures ------------------------------------------------------------ */
 
 /* smc run TINY --set each of sets (NULL-terminated) --out DIR/out: expect exit
