@@ -229,6 +229,34 @@ Test(review_regressions, long_set_value_says_it_is_too_long)
     cr_expect(strstr(e.msg, "key longer than 129 characters"), "%s", e.msg);
 }
 
+/* Review of smc calibrate: calibration.ini is smc_config_write's output,
+ * whose failure (a text value INI cannot carry, e.g. a table_file with " ;")
+ * was ignored: the file was committed cut short after protocol.cycles (every
+ * later section missing, so their defaults would silently apply) with exit 0.
+ * Now exit 2 naming the key, and no file. */
+Test(review_regressions, calibration_ini_is_never_cut_short, .timeout = 60)
+{
+    char dir[FX_DIR], dma[FX_PATH], out[FX_PATH], text[4096];
+    fx_mkdtemp(dir);
+    int n = snprintf(text, sizeof text, "temperature_C,storage_modulus_MPa,tan_delta\n");
+    for (int k = 0; k < 20; k++) { /* a glass transition around 45 degC */
+        double T = 5 * k, E = 10 + 2500 / (1 + exp((T - 45) / 4)), td = 0.05 + 0.5 * exp(-pow((T - 50) / 8, 2));
+        n += snprintf(text + n, sizeof text - (size_t)n, "%g,%.6g,%.6g\n", T, E, td);
+    }
+    cr_assert_eq(fx_write(dir, "dma.csv", text, dma), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"calibrate", "smp", "--dma", dma, "--set", "protocol.table_file=/tmp/a ;b", "--out", out, NULL};
+    const char *want[] = {"protocol.table_file = '/tmp/a ;b' cannot be written to an INI file", NULL};
+    expect_smc(dir, args, 2, want);
+    cr_expect_eq(fx_count(out, ""), 0, "files in %s", out);
+    const char *ok[] = {"calibrate", "smp", "--dma", dma, "--out", out, NULL};
+    cr_assert_eq(fx_run_smc(dir, ok), 0);
+    char *ini = slurp_at(out, "calibration.ini");
+    cr_expect(ini && strstr(ini, "[effects]") && strstr(ini, "bond_stiffness_N_per_mm2 = "), "calibration.ini incomplete");
+    free(ini);
+    fx_rmtree(dir);
+}
+
 /* ---- forced failures ------------------------------------------------------------ */
 
 /* smc run TINY --set each of sets (NULL-terminated) --out DIR/out: expect exit

@@ -234,7 +234,7 @@ static void write_csv(FILE *f, const cal_report *r)
     }
 }
 
-static void write_ini(FILE *f, const cal_report *r, smc_error *err)
+static int write_ini(FILE *f, const cal_report *r, smc_error *err)
 {
     const smc_calibration *c = &r->fits[r->written];
     fprintf(f, "; written by smc calibrate %s (smc %s) from", r->law, SMC_VERSION);
@@ -248,24 +248,35 @@ static void write_ini(FILE *f, const cal_report *r, smc_error *err)
         fprintf(f, "; smp.mixture = %s (the fit of the other mixture is in calibration.json)\n", r->fit_names[r->written]);
     if (c->note[0])
         fprintf(f, "; %s\n", c->note);
-    smc_config_write(&c->params, f, err);
+    return smc_config_write(&c->params, f, err);
 }
 
 /* ---- all or nothing ---------------------------------------------------------- */
 
-typedef void (*writer)(FILE *, const cal_report *);
+/* Each writer returns SMC_OK or fills err: a parameter set smc_config_write
+ * refuses (a text value INI cannot carry) must not leave a cut-short
+ * calibration.ini behind. */
+typedef int (*writer)(FILE *, const cal_report *, smc_error *);
 
-static void w_ini(FILE *f, const cal_report *r)
+static int w_json(FILE *f, const cal_report *r, smc_error *err)
 {
-    smc_error e;
-    write_ini(f, r, &e);
+    (void)err;
+    write_json(f, r);
+    return SMC_OK;
+}
+
+static int w_csv(FILE *f, const cal_report *r, smc_error *err)
+{
+    (void)err;
+    write_csv(f, r);
+    return SMC_OK;
 }
 
 int cal_write_outputs(const char *cmd, const char *dir, const cal_report *r, smc_error *err)
 {
     enum { NF = 3 };
     static const char *const names[NF] = {"calibration.ini", "calibration.json", "calibration.csv"};
-    const writer fns[NF] = {w_ini, write_json, write_csv};
+    const writer fns[NF] = {write_ini, w_json, w_csv};
     smc_atomic_file *af[NF] = {NULL, NULL, NULL};
     int rc = smc_mkdir_p(dir, err), k;
     for (k = 0; rc == SMC_OK && k < NF; k++) {
@@ -273,8 +284,8 @@ int cal_write_outputs(const char *cmd, const char *dir, const cal_report *r, smc
         FILE *fp;
         snprintf(path, sizeof path, "%s/%s", dir, names[k]);
         if ((rc = smc_atomic_open(path, &af[k], &fp, err)) == SMC_OK) {
-            fns[k](fp, r);
-            if (ferror(fp))
+            rc = fns[k](fp, r, err);
+            if (rc == SMC_OK && ferror(fp))
                 rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
         }
     }
