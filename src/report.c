@@ -1,6 +1,7 @@
 /* CSV and JSON result files of a run. */
 #include "smc/report.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -64,11 +65,22 @@ static void write_cycles(FILE *f, const report_src *src)
                 mt->cycle_stroke_mm[c]);
 }
 
+/* A number with 9 significant digits, or null (JSON has no NaN or Inf). */
+static void json_num9(FILE *f, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "%.9g", v);
+    else
+        fputs("null", f);
+}
+
 static void json_array(FILE *f, const char *key, const double *v, int n, int last)
 {
     fprintf(f, "  \"%s\": [", key);
-    for (int i = 0; i < n; i++)
-        fprintf(f, "%s%.9g", i ? ", " : "", v[i]);
+    for (int i = 0; i < n; i++) {
+        fputs(i ? ", " : "", f);
+        json_num9(f, v[i]);
+    }
     fprintf(f, "]%s\n", last ? "" : ",");
 }
 
@@ -81,16 +93,20 @@ static void write_summary(FILE *f, const report_src *src)
     const smc_params *p = info->params;
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
     smc_json_string(f, info->config_path);
-    fprintf(f, ",\n  \"max_deflection_mm\": %.9g,\n  \"settled_deflection_mm\": %.9g,\n",
-            mt->max_deflection_mm, mt->settled_deflection_mm);
+    fputs(",\n  \"max_deflection_mm\": ", f);
+    json_num9(f, mt->max_deflection_mm);
+    fputs(",\n  \"settled_deflection_mm\": ", f);
+    json_num9(f, mt->settled_deflection_mm);
+    fputs(",\n", f);
     fprintf(f, "  \"cycles\": %d,\n", mt->cycles);
     json_array(f, "cycle_max_deflection_mm", mt->cycle_max_mm, mt->cycles, 0);
     json_array(f, "cycle_settled_deflection_mm", mt->cycle_settled_mm, mt->cycles, 0);
     json_array(f, "cycle_stroke_mm", mt->cycle_stroke_mm, mt->cycles, 0);
     fprintf(f, "  \"periodic_tol_mm\": %g,\n  \"periodic_from_cycle\": %d,\n  \"periodic\": %s,\n"
-               "  \"limit_stroke_mm\": %.9g,\n",
-            p->cycles.periodic_tol_mm, mt->periodic_from_cycle, mt->periodic_from_cycle ? "true" : "false",
-            mt->limit_stroke_mm);
+               "  \"limit_stroke_mm\": ",
+            p->cycles.periodic_tol_mm, mt->periodic_from_cycle, mt->periodic_from_cycle ? "true" : "false");
+    json_num9(f, mt->limit_stroke_mm);
+    fputs(",\n", f);
     fprintf(f, "  \"discretisation\": {\"elements\": %d, \"sma_cells\": %d, \"smp_width_cells\": %d, "
                "\"smp_thickness_cells\": %d, \"states\": %zu},\n",
             p->beam.elements, p->section.sma_cells, p->section.smp_width_cells,

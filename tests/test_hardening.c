@@ -257,6 +257,27 @@ Test(review_regressions, calibration_ini_is_never_cut_short, .timeout = 60)
     fx_rmtree(dir);
 }
 
+/* Review of smc sweep: sweep.json printed the sweep and base paths raw, so a
+ * quote or backslash in a folder name made it invalid JSON.  Now escaped. */
+Test(review_regressions, sweep_json_escapes_its_paths, .timeout = 60)
+{
+    char dir[FX_DIR], sub[FX_DIR + 16], cfg[FX_PATH], sw[FX_PATH], out[FX_PATH + 8];
+    fx_mkdtemp(dir);
+    snprintf(sub, sizeof sub, "%s/q\"u\\ote", dir);
+    cr_assert_eq(mkdir(sub, 0755), 0);
+    cr_assert_eq(fx_write(sub, "tiny.ini", TINY, cfg), 0);
+    cr_assert_eq(fx_write(sub, "s.ini", "[sweep]\nbase = tiny.ini\nsmp.Tg_C = 40, 44\n", sw), 0);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"sweep", sw, "--out", out, "--threads", "1", NULL};
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    char *js = slurp_at(out, "sweep.json");
+    cr_expect(js && strstr(js, "q\\\"u\\\\ote/s.ini\"") && strstr(js, "q\\\"u\\\\ote/tiny.ini\""),
+              "sweep.json: %s", js ? js : "");
+    free(js);
+    fx_rmtree(sub);
+    fx_rmtree(dir);
+}
+
 /* ---- forced failures ------------------------------------------------------------ */
 
 /* smc run TINY --set each of sets (NULL-terminated) --out DIR/out: expect exit

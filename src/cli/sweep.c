@@ -25,9 +25,14 @@ static int write_summary(const char *dir, const smc_sweep *s, const smc_sweep_st
     int ex = smc_cli_out_open("sweep", path, &o);
     if (ex)
         return ex;
-    fprintf(o.fp, "{\n  \"sweep\": \"%s\",\n  \"base\": \"%s\",\n  \"points\": %zu,\n  \"computed\": %zu,\n"
+    /* paths as JSON strings: a quote or backslash in a path must not break the file */
+    fputs("{\n  \"sweep\": ", o.fp);
+    smc_json_string(o.fp, s->path);
+    fputs(",\n  \"base\": ", o.fp);
+    smc_json_string(o.fp, s->base_path);
+    fprintf(o.fp, ",\n  \"points\": %zu,\n  \"computed\": %zu,\n"
                   "  \"resumed\": %zu,\n  \"failed\": %zu,\n  \"threads\": %d,\n  \"wall_time_s\": %.3f\n}\n",
-            s->path, s->base_path, st->points, st->computed, st->resumed, st->failed, threads, st->wall_s);
+            st->points, st->computed, st->resumed, st->failed, threads, st->wall_s);
     return smc_cli_out_close("sweep", &o, 1);
 }
 
