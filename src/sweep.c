@@ -237,6 +237,8 @@ static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, smc_err
     ax->line = line;
     if (!(ax->info = lookup_key(s, line, key, err)))
         return err ? err->code : SMC_EKEY;
+    if (ax->info->type == SMC_PT_STRING) /* an axis holds numbers (enum and bool keys as indices) */
+        return smc_error_set(err, SMC_EINVAL, "%s:%d: %s is a text key and cannot be swept", s->path, line, key);
     for (size_t k = 0; k < s->naxes; k++)
         if (s->axes[k].info == ax->info)
             return smc_error_set(err, SMC_EINVAL, "%s:%d: %s swept twice (first on line %d)", s->path, line, key,

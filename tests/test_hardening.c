@@ -124,6 +124,31 @@ Test(fuzz_regressions, config_with_a_long_table_file_reads_back_after_write)
     fx_rmtree(dir);
 }
 
+/* fuzz_sweep (UBSan: nan is outside the range of int): a text key
+ * (output.shape_times_s, protocol.table_file) accepted as an axis held NaN
+ * values, cast to int for every point, and the key was never set.  Text keys
+ * cannot be swept. */
+Test(fuzz_regressions, sweep_of_a_text_key_is_refused)
+{
+    static const char crash[] = "[sweep]\nbase = base.ini\ngeometry.thickness_mm= 4.3:.1:52.20\n"
+                                "output.shape_times_s= square_shape = square, rpe_t\n";
+    char dir[FX_DIR], base[FX_PATH], sw[FX_PATH];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "base.ini", TINY, base), 0);
+    const char *texts[] = {crash, "[sweep]\nbase = base.ini\nprotocol.table_file = a.csv, b.csv\n"};
+    const char *want[] = {"s.ini:4: output.shape_times_s is a text key and cannot be swept",
+                          "s.ini:3: protocol.table_file is a text key and cannot be swept"};
+    for (int k = 0; k < 2; k++) {
+        cr_assert_eq(fx_write(dir, "s.ini", texts[k], sw), 0);
+        smc_sweep *s = NULL;
+        smc_error e = {0, ""};
+        cr_expect_eq(smc_sweep_load(sw, &s, &e), SMC_EINVAL, "case %d loaded", k);
+        cr_expect(strstr(e.msg, want[k]), "case %d: %s", k, e.msg);
+        smc_sweep_free(s);
+    }
+    fx_rmtree(dir);
+}
+
 /* Review of the sweep parser (UBSan's float-cast-overflow under clang): a
  * range bound or step of nan/inf made the value count NaN, the cast to long
  * undefined, and the sweep loaded with 0 points (smc sweep exit 0, an empty
