@@ -39,7 +39,15 @@ $(FUZZ_DIR)/libsmc.a: $(FUZZ_LIB_OBJ)
 $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c tests/fuzz/fuzz_common.h $(FUZZ_DIR)/libsmc.a
 	$(FUZZ_CC) $(CPPFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $< $(FUZZ_DIR)/libsmc.a $(LDLIBS) -o $@
 
-fuzz-build: $(FUZZ_BINS)
+fuzz-build: fuzz-check-tools $(FUZZ_BINS)
+
+# clang and its libFuzzer runtime are Debian packages scripts/deps.sh does not
+# install (only the fuzz targets need them).
+.PHONY: fuzz-check-tools
+fuzz-check-tools:
+	@command -v $(FUZZ_CC) >/dev/null 2>&1 && echo 'int LLVMFuzzerTestOneInput(const char *d, long n) { return 0; }' | \
+	  $(FUZZ_CC) -fsanitize=fuzzer -x c - -o /dev/null 2>/dev/null || \
+	  { echo "make fuzz needs clang with libFuzzer: apt-get install clang libclang-rt-14-dev"; exit 1; }
 
 # One harness: never fails itself (so that with -j every harness runs to its
 # end); the status goes to build-fuzz/logs/NAME.status for `fuzz` to check.
