@@ -12,6 +12,7 @@
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <time.h>
 
 #include <gsl/gsl_errno.h>
@@ -659,7 +660,7 @@ static int strangers(const char *dir, const char *const *names, int *tmps)
 
 #define KILLS 20
 
-/* Kill args KILLS times at seeded random moments in [0, 1.3 T) (T: the
+/* Kill args KILLS times at seeded random moments in [0, T) (T: the
  * uninterrupted run's wall time), checking after each kill that out holds
  * only files of `allowed` (and temporaries) and that each of `compared` is
  * absent or equal to ref's. */
@@ -669,18 +670,21 @@ static void kill_loop(const char *what, const char *const *args, const char *out
 {
     int killed = 0, present = 0, tmps = 0;
     double t0 = now_s();
+    /* a killed smc leaves its gnuplot running: adopt such orphans so that
+     * they can be waited for below */
+    prctl(PR_SET_CHILD_SUBREAPER, 1);
     for (int i = 0; i < KILLS; i++) {
-        killed += kill_after(args, 1.3 * t_ref * lcg(&seed));
+        killed += kill_after(args, t_ref * lcg(&seed));
         check_outputs(out, ref, compared, i, &present);
         cr_expect_eq(strangers(out, allowed, &tmps), 0, "kill %d: unexpected files in %s", i, out);
     }
     cr_log_info("%s: %d kills at seeded random moments in [0, %.3f s), %d of them mid-run; %d complete output "
-                "files and %d temporaries seen after them; %.1f s", what, KILLS, 1.3 * t_ref, killed, present, tmps,
+                "files and %d temporaries seen after them; %.1f s", what, KILLS, t_ref, killed, present, tmps,
                 now_s() - t0);
     /* orphaned gnuplots of killed runs may still be drawing into their own
      * temporaries: let them finish before the run that must clean up */
-    struct timespec ts = {0, 300000000L};
-    nanosleep(&ts, NULL);
+    while (waitpid(-1, NULL, 0) > 0)
+        ;
 }
 
 /* The run after the kills completes, matches ref and leaves no temporary. */
