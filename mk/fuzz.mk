@@ -84,6 +84,11 @@ fuzz-clean:
 
 # ---- ThreadSanitizer (make check-tsan; the end of make check-mem) ----------
 #
+# The embedding API's threads run in a plain program, tests/tsan/api_threads.c
+# (8 actuators in 8 threads against serial runs, a gradient on 2 threads).
+$(BUILD)/api_threads: $(BUILD)/tests/tsan/api_threads.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
+#
 # build-tsan/smc is built with gcc -fsanitize=thread; the tests that drive
 # threads through the program run with SMC_BIN=build-tsan/smc: every sweep
 # test (thread pool, journal, resume after kill -9), the failing-points sweep
@@ -100,7 +105,10 @@ check-tsan:
 	$(MAKE) BUILD=$(TSAN_DIR) CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
 	        $(TSAN_DIR)/smc
 	$(MAKE) $(BUILD)/test_sweep $(BUILD)/test_hardening $(BUILD)/test_diagnose
+	$(MAKE) BUILD=$(TSAN_DIR) CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
+	        $(TSAN_DIR)/api_threads
 	@rm -f $(TSAN_DIR)/tsan.*; set -ef; export TSAN_OPTIONS="exitcode=66 log_path=$(CURDIR)/$(TSAN_DIR)/tsan"; \
+	echo "== tsan: $(TSAN_DIR)/api_threads (the embedding API in 8 threads)"; $(TSAN_DIR)/api_threads; \
 	for t in $(TSAN_RUNS); do echo "== tsan: SMC_BIN=$(TSAN_DIR)/smc $(BUILD)/$$t"; \
 	  SMC_BIN=$(TSAN_DIR)/smc $(BUILD)/$$t --jobs 1; done; \
 	set +f; if ls $(TSAN_DIR)/tsan.* >/dev/null 2>&1; then echo "ThreadSanitizer reports:"; cat $(TSAN_DIR)/tsan.*; exit 1; fi; \
