@@ -206,7 +206,9 @@ static int sweep_setting(smc_sweep *s, int line, const char *key, const char *va
     return -1; /* not a setting: an axis */
 }
 
-static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, smc_error *err)
+/* One line; an axis' values are kept in spec[] and parsed after the whole
+ * file, when mode is known wherever its line is. */
+static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, char **spec, smc_error *err)
 {
     char *l = smc_trim(text);
     if (!*l || *l == ';' || *l == '#')
@@ -243,8 +245,10 @@ static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, smc_err
         if (s->axes[k].info == ax->info)
             return smc_error_set(err, SMC_EINVAL, "%s:%d: %s swept twice (first on line %d)", s->path, line, key,
                                  s->axes[k].line);
+    if (!(spec[s->naxes] = strdup(val)))
+        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
     s->naxes++;
-    return parse_axis(s, ax, val, err);
+    return SMC_OK;
 }
 
 static int count_points(smc_sweep *s, smc_error *err)
@@ -264,6 +268,8 @@ static int count_points(smc_sweep *s, smc_error *err)
     }
     if (n > MAX_POINTS)
         return smc_error_set(err, SMC_ERANGE, "%s: %.0f points, more than %d", s->path, n, MAX_POINTS);
+    if (!(n >= 1))
+        return smc_error_set(err, SMC_EINVAL, "%s: the sweep has no points", s->path);
     s->npoints = (size_t)n;
     return SMC_OK;
 }
@@ -300,17 +306,25 @@ static int draw_lhs(smc_sweep *s)
     return SMC_OK;
 }
 
+/* The settings first, then the axes: an axis is a list of values or an lhs
+ * range depending on the mode, and "mode = lhs" may come after it (parsed in
+ * file order, such an axis kept values the lhs draw never used: every point
+ * had the value 0). */
 static int read_file(smc_sweep *s, FILE *f, smc_error *err)
 {
-    char buf[LINE_LEN];
+    char buf[LINE_LEN], *spec[MAX_AXES] = {NULL};
     int line = 0, in_sweep = 0, rc = SMC_OK;
     while (!rc && fgets(buf, sizeof buf, f)) {
         line++;
         if (!strchr(buf, '\n') && !feof(f))
             rc = smc_error_set(err, SMC_EPARSE, "%s:%d: line longer than %d characters", s->path, line, LINE_LEN - 2);
         else
-            rc = parse_line(s, line, buf, &in_sweep, err);
+            rc = parse_line(s, line, buf, &in_sweep, spec, err);
     }
+    for (size_t k = 0; !rc && k < s->naxes; k++)
+        rc = parse_axis(s, &s->axes[k], spec[k], err);
+    for (size_t k = 0; k < MAX_AXES; k++)
+        free(spec[k]);
     if (!rc && !s->base_path[0])
         rc = smc_error_set(err, SMC_EINVAL, "%s: [sweep] needs base = CONFIG", s->path);
     return rc;

@@ -150,6 +150,37 @@ Test(fuzz_regressions, sweep_of_a_text_key_is_refused)
     fx_rmtree(dir);
 }
 
+/* fuzz_sweep (a loaded sweep of 0 points): axes were parsed in file order
+ * with the mode of that moment, so "mode = lhs" (or zip) after an axis line
+ * left the axis as the wrong kind: an lhs draw over a range never set put
+ * every point at 0 (a wrong sweep that ran without a word), a zip over an
+ * lhs range had no points.  The axes are parsed after the whole file. */
+Test(fuzz_regressions, mode_after_the_axes_applies_to_them)
+{
+    static const char crash[] = "[sweep]\nbase= i\nmode = lhs\n\nsma.CM_MPa_per_C = 5:12\n[sweep]\nbase =base.ini\nmode= zip";
+    char dir[FX_DIR], base[FX_PATH], sw[FX_PATH];
+    smc_sweep *s = NULL;
+    smc_error e = {0, ""};
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "base.ini", TINY, base), 0);
+    cr_assert_eq(fx_write(dir, "s.ini", crash, sw), 0);
+    cr_assert_eq(smc_sweep_load(sw, &s, &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(s->mode, SMC_SWEEP_ZIP);
+    cr_expect_eq(s->npoints, 8, "%zu points", s->npoints);
+    smc_sweep_free(s);
+    cr_assert_eq(fx_write(dir, "s.ini", "[sweep]\nbase = base.ini\nsmp.Tg_C = 38:46\nmode = lhs\nsamples = 3\n", sw), 0);
+    cr_assert_eq(smc_sweep_load(sw, &s, &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(s->npoints, 3);
+    for (size_t i = 0; i < s->npoints; i++) {
+        smc_params p;
+        double in[SMC_SWEEP_MAX_AXES];
+        cr_assert_eq(smc_sweep_point(s, i, &p, in, &e), SMC_OK, "%s", e.msg);
+        cr_expect(p.smp.Tg_C >= 38 && p.smp.Tg_C <= 46, "point %zu: Tg %g", i, p.smp.Tg_C);
+    }
+    smc_sweep_free(s);
+    fx_rmtree(dir);
+}
+
 /* Review of the sweep parser (UBSan's float-cast-overflow under clang): a
  * range bound or step of nan/inf made the value count NaN, the cast to long
  * undefined, and the sweep loaded with 0 points (smc sweep exit 0, an empty
