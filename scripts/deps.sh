@@ -3,7 +3,7 @@
 # Exits 0 when everything is present, non-zero when something is missing and
 # could not be installed.
 set -u
-PKGS="build-essential pkg-config libsundials-dev libgsl-dev libinih-dev libcriterion-dev gnuplot-nox valgrind openmpi-bin libopenmpi-dev python3"
+PKGS="build-essential pkg-config libsundials-dev libgsl-dev libinih-dev libcriterion-dev gnuplot-nox valgrind openmpi-bin libopenmpi-dev python3 clang libclang-rt-14-dev"
 missing=""
 for p in $PKGS; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -316,7 +316,7 @@ Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
 {
     char dir[FX_DIR], cmd[1536], *out;
     fx_mkdtemp(dir);
-    snprintf(cmd, sizeof cmd, "make -s install PREFIX=%s/usr", dir);
+    snprintf(cmd, sizeof cmd, "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s install PREFIX=%s/usr", dir);
     cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
     free(out);
     snprintf(cmd, sizeof cmd,
