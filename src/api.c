@@ -94,13 +94,7 @@ void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg)
 
 static const smc_param_info *find(const char *key, smc_error *err)
 {
-    char sec[64];
-    const char *dot = key ? strchr(key, '.') : NULL;
-    const smc_param_info *pi = NULL;
-    if (dot && dot - key < (long)sizeof sec) {
-        snprintf(sec, sizeof sec, "%.*s", (int)(dot - key), key);
-        pi = smc_param_find(sec, dot + 1);
-    }
+    const smc_param_info *pi = key ? smc_param_find(key, NULL) : NULL;
     if (!pi)
         smc_error_set(err, SMC_EKEY, "unknown parameter '%s' (section.key, see smc_param_name)", key ? key : "(null)");
     return pi;

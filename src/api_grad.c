@@ -31,17 +31,17 @@ static void grad_one(size_t i, void *user)
         j->rc = smc_actuator_metric(j->a, g->metric, &j->value, &j->err);
 }
 
-/* The key's index in the registry and its bounds (double keys only). */
+/* The registry entry of a double key and its bounds. */
 static int key_bounds(const char *key, double *lo, double *hi, smc_error *err)
 {
-    char name[160];
-    for (size_t i = 0; i < smc_param_count(); i++)
-        if (!strcmp(smc_param_name(i, name, sizeof name), key)) {
-            if (smc_param_kind(i) != SMC_PT_DOUBLE)
-                return smc_error_set(err, SMC_EINVAL, "gradient: %s is not a continuous parameter", key);
-            return smc_param_bounds(i, lo, hi);
-        }
-    return smc_error_set(err, SMC_EKEY, "gradient: unknown parameter '%s'", key);
+    const smc_param_info *pi = smc_param_find(key, NULL);
+    if (!pi)
+        return smc_error_set(err, SMC_EKEY, "gradient: unknown parameter '%s'", key);
+    if (pi->type != SMC_PT_DOUBLE)
+        return smc_error_set(err, SMC_EINVAL, "gradient: %s is not a continuous parameter", key);
+    *lo = pi->min;
+    *hi = pi->max;
+    return SMC_OK;
 }
 
 /* Steps of key k: x - hm and x + hp inside the bounds (one of them may be 0). */
@@ -114,18 +114,11 @@ static int fd_gradient(smc_actuator *a, const char *metric, const char *const *k
     return rc;
 }
 
-/* The registry offset of a double key (for sensitivities). */
+/* The registry offset of a key (checked by key_bounds first). */
 static size_t key_offset(const char *key)
 {
-    size_t n;
-    const smc_param_info *t = smc_param_table(&n);
-    char name[160];
-    for (size_t i = 0; i < n; i++) {
-        snprintf(name, sizeof name, "%s.%s", t[i].section, t[i].key);
-        if (!strcmp(name, key))
-            return t[i].offset;
-    }
-    return (size_t)-1;
+    const smc_param_info *pi = smc_param_find(key, NULL);
+    return pi ? pi->offset : (size_t)-1;
 }
 
 /* One group of live keys: a sensitivity run on its own clone. */

@@ -56,19 +56,9 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static const smc_param_info *find_key(const char *key)
-{
-    char sec[64];
-    const char *dot = strchr(key, '.');
-    if (!dot || dot - key >= (long)sizeof sec)
-        return NULL;
-    snprintf(sec, sizeof sec, "%.*s", (int)(dot - key), key);
-    return smc_param_find(sec, dot + 1);
-}
-
 static int set_number(smc_params *p, const char *key, double v, smc_error *err)
 {
-    const smc_param_info *pi = find_key(key);
+    const smc_param_info *pi = smc_param_find(key, NULL);
     char buf[64];
     snprintf(buf, sizeof buf, "%.17g", v);
     if (!pi)
@@ -78,7 +68,7 @@ static int set_number(smc_params *p, const char *key, double v, smc_error *err)
 
 static double get_number(const smc_params *p, const char *key)
 {
-    const smc_param_info *pi = find_key(key);
+    const smc_param_info *pi = smc_param_find(key, NULL);
     return pi ? smc_param_get_number(p, pi) : NAN;
 }
 
@@ -381,7 +371,7 @@ static int already_on(const smc_params *p, const char *name)
     for (size_t i = 0; i < n; i++)
         if (!strcmp(t[i].name, name)) {
             char v[64];
-            const smc_param_info *pi = find_key(t[i].switch_key);
+            const smc_param_info *pi = smc_param_find(t[i].switch_key, NULL);
             smc_param_get_text(p, pi, v, sizeof v);
             return !strcmp(v, t[i].on_value);
         }
