@@ -4,6 +4,7 @@
  * against the closed-form hot equilibrium of the discrete section. */
 #include <criterion/criterion.h>
 #include <math.h>
+#include <stddef.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,7 +14,10 @@
 
 #include "fixtures.h"
 #include "smc/api.h"
+#include "smc/config.h"
+#include "smc/model.h"
 #include "smc/section.h"
+#include "smc/solver.h"
 
 static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(api, .init = setup);
@@ -260,6 +264,48 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
     cr_expect(fabs(g[0] - fdt) < 1e-3 * fabs(fdt), "the difference path is the same computation");
     cr_expect(fabs(g[1]) < 1e-3, "the hot equilibrium does not depend on T_g");
     smc_actuator_free(a);
+}
+
+/* Sensitivities through events: during the reverse transformation of the
+ * paper cycle (t = 32..38 s) the deflection depends on A_s only through when
+ * each fibre entered its branch.  d deflection / d A_s from the solver's
+ * sensitivities against central differences (+-0.05 degC) of the simulation
+ * at those samples: 1e-3 of the largest (measured 1e-4 .. 5e-4). */
+static double deflection_at(smc_params p, size_t k, int sens, double *d)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    size_t off[1] = {offsetof(smc_params, sma.As_C)};
+    cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK);
+    cr_assert_eq(smc_model_alloc(&p, &m, &e), SMC_OK);
+    smc_solve_opts o = {.samples = 240, .sens_offsets = sens ? off : NULL, .nsens = sens ? 1 : 0};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    double v = tr->s[k].deflection_mm;
+    if (sens)
+        *d = tr->ddefl_dp[k];
+    smc_trajectory_free(tr);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return v;
+}
+
+Test(api, sensitivities_follow_moving_transformation_onsets, .timeout = 60)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK);
+    for (size_t k = 64; k <= 76; k += 4) {
+        double d, h = 0.05;
+        deflection_at(p, k, 1, &d);
+        smc_params a = p, b = p;
+        a.sma.As_C += h;
+        b.sma.As_C -= h;
+        double fd = (deflection_at(a, k, 0, NULL) - deflection_at(b, k, 0, NULL)) / (2 * h);
+        cr_log_info("t = %.1f s: d deflection / d A_s sensitivity %.5f, differences %.5f mm/degC", 0.5 * (double)k, d, fd);
+        cr_expect(fabs(d - fd) < 1e-3 * 0.75, "t = %.1f s", 0.5 * (double)k);
+    }
 }
 
 /* Output of a shell command (run from the repo root) into dir/out.txt; its exit status. */
