@@ -319,6 +319,20 @@ static int shell(const char *dir, const char *cmd, char **out)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+/* The build tree make test runs from (make exports BUILD to the tests:
+ * check-mem's is build-asan) and whether it is instrumented. */
+static const char *build_dir(void)
+{
+    const char *b = getenv("BUILD");
+    return b && *b ? b : "build";
+}
+
+static int sanitized(void)
+{
+    const char *f = getenv("CFLAGS");
+    return f && strstr(f, "-fsanitize=address");
+}
+
 /* The optimiser example with a small budget: BFGS on thickness and T_g with
  * the API's gradients raises the limit-cycle stroke of the self-accommodated
  * strip from its start (the config's 2 mm, 44.59 degC: stroke 3.43 mm,
@@ -327,9 +341,10 @@ static int shell(const char *dir, const char *cmd, char **out)
  * hundredths of a mm). */
 Test(api, the_optimiser_example_improves_the_stroke, .timeout = 180)
 {
-    char dir[FX_DIR], *out;
+    char dir[FX_DIR], cmd[512], *out;
     fx_mkdtemp(dir);
-    cr_assert_eq(shell(dir, "build/optimise configs/paper-self-accommodated.ini 3 10", &out), 0, "%s", out ? out : "");
+    snprintf(cmd, sizeof cmd, "%s/optimise configs/paper-self-accommodated.ini 3 10", build_dir());
+    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
     double th, tg, stroke, settled, bound, start;
     const char *r = strstr(out, "result:"), *first = strstr(out, "start:");
     cr_assert(r && first, "%s", out);
@@ -344,12 +359,19 @@ Test(api, the_optimiser_example_improves_the_stroke, .timeout = 180)
     fx_rmtree(dir);
 }
 
-/* The Python example through ctypes: the paper's max deflection for one wire. */
+/* The Python example through ctypes: the paper's max deflection for one wire.
+ * An instrumented library needs the sanitizer runtimes preloaded into
+ * python3 (whose own allocations are not ours to leak-check). */
 Test(api, the_python_ctypes_example_runs, .timeout = 120)
 {
-    char dir[FX_DIR], *out;
+    char dir[FX_DIR], cmd[1024], *out;
     fx_mkdtemp(dir);
-    cr_assert_eq(shell(dir, "python3 examples/ctypes_run.py build/libsmc.so configs/paper.ini", &out), 0, "%s", out ? out : "");
+    snprintf(cmd, sizeof cmd, "%spython3 examples/ctypes_run.py %s/libsmc.so configs/paper.ini",
+             sanitized() ? "LD_PRELOAD=$(cc -print-file-name=libasan.so):$(cc -print-file-name=libubsan.so) "
+                           "ASAN_OPTIONS=detect_leaks=0 "
+                         : "",
+             build_dir());
+    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
     cr_expect(strstr(out, "\n1,17.86"), "%s", out);
     cr_expect(strstr(out, "d max_deflection_mm / d smp.E_r_MPa = -1.41"), "%s", out);
     free(out);
@@ -357,7 +379,9 @@ Test(api, the_python_ctypes_example_runs, .timeout = 120)
 }
 
 /* make install into a fresh prefix; the optimiser example builds against the
- * installed copy with pkg-config and runs one iteration on it. */
+ * installed copy with pkg-config and runs one iteration on it (with the
+ * build's CFLAGS and LDFLAGS from the environment: check-mem installs its
+ * instrumented library and the example must link the sanitizers too). */
 Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
 {
     char dir[FX_DIR], cmd[1536], *out;
@@ -366,7 +390,7 @@ Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
     cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
     free(out);
     snprintf(cmd, sizeof cmd,
-             "cd %s && cc -std=c11 $OLDPWD/examples/optimise.c $(PKG_CONFIG_PATH=%s/usr/lib/pkgconfig pkg-config --cflags "
+             "cd %s && cc -std=c11 $CFLAGS $OLDPWD/examples/optimise.c $LDFLAGS $(PKG_CONFIG_PATH=%s/usr/lib/pkgconfig pkg-config --cflags "
              "--libs smc gsl) -o optimise && cd $OLDPWD && LD_LIBRARY_PATH=%s/usr/lib %s/optimise configs/paper.ini 1 8",
              dir, dir, dir, dir);
     cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
