@@ -194,7 +194,7 @@ int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const
         double lo, hi;
         if ((rc = key_bounds(keys[k], &lo, &hi, err)))
             break;
-        live[k] = nk <= 64 && smc_model_param_is_live(key_offset(keys[k]));
+        live[k] = nk <= 64 && smc_model_param_sens_kind(key_offset(keys[k])) != SMC_SENS_NONE;
         if (!live[k]) {
             fdi[nfd] = k;
             fd[nfd++] = keys[k];

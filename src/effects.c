@@ -90,14 +90,22 @@ int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *er
     double *t = malloc(3 * tr->n * sizeof *t);
     if (!t)
         return smc_error_set(err, SMC_ENOMEM, "measurement effect: out of memory");
-    double *u = t + tr->n, *y = u + tr->n;
+    double *u = t + tr->n, *y = u + tr->n, c = p->effects.measurement_scale;
     for (size_t k = 0; k < tr->n; k++) {
         t[k] = tr->s[k].t_s;
         u[k] = tr->s[k].true_deflection_mm;
     }
     smc_lag_filter(t, u, tr->n, p->effects.measurement_lag_s, y);
     for (size_t k = 0; k < tr->n; k++)
-        tr->s[k].deflection_mm = p->effects.measurement_scale * y[k] + p->effects.measurement_offset_mm;
+        tr->s[k].deflection_mm = c * y[k] + p->effects.measurement_offset_mm;
+    /* the chain is linear: the sensitivities of what is measured go through it too */
+    for (size_t j = 0; j < tr->nsens; j++) {
+        for (size_t k = 0; k < tr->n; k++)
+            u[k] = tr->ddefl_dp[k * tr->nsens + j];
+        smc_lag_filter(t, u, tr->n, p->effects.measurement_lag_s, y);
+        for (size_t k = 0; k < tr->n; k++)
+            tr->ddefl_dp[k * tr->nsens + j] = c * y[k];
+    }
     free(t);
     return SMC_OK;
 }

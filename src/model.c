@@ -57,15 +57,38 @@ static const size_t live_fields[] = {
     OFF(effects.alpha_sma_M_per_K), OFF(effects.alpha_sma_A_per_K), OFF(effects.alpha_smp_g_per_K),
     OFF(effects.alpha_smp_r_per_K), OFF(effects.visco_modulus_MPa), OFF(effects.visco_tau_s), OFF(effects.wlf_C1),
     OFF(effects.wlf_C2_K), OFF(effects.bond_stiffness_N_per_mm2)};
+
+/* Double parameters no twin model can differentiate: the numerics, the
+ * drive's durations (they move its breakpoints and the samples), and the
+ * measurement chain (applied to the trajectory after the solve). */
+static const size_t no_sens_fields[] = {
+    OFF(solver.rtol), OFF(solver.atol), OFF(solver.max_step_s), OFF(cycles.periodic_tol_mm),
+    OFF(protocol.heat_time_s), OFF(protocol.hold_hot_s), OFF(protocol.cool_time_s), OFF(protocol.hold_cold_s),
+    OFF(effects.measurement_lag_s), OFF(effects.measurement_offset_mm), OFF(effects.measurement_scale)};
 #undef OFF
 
-int smc_model_param_is_live(size_t offset)
+static int in_list(const size_t *list, size_t n, size_t offset)
 {
-    for (size_t i = 0; i < sizeof live_fields / sizeof live_fields[0]; i++)
-        if (live_fields[i] == offset)
+    for (size_t i = 0; i < n; i++)
+        if (list[i] == offset)
             return 1;
     return 0;
 }
+
+int smc_model_param_is_live(size_t offset)
+{
+    return in_list(live_fields, sizeof live_fields / sizeof live_fields[0], offset);
+}
+
+int smc_model_param_sens_kind(size_t offset)
+{
+    if (smc_model_param_is_live(offset))
+        return SMC_SENS_LIVE;
+    if (in_list(no_sens_fields, sizeof no_sens_fields / sizeof no_sens_fields[0], offset))
+        return SMC_SENS_NONE;
+    return SMC_SENS_TWIN;
+}
+
 const smc_beam *smc_model_beam(const smc_model *m) { return &m->beam; }
 const smc_section *smc_model_section(const smc_model *m) { return m->sec; }
 size_t smc_model_size(const smc_model *m) { return m->n; }
@@ -690,6 +713,18 @@ static size_t n_sma_fibres(const smc_model *m)
     return (size_t)m->beam.ne * m->sec->n_sma;
 }
 
+int smc_model_copy_modes(smc_model *dst, const smc_model *src)
+{
+    size_t nf = n_sma_fibres(src);
+    if (dst->n != src->n || dst->nslot != src->nslot || n_sma_fibres(dst) != nf)
+        return SMC_EINVAL;
+    memcpy(dst->mode, src->mode, nf * sizeof *dst->mode);
+    memcpy(dst->pin, src->pin, nf * sizeof *dst->pin);
+    memcpy(dst->mode_slot, src->mode_slot, src->nslot * sizeof *dst->mode_slot);
+    dst->wire_rate = src->wire_rate;
+    return SMC_OK;
+}
+
 size_t smc_model_nroots(const smc_model *m)
 {
     return 2 * n_sma_fibres(m);
@@ -849,6 +884,42 @@ void smc_model_snapshot_modes(smc_model *m)
 {
     memcpy(m->snap, m->mode, n_sma_fibres(m) * sizeof *m->snap);
     memcpy(m->snap_slot, m->mode_slot, m->nslot * sizeof *m->snap_slot);
+}
+
+/* A fibre that left its branch at the band's far edge has completed the
+ * transformation: xi = 0 (and eps_t = 0) after A_f, xi = 1 after M_f, for
+ * every parameter value.  Its sensitivities are those limits.  (The jump
+ * rule (yp- - yp+) dtau/dp gets there only in exact arithmetic: near the
+ * edge the surface is vertical in xi for n < 1 and the reverse driving
+ * force holds eps_t / xi, so dtau/dp is 0/0 and the integrated
+ * sensitivities carry the error on.) */
+void smc_model_sens_completed(smc_model *m, double t, const double *y, const double *yp, double *s)
+{
+    drive d;
+    drive_eval(m, t, y, yp, &d);
+    for (size_t q = 0; q < n_sma_fibres(m); q++) {
+        if (m->mode[q] != SMC_SMA_ELASTIC || m->snap[q] == SMC_SMA_ELASTIC)
+            continue;
+        smc_sma_state st, sd;
+        smc_sma_point pt;
+        sma_point(m, q, &d, y, yp, &st, &sd, &pt);
+        double sig = smc_sma_stress(&m->p.sma, &st, pt.eps, smc_sma_eps_mem(&m->p.sma, pt.eps_mem_full, pt.T));
+        int rev = m->snap[q] == SMC_SMA_REVERSE && smc_sma_teff_rev(&m->p.sma, pt.T, sig, &st) >= m->p.sma.Af_C - T_ON;
+        int fwd = m->snap[q] == SMC_SMA_FORWARD && smc_sma_teff_fwd(&m->p.sma, pt.T, sig) <= m->p.sma.Mf_C + T_ON;
+        size_t o = smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+        if (rev || fwd)
+            s[o] = 0.0;
+        if (rev)
+            s[o + 1] = 0.0;
+    }
+}
+
+size_t smc_model_band_end_xi(const smc_model *m, size_t r)
+{
+    size_t q = r / 2;
+    if (r % 2 == 0 || q >= n_sma_fibres(m) || m->mode[q] == SMC_SMA_ELASTIC)
+        return (size_t)-1;
+    return smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
 }
 
 int smc_model_apply_roots(smc_model *m, const int *rootsfound)

@@ -13,6 +13,7 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include "jac.h"
+#include "sens_twin.h"
 #include "smc/effects.h"
 
 #define MAX_MODE_ITERS 8
@@ -39,6 +40,9 @@ typedef struct ws {
     N_Vector *yS, *ypS;
     double *ys, *yps, *Fs; /* perturbed state, rates and residual */
     double *yp_before, *g0, *g1, *dtau; /* rates before an event, root values, dtau/dp */
+    smc_twins *tw;                      /* F_p of the parameters built in at allocation */
+    double *Jy;                         /* [J.nnz] dF/dy */
+    double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
 } ws;
 
 static double now_s(void)
@@ -121,6 +125,9 @@ static void ws_free(ws *w)
         N_VDestroyVectorArray(w->ypS, (int)w->ns);
     free(w->ys);
     free(w->yp_before);
+    smc_twins_free(w->tw);
+    free(w->Jy);
+    free(w->jy);
     smc_jac_release(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
@@ -353,6 +360,9 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
         return rc;
     if (jump)
         sens_jump(w, w->dtau);
+    for (size_t i = 0; i < w->ns; i++)
+        smc_model_sens_completed(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp),
+                                 N_VGetArrayPointer(w->yS[i]));
     if (IDAReInit(w->ida, t, w->y, w->yp))
         return smc_error_set(err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t, w->idamsg);
     if ((rc = sens_restart(w, t, err)))
@@ -366,42 +376,105 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
 
 /* ---- forward sensitivities ------------------------------------------------- */
 
-/* The perturbed point of a directional difference along (s, sp, e_i): the
- * state and rates into w->ys, w->yps, parameter i moved by the step d in
- * place (the caller restores it); returns d.  Relative change 1e-5 of the
- * parameter and of the state, the larger binding: smaller steps drown the
- * difference in round-off (the residual rows sum stresses times areas far
- * larger than their balance). */
+/* The perturbed point of a directional difference of the root functions
+ * along (s, sp, e_i) at an event: the state and rates into w->ys, w->yps, a
+ * live parameter i moved by the step d in place (the caller restores it; a
+ * twin's parameter stays); returns d.  Relative change 1e-5 of the
+ * parameter and of every unknown (measured against max(|y_k|, 1e-3
+ * max|y|)), the tightest binding: smaller steps drown the difference in
+ * round-off; larger ones carry a fibre near xi = 0, whose reverse law holds
+ * eps_t / xi, off its linear range. */
+static double state_step(ws *w, const double *y, const double *sv)
+{
+    size_t n = smc_model_size(w->m);
+    double ymax = 1, r = 0;
+    for (size_t k = 0; k < n; k++)
+        ymax = fmax(ymax, fabs(y[k]));
+    for (size_t k = 0; k < n; k++)
+        r = fmax(r, fabs(sv[k]) / fmax(fabs(y[k]), 1e-3 * ymax));
+    return 1e-5 / fmax(r, 1e-5);
+}
+
 static double sens_perturb(ws *w, size_t i, const double *y, const double *yp, const double *sv, const double *spv)
 {
     size_t n = smc_model_size(w->m);
-    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field, smax = 0, ymax = 1;
-    for (size_t k = 0; k < n; k++) {
-        smax = fmax(smax, fabs(sv[k]));
-        ymax = fmax(ymax, fabs(y[k]));
-    }
-    double d = 1e-5 / fmax(1.0 / fmax(fabs(p0), 1e-12), smax / ymax);
+    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
+    int twin = smc_twins_has(w->tw, i);
+    double d = fmin(state_step(w, y, sv), twin ? INFINITY : 1e-5 * fmax(fabs(p0), 1e-12));
     for (size_t k = 0; k < n; k++) {
         w->ys[k] = y[k] + d * sv[k];
         w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
     }
-    *field = p0 + d;
+    if (!twin)
+        *field = p0 + d;
     return d;
 }
 
-/* F(y + d s, yp + d sp, p + d e_i) - F(y, yp, p), over d: the directional
- * derivative F_y s + F_yp sp + F_p_i (sp NULL: without the rate term). */
+/* dF/dy at (t, y, yp) into w->Jy, for the exact state part of the
+ * sensitivity residuals (the model assembles a F_y + b F_y' on the
+ * differential rows and F_y on the algebraic ones: a = 1, b = 0). */
+static int jac_split(ws *w, double t, const double *y, const double *yp)
+{
+    size_t n = smc_model_size(w->m);
+    if (t == w->jt && !memcmp(w->jy, y, n * sizeof *y) && !memcmp(w->jy + n, yp, n * sizeof *yp))
+        return 0; /* the staggered corrector's iterations share the point */
+    smc_jac_zero(&w->J);
+    smc_model_jacobian(w->m, t, y, yp, 1.0, 0.0, &w->J);
+    if (w->J.miss)
+        return -1;
+    memcpy(w->Jy, w->J.val, w->J.nnz * sizeof *w->Jy);
+    memcpy(w->jy, y, n * sizeof *y);
+    memcpy(w->jy + n, yp, n * sizeof *yp);
+    w->jt = t;
+    return 0;
+}
+
+/* out = F_y s from jac_split. */
+static void jac_apply(const ws *w, const double *sv, double *out)
+{
+    const struct smc_jac *J = &w->J;
+    for (size_t r = 0; r < J->n; r++) {
+        double a = 0;
+        for (size_t k = J->rowptr[r]; k < J->rowptr[r + 1]; k++)
+            a += w->Jy[k] * sv[J->col[k]];
+        out[r] = a;
+    }
+}
+
+/* out += F_p_i + F_y' sp (sp NULL: F_p_i) at (t, y, yp): across the twins
+ * (central), or for a live parameter one forward difference
+ * F(y, yp + d sp; p + d) - F(y, yp; p) over d, d = 1e-5 |p| (1e-5 at p = 0).
+ * The residual is affine in the rates, so their part is exact for any d. */
+static int add_param_part(ws *w, double t, size_t i, const double *y, const double *yp, const double *spv,
+                          const double *F, double *out)
+{
+    if (smc_twins_has(w->tw, i))
+        return smc_twins_add_residual(w->tw, w->m, i, t, y, yp, spv, F, out);
+    size_t n = smc_model_size(w->m);
+    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
+    double d = p0 != 0 ? 1e-5 * fabs(p0) : 1e-5;
+    for (size_t k = 0; k < n; k++)
+        w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
+    *field = p0 + d;
+    int rc = smc_model_residual(w->m, t, y, w->yps, w->Fs);
+    *field = p0;
+    for (size_t k = 0; k < n; k++)
+        out[k] += (w->Fs[k] - F[k]) / d;
+    return rc;
+}
+
+/* The sensitivity residual F_y s + F_y' sp + F_p_i (sp NULL: without the
+ * rate term), linear in (s, sp): F_y s from the analytic Jacobian (after
+ * jac_split at the same point), the rest by differences in the rates and
+ * the parameter only.  Directional differences along s were tried first:
+ * near a fibre's xi = 0 (reverse law eps_t' = (eps_t / xi) xi') no step in
+ * y is both inside the linear range and above round-off, and IDAS's
+ * sensitivity corrector failed to converge there. */
 static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
                           const double *sv, const double *spv, double *out)
 {
-    size_t n = smc_model_size(w->m);
-    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
-    double d = sens_perturb(w, i, y, yp, sv, spv);
-    int rc = smc_model_residual(w->m, t, w->ys, w->yps, w->Fs);
-    *field = p0;
-    for (size_t k = 0; k < n; k++)
-        out[k] = (w->Fs[k] - F[k]) / d;
-    return rc;
+    jac_apply(w, sv, out);
+    return add_param_part(w, t, i, y, yp, spv, F, out);
 }
 
 static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Vector *yS, N_Vector *ypS,
@@ -409,6 +482,8 @@ static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Ve
 {
     (void)t1, (void)t2, (void)t3;
     ws *w = ud;
+    if (jac_split(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp)))
+        return -1;
     for (int i = 0; i < Ns; i++)
         if (sens_direction(w, t, (size_t)i, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
                            N_VGetArrayPointer(yS[i]), N_VGetArrayPointer(ypS[i]), N_VGetArrayPointer(rS[i])))
@@ -419,9 +494,8 @@ static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Ve
 /* Consistent sensitivities for the current modes, as correct_algebraic and
  * project_rates do for the state: the algebraic part of s solves the
  * linearised equilibrium with the differential part held, then the rates
- * sp solve F_yp sp = -(F_y s + F_p) on the differential rows.  The jump
- * an event's parameter-dependent time would add, (yp- - yp+) dtau/dp, is
- * not included (see smc/api.h). */
+ * sp solve F_yp sp = -(F_y s + F_p) on the differential rows (after an
+ * event's jump, restart). */
 static int sens_consistent(ws *w, double t, smc_error *err)
 {
     size_t n = smc_model_size(w->m);
@@ -429,6 +503,8 @@ static int sens_consistent(ws *w, double t, smc_error *err)
     double *rhs = N_VGetArrayPointer(w->rhs), *x = N_VGetArrayPointer(w->x);
     if (smc_model_residual(w->m, t, y, yp, w->F0))
         return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
+    if (jac_split(w, t, y, yp))
+        return smc_error_set(err, SMC_ESOLVER, "sensitivities: Jacobian entry outside its pattern at t = %.6g s", t);
     for (int pass = 0; pass < 2; pass++) { /* 0: algebraic part of s, 1: rates; one factorisation each */
         int slot;
         if (sparse_factor(w, t, y, yp, 0.0, pass ? 1.0 : 0.0, !pass, &slot))
@@ -463,8 +539,11 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     size_t nr = smc_model_nroots(w->m);
     w->ys = malloc(3 * n * sizeof *w->ys);
     w->yp_before = malloc((n + 2 * nr + w->ns + 1) * sizeof *w->yp_before);
+    w->Jy = malloc((w->J.nnz + 1) * sizeof *w->Jy);
+    w->jy = malloc(2 * n * sizeof *w->jy);
+    w->jt = NAN;
     double *atol = malloc(w->ns * sizeof *atol);
-    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !atol) {
+    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !w->Jy || !w->jy || !atol) {
         free(atol);
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
     }
@@ -473,11 +552,15 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     w->g0 = w->yp_before + n;
     w->g1 = w->g0 + nr;
     w->dtau = w->g1 + nr;
+    int rc = smc_twins_alloc(w->m, w->pr, N_VGetArrayPointer(w->y), w->soff, w->ns, &w->tw, err);
     for (size_t i = 0; i < w->ns; i++) {
         N_VConst(0.0, w->yS[i]); /* the flat start does not depend on the law constants */
+        if (!rc && smc_twins_has(w->tw, i)) /* but on the geometry and the drive */
+            smc_twins_initial(w->tw, i, N_VGetArrayPointer(w->id), N_VGetArrayPointer(w->yS[i]));
         atol[i] = p->solver.atol;
     }
-    int rc = sens_consistent(w, 0.0, err);
+    if (!rc)
+        rc = sens_consistent(w, 0.0, err);
     if (!rc && (IDASensInit(w->ida, (int)w->ns, IDA_STAGGERED, resS_fn, w->yS, w->ypS) ||
                 IDASensSStolerances(w->ida, p->solver.rtol, atol) || IDASetSensErrCon(w->ida, SUNFALSE) ||
                 IDASetSensMaxNonlinIters(w->ida, 10)))
@@ -526,12 +609,24 @@ static int sens_event_times(ws *w, double t, double *dtau)
     double gdot = (w->g1[r] - w->g0[r]) / dt;
     if (!(fabs(gdot) > 1e-12))
         return 0;
+    /* At a band's far edge dtau = -s_xi / xi' (xi reaching 0 or 1 is the
+     * event).  Where the surface is vertical in xi there (n < 1), xi' -> 0
+     * and so does the rate jump: dtau is then 0/0 and left out. */
+    size_t kx = smc_model_band_end_xi(w->m, (size_t)r);
+    double band = smc_model_band_time(w->m, t);
     for (size_t i = 0; i < w->ns; i++) {
+        if (kx != (size_t)-1) { /* the band's edge: xi reaches its end */
+            dtau[i] = fabs(yp[kx]) * band > 1e-2 ? -N_VGetArrayPointer(w->yS[i])[kx] / yp[kx] : 0.0;
+            continue;
+        }
         double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
         double d = sens_perturb(w, i, y, yp, N_VGetArrayPointer(w->yS[i]), N_VGetArrayPointer(w->ypS[i]));
         smc_model_roots(w->m, t, w->ys, w->yps, w->g1);
         *field = p0;
-        dtau[i] = -(w->g1[r] - w->g0[r]) / d / gdot;
+        double gp = smc_twins_has(w->tw, i) ? smc_twins_root_dp(w->tw, w->m, i, t, y, yp, w->g0, (size_t)r) : 0.0;
+        dtau[i] = -((w->g1[r] - w->g0[r]) / d + gp) / gdot;
+        if (!(fabs(dtau[i]) <= band))
+            dtau[i] = 0.0; /* a grazing root (g' ~ 0): its linearisation says nothing */
     }
     return 1;
 }

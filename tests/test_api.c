@@ -217,8 +217,9 @@ Test(api, gradient_matches_the_closed_form_hot_equilibrium, .timeout = 120)
  * little above the integrator's noise); the settled deflection along E_r, which depends on when
  * the SMP froze, against a 1 % step (the integrator's event-location noise,
  * about 1e-4 mm, swamps smaller ones; the step's own O(h^2) error is about
- * 0.6 % here) to 2 %; and a mixed call where the thickness goes by
- * differences and T_g by sensitivities. */
+ * 0.6 % here) to 2 %, and along the thickness (a twin key) likewise; and a
+ * mixed call of a twin key, a key that goes by differences (the heating
+ * time moves the drive's breakpoints) and a live one. */
 static double metric_at(const smc_actuator *a, const char *metric, const char *key, double v)
 {
     smc_actuator *b;
@@ -245,7 +246,7 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
-    const char *keys[2] = {"smp.E_r_MPa", "sma.E_A_MPa"};
+    const char *keys[2] = {"smp.E_r_MPa", "sma.E_A_MPa"}, *keys2[1] = {"geometry.thickness_mm"};
     double g[2], s[1];
     cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", keys, 2, 0, 1, g, &e), SMC_OK, "%s", e.msg);
     for (int k = 0; k < 2; k++) {
@@ -257,12 +258,90 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
     double fd = central(a, "settled_deflection_mm", keys[0], 1e-2);
     cr_log_info("d settled / d E_r: sensitivity %.5f, 1 %% differences %.5f mm/MPa (rel %.1e)", s[0], fd, fabs(s[0] / fd - 1));
     cr_expect(fabs(s[0] - fd) < 2e-2 * fabs(fd));
-    const char *mixed[2] = {"geometry.thickness_mm", "smp.Tg_C"};
-    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", mixed, 2, 0, 2, g, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradient(a, "settled_deflection_mm", keys2, 1, 0, 1, s, &e), SMC_OK, "%s", e.msg);
+    fd = central(a, "settled_deflection_mm", keys2[0], 1e-2);
+    cr_log_info("d settled / d thickness: sensitivity %.5f, 1 %% differences %.5f mm/mm (rel %.1e)", s[0], fd,
+                fabs(s[0] / fd - 1));
+    cr_expect(fabs(s[0] - fd) < 2e-2 * fabs(fd));
+    const char *mixed[3] = {"geometry.thickness_mm", "protocol.heat_time_s", "smp.Tg_C"};
+    double gm[3];
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", mixed, 3, 0, 2, gm, &e), SMC_OK, "%s", e.msg);
     double fdt = central(a, "max_deflection_mm", mixed[0], 1e-3);
-    cr_log_info("d max / d thickness %.5f (differences %.5f) mm/mm, d max / d T_g %.3e mm/degC", g[0], fdt, g[1]);
-    cr_expect(fabs(g[0] - fdt) < 1e-3 * fabs(fdt), "the difference path is the same computation");
-    cr_expect(fabs(g[1]) < 1e-3, "the hot equilibrium does not depend on T_g");
+    cr_log_info("d max / d thickness %.5f (differences %.5f) mm/mm, d max / d heat time %.2e mm/s (differences), "
+                "d max / d T_g %.3e mm/degC", gm[0], fdt, gm[1], gm[2]);
+    cr_expect(fabs(gm[0] - fdt) < 1e-3 * fabs(fdt), "a twin key among the others");
+    cr_expect(fabs(gm[1]) < 1e-3, "the hot equilibrium does not depend on how fast it was reached");
+    cr_expect(fabs(gm[2]) < 1e-3, "nor on T_g");
+    smc_actuator_free(a);
+}
+
+/* The keys built into the model at allocation (geometry, wire layout) go
+ * through twin models; against the same closed form, differenced with a
+ * relative step of 1e-4: 1e-3 relative.  The closed form bends the section
+ * about its mid-plane, so it holds only for a centred wire: the wire's
+ * offset goes against central differences of the simulation (+-1e-3 mm;
+ * steps of 1e-3 and 1e-4 mm agree to 2e-5) instead.  A_s and T_max do not enter the hot equilibrium: the
+ * reverse transformation is complete there, and its completion resets the
+ * fibres' xi and eps_t sensitivities to 0 (before that rule the sensitivity
+ * along T_max carried 0.032 mm/degC through the hot plateau, against
+ * differences of 2e-6).  Bound 1e-5 mm/degC: the closed form leaves out the
+ * SMP's glassy fraction at T_max, whose T_max derivative differences put at
+ * 2e-6 mm/degC. */
+static double closed_form_derivative(const smc_params *p0, const char *key)
+{
+    const smc_param_info *pi = smc_param_find(key, NULL);
+    smc_params p = *p0, q = *p0;
+    double *fp = (double *)((char *)&p + pi->offset), *fq = (double *)((char *)&q + pi->offset);
+    double h = *fp != 0 ? 1e-4 * fabs(*fp) : 1e-4;
+    *fp += h;
+    *fq -= h;
+    return (hot_equilibrium(&p) - hot_equilibrium(&q)) / (2 * h);
+}
+
+Test(api, geometry_gradients_match_the_closed_form_hot_equilibrium, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    const char *keys[8] = {"geometry.thickness_mm", "geometry.width_mm",        "geometry.length_mm",
+                           "sma.wire_diameter_mm",  "sma.wire_offset_z_mm",     "sma.shape_set_radius_mm",
+                           "sma.As_C",              "protocol.T_max_C"};
+    double g[8];
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", keys, 8, 0, 2, g, &e), SMC_OK, "%s", e.msg);
+    for (int k = 0; k < 6; k++) {
+        const smc_param_info *pi = smc_param_find(keys[k], NULL);
+        cr_expect_eq(smc_model_param_sens_kind(pi->offset), SMC_SENS_TWIN, "%s", keys[k]);
+        double want = k == 4 ? (metric_at(a, "max_deflection_mm", keys[k], 1e-3) -
+                                metric_at(a, "max_deflection_mm", keys[k], -1e-3)) / 2e-3
+                             : closed_form_derivative(smc_actuator_params(a), keys[k]);
+        cr_log_info("d max / d %s: API %.6e, reference %.6e (rel %.1e)", keys[k], g[k], want, fabs(g[k] / want - 1));
+        cr_expect(fabs(g[k] - want) < 1e-3 * fabs(want), "%s", keys[k]);
+    }
+    cr_log_info("d max / d A_s %.2e, d max / d T_max %.2e mm/degC", g[6], g[7]);
+    cr_expect(fabs(g[6]) < 1e-5 && fabs(g[7]) < 1e-5, "the completed transformation forgets A_s and T_max");
+    smc_actuator_free(a);
+}
+
+/* With the measurement effect on (scale 1.5, lag 2 s, offset 0.3 mm) the
+ * metrics are of the observed deflection; their sensitivities go through
+ * the same linear chain: d max / d E_r against central differences (1e-3
+ * relative step) to 1e-3 (before, the sensitivity was the true
+ * deflection's, 1.5 times too small). */
+Test(api, sensitivities_follow_the_measurement_chain, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(a, "effects.measurement", 1, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "effects.measurement_scale", 1.5, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "effects.measurement_lag_s", 2, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "effects.measurement_offset_mm", 0.3, &e), SMC_OK, "%s", e.msg);
+    const char *keys[1] = {"smp.E_r_MPa"};
+    double g[1];
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", keys, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    double fd = central(a, "max_deflection_mm", keys[0], 1e-3);
+    cr_log_info("measured d max / d E_r: sensitivity %.6e, differences %.6e (rel %.1e)", g[0], fd, fabs(g[0] / fd - 1));
+    cr_expect(fabs(g[0] - fd) < 1e-3 * fabs(fd));
     smc_actuator_free(a);
 }
 

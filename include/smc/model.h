@@ -43,8 +43,30 @@ double *smc_model_param_field(smc_model *m, size_t offset);
 /** Does the residual read the double parameter at this offset as it runs?
  * SMA and SMP law constants and the effects' law parameters do; geometry,
  * wire layout, densities, the drive and numerical settings are built into
- * the section, loads and protocol at allocation and do not. */
+ * the section, loads, thermal network and protocol at allocation and do not
+ * (see smc_model_param_sens_kind). */
 int smc_model_param_is_live(size_t offset);
+
+enum { SMC_SENS_NONE = 0, SMC_SENS_LIVE = 1, SMC_SENS_TWIN = 2 };
+/** How forward sensitivities reach the double parameter at this offset:
+ * SMC_SENS_LIVE (the residual reads it: a directional difference of the
+ * residual), SMC_SENS_TWIN (built into the section, beam, loads, thermal
+ * network or drive amplitudes at allocation: the solver differences the
+ * residual of a twin model allocated with the parameter stepped), or
+ * SMC_SENS_NONE (numerics, drive durations, the measurement chain). */
+int smc_model_param_sens_kind(size_t offset);
+/** After an event: zero in the sensitivity s the xi (and, after A_f,
+ *  eps_t) entries of the fibres that left their branch at the band's far
+ *  edge (snapshot modes vs the current ones): the parameter-independent
+ *  limits of a completed transformation. */
+void smc_model_sens_completed(smc_model *m, double t, const double *y, const double *yp, double *s);
+/** The unknown xi of the fibre whose root r is its band's far edge (the
+ *  fibre transforming), else (size_t)-1: reaching the edge is xi reaching
+ *  0 or 1, a root function whose parameter derivative is well conditioned. */
+size_t smc_model_band_end_xi(const smc_model *m, size_t r);
+/** Copy the active set (SMA modes and pins, SMP branches) of src into dst,
+ * a model of the same structure (a twin); SMC_EINVAL if the sizes differ. */
+int smc_model_copy_modes(smc_model *dst, const smc_model *src);
 const smc_beam *smc_model_beam(const smc_model *m);
 const smc_section *smc_model_section(const smc_model *m);
 size_t smc_model_size(const smc_model *m);

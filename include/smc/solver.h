@@ -48,9 +48,9 @@ typedef struct smc_solve_opts {
     void (*progress)(void *user, double t_s, double t_end_s); /* per sample (may be NULL) */
     void *progress_user;
     /* forward sensitivities (IDAS) of the state with respect to nsens double
-     * fields of the model's parameters, given by offsetof(smc_params, ...);
-     * only fields the residual reads as it runs (material constants, not
-     * geometry or the drive: smc_model_param_is_live) */
+     * fields of the model's parameters, given by offsetof(smc_params, ...),
+     * of a kind other than SMC_SENS_NONE (smc_model_param_sens_kind; drive
+     * keys through protocol knots built from the parameters) */
     const size_t *sens_offsets;
     size_t nsens;
     /* called at every sample with the full state (may be NULL); user = progress_user */
