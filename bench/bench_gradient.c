@@ -25,19 +25,19 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Median wall time of 5 calls: nk = 0 a plain run, else a gradient of nk keys. */
+/* Median wall time of 9 calls: nk = 0 a plain run, else a gradient of nk keys. */
 static double median_time(smc_actuator *a, const char *const *keys, size_t nk, int threads, double *g, smc_error *e)
 {
-    double t[5];
-    for (int r = 0; r < 5; r++) {
+    double t[9];
+    for (int r = 0; r < 9; r++) {
         double t0 = now_s();
         int rc = nk ? smc_actuator_gradient(a, "limit_stroke_mm", keys, nk, 0, threads, g, e) : smc_actuator_run(a, e);
         if (rc)
             return -1;
         t[r] = now_s() - t0;
     }
-    qsort(t, 5, sizeof *t, cmp);
-    return t[2];
+    qsort(t, 9, sizeof *t, cmp);
+    return t[4];
 }
 
 static const char *const law_keys[] = {"smp.E_r_MPa", "smp.E_g_MPa", "smp.Tg_C", "sma.E_A_MPa",

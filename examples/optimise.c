@@ -8,7 +8,8 @@
  * Objective (minimised): -stroke + mu * max(0, settled - settled_max)^2, over
  * z in R^2 mapped onto the bounds x = lo + (hi - lo)(1 + tanh z)/2, with
  * BFGS (gsl_multimin_fdfminimizer_vector_bfgs2) and the API's gradients
- * (smc_actuator_gradient, chain rule through the map). */
+ * (smc_actuator_gradients: both metrics' derivatives from the same IDAS
+ * sensitivity runs, chain rule through the map). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,7 +37,8 @@ static double to_z(double x, int k) { return atanh(2 * (x - lo[k]) / (hi[k] - lo
 /* Objective and, if g, its gradient in z; NAN when a run fails. */
 static double objective(const gsl_vector *z, problem *pb, gsl_vector *g)
 {
-    double stroke, settled, gs[NX], gt[NX];
+    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+    double stroke, settled, gm[2 * NX], *gs = gm, *gt = gm + NX;
     for (int k = 0; k < NX; k++)
         if (smc_actuator_set(pb->a, keys[k], to_x(gsl_vector_get(z, k), k), &pb->err))
             return NAN;
@@ -46,8 +48,7 @@ static double objective(const gsl_vector *z, problem *pb, gsl_vector *g)
     pb->evals++;
     double over = settled - pb->settled_max, f = -stroke + (over > 0 ? pb->mu * over * over : 0);
     if (g) {
-        if (smc_actuator_gradient(pb->a, "limit_stroke_mm", keys, NX, 0, 2, gs, &pb->err) ||
-            smc_actuator_gradient(pb->a, "settled_deflection_mm", keys, NX, 0, 2, gt, &pb->err))
+        if (smc_actuator_gradients(pb->a, metrics, 2, keys, NX, 0, 2, gm, &pb->err))
             return NAN;
         for (int k = 0; k < NX; k++)
             gsl_vector_set(g, k, (-gs[k] + (over > 0 ? 2 * pb->mu * over * gt[k] : 0)) * dx_dz(gsl_vector_get(z, k), k));
@@ -99,7 +100,7 @@ int main(int argc, char **argv)
     smc_actuator_metric(pb.a, "limit_stroke_mm", &stroke, &pb.err);
     smc_actuator_metric(pb.a, "settled_deflection_mm", &settled, &pb.err);
     printf("result: thickness %.4f mm, T_g %.3f degC -> limit-cycle stroke %.4f mm, settled %.4f mm (bound %.2f); "
-           "%d iterations, %d objective runs (+4 per gradient)%s\n",
+           "%d iterations, %d objective runs (+2 sensitivity runs per gradient)%s\n",
            to_x(gsl_vector_get(x, 0), 0), to_x(gsl_vector_get(x, 1), 1), stroke, settled, pb.settled_max, it, pb.evals,
            status == GSL_SUCCESS ? ", converged" : "");
     gsl_multimin_fdfminimizer_free(m);

@@ -1,5 +1,6 @@
-/* Metric gradients of the embedding API (smc_actuator_gradient): central
- * differences, every perturbed run on its own clone, in parallel. */
+/* Metric gradients of the embedding API (smc_actuator_gradients): IDAS
+ * sensitivity runs for the keys they can carry, central differences of whole
+ * runs for the rest; every run on its own clone, in parallel. */
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
@@ -10,16 +11,35 @@
 #include "smc/model.h"
 #include "smc/params.h"
 
+#define MAX_SENS 64 /* keys one sensitivity run carries (more: differences) */
+
+/* The metrics asked for: values or derivatives of one run come out as
+ * out[m] (or out[m * stride]) for metric m. */
 typedef struct {
-    smc_actuator *a;    /* clone with the key perturbed */
-    double value;       /* metric of its run */
+    const char *const *name;
+    size_t n;
+} metric_list;
+
+static int run_metrics(const smc_actuator *a, const metric_list *ml, double *out, smc_error *err)
+{
+    int rc = SMC_OK;
+    for (size_t m = 0; !rc && m < ml->n; m++)
+        rc = smc_actuator_metric(a, ml->name[m], &out[m], err);
+    return rc;
+}
+
+/* ---- central differences ---------------------------------------------- */
+
+typedef struct {
+    smc_actuator *a; /* clone with the key perturbed */
+    double *value;   /* [metrics] of its run */
     int rc;
     smc_error err;
 } grad_job;
 
 typedef struct {
     grad_job *jobs;
-    const char *metric;
+    const metric_list *ml;
 } grad_jobs;
 
 static void grad_one(size_t i, void *user)
@@ -28,7 +48,7 @@ static void grad_one(size_t i, void *user)
     grad_job *j = &g->jobs[i];
     j->rc = smc_actuator_run(j->a, &j->err);
     if (!j->rc)
-        j->rc = smc_actuator_metric(j->a, g->metric, &j->value, &j->err);
+        j->rc = run_metrics(j->a, g->ml, j->value, &j->err);
 }
 
 /* The registry entry of a double key and its bounds. */
@@ -61,12 +81,6 @@ static int steps(const smc_actuator *a, const char *key, double rel, double *x, 
     return SMC_OK;
 }
 
-static void run_jobs(grad_job *jobs, size_t n, const char *metric, int threads)
-{
-    grad_jobs g = {jobs, metric};
-    smc_pool_run(n, threads, grad_one, &g);
-}
-
 static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double rel, grad_job *jobs, double *h,
                    smc_error *err)
 {
@@ -87,52 +101,53 @@ static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double r
     return SMC_OK;
 }
 
-/* Central differences of the keys (none of them live). */
-static int fd_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk, double rel_step,
-                       int threads, double *grad, smc_error *err)
+/* Central differences of the keys: grad[m * stride + idx[k]]. */
+static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const *keys, const size_t *idx, size_t nk,
+                       double rel_step, int threads, double *grad, size_t stride, smc_error *err)
 {
     grad_job *jobs = calloc(2 * nk + 1, sizeof *jobs);
-    double *h = calloc(2 * nk + 1, sizeof *h);
-    int rc = jobs && h ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    double *h = calloc(2 * nk + 1, sizeof *h), *vals = calloc(2 * nk * ml->n + 1, sizeof *vals);
+    int rc = jobs && h && vals ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    for (size_t i = 0; !rc && i < 2 * nk; i++)
+        jobs[i].value = vals + i * ml->n;
     if (!rc)
-        rc = prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-4, jobs, h, err);
-    if (!rc)
-        run_jobs(jobs, 2 * nk, metric, threads > 1 ? threads : 1);
+        rc = prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-3, jobs, h, err);
+    if (!rc) {
+        grad_jobs g = {jobs, ml};
+        smc_pool_run(2 * nk, threads > 1 ? threads : 1, grad_one, &g);
+    }
     for (size_t k = 0; !rc && k < nk; k++) {
-        const grad_job *m = &jobs[2 * k], *p = &jobs[2 * k + 1];
-        if (m->rc || p->rc) {
-            const grad_job *bad = m->rc ? m : p;
-            rc = smc_error_set(err, bad->rc, "gradient of %s along %s: %s", metric, keys[k], bad->err.msg);
-        } else {
-            grad[k] = (p->value - m->value) / (h[2 * k] + h[2 * k + 1]);
+        const grad_job *lo = &jobs[2 * k], *hi = &jobs[2 * k + 1];
+        if (lo->rc || hi->rc) {
+            const grad_job *bad = lo->rc ? lo : hi;
+            rc = smc_error_set(err, bad->rc, "gradient along %s: %s", keys[k], bad->err.msg);
+            break;
         }
+        for (size_t m = 0; m < ml->n; m++)
+            grad[m * stride + idx[k]] = (hi->value[m] - lo->value[m]) / (h[2 * k] + h[2 * k + 1]);
     }
     for (size_t i = 0; jobs && i < 2 * nk; i++)
         smc_actuator_free(jobs[i].a);
     free(jobs);
     free(h);
+    free(vals);
     return rc;
 }
 
-/* The registry offset of a key (checked by key_bounds first). */
-static size_t key_offset(const char *key)
-{
-    const smc_param_info *pi = smc_param_find(key, NULL);
-    return pi ? pi->offset : (size_t)-1;
-}
+/* ---- sensitivities ------------------------------------------------------ */
 
-/* One group of live keys: a sensitivity run on its own clone. */
+/* One group of keys: a sensitivity run on its own clone. */
 typedef struct {
     smc_actuator *a;
-    size_t off[64], idx[64], ns;
-    double d[64];
+    size_t off[MAX_SENS], idx[MAX_SENS], ns;
+    double *d; /* [metrics][ns] */
     int rc;
     smc_error err;
 } sens_group;
 
 typedef struct {
     sens_group *g;
-    const char *metric;
+    const metric_list *ml;
 } sens_jobs;
 
 static void sens_one(size_t i, void *user)
@@ -140,75 +155,102 @@ static void sens_one(size_t i, void *user)
     sens_jobs *j = user;
     sens_group *g = &j->g[i];
     g->rc = smc_actuator_run_sens(g->a, g->off, g->ns, &g->err);
-    if (!g->rc)
-        g->rc = smc_actuator_metric_sens(g->a, j->metric, g->d, &g->err);
+    for (size_t m = 0; !g->rc && m < j->ml->n; m++)
+        g->rc = smc_actuator_metric_sens(g->a, j->ml->name[m], g->d + m * g->ns, &g->err);
 }
 
-/* The live keys' derivatives: split into one group per thread (a
- * sensitivity costs about 0.4 run, so groups in parallel cut the wall
- * time), each a sensitivity run on a clone. */
-static int sens_part(smc_actuator *a, const char *metric, const char *const *keys, const int *live, size_t nk,
+/* The keys' derivatives by sensitivities (sens[k] set), split into one group
+ * per thread (each key adds about 0.3-0.6 of a run, so groups in parallel
+ * cut the wall time), each a sensitivity run on a clone. */
+static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *keys, const int *sens, size_t nk,
                      int threads, double *grad, smc_error *err)
 {
-    size_t nl = 0;
+    size_t nl = 0, nt = (size_t)(threads > 1 ? threads : 1);
     for (size_t k = 0; k < nk; k++)
-        nl += live[k] != 0;
-    size_t ng = nl < (size_t)(threads > 1 ? threads : 1) ? nl : (size_t)(threads > 1 ? threads : 1);
+        nl += sens[k] != 0;
+    size_t ng = nl < nt ? nl : nt;
     if (!ng)
         return SMC_OK;
     sens_group *g = calloc(ng, sizeof *g);
-    int rc = g ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    double *d = calloc(nl * ml->n + 1, sizeof *d);
+    int rc = g && d ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
     for (size_t k = 0, j = 0; !rc && k < nk; k++)
-        if (live[k]) {
+        if (sens[k]) {
             sens_group *q = &g[j++ % ng];
-            q->off[q->ns] = key_offset(keys[k]);
+            q->off[q->ns] = smc_param_find(keys[k], NULL)->offset;
             q->idx[q->ns++] = k;
         }
-    for (size_t i = 0; !rc && i < ng; i++)
+    for (size_t i = 0, used = 0; !rc && i < ng; used += ml->n * g[i].ns, i++) {
+        g[i].d = d + used;
         rc = smc_actuator_clone(a, &g[i].a, err);
+    }
     if (!rc) {
-        sens_jobs jobs = {g, metric};
+        sens_jobs jobs = {g, ml};
         smc_pool_run(ng, (int)ng, sens_one, &jobs);
     }
     for (size_t i = 0; !rc && i < ng; i++) {
         if (g[i].rc)
-            rc = smc_error_set(err, g[i].rc, "gradient of %s: %s", metric, g[i].err.msg);
-        for (size_t j = 0; !rc && j < g[i].ns; j++)
-            grad[g[i].idx[j]] = g[i].d[j];
+            rc = smc_error_set(err, g[i].rc, "gradient: %s", g[i].err.msg);
+        for (size_t m = 0; !rc && m < ml->n; m++)
+            for (size_t j = 0; j < g[i].ns; j++)
+                grad[m * nk + g[i].idx[j]] = g[i].d[m * g[i].ns + j];
     }
     for (size_t i = 0; g && i < ng; i++)
         smc_actuator_free(g[i].a);
     free(g);
+    free(d);
+    return rc;
+}
+
+/* ---- entry points -------------------------------------------------------- */
+
+/* The metrics must all have derivatives (checked before any run). */
+static int check_metrics(const metric_list *ml, smc_error *err)
+{
+    static const char *const ok[] = {"max_deflection_mm", "settled_deflection_mm", "stroke_mm", "limit_stroke_mm"};
+    for (size_t m = 0; m < ml->n; m++) {
+        size_t i = 0;
+        while (i < 4 && strcmp(ml->name[m], ok[i]))
+            i++;
+        if (i == 4)
+            return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (max_deflection_mm, "
+                                 "settled_deflection_mm, stroke_mm, limit_stroke_mm)", ml->name[m]);
+    }
+    return SMC_OK;
+}
+
+int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
+                           size_t nk, double rel_step, int threads, double *grad, smc_error *err)
+{
+    metric_list ml = {metrics, nm};
+    int *sens = calloc(nk + 1, sizeof *sens);
+    const char **fd = calloc(nk + 1, sizeof *fd);
+    size_t nfd = 0, nsens = 0, *fdi = calloc(nk + 1, sizeof *fdi);
+    int rc = sens && fd && fdi ? check_metrics(&ml, err) : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    for (size_t k = 0; !rc && k < nk; k++) {
+        double lo, hi;
+        if ((rc = key_bounds(keys[k], &lo, &hi, err)))
+            break;
+        sens[k] = nsens < MAX_SENS * (size_t)(threads > 1 ? threads : 1) &&
+                  smc_model_param_sens_kind(smc_param_find(keys[k], NULL)->offset) != SMC_SENS_NONE;
+        nsens += sens[k] != 0;
+        if (!sens[k]) {
+            fdi[nfd] = k;
+            fd[nfd++] = keys[k];
+        }
+    }
+    if (!rc)
+        rc = sens_part(a, &ml, keys, sens, nk, threads, grad, err);
+    if (!rc && nfd)
+        rc = fd_gradient(a, &ml, fd, fdi, nfd, rel_step, threads, grad, nk, err);
+    free(sens);
+    free(fd);
+    free(fdi);
     return rc;
 }
 
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
                           double rel_step, int threads, double *grad, smc_error *err)
 {
-    int *live = calloc(nk + 1, sizeof *live);
-    const char **fd = calloc(nk + 1, sizeof *fd);
-    size_t nfd = 0, *fdi = calloc(nk + 1, sizeof *fdi);
-    double *g = calloc(nk + 1, sizeof *g);
-    int rc = live && fd && fdi && g ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
-    for (size_t k = 0; !rc && k < nk; k++) {
-        double lo, hi;
-        if ((rc = key_bounds(keys[k], &lo, &hi, err)))
-            break;
-        live[k] = nk <= 64 && smc_model_param_sens_kind(key_offset(keys[k])) != SMC_SENS_NONE;
-        if (!live[k]) {
-            fdi[nfd] = k;
-            fd[nfd++] = keys[k];
-        }
-    }
-    if (!rc)
-        rc = sens_part(a, metric, keys, live, nk, threads, grad, err);
-    if (!rc && nfd)
-        rc = fd_gradient(a, metric, fd, nfd, rel_step > 0 ? rel_step : 1e-3, threads, g, err);
-    for (size_t j = 0; !rc && j < nfd; j++)
-        grad[fdi[j]] = g[j];
-    free(live);
-    free(fd);
-    free(fdi);
-    free(g);
-    return rc;
+    return smc_actuator_gradients(a, &metric, 1, keys, nk, rel_step, threads, grad, err);
 }

@@ -13,6 +13,21 @@ void smc_jac_begin_pattern(struct smc_jac *J, size_t n)
     J->n = n;
 }
 
+/* Record position k as the hint of the current add (no hints if out of memory). */
+static void remember(smc_jac *J, size_t k)
+{
+    if (J->ihint == J->caphint) {
+        size_t cap = J->caphint ? 2 * J->caphint : 1024, *h = realloc(J->hint, cap * sizeof *h);
+        if (!h)
+            return;
+        J->hint = h;
+        J->caphint = cap;
+    }
+    J->hint[J->ihint++] = k;
+    if (J->ihint > J->nhint)
+        J->nhint = J->ihint;
+}
+
 void smc_jac_add(smc_jac *J, size_t row, size_t col, double v)
 {
     if (J->pattern) {
@@ -32,7 +47,16 @@ void smc_jac_add(smc_jac *J, size_t row, size_t col, double v)
         J->tj[J->ntrip++] = col;
         return;
     }
-    size_t lo = J->rowptr[row], hi = J->rowptr[row + 1];
+    size_t a = J->rowptr[row], b = J->rowptr[row + 1];
+    if (J->ihint < J->nhint) {
+        size_t k = J->hint[J->ihint];
+        if (k >= a && k < b && J->col[k] == col) {
+            J->val[k] += v;
+            J->ihint++;
+            return;
+        }
+    }
+    size_t lo = a, hi = b;
     while (lo < hi) {
         size_t mid = (lo + hi) / 2;
         if (J->col[mid] < col)
@@ -40,10 +64,12 @@ void smc_jac_add(smc_jac *J, size_t row, size_t col, double v)
         else
             hi = mid;
     }
-    if (lo < J->rowptr[row + 1] && J->col[lo] == col)
-        J->val[lo] += v;
-    else
+    if (!(lo < b && J->col[lo] == col)) {
         J->miss++;
+        return;
+    }
+    J->val[lo] += v;
+    remember(J, lo);
 }
 
 static int cmp_size(const void *a, const void *b)
@@ -94,6 +120,7 @@ void smc_jac_zero(struct smc_jac *J)
 {
     J->pattern = 0;
     J->miss = 0;
+    J->ihint = 0;
     memset(J->val, 0, J->nnz * sizeof *J->val);
 }
 
@@ -104,5 +131,6 @@ void smc_jac_release(struct smc_jac *J)
     free(J->rowptr);
     free(J->col);
     free(J->val);
+    free(J->hint);
     memset(J, 0, sizeof *J);
 }

@@ -13,6 +13,10 @@ struct smc_jac {
     size_t nnz;           /* CSR after smc_jac_finish_pattern */
     size_t *rowptr, *col;
     double *val;
+    /* value mode: the position each add found, in call order; an assembly
+     * adds in the same order as the last one (same modes), so the hint is
+     * checked first and the binary search is the fallback */
+    size_t *hint, nhint, caphint, ihint;
 };
 
 void smc_jac_begin_pattern(struct smc_jac *J, size_t n);

@@ -346,6 +346,7 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
     realtype h = 0;
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
+    w->jt = NAN; /* the modes may change: the cached dF/dy with them */
     int entered = 0, rc = correct_algebraic(w, t, err), jump = 0;
     if (!rc && w->ns && IDAGetSens(w->ida, &(realtype){t}, w->yS))
         rc = smc_error_set(err, SMC_ESOLVER, "IDAGetSens failed at t = %.6g s: %s", t, w->idamsg);
@@ -561,6 +562,11 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     }
     if (!rc)
         rc = sens_consistent(w, 0.0, err);
+    /* Sensitivities stay out of the error test: with them in, the
+     * self-accommodated cycle takes 7.5x the steps (a 9-key gradient 40x one
+     * run instead of 6.6x).  Their error then follows the state's steps: a
+     * derivative at the noise level, d settled / d T_g (3e-4 mm/degC),
+     * moves by up to 3e-4 with the other keys of its run. */
     if (!rc && (IDASensInit(w->ida, (int)w->ns, IDA_STAGGERED, resS_fn, w->yS, w->ypS) ||
                 IDASensSStolerances(w->ida, p->solver.rtol, atol) || IDASetSensErrCon(w->ida, SUNFALSE) ||
                 IDASetSensMaxNonlinIters(w->ida, 10)))

@@ -345,6 +345,29 @@ Test(api, sensitivities_follow_the_measurement_chain, .timeout = 120)
     smc_actuator_free(a);
 }
 
+/* Several metrics at once come from the same runs and equal one call per
+ * metric (runs are deterministic: to the bit); a metric without derivative
+ * is refused before any run. */
+Test(api, gradients_of_several_metrics_equal_one_call_each, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    const char *metrics[2] = {"max_deflection_mm", "settled_deflection_mm"};
+    const char *keys[3] = {"geometry.thickness_mm", "protocol.heat_time_s", "smp.E_r_MPa"};
+    double both[6], one[3];
+    cr_assert_eq(smc_actuator_gradients(a, metrics, 2, keys, 3, 0, 2, both, &e), SMC_OK, "%s", e.msg);
+    for (int m = 0; m < 2; m++) {
+        cr_assert_eq(smc_actuator_gradient(a, metrics[m], keys, 3, 0, 2, one, &e), SMC_OK, "%s", e.msg);
+        for (int k = 0; k < 3; k++)
+            cr_expect_eq(both[3 * m + k], one[k], "%s along %s", metrics[m], keys[k]);
+    }
+    const char *bad[1] = {"wall_time_s"};
+    cr_expect_eq(smc_actuator_gradients(a, bad, 1, keys, 3, 0, 1, both, &e), SMC_EINVAL);
+    cr_expect(strstr(e.msg, "no derivative"), "%s", e.msg);
+    smc_actuator_free(a);
+}
+
 /* Sensitivities through events: during the reverse transformation of the
  * paper cycle (t = 32..38 s) the deflection depends on A_s only through when
  * each fibre entered its branch.  d deflection / d A_s from the solver's

@@ -157,4 +157,11 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
                           double rel_step, int threads, double *grad, smc_error *err);
 
+/** smc_actuator_gradient for nm metrics at once, from the same runs (one
+ *  sensitivity run gives every metric's derivative): grad[m * nk + k] is
+ *  d metrics[m] / d keys[k].
+ *  @return as smc_actuator_gradient */
+int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
+                           size_t nk, double rel_step, int threads, double *grad, smc_error *err);
+
 #endif
