@@ -25,19 +25,27 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Median wall time of 9 calls: nk = 0 a plain run, else a gradient of nk keys. */
-static double median_time(smc_actuator *a, const char *const *keys, size_t nk, int threads, double *g, smc_error *e)
+/* Median wall time of 9 calls: nk = 0 a plain run, else the gradient of nm
+ * metrics (limit stroke first) along nk keys. */
+static double median_time_m(smc_actuator *a, size_t nm, const char *const *keys, size_t nk, int threads, double *g,
+                            smc_error *e)
 {
+    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
     double t[9];
     for (int r = 0; r < 9; r++) {
         double t0 = now_s();
-        int rc = nk ? smc_actuator_gradient(a, "limit_stroke_mm", keys, nk, 0, threads, g, e) : smc_actuator_run(a, e);
+        int rc = nk ? smc_actuator_gradients(a, metrics, nm, keys, nk, 0, threads, g, e) : smc_actuator_run(a, e);
         if (rc)
             return -1;
         t[r] = now_s() - t0;
     }
     qsort(t, 9, sizeof *t, cmp);
     return t[4];
+}
+
+static double median_time(smc_actuator *a, const char *const *keys, size_t nk, int threads, double *g, smc_error *e)
+{
+    return median_time_m(a, 1, keys, nk, threads, g, e);
 }
 
 static const char *const law_keys[] = {"smp.E_r_MPa", "smp.E_g_MPa", "smp.Tg_C", "sma.E_A_MPa",
@@ -50,7 +58,7 @@ static const char *const design_keys[] = {"geometry.thickness_mm", "geometry.wid
 static int report(smc_actuator *a, const char *name, const char *const *keys, const size_t *counts, size_t nc,
                   double run, smc_error *e)
 {
-    double g[16];
+    double g[32];
     for (int th = 1; th <= 2; th++)
         for (size_t i = 0; i < nc; i++) {
             double t = median_time(a, keys, counts[i], th, g, e);
@@ -67,7 +75,7 @@ int main(void)
     gsl_set_error_handler_off();
     smc_actuator *a;
     smc_error e = {0, ""};
-    double g[1];
+    double g[32];
     if (smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e)) {
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
         return 1;
@@ -78,6 +86,15 @@ int main(void)
     static const size_t law_counts[] = {1, 2, 4, 8}, design_counts[] = {3, 6, 9};
     int rc = report(a, "law constants", law_keys, law_counts, 4, run, &e) ||
              report(a, "design parameters", design_keys, design_counts, 3, run, &e);
+    /* examples/optimise.c's gradient: both metrics along thickness and T_g */
+    static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+    for (int th = 1; !rc && th <= 2; th++) {
+        double t = median_time_m(a, 2, opt_keys, 2, th, g, &e);
+        rc = t < 0;
+        if (!rc)
+            printf("  the optimiser's gradient (limit stroke and settled along thickness and T_g), %d thread%s: "
+                   "%.1f ms = %.2fx one run (target < 3x)\n", th, th > 1 ? "s" : "", 1e3 * t, t / run);
+    }
     if (rc)
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
     smc_actuator_free(a);

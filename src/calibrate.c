@@ -590,7 +590,7 @@ static int sma_fit(smc_calibration *c, const smc_isobaric *sets, size_t nsets, c
                    const smc_cal_opts *o, smc_error *err)
 {
     smc_isobaric thin[SMC_CAL_MAX_SETS];
-    size_t n, nt;
+    size_t n = 0, nt = 0; /* concat_strains leaves them unset when it fails */
     double *obs = concat_strains(sets, nsets, &n), *obst = NULL, *cand = NULL;
     int rc = obs ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
     for (size_t j = 0; j < nsets; j++)

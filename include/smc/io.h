@@ -12,7 +12,7 @@
 
 typedef struct smc_atomic_file smc_atomic_file;
 
-/** Create "path.tmp.XXXXXX" (mode 0644) and return it open for writing in *fp.
+/** Create "path.tmp.PID.XXXXXX" (mode 0644) and return it open for writing in *fp.
  * The directory of path must exist. */
 int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err);
 

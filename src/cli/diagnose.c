@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "smc/diagnose.h"
 #include "smc/fit.h"
+#include "smc/io.h"
 
 #define MAX_RUNS 64
 
@@ -360,6 +361,16 @@ static void print_summary(const smc_diagnosis *d)
     fprintf(stderr, " [%.1f s]\n", d->wall_s);
 }
 
+/* The output folder, made and checked before the diagnosis (minutes of
+ * work) rather than after it. */
+static int out_writable(const char *dir, smc_error *err)
+{
+    int rc = smc_mkdir_p(dir, err);
+    if (!rc && access(dir, W_OK | X_OK) != 0)
+        rc = smc_error_set(err, SMC_EIO, "cannot write to the output folder %s", dir);
+    return rc;
+}
+
 static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_diag_opts *o)
 {
     smc_params p;
@@ -373,10 +384,13 @@ static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_d
     }
     smc_error err = {0, ""};
     smc_diagnosis *d = NULL;
-    int rc = smc_diagnose(&p, tr, (size_t)rf->ntrain, ho, (size_t)rf->nhold, o, &d, &err);
+    const char *dir = a->out ? a->out : "out/diagnose";
+    int rc = out_writable(dir, &err);
+    if (!rc)
+        rc = smc_diagnose(&p, tr, (size_t)rf->ntrain, ho, (size_t)rf->nhold, o, &d, &err);
     if (rc)
         ex = smc_cli_fail("diagnose", &err, smc_cli_exit_code(rc));
-    else if (!(ex = write_all(a->out ? a->out : "out/diagnose", d, rf)))
+    else if (!(ex = write_all(dir, d, rf)))
         print_summary(d);
     smc_diagnosis_free(d);
     free_runs(tr, rf->ntrain);
