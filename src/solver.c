@@ -43,6 +43,7 @@ typedef struct ws {
     smc_twins *tw;                      /* F_p of the parameters built in at allocation */
     double *Jy;                         /* [J.nnz] dF/dy */
     double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
+    double nan_t;                       /* earliest t of a non-finite residual since (inf: none) */
 } ws;
 
 static double now_s(void)
@@ -55,8 +56,13 @@ static double now_s(void)
 static int res_fn(realtype t, N_Vector y, N_Vector yp, N_Vector r, void *ud)
 {
     ws *w = ud;
-    return smc_model_residual(w->m, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
-                              N_VGetArrayPointer(r)) ? 1 : 0; /* NaN: recoverable, IDA cuts h */
+    if (!smc_model_residual(w->m, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r))) {
+        if (t >= w->nan_t)
+            w->nan_t = INFINITY; /* finite again beyond it: that NaN did not stop IDA */
+        return 0;
+    }
+    w->nan_t = fmin(w->nan_t, t); /* the earliest, kept for the message should IDA give up */
+    return 1;                     /* NaN: recoverable, IDA cuts h */
 }
 
 /* Assemble a_diff dF/dy + b dF/dy' into the CSR matrix A; where unit (not
@@ -138,6 +144,7 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
 {
     memset(w, 0, sizeof *w);
     w->m = m;
+    w->nan_t = INFINITY;
     size_t n = smc_model_size(m);
     if (SUNContext_Create(NULL, &w->ctx))
         return smc_error_set(err, SMC_ENOMEM, "SUNContext_Create failed");
@@ -783,13 +790,20 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
 
 /* ---- main loop ---------------------------------------------------------------- */
 
+/* A failure with non-finite residuals at or beyond the time reached is
+ * theirs: IDA only cut its step towards them until it gave up. */
 static int ida_fail(ws *w, int flag, double t, smc_error *err)
 {
     char *name = IDAGetReturnFlagName(flag); /* malloc'd by SUNDIALS */
-    smc_error_set(err, SMC_ESOLVER, "IDA failed at t = %.6g s (%s): %s", t, name ? name : "?",
-                  w->idamsg[0] ? w->idamsg : "no detail");
+    int rc = isfinite(w->nan_t) && w->nan_t >= t ? SMC_ENUMERIC : SMC_ESOLVER;
+    if (rc == SMC_ENUMERIC)
+        smc_error_set(err, rc, "non-finite residual at t = %.6g s: IDA stopped at t = %.6g s (%s)", w->nan_t, t,
+                      name ? name : "?");
+    else
+        smc_error_set(err, rc, "IDA failed at t = %.6g s (%s): %s", t, name ? name : "?",
+                      w->idamsg[0] ? w->idamsg : "no detail");
     free(name);
-    return SMC_ESOLVER;
+    return rc;
 }
 
 static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const double *tout,

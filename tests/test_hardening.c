@@ -443,8 +443,9 @@ Test(forced, temperature_table_with_a_jump)
  *  - the same 0/0 only at and below 0 degC (u T_g = 300, v = 1, T_l = -10)
  *    under a table that cools to -20 degC: the residual is NaN from
  *    t = 9.1667 s on.  IDA cuts its step towards that time until the step
- *    budget is spent; the message names the time but not yet the NaN (that
- *    needs the solver to keep the residual's status: see the issue notes). */
+ *    budget is spent; the solver keeps the earliest non-finite residual past
+ *    the time reached and names it (before, the message was IDA's
+ *    IDA_TOO_MUCH_WORK alone). */
 Test(forced, nan_in_the_residual_at_the_start)
 {
     const char *sets[] = {"smp.u_per_C=10", "smp.Tg_C=300", NULL};
@@ -467,7 +468,8 @@ Test(forced, nan_in_the_residual_mid_run)
     snprintf(set, sizeof set, "protocol.table_file=%s", tab);
     const char *sets[] = {"protocol.kind=table", set, "smp.u_per_C=1", "smp.Tg_C=300", "smp.v_per_C=1",
                           "smp.Tl_C=-10", NULL};
-    const char *want[] = {"smc run: IDA failed at t = 9.1666", NULL};
+    const char *want[] = {"smc run: non-finite residual at t = 9.1666", "IDA stopped at t = 9.1666",
+                          "IDA_TOO_MUCH_WORK", NULL};
     forced_run(sets, 1, want);
     fx_rmtree(dir);
 }
