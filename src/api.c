@@ -242,6 +242,10 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
     smc_metrics mt;
     memset(&mt, 0, sizeof mt);
     int rc = smc_config_finish(&a->p, err);
+    for (size_t i = 0; !rc && i < ns; i++)
+        if (smc_model_param_sens_kind(offsets[i]) == SMC_SENS_NONE)
+            rc = smc_error_set(err, SMC_EINVAL, "sensitivities: offset %zu is not a parameter a sensitivity can "
+                               "carry (see smc_model_param_sens_kind)", offsets[i]);
     if (!rc)
         rc = smc_protocol_alloc(&a->p, &pr, err);
     if (!rc)

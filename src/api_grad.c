@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "pool.h"
+#include "sens_twin.h"
 #include "smc/api.h"
 #include "smc/model.h"
 #include "smc/params.h"
@@ -219,6 +220,16 @@ static int check_metrics(const metric_list *ml, smc_error *err)
     return SMC_OK;
 }
 
+/* Can a sensitivity run carry the key?  Not if its kind is NONE, nor if its
+ * twins cannot be built here (a step that changes the model's structure or
+ * the drive's breakpoints, or no room between the bounds): differences then. */
+static int by_sens(const smc_actuator *a, const char *key)
+{
+    size_t off = smc_param_find(key, NULL)->offset;
+    int kind = smc_model_param_sens_kind(off);
+    return kind == SMC_SENS_LIVE || (kind == SMC_SENS_TWIN && smc_twins_probe(smc_actuator_params(a), off) == SMC_OK);
+}
+
 int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
                            size_t nk, double rel_step, int threads, double *grad, smc_error *err)
 {
@@ -231,8 +242,7 @@ int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t n
         double lo, hi;
         if ((rc = key_bounds(keys[k], &lo, &hi, err)))
             break;
-        sens[k] = nsens < MAX_SENS * (size_t)(threads > 1 ? threads : 1) &&
-                  smc_model_param_sens_kind(smc_param_find(keys[k], NULL)->offset) != SMC_SENS_NONE;
+        sens[k] = nsens < MAX_SENS * (size_t)(threads > 1 ? threads : 1) && by_sens(a, keys[k]);
         nsens += sens[k] != 0;
         if (!sens[k]) {
             fdi[nfd] = k;

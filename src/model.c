@@ -53,7 +53,9 @@ static const size_t live_fields[] = {
     OFF(sma.Ms_C), OFF(sma.Mf_C), OFF(sma.As_C), OFF(sma.Af_C), OFF(sma.CA_MPa_per_C), OFF(sma.CM_MPa_per_C),
     OFF(sma.H), OFF(sma.H_min), OFF(sma.H_sat), OFF(sma.k_t_per_MPa), OFF(sma.sigma_crit_MPa), OFF(sma.E_A_MPa),
     OFF(sma.E_M_MPa), OFF(sma.n1), OFF(sma.n2), OFF(sma.n3), OFF(sma.n4), OFF(smp.E_g_MPa), OFF(smp.E_r_MPa),
-    OFF(smp.Tg_C), OFF(smp.u_per_C), OFF(smp.v_per_C), OFF(smp.Th_C), OFF(smp.Tl_C),
+    OFF(smp.Tg_C), OFF(smp.u_per_C), OFF(smp.v_per_C), OFF(smp.Th_C), OFF(smp.Tl_C), OFF(sma.abs_smoothing_MPa),
+    /* recorded, never read: stepped in place their F_p is 0 at the cost of one residual, not two twins */
+    OFF(sma.nu), OFF(smp.nu_g), OFF(smp.nu_r),
     OFF(effects.alpha_sma_M_per_K), OFF(effects.alpha_sma_A_per_K), OFF(effects.alpha_smp_g_per_K),
     OFF(effects.alpha_smp_r_per_K), OFF(effects.visco_modulus_MPa), OFF(effects.visco_tau_s), OFF(effects.wlf_C1),
     OFF(effects.wlf_C2_K), OFF(effects.bond_stiffness_N_per_mm2)};
@@ -82,6 +84,9 @@ int smc_model_param_is_live(size_t offset)
 
 int smc_model_param_sens_kind(size_t offset)
 {
+    const smc_param_info *pi = smc_param_by_offset(offset);
+    if (!pi || pi->type != SMC_PT_DOUBLE)
+        return SMC_SENS_NONE;
     if (smc_model_param_is_live(offset))
         return SMC_SENS_LIVE;
     if (in_list(no_sens_fields, sizeof no_sens_fields / sizeof no_sens_fields[0], offset))
@@ -914,12 +919,16 @@ void smc_model_sens_completed(smc_model *m, double t, const double *y, const dou
     }
 }
 
-size_t smc_model_band_end_xi(const smc_model *m, size_t r)
+int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index)
 {
     size_t q = r / 2;
-    if (r % 2 == 0 || q >= n_sma_fibres(m) || m->mode[q] == SMC_SMA_ELASTIC)
-        return (size_t)-1;
-    return smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+    *xi_index = (size_t)-1;
+    if (q >= n_sma_fibres(m) || m->mode[q] == SMC_SMA_ELASTIC)
+        return SMC_ROOT_ENTRY; /* sma_roots: g0, g1 of an elastic fibre are its surfaces */
+    if (r % 2 == 0)
+        return SMC_ROOT_RATE_EXIT;
+    *xi_index = smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+    return SMC_ROOT_BAND_END;
 }
 
 int smc_model_apply_roots(smc_model *m, const int *rootsfound)

@@ -148,6 +148,14 @@ const smc_param_info *smc_param_table(size_t *n)
     return table;
 }
 
+const smc_param_info *smc_param_by_offset(size_t offset)
+{
+    for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
+        if (table[i].offset == offset)
+            return &table[i];
+    return NULL;
+}
+
 const smc_param_info *smc_param_find(const char *section, const char *key)
 {
     char sec[64];

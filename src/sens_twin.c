@@ -7,7 +7,8 @@
 #include <string.h>
 
 /* Parameter i has two twins, 2i at p - h and 2i + 1 at p + h (one of them
- * NULL at a bound: the base model stands in, a one-sided difference).
+ * NULL at a bound or where the step fails validation: the base model
+ * stands in, a one-sided difference).
  * Central differences matter: the flat start holds the wire's memory strain
  * in eps_t, so a geometry step moves F_p and F_y s by large, opposite
  * amounts, and a one-sided O(h) error is a spurious moment that the
@@ -89,21 +90,27 @@ static int twin_at_step(smc_twins *tw, const smc_model *m, const smc_protocol *p
     return SMC_OK;
 }
 
-/* The twins of parameter i at p -/+ h, h = TWIN_REL_STEP max(|p|, 1). */
+/* The twins of parameter i at p -/+ h: h = 1e-5 |p| (at p = 0, 1e-5 of the
+ * smaller of 1 and 1e-3 of the key's range), a side that leaves the key's
+ * registry bounds or fails validation dropped (one-sided). */
 static int twin_pair(smc_twins *tw, const smc_model *m, const smc_protocol *pr, const double *y0, size_t i,
                      size_t off, smc_error *err)
 {
-    double p0 = *(const double *)((const char *)smc_model_params(m) + off), h = TWIN_REL_STEP * fmax(fabs(p0), 1.0);
+    const smc_param_info *pi = smc_param_by_offset(off);
+    double p0 = *(const double *)((const char *)smc_model_params(m) + off);
+    double h = p0 != 0 ? TWIN_REL_STEP * fabs(p0) : TWIN_REL_STEP * fmin(1.0, 1e-3 * (pi->max - pi->min));
     for (size_t s = 0; s < 2; s++) {
         size_t j = 2 * i + s;
-        int rc = twin_at_step(tw, m, pr, j, off, s ? h : -h, err);
+        double dp = s ? h : -h;
+        int rc = p0 + dp < pi->min || p0 + dp > pi->max ? SMC_EINVAL : twin_at_step(tw, m, pr, j, off, dp, err);
         if (rc && rc != SMC_EINVAL)
             return rc;
         if (rc) /* no twin on this side: the base stands in */
             memcpy(tw->y0 + j * tw->n, y0, tw->n * sizeof *y0);
     }
     if (!tw->m[2 * i] && !tw->m[2 * i + 1])
-        return smc_error_set(err, SMC_EINVAL, "sensitivity twin: no room for a step between the bounds");
+        return smc_error_set(err, SMC_EINVAL, "sensitivity twin: no room for a step of %s.%s between its bounds",
+                             pi->section, pi->key);
     return SMC_OK;
 }
 
@@ -198,4 +205,28 @@ void smc_twins_initial(smc_twins *tw, size_t i, const double *id, double *s)
     double h = tw->dp[2 * i + 1] - tw->dp[2 * i];
     for (size_t k = 0; k < tw->n; k++)
         s[k] = id[k] > 0 ? (hi[k] - lo[k]) / h : 0.0;
+}
+
+int smc_twins_probe(const smc_params *p, size_t offset)
+{
+    smc_protocol *pr = NULL;
+    smc_model *m = NULL;
+    smc_twins *tw = NULL;
+    smc_error e = {0, ""};
+    double *y0 = NULL;
+    int rc = smc_protocol_alloc(p, &pr, &e);
+    if (!rc)
+        rc = smc_model_alloc(p, &m, &e);
+    if (!rc && !(y0 = calloc(smc_model_size(m) + 1, sizeof *y0)))
+        rc = SMC_ENOMEM;
+    if (!rc) {
+        smc_model_set_temperature(m, pr, 0.0);
+        smc_model_initial_state(m, y0);
+        rc = smc_twins_alloc(m, pr, y0, &offset, 1, &tw, &e);
+    }
+    smc_twins_free(tw);
+    free(y0);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return rc;
 }

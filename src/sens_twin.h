@@ -2,9 +2,10 @@
  * into the model at allocation (SMC_SENS_TWIN: geometry, wire layout,
  * densities, thermal network, drive amplitudes).  Parameter i has two
  * twins, the model allocated with it stepped by -h_i and +h_i (h_i = 1e-5
- * max(|p_i|, 1); at a bound the base model stands in for the side that
- * fails), each on its own drive when the parameter is the drive's; F_p_i is
- * their central difference at the base model's state and active set. */
+ * |p_i|; at p_i = 0, 1e-5 min(1, range / 1e3); the base model stands in for
+ * a side that leaves the key's bounds or fails validation), each on its own
+ * drive when the parameter is the drive's; F_p_i is their difference at the
+ * base model's state and active set. */
 #ifndef SMC_SENS_TWIN_H
 #define SMC_SENS_TWIN_H
 
@@ -41,5 +42,9 @@ double smc_twins_root_dp(smc_twins *tw, const smc_model *m, size_t i, double t, 
  *  differenced where id > 0, zero elsewhere (the algebraic part is
  *  projected afterwards). */
 void smc_twins_initial(smc_twins *tw, size_t i, const double *id, double *s);
+
+/** Can the twins of the parameter at offset be built for the parameter set
+ *  p (SMC_OK), or must its derivative go by differences? */
+int smc_twins_probe(const smc_params *p, size_t offset);
 
 #endif

@@ -384,14 +384,11 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
 
 /* ---- forward sensitivities ------------------------------------------------- */
 
-/* The perturbed point of a directional difference of the root functions
- * along (s, sp, e_i) at an event: the state and rates into w->ys, w->yps, a
- * live parameter i moved by the step d in place (the caller restores it; a
- * twin's parameter stays); returns d.  Relative change 1e-5 of the
- * parameter and of every unknown (measured against max(|y_k|, 1e-3
- * max|y|)), the tightest binding: smaller steps drown the difference in
- * round-off; larger ones carry a fibre near xi = 0, whose reverse law holds
- * eps_t / xi, off its linear range. */
+/* The step of a directional difference of the root functions along
+ * (s, sp) at an event: relative change 1e-5 of every unknown (measured
+ * against max(|y_k|, 1e-3 max|y|)), the tightest binding: smaller steps
+ * drown the difference in round-off; larger ones carry a fibre near xi = 0,
+ * whose reverse law holds eps_t / xi, off its linear range. */
 static double state_step(ws *w, const double *y, const double *sv)
 {
     size_t n = smc_model_size(w->m);
@@ -403,24 +400,38 @@ static double state_step(ws *w, const double *y, const double *sv)
     return 1e-5 / fmax(r, 1e-5);
 }
 
-static double sens_perturb(ws *w, size_t i, const double *y, const double *yp, const double *sv, const double *spv)
+/* The step of a live parameter's forward difference: 1e-5 |p| (1e-5 at p = 0). */
+static double live_step(double p0)
 {
-    size_t n = smc_model_size(w->m);
-    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
-    int twin = smc_twins_has(w->tw, i);
-    double d = fmin(state_step(w, y, sv), twin ? INFINITY : 1e-5 * fmax(fabs(p0), 1e-12));
-    for (size_t k = 0; k < n; k++) {
-        w->ys[k] = y[k] + d * sv[k];
-        w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
-    }
-    if (!twin)
-        *field = p0 + d;
-    return d;
+    return p0 != 0 ? 1e-5 * fabs(p0) : 1e-5;
 }
 
-/* dF/dy at (t, y, yp) into w->Jy, for the exact state part of the
- * sensitivity residuals (the model assembles a F_y + b F_y' on the
- * differential rows and F_y on the algebraic ones: a = 1, b = 0). */
+/* g_y s + g_y' sp + g_p of root r along parameter i (g0: the roots at y). */
+static double root_direction(ws *w, double t, size_t i, size_t r, const double *y, const double *yp)
+{
+    size_t n = smc_model_size(w->m);
+    const double *sv = N_VGetArrayPointer(w->yS[i]), *spv = N_VGetArrayPointer(w->ypS[i]);
+    double d = state_step(w, y, sv);
+    for (size_t k = 0; k < n; k++) {
+        w->ys[k] = y[k] + d * sv[k];
+        w->yps[k] = yp[k] + d * spv[k];
+    }
+    smc_model_roots(w->m, t, w->ys, w->yps, w->g1);
+    double gs = (w->g1[r] - w->g0[r]) / d;
+    if (smc_twins_has(w->tw, i))
+        return gs + smc_twins_root_dp(w->tw, w->m, i, t, y, yp, w->g0, r);
+    double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field, dp = live_step(p0);
+    *field = p0 + dp;
+    smc_model_roots(w->m, t, y, yp, w->g1);
+    *field = p0;
+    return gs + (w->g1[r] - w->g0[r]) / dp;
+}
+
+/* dF/dy at (t, y, yp) into w->Jy, for the state part of the sensitivity
+ * residuals: the Newton iterations' Jacobian (analytic but for the fibre
+ * rows' law derivatives, forward differences within 1.4e-4 of central
+ * ones), assembled with a = 1, b = 0 (a F_y + b F_y' on the differential
+ * rows, F_y on the algebraic ones). */
 static int jac_split(ws *w, double t, const double *y, const double *yp)
 {
     size_t n = smc_model_size(w->m);
@@ -460,7 +471,7 @@ static int add_param_part(ws *w, double t, size_t i, const double *y, const doub
         return smc_twins_add_residual(w->tw, w->m, i, t, y, yp, spv, F, out);
     size_t n = smc_model_size(w->m);
     double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
-    double d = p0 != 0 ? 1e-5 * fabs(p0) : 1e-5;
+    double d = live_step(p0);
     for (size_t k = 0; k < n; k++)
         w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
     *field = p0 + d;
@@ -472,9 +483,9 @@ static int add_param_part(ws *w, double t, size_t i, const double *y, const doub
 }
 
 /* The sensitivity residual F_y s + F_y' sp + F_p_i (sp NULL: without the
- * rate term), linear in (s, sp): F_y s from the analytic Jacobian (after
- * jac_split at the same point), the rest by differences in the rates and
- * the parameter only.  Directional differences along s were tried first:
+ * rate term), linear in (s, sp): F_y s from the Jacobian (after jac_split
+ * at the same point), the rest by differences in the rates and the
+ * parameter only.  Directional differences along s were tried first:
  * near a fibre's xi = 0 (reverse law eps_t' = (eps_t / xi) xi') no step in
  * y is both inside the linear range and above round-off, and IDAS's
  * sensitivity corrector failed to converge there. */
@@ -624,20 +635,22 @@ static int sens_event_times(ws *w, double t, double *dtau)
         return 0;
     /* At a band's far edge dtau = -s_xi / xi' (xi reaching 0 or 1 is the
      * event).  Where the surface is vertical in xi there (n < 1), xi' -> 0
-     * and so does the rate jump: dtau is then 0/0 and left out. */
-    size_t kx = smc_model_band_end_xi(w->m, (size_t)r);
+     * and so does the rate jump: dtau is then 0/0 and left out.  A fibre
+     * leaving its branch because its driving rate reversed has a root in the
+     * rates, whose time derivative would need y''; its transformation rate
+     * passes through zero there, so the rates hardly jump: no jump either
+     * (with one, d max / d rho_SMP under self weight was 10 % off). */
+    size_t kx;
+    int kind = smc_model_root_kind(w->m, (size_t)r, &kx);
+    if (kind == SMC_ROOT_RATE_EXIT)
+        return 0;
     double band = smc_model_band_time(w->m, t);
     for (size_t i = 0; i < w->ns; i++) {
-        if (kx != (size_t)-1) { /* the band's edge: xi reaches its end */
+        if (kind == SMC_ROOT_BAND_END) { /* the band's edge: xi reaches its end */
             dtau[i] = fabs(yp[kx]) * band > 1e-2 ? -N_VGetArrayPointer(w->yS[i])[kx] / yp[kx] : 0.0;
             continue;
         }
-        double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
-        double d = sens_perturb(w, i, y, yp, N_VGetArrayPointer(w->yS[i]), N_VGetArrayPointer(w->ypS[i]));
-        smc_model_roots(w->m, t, w->ys, w->yps, w->g1);
-        *field = p0;
-        double gp = smc_twins_has(w->tw, i) ? smc_twins_root_dp(w->tw, w->m, i, t, y, yp, w->g0, (size_t)r) : 0.0;
-        dtau[i] = -((w->g1[r] - w->g0[r]) / d + gp) / gdot;
+        dtau[i] = -root_direction(w, t, i, (size_t)r, y, yp) / gdot;
         if (!(fabs(dtau[i]) <= band))
             dtau[i] = 0.0; /* a grazing root (g' ~ 0): its linearisation says nothing */
     }

@@ -345,6 +345,55 @@ Test(api, sensitivities_follow_the_measurement_chain, .timeout = 120)
     smc_actuator_free(a);
 }
 
+/* Edges of the twin path (paper strip, max deflection):
+ *  - under self weight d max / d rho_SMP at 1.2 g/cm^3 against central
+ *    differences (1e-3 relative step), 1e-3: a transforming fibre leaving
+ *    its branch by rate reversal has a root in the rates; the jump once
+ *    taken there left this 10 % off (-0.622 against -0.688);
+ *  - at rho_SMP = 30, its upper bound, the +h twin is dropped: a one-sided
+ *    difference, against the backward difference of the simulation (the
+ *    weight is linear in the density) to 1e-3;
+ *  - the wire touching the top face (offset 0.845 mm): the +h twin fails
+ *    validation and is dropped; against the backward difference with a
+ *    1e-3 mm step (whose O(h) error is about 1e-4 here) to 1e-3;
+ *  - offsets a sensitivity cannot carry are refused with SMC_EINVAL. */
+static double backward(const smc_actuator *a, const char *metric, const char *key, double h)
+{
+    double x;
+    smc_error e = {0, ""};
+    smc_actuator_get(a, key, &x, &e);
+    return (metric_at(a, metric, key, x) - metric_at(a, metric, key, x - h)) / h;
+}
+
+Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 1, &e), SMC_OK, "%s", e.msg);
+    const char *rho[1] = {"smp.density_g_per_cm3"}, *off[1] = {"sma.wire_offset_z_mm"};
+    double g[1], want;
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", rho, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    want = central(a, "max_deflection_mm", rho[0], 1e-3);
+    cr_log_info("self weight: d max / d rho_SMP %.6e, differences %.6e mm cm^3/g", g[0], want);
+    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    cr_assert_eq(smc_actuator_set(a, rho[0], 30, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", rho, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    want = backward(a, "max_deflection_mm", rho[0], 1e-2);
+    cr_log_info("at the bound rho_SMP = 30: %.6e, backward differences %.6e", g[0], want);
+    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 0, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, off[0], 0.845, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", off, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    want = backward(a, "max_deflection_mm", off[0], 1e-3);
+    cr_log_info("wire at the top face: d max / d offset %.6e, backward differences %.6e", g[0], want);
+    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    size_t bad[2] = {offsetof(smc_params, sma.wire_count), offsetof(smc_params, effects.measurement_scale)};
+    for (int k = 0; k < 2; k++)
+        cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), SMC_EINVAL, "%s", e.msg);
+    smc_actuator_free(a);
+}
+
 /* Several metrics at once come from the same runs and equal one call per
  * metric (runs are deterministic: to the bit); a metric without derivative
  * is refused before any run. */

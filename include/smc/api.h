@@ -95,8 +95,9 @@ int smc_actuator_run(smc_actuator *a, smc_error *err);
 
 /** smc_actuator_run with IDAS forward sensitivities with respect to ns
  *  double parameters (offsetof(smc_params, ...), of a kind other than
- *  SMC_SENS_NONE: smc_model_param_sens_kind); smc_actuator_metric_sens then
- *  gives the metrics' derivatives.  Used by smc_actuator_gradient. */
+ *  SMC_SENS_NONE: smc_model_param_sens_kind; SMC_EINVAL otherwise);
+ *  smc_actuator_metric_sens then gives the metrics' derivatives.  Used by
+ *  smc_actuator_gradient. */
 int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err);
 
 /** d metric / d parameter (ns values, in the order of the last
@@ -125,33 +126,40 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
  *  grad[nk], from IDAS forward sensitivities: one run carries all of them
  *  (threads > 1: the keys split into that many groups, each a run on a
  *  clone, in parallel).  The sensitivity residual is F_y s + F_y' sp + F_p:
- *  F_y s from the analytic sparse Jacobian, F_y' sp exactly (the residual is
- *  affine in the rates), F_p by differences in the parameter alone: in place
- *  for keys the residual reads as it runs (SMA and SMP law constants, the
- *  effects' law parameters; forward step 1e-5 |p|), and across two twin
- *  models allocated at p -/+ 1e-5 max(|p|, 1) for keys built in at
- *  allocation (geometry, wire layout, densities, the thermal network, the
- *  drive's temperatures and current; central).  Keys no twin can carry go
- *  by central differences of whole runs on clones, with step rel_step times
- *  max(|value|, range / 1e4) (rel_step 0: 1e-3: smaller steps meet the
- *  integrator's event-location noise, about 1e-4 mm) shrunk to stay inside
- *  the bounds: the numerics (solver.*, cycles.periodic_tol_mm), the drive's
- *  durations (they move its breakpoints and the samples) and the
- *  measurement chain (applied after the solve).  With the measurement
- *  effect on, the sensitivities go through the same linear chain (lag
- *  filter, scale) as the deflection.
+ *  F_y s from the Newton iterations' sparse Jacobian at the current point
+ *  (analytic but for the fibre rows' law derivatives, forward differences
+ *  within 1.4e-4 of central ones), F_y' sp exactly (the residual is affine
+ *  in the rates), F_p by differences in the parameter alone: in place for
+ *  keys the model keeps in its parameters (SMA and SMP law constants, the
+ *  effects' law parameters; forward step 1e-5 |p|, 1e-5 at 0), and across
+ *  two twin models allocated at p -/+ 1e-5 |p| (at 0: 1e-5 min(1, range /
+ *  1e3); one-sided where a side leaves the key's bounds or fails
+ *  validation) for keys built in at allocation (geometry, wire layout,
+ *  densities, the thermal network, the drive's temperatures and current).
+ *  Keys no twin can carry go by central differences of whole runs on
+ *  clones, with step rel_step times max(|value|, range / 1e4) (rel_step 0:
+ *  1e-3: smaller steps meet the integrator's event-location noise, about
+ *  1e-4 mm) shrunk to stay inside the bounds: the numerics (solver.*,
+ *  cycles.periodic_tol_mm), the drive's durations (they move its
+ *  breakpoints and the samples), the measurement chain (applied after the
+ *  solve), and a twin key whose twins cannot be built for this design
+ *  (probed first: a step that changes the fibre count or the breakpoints).
+ *  With the measurement effect on, the sensitivities go through the same
+ *  linear chain (lag filter, scale) as the deflection.
  *  Events: at a root event (a fibre entering or leaving a transformation
- *  branch) the event time moves with the parameter, dtau/dp = -(g_y s + g_p)
- *  / (dg/dt) for the root g that fired (0 when that exceeds the band's
+ *  branch) the event time moves with the parameter, dtau/dp = -(g_y s +
+ *  g_p) / (dg/dt) for the root g that fired (0 when that exceeds the band's
  *  duration: a grazing root), and the differential sensitivities jump by
- *  (yp- - yp+) dtau/dp.  At a band's far edge (A_f or M_f reached) the event
- *  is xi reaching 0 or 1: dtau/dp = -s_xi / xi', left out where xi' -> 0
- *  (smooth hardening with n < 1: the rates do not jump there), and the
- *  fibre's xi sensitivity (and after A_f its eps_t one) is set to 0, the
- *  completed transformation's parameter-free limit.  After every event the
- *  algebraic part and the rates of the sensitivities are made consistent
- *  with the new modes.  Fibres that switch at the same event through the
- *  active-set step share the fired root's dtau.
+ *  (yp- - yp+) dtau/dp; none where a transforming fibre leaves its branch
+ *  because its driving rate reversed (a root in the rates; the
+ *  transformation rate passes through zero there).  At a band's far edge
+ *  (A_f or M_f reached) the event is xi reaching 0 or 1: dtau/dp = -s_xi /
+ *  xi', left out where xi' -> 0 (smooth hardening with n < 1: the rates do
+ *  not jump there), and the fibre's xi sensitivity (and after A_f its eps_t
+ *  one) is set to 0, the completed transformation's parameter-free limit.
+ *  After every event the algebraic part and the rates of the sensitivities
+ *  are made consistent with the new modes.  Fibres that switch at the same
+ *  event through the active-set step share the fired root's dtau.
  *  @return SMC_OK; SMC_EKEY, SMC_EINVAL (not a double key, or a metric
  *          without derivative), or a run's error */
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,

@@ -48,22 +48,26 @@ double *smc_model_param_field(smc_model *m, size_t offset);
 int smc_model_param_is_live(size_t offset);
 
 enum { SMC_SENS_NONE = 0, SMC_SENS_LIVE = 1, SMC_SENS_TWIN = 2 };
-/** How forward sensitivities reach the double parameter at this offset:
- * SMC_SENS_LIVE (the residual reads it: a directional difference of the
- * residual), SMC_SENS_TWIN (built into the section, beam, loads, thermal
- * network or drive amplitudes at allocation: the solver differences the
- * residual of a twin model allocated with the parameter stepped), or
- * SMC_SENS_NONE (numerics, drive durations, the measurement chain). */
+/** How forward sensitivities reach the parameter at this offset:
+ * SMC_SENS_LIVE (kept in the model's parameters, read by the residual or
+ * not at all: F_p by stepping it in place), SMC_SENS_TWIN (built into the
+ * section, beam, loads, thermal network or drive amplitudes at allocation:
+ * F_p across twin models allocated with the parameter stepped), or
+ * SMC_SENS_NONE (numerics, drive durations, the measurement chain, and any
+ * offset that is not a registry double). */
 int smc_model_param_sens_kind(size_t offset);
 /** After an event: zero in the sensitivity s the xi (and, after A_f,
  *  eps_t) entries of the fibres that left their branch at the band's far
  *  edge (snapshot modes vs the current ones): the parameter-independent
  *  limits of a completed transformation. */
 void smc_model_sens_completed(smc_model *m, double t, const double *y, const double *yp, double *s);
-/** The unknown xi of the fibre whose root r is its band's far edge (the
- *  fibre transforming), else (size_t)-1: reaching the edge is xi reaching
- *  0 or 1, a root function whose parameter derivative is well conditioned. */
-size_t smc_model_band_end_xi(const smc_model *m, size_t r);
+enum { SMC_ROOT_ENTRY = 0, SMC_ROOT_RATE_EXIT = 1, SMC_ROOT_BAND_END = 2 };
+/** What root r stands for under the current modes: an elastic fibre
+ *  reaching a transformation surface (SMC_ROOT_ENTRY), a transforming fibre
+ *  whose driving rate reversed (SMC_ROOT_RATE_EXIT: a root in the rates), or
+ *  one reaching its band's far edge (SMC_ROOT_BAND_END: *xi_index is its
+ *  unknown xi, which reaches 0 or 1 there; else (size_t)-1). */
+int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index);
 /** Copy the active set (SMA modes and pins, SMP branches) of src into dst,
  * a model of the same structure (a twin); SMC_EINVAL if the sizes differ. */
 int smc_model_copy_modes(smc_model *dst, const smc_model *src);

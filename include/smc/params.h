@@ -125,6 +125,9 @@ typedef struct smc_param_info {
 /** The registry: n entries. */
 const smc_param_info *smc_param_table(size_t *n);
 
+/** The entry whose field is at offsetof(smc_params, ...) = offset; NULL if none. */
+const smc_param_info *smc_param_by_offset(size_t offset);
+
 /** Look up "section.key" (or section and key separately). NULL if unknown. */
 const smc_param_info *smc_param_find(const char *section, const char *key);
 
