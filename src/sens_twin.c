@@ -91,14 +91,16 @@ static int twin_at_step(smc_twins *tw, const smc_model *m, const smc_protocol *p
 }
 
 /* The twins of parameter i at p -/+ h: h = 1e-5 |p| (at p = 0, 1e-5 of the
- * smaller of 1 and 1e-3 of the key's range), a side that leaves the key's
- * registry bounds or fails validation dropped (one-sided). */
+ * smaller of 1 and 1e-2 of the key's range: the centred wire's offset at
+ * 1e-6 mm met round-off, 57 failed sensitivity corrections against 8 at
+ * 1e-5), a side that leaves the key's registry bounds or fails validation
+ * dropped (one-sided). */
 static int twin_pair(smc_twins *tw, const smc_model *m, const smc_protocol *pr, const double *y0, size_t i,
                      size_t off, smc_error *err)
 {
     const smc_param_info *pi = smc_param_by_offset(off);
     double p0 = *(const double *)((const char *)smc_model_params(m) + off);
-    double h = p0 != 0 ? TWIN_REL_STEP * fabs(p0) : TWIN_REL_STEP * fmin(1.0, 1e-3 * (pi->max - pi->min));
+    double h = p0 != 0 ? TWIN_REL_STEP * fabs(p0) : TWIN_REL_STEP * fmin(1.0, 1e-2 * (pi->max - pi->min));
     for (size_t s = 0; s < 2; s++) {
         size_t j = 2 * i + s;
         double dp = s ? h : -h;

@@ -2,7 +2,7 @@
  * into the model at allocation (SMC_SENS_TWIN: geometry, wire layout,
  * densities, thermal network, drive amplitudes).  Parameter i has two
  * twins, the model allocated with it stepped by -h_i and +h_i (h_i = 1e-5
- * |p_i|; at p_i = 0, 1e-5 min(1, range / 1e3); the base model stands in for
+ * |p_i|; at p_i = 0, 1e-5 min(1, range / 1e2); the base model stands in for
  * a side that leaves the key's bounds or fails validation), each on its own
  * drive when the parameter is the drive's; F_p_i is their difference at the
  * base model's state and active set. */

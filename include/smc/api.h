@@ -133,7 +133,7 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
  *  keys the model keeps in its parameters (SMA and SMP law constants, the
  *  effects' law parameters; forward step 1e-5 |p|, 1e-5 at 0), and across
  *  two twin models allocated at p -/+ 1e-5 |p| (at 0: 1e-5 min(1, range /
- *  1e3); one-sided where a side leaves the key's bounds or fails
+ *  1e2); one-sided where a side leaves the key's bounds or fails
  *  validation) for keys built in at allocation (geometry, wire layout,
  *  densities, the thermal network, the drive's temperatures and current).
  *  Keys no twin can carry go by central differences of whole runs on
