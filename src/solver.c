@@ -651,8 +651,6 @@ static int sens_event_times(ws *w, double t, double *dtau)
             continue;
         }
         dtau[i] = -root_direction(w, t, i, (size_t)r, y, yp) / gdot;
-        if (!(fabs(dtau[i]) <= band))
-            dtau[i] = 0.0; /* a grazing root (g' ~ 0): its linearisation says nothing */
     }
     return 1;
 }

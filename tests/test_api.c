@@ -5,6 +5,7 @@
 #include <criterion/criterion.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -417,45 +418,86 @@ Test(api, gradients_of_several_metrics_equal_one_call_each, .timeout = 120)
     smc_actuator_free(a);
 }
 
-/* Sensitivities through events: during the reverse transformation of the
- * paper cycle (t = 32..38 s) the deflection depends on A_s only through when
- * each fibre entered its branch.  d deflection / d A_s from the solver's
- * sensitivities against central differences (+-0.05 degC) of the simulation
- * at those samples: 1e-3 of the largest (measured 1e-4 .. 5e-4). */
-static double deflection_at(smc_params p, size_t k, int sens, double *d)
+/* One solve of p with samples every 0.5 s per cycle (240 per cycle), with
+ * the sensitivity along the parameter at offset off (off = SIZE_MAX: none). */
+static smc_trajectory *solve_p(smc_params p, size_t off)
 {
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
-    smc_trajectory *tr;
-    size_t off[1] = {offsetof(smc_params, sma.As_C)};
+    smc_trajectory *tr = NULL;
     cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK);
     cr_assert_eq(smc_model_alloc(&p, &m, &e), SMC_OK);
-    smc_solve_opts o = {.samples = 240, .sens_offsets = sens ? off : NULL, .nsens = sens ? 1 : 0};
+    smc_solve_opts o = {.samples = 240, .sens_offsets = off != SIZE_MAX ? &off : NULL, .nsens = off != SIZE_MAX};
     cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
-    double v = tr->s[k].deflection_mm;
-    if (sens)
-        *d = tr->ddefl_dp[k];
-    smc_trajectory_free(tr);
     smc_model_free(m);
     smc_protocol_free(pr);
-    return v;
+    return tr;
 }
 
+/* The worst |sensitivity - central difference| of the deflection over the
+ * samples k0, k0 + dk, ... k1 along the parameter at offset off (step h),
+ * and the largest |difference| there (logged per sample). */
+static double sens_vs_differences(smc_params p, size_t off, double h, size_t k0, size_t k1, size_t dk,
+                                  double *scale)
+{
+    smc_params a = p, b = p;
+    *(double *)((char *)&a + off) += h;
+    *(double *)((char *)&b + off) -= h;
+    smc_trajectory *s = solve_p(p, off), *ta = solve_p(a, SIZE_MAX), *tb = solve_p(b, SIZE_MAX);
+    double worst = 0;
+    *scale = 0;
+    for (size_t k = k0; k <= k1 && k < s->n; k += dk) {
+        double fd = (ta->s[k].deflection_mm - tb->s[k].deflection_mm) / (2 * h), d = s->ddefl_dp[k];
+        cr_log_info("  t = %.2f s: sensitivity %.5e, differences %.5e", s->s[k].t_s, d, fd);
+        worst = fmax(worst, fabs(d - fd));
+        *scale = fmax(*scale, fabs(fd));
+    }
+    smc_trajectory_free(s);
+    smc_trajectory_free(ta);
+    smc_trajectory_free(tb);
+    return worst;
+}
+
+/* During the reverse transformation of the paper cycle (t = 32..38 s) the
+ * deflection depends on A_s only through when each fibre entered its
+ * branch: against central differences (+-0.05 degC), 1e-3 of the largest
+ * (measured 1e-4 .. 5e-4). */
 Test(api, sensitivities_follow_moving_transformation_onsets, .timeout = 60)
 {
     smc_params p;
     smc_error e = {0, ""};
     cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK);
-    for (size_t k = 64; k <= 76; k += 4) {
-        double d, h = 0.05;
-        deflection_at(p, k, 1, &d);
-        smc_params a = p, b = p;
-        a.sma.As_C += h;
-        b.sma.As_C -= h;
-        double fd = (deflection_at(a, k, 0, NULL) - deflection_at(b, k, 0, NULL)) / (2 * h);
-        cr_log_info("t = %.1f s: d deflection / d A_s sensitivity %.5f, differences %.5f mm/degC", 0.5 * (double)k, d, fd);
-        cr_expect(fabs(d - fd) < 1e-3 * 0.75, "t = %.1f s", 0.5 * (double)k);
+    double scale, worst = sens_vs_differences(p, offsetof(smc_params, sma.As_C), 0.05, 64, 76, 4, &scale);
+    cr_expect(worst < 1e-3 * scale, "worst %.2e of %.2e mm/degC", worst, scale);
+}
+
+/* The drive and the thermal network through heat transfer (twin models
+ * with their own drive): the experiment's current drive, on for 15 s, then
+ * 60 s of cooling; the deflection over t = 15..25 s (the strip bends on
+ * after the current stops and turns) along the current, the wire's
+ * austenite resistivity and the top face's film coefficient, against
+ * central differences (relative step 1e-3): 2e-3 of the largest (measured
+ * 1.7e-5 .. 4.4e-4).  Left out: the snap flat at 26-28 s (0.35 mm to 0 in under
+ * 2 s), where at t = 27.5 s the two differ by 1-4 %.
+ * The forward-entry roots on cooling move by dtau/dI = 5.6 s/A; a cap on
+ * |dtau/dp| once meant for grazing roots (|dtau/dp| above the band's
+ * duration, units aside) dropped them and left d deflection / d I 3 % off. */
+Test(api, sensitivities_of_the_drive_through_heat_transfer, .timeout = 120)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load("configs/paper-experiment.ini", &p, &e), SMC_OK);
+    p.protocol.heat_time_s = 15;
+    p.protocol.cool_time_s = 60;
+    const size_t off[3] = {offsetof(smc_params, protocol.current_A), offsetof(smc_params, thermal.resistivity_A_uohm_cm),
+                           offsetof(smc_params, thermal.h_top_W_per_m2K)};
+    for (int i = 0; i < 3; i++) {
+        double x = *(const double *)((const char *)&p + off[i]), scale;
+        cr_expect_eq(smc_model_param_sens_kind(off[i]), SMC_SENS_TWIN);
+        double worst = sens_vs_differences(p, off[i], 1e-3 * x, 48, 80, 8, &scale);
+        cr_log_info("%s: worst %.2e of %.2e", smc_param_by_offset(off[i])->key, worst, scale);
+        cr_expect(worst < 2e-3 * scale, "%s: worst %.2e of %.2e", smc_param_by_offset(off[i])->key, worst, scale);
     }
 }
 

@@ -148,9 +148,8 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
  *  linear chain (lag filter, scale) as the deflection.
  *  Events: at a root event (a fibre entering or leaving a transformation
  *  branch) the event time moves with the parameter, dtau/dp = -(g_y s +
- *  g_p) / (dg/dt) for the root g that fired (0 when that exceeds the band's
- *  duration: a grazing root), and the differential sensitivities jump by
- *  (yp- - yp+) dtau/dp; none where a transforming fibre leaves its branch
+ *  g_p) / (dg/dt) for the root g that fired, and the differential
+ *  sensitivities jump by (yp- - yp+) dtau/dp; none where a transforming fibre leaves its branch
  *  because its driving rate reversed (a root in the rates; the
  *  transformation rate passes through zero there).  At a band's far edge
  *  (A_f or M_f reached) the event is xi reaching 0 or 1: dtau/dp = -s_xi /
