@@ -33,9 +33,11 @@ void smc_twins_free(smc_twins *tw)
 {
     if (!tw)
         return;
-    for (size_t j = 0; j < 2 * tw->ns; j++) {
-        smc_model_free(tw->m[j]);
-        smc_protocol_free(tw->pr[j]);
+    for (size_t j = 0; j < 2 * tw->ns; j++) { /* either array may be missing after a failed alloc */
+        if (tw->m)
+            smc_model_free(tw->m[j]);
+        if (tw->pr)
+            smc_protocol_free(tw->pr[j]);
     }
     free(tw->m);
     free(tw->pr);
