@@ -357,6 +357,7 @@ Test(api, sensitivities_follow_the_measurement_chain, .timeout = 120)
  *  - the wire touching the top face (offset 0.845 mm): the +h twin fails
  *    validation and is dropped; against the backward difference with a
  *    1e-3 mm step (whose O(h) error is about 1e-4 here) to 1e-3;
+ *  - a key whose twins would change the fibre count goes by differences;
  *  - offsets a sensitivity cannot carry are refused with SMC_EINVAL. */
 static double backward(const smc_actuator *a, const char *metric, const char *key, double h)
 {
@@ -389,6 +390,20 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     want = backward(a, "max_deflection_mm", off[0], 1e-3);
     cr_log_info("wire at the top face: d max / d offset %.6e, backward differences %.6e", g[0], want);
     cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    /* a step that changes the fibre count (a 0.4 mm wire on 0.1 mm wide SMP
+     * cells: at 0.4 - h the cells beside it are no longer fully taken): the
+     * twins cannot be built and the key goes by the differences of whole
+     * runs, the computation central() makes here (measured 4e-9 apart: x +
+     * h rounds differently; at 0.41 mm the sensitivity and these
+     * differences part by 6e-5) */
+    cr_assert_eq(smc_actuator_set(a, "section.smp_width_cells", 100, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, off[0], 0, &e), SMC_OK, "%s", e.msg);
+    const char *dia[1] = {"sma.wire_diameter_mm"};
+    cr_assert_eq(smc_actuator_set(a, dia[0], 0.4, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", dia, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    want = central(a, "max_deflection_mm", dia[0], 1e-3);
+    cr_log_info("fibre count changes with the step: d max / d diameter %.9e, differences %.9e", g[0], want);
+    cr_expect(fabs(g[0] - want) <= 1e-7 * fabs(want), "the difference path");
     size_t bad[2] = {offsetof(smc_params, sma.wire_count), offsetof(smc_params, effects.measurement_scale)};
     for (int k = 0; k < 2; k++)
         cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), SMC_EINVAL, "%s", e.msg);
