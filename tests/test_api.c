@@ -367,29 +367,29 @@ static double backward(const smc_actuator *a, const char *metric, const char *ke
     return (metric_at(a, metric, key, x) - metric_at(a, metric, key, x - h)) / h;
 }
 
+/* d max / d key at key = v against a backward difference with step h, or
+ * (h = 0) a central one with relative step 1e-3, to tol relative. */
+static void max_gradient_vs(smc_actuator *a, const char *key, double v, double h, double tol, const char *what)
+{
+    smc_error e = {0, ""};
+    double g;
+    cr_assert_eq(smc_actuator_set(a, key, v, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", &key, 1, 0, 1, &g, &e), SMC_OK, "%s", e.msg);
+    double want = h > 0 ? backward(a, "max_deflection_mm", key, h) : central(a, "max_deflection_mm", key, 1e-3);
+    cr_log_info("%s: d max / d %s %.9e, differences %.9e (rel %.1e)", what, key, g, want, fabs(g / want - 1));
+    cr_expect(fabs(g - want) <= tol * fabs(want), "%s", what);
+}
+
 Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
 {
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
     cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 1, &e), SMC_OK, "%s", e.msg);
-    const char *rho[1] = {"smp.density_g_per_cm3"}, *off[1] = {"sma.wire_offset_z_mm"};
-    double g[1], want;
-    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", rho, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
-    want = central(a, "max_deflection_mm", rho[0], 1e-3);
-    cr_log_info("self weight: d max / d rho_SMP %.6e, differences %.6e mm cm^3/g", g[0], want);
-    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
-    cr_assert_eq(smc_actuator_set(a, rho[0], 30, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", rho, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
-    want = backward(a, "max_deflection_mm", rho[0], 1e-2);
-    cr_log_info("at the bound rho_SMP = 30: %.6e, backward differences %.6e", g[0], want);
-    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    max_gradient_vs(a, "smp.density_g_per_cm3", 1.2, 0, 1e-3, "self weight");
+    max_gradient_vs(a, "smp.density_g_per_cm3", 30, 1e-2, 1e-3, "at the bound rho_SMP = 30");
     cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 0, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_actuator_set(a, off[0], 0.845, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", off, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
-    want = backward(a, "max_deflection_mm", off[0], 1e-3);
-    cr_log_info("wire at the top face: d max / d offset %.6e, backward differences %.6e", g[0], want);
-    cr_expect(fabs(g[0] - want) < 1e-3 * fabs(want));
+    max_gradient_vs(a, "sma.wire_offset_z_mm", 0.845, 1e-3, 1e-3, "wire at the top face");
     /* a step that changes the fibre count (a 0.4 mm wire on 0.1 mm wide SMP
      * cells: at 0.4 - h the cells beside it are no longer fully taken): the
      * twins cannot be built and the key goes by the differences of whole
@@ -397,13 +397,8 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
      * h rounds differently; at 0.41 mm the sensitivity and these
      * differences part by 6e-5) */
     cr_assert_eq(smc_actuator_set(a, "section.smp_width_cells", 100, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_actuator_set(a, off[0], 0, &e), SMC_OK, "%s", e.msg);
-    const char *dia[1] = {"sma.wire_diameter_mm"};
-    cr_assert_eq(smc_actuator_set(a, dia[0], 0.4, &e), SMC_OK, "%s", e.msg);
-    cr_assert_eq(smc_actuator_gradient(a, "max_deflection_mm", dia, 1, 0, 1, g, &e), SMC_OK, "%s", e.msg);
-    want = central(a, "max_deflection_mm", dia[0], 1e-3);
-    cr_log_info("fibre count changes with the step: d max / d diameter %.9e, differences %.9e", g[0], want);
-    cr_expect(fabs(g[0] - want) <= 1e-7 * fabs(want), "the difference path");
+    cr_assert_eq(smc_actuator_set(a, "sma.wire_offset_z_mm", 0, &e), SMC_OK, "%s", e.msg);
+    max_gradient_vs(a, "sma.wire_diameter_mm", 0.4, 0, 1e-7, "fibre count changes with the step");
     size_t bad[2] = {offsetof(smc_params, sma.wire_count), offsetof(smc_params, effects.measurement_scale)};
     for (int k = 0; k < 2; k++)
         cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), SMC_EINVAL, "%s", e.msg);
