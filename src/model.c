@@ -898,25 +898,27 @@ void smc_model_snapshot_modes(smc_model *m)
  * edge the surface is vertical in xi for n < 1 and the reverse driving
  * force holds eps_t / xi, so dtau/dp is 0/0 and the integrated
  * sensitivities carry the error on.) */
-void smc_model_sens_completed(smc_model *m, double t, const double *y, const double *yp, double *s)
+size_t smc_model_completed_states(smc_model *m, double t, const double *y, const double *yp, size_t *idx)
 {
     drive d;
+    size_t k = 0;
     drive_eval(m, t, y, yp, &d);
     for (size_t q = 0; q < n_sma_fibres(m); q++) {
         if (m->mode[q] != SMC_SMA_ELASTIC || m->snap[q] == SMC_SMA_ELASTIC)
             continue;
         smc_sma_state st, sd;
         smc_sma_point pt;
+        double g[2];
         sma_point(m, q, &d, y, yp, &st, &sd, &pt);
-        double sig = smc_sma_stress(&m->p.sma, &st, pt.eps, smc_sma_eps_mem(&m->p.sma, pt.eps_mem_full, pt.T));
-        int rev = m->snap[q] == SMC_SMA_REVERSE && smc_sma_teff_rev(&m->p.sma, pt.T, sig, &st) >= m->p.sma.Af_C - T_ON;
-        int fwd = m->snap[q] == SMC_SMA_FORWARD && smc_sma_teff_fwd(&m->p.sma, pt.T, sig) <= m->p.sma.Mf_C + T_ON;
+        sma_roots(&m->p.sma, m->snap[q], 0, &st, &sd, &pt, g); /* g[1]: the far edge under the branch it left */
+        if (!(g[1] <= T_ON))
+            continue;
         size_t o = smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
-        if (rev || fwd)
-            s[o] = 0.0;
-        if (rev)
-            s[o + 1] = 0.0;
+        idx[k++] = o; /* xi: 0 after A_f, 1 after M_f */
+        if (m->snap[q] == SMC_SMA_REVERSE)
+            idx[k++] = o + 1; /* eps_t = 0 after A_f */
     }
+    return k;
 }
 
 int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index)

@@ -43,6 +43,7 @@ typedef struct ws {
     smc_twins *tw;                      /* F_p of the parameters built in at allocation */
     double *Jy;                         /* [J.nnz] dF/dy */
     double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
+    size_t *zero;                       /* [n] unknowns of completed transformations (an event's) */
     double nan_t;                       /* earliest t of a non-finite residual since (inf: none) */
 } ws;
 
@@ -134,6 +135,7 @@ static void ws_free(ws *w)
     smc_twins_free(w->tw);
     free(w->Jy);
     free(w->jy);
+    free(w->zero);
     smc_jac_release(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
@@ -368,9 +370,11 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
         return rc;
     if (jump)
         sens_jump(w, w->dtau);
+    size_t nz = w->ns ? smc_model_completed_states(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp),
+                                                   w->zero) : 0;
     for (size_t i = 0; i < w->ns; i++)
-        smc_model_sens_completed(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp),
-                                 N_VGetArrayPointer(w->yS[i]));
+        for (size_t k = 0; k < nz; k++)
+            N_VGetArrayPointer(w->yS[i])[w->zero[k]] = 0.0;
     if (IDAReInit(w->ida, t, w->y, w->yp))
         return smc_error_set(err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t, w->idamsg);
     if ((rc = sens_restart(w, t, err)))
@@ -560,9 +564,10 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     w->yp_before = malloc((n + 2 * nr + w->ns + 1) * sizeof *w->yp_before);
     w->Jy = malloc((w->J.nnz + 1) * sizeof *w->Jy);
     w->jy = malloc(2 * n * sizeof *w->jy);
+    w->zero = malloc((n + 1) * sizeof *w->zero);
     w->jt = NAN;
     double *atol = malloc(w->ns * sizeof *atol);
-    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !w->Jy || !w->jy || !atol) {
+    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !w->Jy || !w->jy || !w->zero || !atol) {
         free(atol);
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
     }

@@ -13,6 +13,7 @@
 
 #include <gsl/gsl_errno.h>
 
+#include "api_case.h"
 #include "fixtures.h"
 #include "smc/api.h"
 #include "smc/config.h"
@@ -123,43 +124,17 @@ Test(api, a_run_gives_series_and_metrics, .timeout = 60)
 /* Eight threads, each its own actuator (wire count 1..4, thickness 1.6 or
  * 2 mm, self-accommodated), give bit-identical metrics to the same runs made
  * one after the other. */
-typedef struct {
-    int k;
-    double max, settled;
-    int rc;
-} thread_case;
-
-static void run_case(thread_case *c)
-{
-    smc_actuator *a;
-    smc_error e = {0, ""};
-    c->rc = smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e);
-    if (c->rc)
-        return;
-    c->rc = smc_actuator_set(a, "sma.wire_count", 1 + c->k % 4, &e) ||
-            smc_actuator_set(a, "geometry.thickness_mm", c->k < 4 ? 2.0 : 1.6, &e) || smc_actuator_run(a, &e) ||
-            smc_actuator_metric(a, "max_deflection_mm", &c->max, &e) ||
-            smc_actuator_metric(a, "settled_deflection_mm", &c->settled, &e);
-    smc_actuator_free(a);
-}
-
-static void *thread_main(void *arg)
-{
-    run_case(arg);
-    return NULL;
-}
-
 Test(api, eight_threads_equal_serial_runs, .timeout = 120)
 {
-    thread_case ser[8], par[8];
+    api_case ser[8], par[8];
     pthread_t th[8];
     for (int k = 0; k < 8; k++) {
-        ser[k] = (thread_case){.k = k};
-        par[k] = (thread_case){.k = k};
-        run_case(&ser[k]);
+        ser[k] = (api_case){.k = k};
+        par[k] = (api_case){.k = k};
+        api_case_run(&ser[k]);
     }
     for (int k = 0; k < 8; k++)
-        cr_assert_eq(pthread_create(&th[k], NULL, thread_main, &par[k]), 0);
+        cr_assert_eq(pthread_create(&th[k], NULL, api_case_thread, &par[k]), 0);
     for (int k = 0; k < 8; k++)
         pthread_join(th[k], NULL);
     for (int k = 0; k < 8; k++) {

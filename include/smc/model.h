@@ -56,11 +56,12 @@ enum { SMC_SENS_NONE = 0, SMC_SENS_LIVE = 1, SMC_SENS_TWIN = 2 };
  * SMC_SENS_NONE (numerics, drive durations, the measurement chain, and any
  * offset that is not a registry double). */
 int smc_model_param_sens_kind(size_t offset);
-/** After an event: zero in the sensitivity s the xi (and, after A_f,
- *  eps_t) entries of the fibres that left their branch at the band's far
- *  edge (snapshot modes vs the current ones): the parameter-independent
- *  limits of a completed transformation. */
-void smc_model_sens_completed(smc_model *m, double t, const double *y, const double *yp, double *s);
+/** After an event: the unknowns whose sensitivities are 0, into idx
+ *  (room for 2 per SMA fibre), and their count: xi (and, after A_f, eps_t)
+ *  of the fibres that left their branch at the band's far edge (snapshot
+ *  modes vs the current ones), the parameter-independent limits of a
+ *  completed transformation. */
+size_t smc_model_completed_states(smc_model *m, double t, const double *y, const double *yp, size_t *idx);
 enum { SMC_ROOT_ENTRY = 0, SMC_ROOT_RATE_EXIT = 1, SMC_ROOT_BAND_END = 2 };
 /** What root r stands for under the current modes: an elastic fibre
  *  reaching a transformation surface (SMC_ROOT_ENTRY), a transforming fibre

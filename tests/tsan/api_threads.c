@@ -11,31 +11,7 @@
 #include <gsl/gsl_errno.h>
 
 #include "smc/api.h"
-
-typedef struct {
-    int k, rc;
-    double max, settled;
-} job;
-
-static void run(job *j)
-{
-    smc_actuator *a;
-    smc_error e = {0, ""};
-    j->rc = smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e);
-    if (j->rc)
-        return;
-    j->rc = smc_actuator_set(a, "sma.wire_count", 1 + j->k % 4, &e) ||
-            smc_actuator_set(a, "geometry.thickness_mm", j->k < 4 ? 2.0 : 1.6, &e) || smc_actuator_run(a, &e) ||
-            smc_actuator_metric(a, "max_deflection_mm", &j->max, &e) ||
-            smc_actuator_metric(a, "settled_deflection_mm", &j->settled, &e);
-    smc_actuator_free(a);
-}
-
-static void *thread_main(void *arg)
-{
-    run(arg);
-    return NULL;
-}
+#include "../api_case.h"
 
 static int gradient(int threads, double g[3])
 {
@@ -54,16 +30,16 @@ static int gradient(int threads, double g[3])
 int main(void)
 {
     gsl_set_error_handler_off();
-    job ser[8], par[8];
+    api_case ser[8], par[8];
     pthread_t th[8];
     int bad = 0;
     for (int k = 0; k < 8; k++) {
-        ser[k] = (job){.k = k};
-        par[k] = (job){.k = k};
-        run(&ser[k]);
+        ser[k] = (api_case){.k = k};
+        par[k] = (api_case){.k = k};
+        api_case_run(&ser[k]);
     }
     for (int k = 0; k < 8; k++)
-        if (pthread_create(&th[k], NULL, thread_main, &par[k]))
+        if (pthread_create(&th[k], NULL, api_case_thread, &par[k]))
             return 2;
     for (int k = 0; k < 8; k++)
         pthread_join(th[k], NULL);
