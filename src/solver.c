@@ -43,6 +43,9 @@ typedef struct ws {
     smc_twins *tw;                      /* F_p of the parameters built in at allocation */
     double *Jy;                         /* [J.nnz] dF/dy */
     double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
+    unsigned long jgen;                 /* counts the points jac_split assembled at */
+    double *last;                       /* [3 n ns]: per parameter the last (s, sp, residual) ... */
+    unsigned long *last_gen;            /* [ns] ... and the point it is for (0: none) */
     size_t *zero;                       /* [n] unknowns of completed transformations (an event's) */
     double nan_t;                       /* earliest t of a non-finite residual since (inf: none) */
 } ws;
@@ -135,6 +138,8 @@ static void ws_free(ws *w)
     smc_twins_free(w->tw);
     free(w->Jy);
     free(w->jy);
+    free(w->last);
+    free(w->last_gen);
     free(w->zero);
     smc_jac_release(&w->J);
     if (w->ctx)
@@ -449,6 +454,7 @@ static int jac_split(ws *w, double t, const double *y, const double *yp)
     memcpy(w->jy, y, n * sizeof *y);
     memcpy(w->jy + n, yp, n * sizeof *yp);
     w->jt = t;
+    w->jgen++;
     return 0;
 }
 
@@ -493,11 +499,61 @@ static int add_param_part(ws *w, double t, size_t i, const double *y, const doub
  * near a fibre's xi = 0 (reverse law eps_t' = (eps_t / xi) xi') no step in
  * y is both inside the linear range and above round-off, and IDAS's
  * sensitivity corrector failed to converge there. */
-static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
-                          const double *sv, const double *spv, double *out)
+static int sens_fresh(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
+                      const double *sv, const double *spv, double *out)
 {
     jac_apply(w, sv, out);
     return add_param_part(w, t, i, y, yp, spv, F, out);
+}
+
+/* The same residual from the parameter's last one at this point (r0 at
+ * (s0, sp0)), by linearity: r0 + F_y (s - s0) + F_y' (sp - sp0), the rate
+ * part by one difference of the base residual (F_y' is exact in it, as in
+ * add_param_part), so that F_p is not formed again: a twin's costs two
+ * residuals, and IDAS's staggered corrector asks twice per step. */
+static int sens_update(ws *w, double t, const double *y, const double *yp, const double *F, const double *sv,
+                       const double *spv, const double *last, double *out)
+{
+    size_t n = smc_model_size(w->m);
+    const double *s0 = last, *sp0 = last + n, *r0 = last + 2 * n;
+    double dmax = 0;
+    for (size_t k = 0; k < n; k++)
+        w->ys[k] = sv[k] - s0[k];
+    jac_apply(w, w->ys, out);
+    for (size_t k = 0; k < n; k++) {
+        out[k] += r0[k];
+        w->ys[k] = spv ? spv[k] - sp0[k] : 0.0;
+        dmax = fmax(dmax, fabs(w->ys[k]));
+    }
+    if (dmax == 0)
+        return 0;
+    double d = state_step(w, yp, w->ys);
+    for (size_t k = 0; k < n; k++)
+        w->yps[k] = yp[k] + d * w->ys[k];
+    int rc = smc_model_residual(w->m, t, y, w->yps, w->Fs);
+    for (size_t k = 0; k < n; k++)
+        out[k] += (w->Fs[k] - F[k]) / d;
+    return rc;
+}
+
+/* sens_fresh at a new point, sens_update at one parameter i was evaluated
+ * at already (with the rates, or without them as before). */
+static int sens_direction(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
+                          const double *sv, const double *spv, double *out)
+{
+    size_t n = smc_model_size(w->m);
+    double *last = w->last + 3 * n * i;
+    int with_rates = spv != NULL, rc;
+    if (w->last_gen[i] == 2 * w->jgen + (unsigned long)with_rates)
+        rc = sens_update(w, t, y, yp, F, sv, spv, last, out);
+    else
+        rc = sens_fresh(w, t, i, y, yp, F, sv, spv, out);
+    memcpy(last, sv, n * sizeof *sv);
+    if (spv)
+        memcpy(last + n, spv, n * sizeof *spv);
+    memcpy(last + 2 * n, out, n * sizeof *out);
+    w->last_gen[i] = 2 * w->jgen + (unsigned long)with_rates;
+    return rc;
 }
 
 static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Vector *yS, N_Vector *ypS,
@@ -565,9 +621,13 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     w->Jy = malloc((w->J.nnz + 1) * sizeof *w->Jy);
     w->jy = malloc(2 * n * sizeof *w->jy);
     w->zero = malloc((n + 1) * sizeof *w->zero);
+    w->last = malloc(3 * n * w->ns * sizeof *w->last);
+    w->last_gen = calloc(w->ns, sizeof *w->last_gen);
     w->jt = NAN;
+    w->jgen = 1; /* tags are 2 jgen (+ 1 with rates) >= 2: last_gen 0 matches no point */
     double *atol = malloc(w->ns * sizeof *atol);
-    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !w->Jy || !w->jy || !w->zero || !atol) {
+    if (!w->yS || !w->ypS || !w->ys || !w->yp_before || !w->Jy || !w->jy || !w->zero || !w->last ||
+        !w->last_gen || !atol) {
         free(atol);
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
     }
