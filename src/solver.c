@@ -470,6 +470,20 @@ static void jac_apply(const ws *w, const double *sv, double *out)
     }
 }
 
+/* out += (F(y, yp + d dir) - F) / d with the model as it stands (dir NULL:
+ * the rates as they are). */
+static int add_rate_difference(ws *w, double t, const double *y, const double *yp, const double *dir, double d,
+                               const double *F, double *out)
+{
+    size_t n = smc_model_size(w->m);
+    for (size_t k = 0; k < n; k++)
+        w->yps[k] = yp[k] + (dir ? d * dir[k] : 0.0);
+    int rc = smc_model_residual(w->m, t, y, w->yps, w->Fs);
+    for (size_t k = 0; k < n; k++)
+        out[k] += (w->Fs[k] - F[k]) / d;
+    return rc;
+}
+
 /* out += F_p_i + F_y' sp (sp NULL: F_p_i) at (t, y, yp): across the twins
  * (central), or for a live parameter one forward difference
  * F(y, yp + d sp; p + d) - F(y, yp; p) over d, d = 1e-5 |p| (1e-5 at p = 0).
@@ -479,16 +493,11 @@ static int add_param_part(ws *w, double t, size_t i, const double *y, const doub
 {
     if (smc_twins_has(w->tw, i))
         return smc_twins_add_residual(w->tw, w->m, i, t, y, yp, spv, F, out);
-    size_t n = smc_model_size(w->m);
     double *field = smc_model_param_field(w->m, w->soff[i]), p0 = *field;
     double d = live_step(p0);
-    for (size_t k = 0; k < n; k++)
-        w->yps[k] = yp[k] + (spv ? d * spv[k] : 0.0);
     *field = p0 + d;
-    int rc = smc_model_residual(w->m, t, y, w->yps, w->Fs);
+    int rc = add_rate_difference(w, t, y, yp, spv, d, F, out);
     *field = p0;
-    for (size_t k = 0; k < n; k++)
-        out[k] += (w->Fs[k] - F[k]) / d;
     return rc;
 }
 
@@ -527,13 +536,8 @@ static int sens_update(ws *w, double t, const double *y, const double *yp, const
     }
     if (dmax == 0)
         return 0;
-    double d = state_step(w, yp, w->ys);
-    for (size_t k = 0; k < n; k++)
-        w->yps[k] = yp[k] + d * w->ys[k];
-    int rc = smc_model_residual(w->m, t, y, w->yps, w->Fs);
-    for (size_t k = 0; k < n; k++)
-        out[k] += (w->Fs[k] - F[k]) / d;
-    return rc;
+    /* ys holds the rate change; the difference works in yps and Fs */
+    return add_rate_difference(w, t, y, yp, w->ys, state_step(w, yp, w->ys), F, out);
 }
 
 /* sens_fresh at a new point, sens_update at one parameter i was evaluated
