@@ -9,6 +9,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "api_metric.h"
 #include "smc/config.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
@@ -277,26 +278,29 @@ int smc_actuator_run(smc_actuator *a, smc_error *err)
     return smc_actuator_run_sens(a, NULL, 0, err);
 }
 
+int smc_metric_sens_index(const char *name)
+{
+    static const char *const names[] = {"max_deflection_mm", "settled_deflection_mm", "stroke_mm", "limit_stroke_mm"};
+    for (int i = 0; i < 4; i++)
+        if (!strcmp(name, names[i]))
+            return i;
+    return -1;
+}
+
 int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d, smc_error *err)
 {
     const smc_trajectory *tr = a->tr;
+    int which = smc_metric_sens_index(name);
+    if (which < 0)
+        return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")", name);
     if (!tr || !tr->nsens)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
     size_t ns = tr->nsens, last = tr->n - 1;
     for (size_t i = 0; i < ns; i++) {
         double dmax = tr->ddefl_dp[a->kmax * ns + i], dset = tr->ddefl_dp[last * ns + i];
         double dlast = tr->ddefl_dp[a->klast_max * ns + i];
-        if (!strcmp(name, "max_deflection_mm"))
-            d[i] = dmax;
-        else if (!strcmp(name, "settled_deflection_mm"))
-            d[i] = dset;
-        else if (!strcmp(name, "stroke_mm"))
-            d[i] = dmax - dset;
-        else if (!strcmp(name, "limit_stroke_mm"))
-            d[i] = dlast - dset;
-        else
-            return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (max_deflection_mm, "
-                                 "settled_deflection_mm, stroke_mm, limit_stroke_mm)", name);
+        double v[4] = {dmax, dset, dmax - dset, dlast - dset};
+        d[i] = v[which];
     }
     return SMC_OK;
 }

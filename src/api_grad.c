@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "api_metric.h"
 #include "pool.h"
 #include "sens_twin.h"
 #include "smc/api.h"
@@ -208,15 +209,10 @@ static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *
 /* The metrics must all have derivatives (checked before any run). */
 static int check_metrics(const metric_list *ml, smc_error *err)
 {
-    static const char *const ok[] = {"max_deflection_mm", "settled_deflection_mm", "stroke_mm", "limit_stroke_mm"};
-    for (size_t m = 0; m < ml->n; m++) {
-        size_t i = 0;
-        while (i < 4 && strcmp(ml->name[m], ok[i]))
-            i++;
-        if (i == 4)
-            return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (max_deflection_mm, "
-                                 "settled_deflection_mm, stroke_mm, limit_stroke_mm)", ml->name[m]);
-    }
+    for (size_t m = 0; m < ml->n; m++)
+        if (smc_metric_sens_index(ml->name[m]) < 0)
+            return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
+                                 ml->name[m]);
     return SMC_OK;
 }
 

@@ -1,0 +1,12 @@
+/* Private: the metrics with derivatives (smc_actuator_metric_sens), shared
+ * by api.c, which forms them, and api_grad.c, which checks a request before
+ * any run. */
+#ifndef SMC_API_METRIC_H
+#define SMC_API_METRIC_H
+
+#define SMC_METRIC_SENS_NAMES "max_deflection_mm, settled_deflection_mm, stroke_mm, limit_stroke_mm"
+
+/* 0..3 in the order of SMC_METRIC_SENS_NAMES, or -1: no derivative. */
+int smc_metric_sens_index(const char *name);
+
+#endif
