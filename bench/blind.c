@@ -78,13 +78,8 @@ static void truth(int label, int off, const smc_params *nom, gsl_rng *r, char *b
 
 static int apply(smc_params *p, const char *sets)
 {
-    char buf[1024], *save = NULL;
     smc_error e = {0, ""};
-    snprintf(buf, sizeof buf, "%s", sets);
-    for (char *t = strtok_r(buf, " ", &save); t; t = strtok_r(NULL, " ", &save))
-        if (smc_config_apply_set(p, t, &e))
-            return -1;
-    return smc_config_finish(p, &e) ? -1 : 0;
+    return smc_config_apply_sets(p, sets, &e) || smc_config_finish(p, &e) ? -1 : 0;
 }
 
 /* The full model with the hidden settings on a drive. */

@@ -607,6 +607,20 @@ int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err)
     return apply_value(p, info, value, getcwd(cwd, sizeof cwd), where, err);
 }
 
+int smc_config_apply_sets(smc_params *p, const char *list, smc_error *err)
+{
+    size_t len = strlen(list);
+    char *buf = malloc(len + 1), *save = NULL;
+    if (!buf)
+        return smc_error_set(err, SMC_ENOMEM, "out of memory for %zu characters of settings", len);
+    memcpy(buf, list, len + 1);
+    int rc = SMC_OK;
+    for (char *tok = strtok_r(buf, " ", &save); tok && !rc; tok = strtok_r(NULL, " ", &save))
+        rc = smc_config_apply_set(p, tok, err);
+    free(buf);
+    return rc;
+}
+
 int smc_config_finish(const smc_params *p, smc_error *err)
 {
     smc_error v = {0, ""};

@@ -191,19 +191,6 @@ static int effect_sets(const char *name, char *buf, size_t len)
     return 0;
 }
 
-/* Apply space-separated key=value settings. */
-static int apply_sets(smc_params *p, const char *sets, smc_error *err)
-{
-    char buf[512], *save = NULL;
-    snprintf(buf, sizeof buf, "%s", sets);
-    for (char *tok = strtok_r(buf, " ", &save); tok; tok = strtok_r(NULL, " ", &save)) {
-        int rc = smc_config_apply_set(p, tok, err);
-        if (rc)
-            return rc;
-    }
-    return SMC_OK;
-}
-
 static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate *cd, size_t r0, size_t nr)
 {
     memset(c, 0, sizeof *c);
@@ -224,7 +211,7 @@ static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate 
     for (size_t i = 0; i < nr; i++) {
         smc_params *p = &c->base[i];
         *p = *d->nominal;
-        int rc = apply_sets(p, cd->sets, &c->err);
+        int rc = smc_config_apply_sets(p, cd->sets, &c->err);
         if (!rc)
             rc = smc_measured_apply_sets(d->runs[r0 + i], p, &c->err);
         if (!rc)

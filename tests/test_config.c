@@ -200,6 +200,25 @@ Test(config, set_applies_a_value_with_spaces_around)
     cr_assert_eq(smc_config_finish(&p, &err), SMC_OK, "%s", err.msg);
 }
 
+/* A list applies in order, of any length (the diagnosis's candidates and
+ * the blind set pass them), and stops at the first bad assignment. */
+Test(config, set_list_applies_in_order_and_stops_at_the_first_error)
+{
+    smc_params p;
+    smc_error err = {0, ""};
+    smc_params_default(&p);
+    char list[4096] = "";
+    for (int k = 0; k < 150; k++) /* 150 x 16 characters: beyond any fixed buffer the helpers had */
+        strcat(list, k % 2 ? "sma.Ms_C=60.25  " : "smp.Tg_C=44.125 ");
+    strcat(list, "sma.Ms_C=61.5");
+    cr_assert_eq(smc_config_apply_sets(&p, list, &err), SMC_OK, "%s", err.msg);
+    cr_expect_float_eq(p.sma.Ms_C, 61.5, 0.0);
+    cr_expect_float_eq(p.smp.Tg_C, 44.125, 0.0);
+    cr_assert_eq(smc_config_apply_sets(&p, "smp.Tg_C=50 sma.Ms_C=abc smp.Tg_C=60", &err), SMC_EPARSE);
+    cr_expect(strstr(err.msg, "--set sma.Ms_C=abc"), "%s", err.msg);
+    cr_expect_float_eq(p.smp.Tg_C, 50.0, 0.0, "the assignment after the bad one was applied");
+}
+
 Test(config, set_value_that_does_not_parse_names_the_assignment_and_range)
 {
     expect_set_fails("sma.Ms_C=abc", "--set sma.Ms_C=abc: does not parse", "allowed: [-200, 400] degC");

@@ -493,12 +493,8 @@ Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
 /* Apply "k=v k=v" assignments. */
 static void apply_sets(smc_params *p, const char *list)
 {
-    char buf[2048], *save = NULL;
-    snprintf(buf, sizeof buf, "%s", list);
-    for (char *tok = strtok_r(buf, " ", &save); tok; tok = strtok_r(NULL, " ", &save)) {
-        smc_error e = {0, ""};
-        cr_assert_eq(smc_config_apply_set(p, tok, &e), SMC_OK, "%s", e.msg);
-    }
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_apply_sets(p, list, &e), SMC_OK, "%s", e.msg);
 }
 
 /* Every effect of `smc effects` runs the paper cycle alone, and together (short

@@ -29,6 +29,10 @@ int smc_config_read(const char *path, smc_params *p, smc_error *err);
  * whole set: call smc_config_finish after the last one). */
 int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err);
 
+/** smc_config_apply_set for each of a space-separated list of assignments
+ * ("sma.wire_count=2 smp.Tg_C=50"), in order; stops at the first error. */
+int smc_config_apply_sets(smc_params *p, const char *list, smc_error *err);
+
 /** Cross-parameter consistency of the final set (smc_params_validate). */
 int smc_config_finish(const smc_params *p, smc_error *err);
 
