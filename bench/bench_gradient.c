@@ -1,9 +1,14 @@
 /* Gradient benchmark (make bench): the cost of d metric / d key by IDAS
- * forward sensitivities in one run, against one plain run (median of 5
- * each), on the self-accommodated strip: law constants (the residual reads
- * them: F_p in place), then the continuous design parameters (geometry,
- * wire layout, drive temperatures: F_p across twin models, plus T_g).
- * Target: all continuous design parameters for less than 3x one run. */
+ * forward sensitivities in one run, against one plain run, on the
+ * self-accommodated strip: law constants (the residual reads them: F_p in
+ * place), then the continuous design parameters (geometry, wire layout,
+ * drive temperatures: F_p across twin models, plus T_g), and the optimiser
+ * example's gradient.  The VM's speed drifts by up to 40 % within minutes,
+ * so each gradient call is timed next to a plain run and the ratio taken
+ * pair by pair: the median of 9 pairs, with their range.  (The fastest
+ * gradient over the fastest run is no better: a drift between the two sets
+ * moved it from 6.3x to 8.3x.)  Target: all continuous design parameters
+ * for less than 3x one run. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -11,6 +16,8 @@
 #include <gsl/gsl_errno.h>
 
 #include "smc/api.h"
+
+#define PAIRS 9
 
 static double now_s(void)
 {
@@ -25,27 +32,36 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Median wall time of 9 calls: nk = 0 a plain run, else the gradient of nm
- * metrics (limit stroke first) along nk keys. */
-static double median_time_m(smc_actuator *a, size_t nm, const char *const *keys, size_t nk, int threads, double *g,
-                            smc_error *e)
+typedef struct {
+    double median, lo, hi, run_ms; /* pair ratios; the fastest plain run */
+} cost;
+
+/* PAIRS of (plain run, gradient of nm metrics along nk keys); 0 or -1. */
+static int time_pairs(smc_actuator *a, size_t nm, const char *const *keys, size_t nk, int threads, cost *c,
+                      smc_error *e)
 {
     static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
-    double t[9];
-    for (int r = 0; r < 9; r++) {
+    double ratio[PAIRS], run = 1e30, g[64];
+    for (int r = 0; r < PAIRS; r++) {
         double t0 = now_s();
-        int rc = nk ? smc_actuator_gradients(a, metrics, nm, keys, nk, 0, threads, g, e) : smc_actuator_run(a, e);
-        if (rc)
+        if (smc_actuator_run(a, e))
             return -1;
-        t[r] = now_s() - t0;
+        double t1 = now_s();
+        if (smc_actuator_gradients(a, metrics, nm, keys, nk, 0, threads, g, e))
+            return -1;
+        double t2 = now_s();
+        ratio[r] = (t2 - t1) / (t1 - t0);
+        run = t1 - t0 < run ? t1 - t0 : run;
     }
-    qsort(t, 9, sizeof *t, cmp);
-    return t[4];
+    qsort(ratio, PAIRS, sizeof *ratio, cmp);
+    *c = (cost){ratio[PAIRS / 2], ratio[0], ratio[PAIRS - 1], 1e3 * run};
+    return 0;
 }
 
-static double median_time(smc_actuator *a, const char *const *keys, size_t nk, int threads, double *g, smc_error *e)
+static void print_cost(const char *what, int threads, const cost *c)
 {
-    return median_time_m(a, 1, keys, nk, threads, g, e);
+    printf("  %s, %d thread%s: %.2fx one run (median of %d pairs, %.2f-%.2f; target < 3x)\n", what, threads,
+           threads > 1 ? "s" : "", c->median, PAIRS, c->lo, c->hi);
 }
 
 static const char *const law_keys[] = {"smp.E_r_MPa", "smp.E_g_MPa", "smp.Tg_C", "sma.E_A_MPa",
@@ -56,16 +72,16 @@ static const char *const design_keys[] = {"geometry.thickness_mm", "geometry.wid
 
 /* One line per thread count and key count of a key set. */
 static int report(smc_actuator *a, const char *name, const char *const *keys, const size_t *counts, size_t nc,
-                  double run, smc_error *e)
+                  smc_error *e)
 {
-    double g[32];
     for (int th = 1; th <= 2; th++)
         for (size_t i = 0; i < nc; i++) {
-            double t = median_time(a, keys, counts[i], th, g, e);
-            if (t < 0)
+            cost c;
+            char what[128];
+            if (time_pairs(a, 1, keys, counts[i], th, &c, e))
                 return 1;
-            printf("  %s, %zu keys, %d thread%s: %.1f ms = %.2fx one run (target < 3x)\n", name, counts[i], th,
-                   th > 1 ? "s" : "", 1e3 * t, t / run);
+            snprintf(what, sizeof what, "%s, %zu keys", name, counts[i]);
+            print_cost(what, th, &c);
         }
     return 0;
 }
@@ -75,25 +91,25 @@ int main(void)
     gsl_set_error_handler_off();
     smc_actuator *a;
     smc_error e = {0, ""};
-    double g[32];
     if (smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e)) {
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
         return 1;
     }
-    double run = median_time(a, law_keys, 0, 1, g, &e);
-    printf("gradient of limit_stroke_mm (self-accommodated cycle, IDAS forward sensitivities); one run %.1f ms\n",
-           1e3 * run);
+    cost c0;
+    int rc = time_pairs(a, 1, law_keys, 1, 1, &c0, &e);
+    if (!rc)
+        printf("gradient of limit_stroke_mm (self-accommodated cycle, IDAS forward sensitivities); fastest run "
+               "%.1f ms\n", c0.run_ms);
     static const size_t law_counts[] = {1, 2, 4, 8}, design_counts[] = {3, 6, 9};
-    int rc = report(a, "law constants", law_keys, law_counts, 4, run, &e) ||
-             report(a, "design parameters", design_keys, design_counts, 3, run, &e);
-    /* examples/optimise.c's gradient: both metrics along thickness and T_g */
+    rc = rc || report(a, "law constants", law_keys, law_counts, 4, &e) ||
+         report(a, "design parameters", design_keys, design_counts, 3, &e);
+    /* examples/optimise.c's gradient: both metrics along its design vector */
     static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
     for (int th = 1; !rc && th <= 2; th++) {
-        double t = median_time_m(a, 2, opt_keys, 2, th, g, &e);
-        rc = t < 0;
+        cost c;
+        rc = time_pairs(a, 2, opt_keys, 2, th, &c, &e);
         if (!rc)
-            printf("  the optimiser's gradient (limit stroke and settled along thickness and T_g), %d thread%s: "
-                   "%.1f ms = %.2fx one run (target < 3x)\n", th, th > 1 ? "s" : "", 1e3 * t, t / run);
+            print_cost("the optimiser's gradient (limit stroke and settled along thickness and T_g)", th, &c);
     }
     if (rc)
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
