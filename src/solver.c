@@ -556,7 +556,7 @@ static int sens_direction(ws *w, double t, size_t i, const double *y, const doub
     if (spv)
         memcpy(last + n, spv, n * sizeof *spv);
     memcpy(last + 2 * n, out, n * sizeof *out);
-    w->last_gen[i] = 2 * w->jgen + (unsigned long)with_rates;
+    w->last_gen[i] = rc ? 0 : 2 * w->jgen + (unsigned long)with_rates; /* no update from a failed one */
     return rc;
 }
 
