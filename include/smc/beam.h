@@ -33,19 +33,27 @@ typedef struct smc_beam {
 
 enum { SMC_BEAM_THETA = 0, SMC_BEAM_NX = 1, SMC_BEAM_NY = 2, SMC_BEAM_X = 3, SMC_BEAM_Y = 4 };
 
+/** Lay out a beam of ne elements over length L_mm (mm) with enum smc_supports
+ * supports and nstate material states per section: sets ds, nsec, stride, n. */
 void smc_beam_init(smc_beam *b, int ne, double L_mm, int supports, size_t nstate);
 
+/** Offset in y of node i's block (theta, n_x, n_y, x, y: SMC_BEAM_*). */
 static inline size_t smc_beam_node(const smc_beam *b, int i) { return (size_t)i * b->stride; }
+/** Offset in y of element e's section block (eps0, then the material states). */
 static inline size_t smc_beam_sec(const smc_beam *b, int e) { return (size_t)e * b->stride + 5; }
 
 /** Straight, unloaded reference configuration along +x. */
 void smc_beam_reference(const smc_beam *b, double *y);
 
-/** Curvature and axial strain of element e from y (or their rates from yp). */
+/** Curvature (1/mm) of element e from y; linear in y, so yp in place of y
+ * gives its rate. */
 double smc_beam_kappa(const smc_beam *b, const double *y, int e);
 
 /** Sparse accumulator used for both the sparsity pattern and the values. */
 typedef struct smc_jac smc_jac;
+/** Add v at (row, col): records the position while the pattern is being
+ * built, else accumulates into it (an entry outside the pattern is dropped and
+ * counted as a miss). */
 void smc_jac_add(smc_jac *J, size_t row, size_t col, double v);
 
 /** Beam rows of the residual, given each section's resultants N[e], M[e]. */

@@ -89,6 +89,8 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
                       const smc_ttemps *dsc, const smc_cal_opts *o, smc_calibration *c,
                       smc_error *err);
 
+/** Free the buffers c owns (fit result, model) and NULL them; c itself is the
+ * caller's and must not be NULL.  Safe to call again. */
 void smc_calibration_free(smc_calibration *c);
 
 /** Strain along a temperature path at constant stress, relative to the
@@ -105,6 +107,10 @@ typedef struct smc_isobaric_cmp {
     smc_ttemps measured, model;
 } smc_isobaric_cmp;
 
+/** Fill out with the law p at stress_MPa (MPa) against cycle d (see above).
+ * @return SMC_OK; SMC_ENOMEM, an smc_isobaric_simulate error (rms_strain
+ *         then NAN), or SMC_EINVAL when d has no samples or either curve's
+ *         tangent construction fails */
 int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_isobaric *d,
                          smc_isobaric_cmp *out, smc_error *err);
 

@@ -51,6 +51,8 @@ typedef struct smc_logger {
     int level;       /* messages above this level are dropped */
 } smc_logger;
 
+/** Format a message (up to SMC_ERROR_LEN - 1 characters) and pass it to lg->fn;
+ * dropped when lg or lg->fn is NULL or level is above lg->level. */
 void smc_log(const smc_logger *lg, int level, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 

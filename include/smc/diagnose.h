@@ -58,8 +58,10 @@ enum smc_diag_feature {
     SMC_DIAG_NFEAT
 };
 
-const char *smc_diag_phase_name(int phase);   /* "heating_below_As", ... */
-const char *smc_diag_feature_name(int feat);  /* "max_deflection_mm", ... */
+/** Name of an enum smc_diag_phase ("heating_below_As", ...; "?" out of range). */
+const char *smc_diag_phase_name(int phase);
+/** Name of an enum smc_diag_feature ("max_deflection_mm", ...; "?" out of range). */
+const char *smc_diag_feature_name(int feat);
 
 /** A gap between model and data over a set of runs. */
 typedef struct smc_diag_gap {
@@ -115,7 +117,9 @@ enum smc_diag_verdict {
     SMC_DIAG_UNEXPLAINED = 2, /* no candidate does: no winner */
     SMC_DIAG_NO_GAP = 3       /* the nominal model is already within the noise */
 };
-const char *smc_diag_verdict_name(int verdict); /* "explained", "partly explained", ... */
+/** Name of an enum smc_diag_verdict ("explained", "partly explained", ...;
+ * "?" out of range). */
+const char *smc_diag_verdict_name(int verdict);
 
 typedef struct smc_diagnosis {
     size_t ntrain, nhold;
@@ -163,12 +167,14 @@ typedef struct smc_diag_candidate_info {
     int on_request;          /* costly: tried only when named in opts.only */
 } smc_diag_candidate_info;
 
+/** The built-in candidates (static, not to be freed); their count into *n. */
 const smc_diag_candidate_info *smc_diag_candidate_table(size_t *n);
 
 /** Diagnose the gap of the nominal model p on the training runs (ntrain >= 1),
  * and check the winner on the held-out runs (nhold >= 0). */
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
                  size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err);
+/** Free a diagnosis from smc_diagnose with its candidates and series (NULL is a no-op). */
 void smc_diagnosis_free(smc_diagnosis *d);
 
 /** Shrink of the systematic gap, 100 (1 - g_after / g_before) with

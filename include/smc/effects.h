@@ -20,6 +20,7 @@ typedef struct smc_effect_info {
     const char *source;        /* where the typical values come from */
 } smc_effect_info;
 
+/** The switchable effects (static, not to be freed); their count into *n. */
 const smc_effect_info *smc_effect_table(size_t *n);
 
 /** The measurement effect: replace each sample's deflection by

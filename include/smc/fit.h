@@ -99,6 +99,7 @@ typedef struct smc_fit_result {
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err);
 
+/** Free the arrays res holds and zero it (res itself is the caller's; NULL is a no-op). */
 void smc_fit_result_free(smc_fit_result *res);
 
 /** "at bound, se > |value|" etc. for flags (empty for none). */

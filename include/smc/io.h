@@ -39,16 +39,20 @@ typedef struct smc_table smc_table;
 int smc_csv_read(const char *path, const char *const *required_cols, size_t ncols,
                  smc_table **out, smc_error *err);
 
+/** Free a table from smc_csv_read with its columns (NULL is a no-op). */
 void smc_table_free(smc_table *t);
 
 /** The column called name (rows values), or NULL if the header has none. */
 const double *smc_table_col(const smc_table *t, const char *name);
 
+/** Number of data rows (the length of every column). */
 size_t smc_table_rows(const smc_table *t);
-/** Line of the file that data row `row` came from (0 if out of range), and the
- * header's line (comment and blank lines count, so messages can cite them). */
+/** Line of the file that data row `row` came from (0 if out of range; comment
+ * and blank lines count, so messages can cite them). */
 int smc_table_line(const smc_table *t, size_t row);
+/** Line of the file that holds the header (counted as for smc_table_line). */
 int smc_table_header_line(const smc_table *t);
+/** Number of columns in the header. */
 size_t smc_table_ncols(const smc_table *t);
 /** Header name of column i (NULL if out of range). */
 const char *smc_table_col_name(const smc_table *t, size_t i);

@@ -27,6 +27,7 @@ typedef struct smc_measured {
 /** Read and check a run: a non-numeric cell, NaN, a missing column or a time
  * that does not increase is an error naming the file and line. */
 int smc_measured_read(const char *path, smc_measured **out, smc_error *err);
+/** Free a run from smc_measured_read with its columns (NULL is a no-op). */
 void smc_measured_free(smc_measured *m);
 
 /** Apply the run's "set" overrides to p (errors name the file and line). */

@@ -24,6 +24,7 @@ int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err);
  * solver settings from p, modulus E, nz layers. */
 int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model **out,
                             smc_error *err);
+/** Free a model with its section and thermal network (NULL is a no-op). */
 void smc_model_free(smc_model *m);
 
 /** Elastic models only: a stress-free natural curvature kappa (1/mm), i.e. the
@@ -34,6 +35,7 @@ int smc_model_set_natural_curvature(smc_model *m, double kappa_per_mm, smc_error
  * two-material strip for the bimetal check). */
 int smc_model_set_elastic_fibre(smc_model *m, size_t i, double E_MPa, double alpha_per_K, smc_error *err);
 
+/** The model's own copy of its parameters (valid while m lives). */
 const smc_params *smc_model_params(const smc_model *m);
 
 /** The model's own copy of the double parameter at offsetof(smc_params, ...)
@@ -72,15 +74,21 @@ int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index);
 /** Copy the active set (SMA modes and pins, SMP branches) of src into dst,
  * a model of the same structure (a twin); SMC_EINVAL if the sizes differ. */
 int smc_model_copy_modes(smc_model *dst, const smc_model *src);
+/** The beam layout (owned by m). */
 const smc_beam *smc_model_beam(const smc_model *m);
+/** The cross-section and its fibres (owned by m). */
 const smc_section *smc_model_section(const smc_model *m);
+/** Number of unknowns: the length of y, y' and F (beam, fibre states, thermal network). */
 size_t smc_model_size(const smc_model *m);
 
 /** Loads are scaled by scale (load continuation). */
 void smc_model_set_loads(smc_model *m, const smc_beam_loads *ld, double scale);
+/** The loads as last set, without the scale. */
 void smc_model_get_loads(const smc_model *m, smc_beam_loads *ld);
 /** Temperature source: the protocol (not owned), or a constant when pr is NULL. */
 void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_const_C);
+/** Temperature (degC; the ambient of a current drive) at t (s) from that
+ * source, its rate (K/s) into *T_dot unless NULL (0 for a constant). */
 double smc_model_temperature(const smc_model *m, double t, double *T_dot);
 
 /** Stress-free flat start (prestrained SMA, SMP memorised flat). */
@@ -102,6 +110,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
  * (M_f or A_f shifted by stress), where the branch rate has a kink that IDA
  * would otherwise resolve by step rejections. */
 size_t smc_model_nroots(const smc_model *m);
+/** Evaluate the smc_model_nroots(m) root functions at (t, y, y') into g. */
 void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g);
 
 /** Re-decide the mode of every fibre from the current values and rates
@@ -113,8 +122,8 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
 /** Remember the modes before an active-set step (for smc_model_apply_roots). */
 void smc_model_snapshot_modes(smc_model *m);
 
-/** Apply the switch a fired root stands for (entry -> branch, exit -> elastic,
- * ) to each fibre whose root fired and whose mode
+/** Apply the switch a fired root stands for (entry -> branch, exit or band
+ * end -> elastic) to each fibre whose root fired and whose mode
  * the active-set step since the snapshot left alone: IDA located a crossing
  * there, which would otherwise be found again at once.  Returns the number of
  * switches. */
@@ -143,6 +152,8 @@ typedef struct smc_thermal_sample {
     double power_W, loss_W, latent_W, stored_J; /* whole strip */
 } smc_thermal_sample;
 
+/** Fill ts at t (s) from y, y' (flows 0 without heat transfer; whole-strip
+ * power in W, stored heat in J). */
 void smc_model_thermal_sample(smc_model *m, double t, const double *y, const double *yp,
                               smc_thermal_sample *ts);
 

@@ -18,10 +18,15 @@ typedef struct smc_protocol {
     double *cycle_start, *cycle_heat_end; /* per cycle: start time, end of heating (s) */
 } smc_protocol;
 
+/** The drive protocol.kind of p selects: ramp cycles, current pulses, or a CSV
+ * table (free with smc_protocol_free).
+ * @return SMC_OK, SMC_ENOMEM; for a table also smc_csv_read's errors and
+ *         SMC_EINVAL (fewer than 2 rows, a non-finite value, time not increasing) */
 int smc_protocol_alloc(const smc_params *p, smc_protocol **out, smc_error *err);
 /** From explicit knots (tables, tests). One cycle. */
 int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_protocol **out,
                              smc_error *err);
+/** Free a protocol and its knots (NULL is a no-op). */
 void smc_protocol_free(smc_protocol *pr);
 
 /** Temperature (uniform, or the ambient of a current drive) at t and its rate
@@ -29,6 +34,7 @@ void smc_protocol_free(smc_protocol *pr);
 double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot);
 /** Wire current at t (A); 0 for temperature protocols. */
 double smc_protocol_current(const smc_protocol *pr, double t);
+/** Time of the last knot (s): the end of the drive. */
 double smc_protocol_t_end(const smc_protocol *pr);
 /** First knot strictly after t (t_end if none). */
 double smc_protocol_next_break(const smc_protocol *pr, double t);

@@ -15,6 +15,10 @@ typedef struct smc_report_info {
     const smc_params *params;
 } smc_report_info;
 
+/** Write the result files of a run into dir (created if missing), plus
+ * thermal_map.csv (cell temperatures at the shape times); on failure the
+ * files not yet committed are removed.
+ * @return SMC_OK; SMC_EIO, SMC_ENOMEM, or SMC_EINVAL (empty dir) */
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err);
 

@@ -45,6 +45,7 @@ int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err);
 int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
                               smc_section **out, smc_error *err);
 
+/** Free a section and its fibres (NULL is a no-op). */
 void smc_section_free(smc_section *s);
 
 /** Elastic bending stiffness sum E A z^2 of the fibres of one material (N mm^2). */

@@ -34,6 +34,7 @@ enum smc_sma_mode { SMC_SMA_ELASTIC = 0, SMC_SMA_FORWARD = 1, SMC_SMA_REVERSE = 
 
 /** Smoothed |sigma| and its derivative. */
 double smc_sma_abs(const smc_sma_params *p, double sigma);
+/** d smc_sma_abs / d sigma: tanh(x) + x (1 - tanh^2 x), x = sigma / abs_smoothing_MPa. */
 double smc_sma_dabs(const smc_sma_params *p, double sigma);
 
 /** Compliance S(xi) (1/MPa). */
@@ -55,15 +56,20 @@ double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double ep
  * keeps reverse transformation self-limiting when sigma opposes eps_t;
  * reverse_shift = abs: T - |sigma|/C_A.  s may be NULL (then |sigma|). */
 double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma);
+/** Reverse effective temperature T_eff,A (degC) as above; s NULL: T - |sigma|/C_A. */
 double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma, const smc_sma_state *s);
 
 /** Surface temperatures for a given xi, and their inverses X(T_eff) in [0,1]. */
 double smc_sma_surface_fwd(const smc_sma_params *p, double xi);
+/** Reverse surface A_f + (A_s - A_f) (1 + xi^n3 - (1-xi)^n4)/2 (degC). */
 double smc_sma_surface_rev(const smc_sma_params *p, double xi);
+/** xi on the forward branch at teff (degC): 0 above M_s, 1 below M_f. */
 double smc_sma_xi_fwd(const smc_sma_params *p, double teff);
+/** xi on the reverse branch at teff (degC): 1 below A_s, 0 above A_f. */
 double smc_sma_xi_rev(const smc_sma_params *p, double teff);
 /** dX/dT_eff on each branch, evaluated at T_eff (zero outside the band). */
 double smc_sma_dxi_fwd(const smc_sma_params *p, double teff);
+/** dX_rev/dT_eff at teff (1/K; 0 outside the open band A_s..A_f). */
 double smc_sma_dxi_rev(const smc_sma_params *p, double teff);
 
 /** Current maximum transformation strain H_cur(|sigma|). */

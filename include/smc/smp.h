@@ -21,11 +21,13 @@ enum smc_smp_mode { SMC_SMP_HOLD = 0, SMC_SMP_COOLING = 1, SMC_SMP_HEATING = 2 }
 
 /** Glassy fraction zeta_g(T), clamped to [0,1], and d zeta_g/dT. */
 double smc_smp_zeta(const smc_smp_params *p, double T);
+/** d zeta_g/dT at T (degC), in 1/K; 0 where zeta_g is clamped. */
 double smc_smp_dzeta_dT(const smc_smp_params *p, double T);
 
 /** Modulus C_e(zeta) (MPa): Reuss (paper, default) or Voigt (smp.mixture). */
 double smc_smp_modulus(const smc_smp_params *p, double zeta);
 
+/** Stress C_e(zeta_g(T)) (eps - eps_in) (MPa) at T (degC), without thermal strain. */
 double smc_smp_stress(const smc_smp_params *p, const smc_smp_state *s, double eps, double T);
 
 typedef struct smc_smp_result {
@@ -45,6 +47,7 @@ typedef struct smc_smp_thermo {
     double T, zeta, dzeta_dT, dlogzeta_dT, C;
 } smc_smp_thermo;
 
+/** Fill th at T (degC): zeta_g, d zeta_g/dT, d ln zeta_g/dT and C_e (MPa). */
 void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th);
 
 /** Rate-form residual with precomputed temperature quantities. */
@@ -56,6 +59,7 @@ double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *
  * q' = E_v eps' - q/tau(T), tau = tau_g a_T, WLF log10 a_T = -C1 (T - T_g)/(C2 + T - T_g)
  * (the exponent is clamped to +-30 decades where WLF leaves its range). */
 double smc_smp_visco_shift(double C1, double C2, double T, double Tg);
+/** Residual q' - E_v eps' + q/tau of that branch (MPa/s; tau in s). */
 double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, double eps_dot);
 
 /** Rate-form residual r = eps_in' - rate(mode); returns sigma. */

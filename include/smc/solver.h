@@ -60,6 +60,7 @@ typedef struct smc_solve_opts {
 /** Integrate the model over the whole protocol. */
 int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
               smc_trajectory **out, smc_error *err);
+/** Free a trajectory from smc_solve with its samples, shapes and maps (NULL is a no-op). */
 void smc_trajectory_free(smc_trajectory *tr);
 
 /** Static equilibrium of a model without differential states (elastic beam

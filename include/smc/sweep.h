@@ -46,6 +46,7 @@ typedef struct smc_sweep {
 /** Parse and check the whole sweep (every point's parameter set is validated)
  * before any work; errors name file, line and key. */
 int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err);
+/** Free a sweep with its axes and LHS table (NULL is a no-op). */
 void smc_sweep_free(smc_sweep *s);
 
 /** Parameters and axis values (naxes) of point i. */
@@ -65,6 +66,8 @@ typedef struct smc_point_result {
     double wall_s;
 } smc_point_result;
 
+/** Simulate p over its whole protocol and fill r; never fails itself: an error
+ * goes into r->status and r->error, with NAN metrics.  wall_s is the solver's. */
 void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r);
 
 /** Point i of s: its parameters, then smc_point_evaluate; a point whose set
@@ -90,6 +93,9 @@ typedef struct smc_sweep_stats {
     double wall_s;
 } smc_sweep_stats;
 
+/** Run s into dir as described above (threads clamped to 1..64); failed points
+ * are journaled, counted in st->failed and not retried on resume.
+ * @return SMC_OK; SMC_ENOMEM, SMC_EIO, or SMC_EINVAL (a journal of another sweep) */
 int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
                   smc_sweep_stats *st, smc_error *err);
 
@@ -99,8 +105,11 @@ typedef struct smc_sweep_journal smc_sweep_journal;
  * and done[] (n = npoints); refuses a journal of another sweep. */
 int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result *res,
                            unsigned char *done, smc_sweep_journal **out, smc_error *err);
+/** Append point i's result r as one row, flushed and fsynced (not locked:
+ * callers serialise).  @return SMC_OK or SMC_EIO */
 int smc_sweep_journal_append(smc_sweep_journal *j, size_t i, const smc_point_result *r,
                              smc_error *err);
+/** Close the journal file and free j (NULL is a no-op). */
 void smc_sweep_journal_close(smc_sweep_journal *j);
 
 /** DIR/sweep.csv from a complete result set (atomic). */

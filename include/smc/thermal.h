@@ -32,8 +32,11 @@ typedef struct smc_thermal {
     size_t *node_of_fibre;     /* [section fibres] thermal node */
 } smc_thermal;
 
+/** Build the network over the SMP cells and wires of sec with p's thermal
+ * parameters (free with smc_thermal_free).  @return SMC_OK or SMC_ENOMEM */
 int smc_thermal_alloc(const smc_params *p, const smc_section *sec, smc_thermal **out,
                       smc_error *err);
+/** Free a network and its arrays (NULL is a no-op). */
 void smc_thermal_free(smc_thermal *th);
 
 /** Joule heat per length of wire k (mW/mm) at current I (A) and mean martensite xi. */
