@@ -657,6 +657,8 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
 int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_isobaric *d,
                          smc_isobaric_cmp *out, smc_error *err)
 {
+    if (!d->n)
+        return smc_error_set(err, SMC_EINVAL, "%s: no samples to compare", d->path);
     double *m = malloc(d->n * sizeof *m);
     if (!m)
         return smc_error_set(err, SMC_ENOMEM, "comparison: out of memory");
@@ -665,7 +667,7 @@ int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_i
     for (size_t i = 0; rc == SMC_OK && i < d->n; i++)
         ss += (m[i] - d->strain[i]) * (m[i] - d->strain[i]);
     out->n = d->n;
-    out->rms_strain = sqrt(ss / d->n);
+    out->rms_strain = rc == SMC_OK ? sqrt(ss / (double)d->n) : NAN; /* no 0 from a failed run */
     smc_error e;
     if (rc == SMC_OK && smc_tangent_temps_cycle(d->T_C, d->strain, d->n, d->turn, d->heating_first, &out->measured, &e))
         rc = smc_error_set(err, SMC_EINVAL, "%s (measured): %s", d->path, e.msg);
