@@ -25,7 +25,8 @@ static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(api, .init = setup);
 
 /* Every numeric key: its lower and upper bound and a mid value read back
- * exactly; just outside the bounds is SMC_ERANGE and leaves the value. */
+ * exactly; just outside either bound is SMC_ERANGE, names the key and
+ * leaves the value as it was. */
 Test(api, every_numeric_key_round_trips_and_rejects_out_of_range)
 {
     smc_actuator *a;
@@ -50,10 +51,16 @@ Test(api, every_numeric_key_round_trips_and_rejects_out_of_range)
             cr_expect_eq(smc_actuator_get(a, key, &v, &e), SMC_OK);
             cr_expect(v == tries[t], "%s: set %.17g, got %.17g", key, tries[t], v);
         }
-        double out = isfinite(hi) ? hi + fmax(1.0, fabs(hi)) : lo - fmax(1.0, fabs(lo));
-        if (isfinite(out)) {
-            cr_expect_eq(smc_actuator_set(a, key, out, &e), SMC_ERANGE, "%s = %g accepted", key, out);
+        const double outside[2] = {lo - fmax(1.0, fabs(lo)), hi + fmax(1.0, fabs(hi))};
+        for (int side = 0; side < 2; side++) {
+            if (!isfinite(outside[side]))
+                continue;
+            cr_expect_eq(smc_actuator_set(a, key, outside[side], &e), SMC_ERANGE, "%s = %g accepted", key,
+                         outside[side]);
             cr_expect(strstr(e.msg, key), "message names %s: %s", key, e.msg);
+            cr_expect_eq(smc_actuator_get(a, key, &v, &e), SMC_OK);
+            cr_expect(v == tries[2] || !isfinite(tries[2]), "%s: the rejected %g changed it to %g", key,
+                      outside[side], v);
         }
         cr_expect_eq(smc_actuator_set(a, key, v0, &e), SMC_OK, "%s back to %g: %s", key, v0, e.msg);
         checked++;
@@ -248,6 +255,41 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
     cr_expect(fabs(gm[0] - fdt) < 1e-3 * fabs(fdt), "a twin key among the others");
     cr_expect(fabs(gm[1]) < 1e-3, "the hot equilibrium does not depend on how fast it was reached");
     cr_expect(fabs(gm[2]) < 1e-3, "nor on T_g");
+    smc_actuator_free(a);
+}
+
+/* The optimiser example's gradient at its start (self-accommodated strip, 2
+ * cycles): both metrics along the thickness against central differences.
+ * Steps of 1 % and below meet the integrator's event-location noise (the
+ * 0.5 % difference is 0.35 % off), so the reference is Richardson's
+ * extrapolation of the 4 % and 2 % differences, (4 d_2 - d_4) / 3
+ * (sensitivities within 9e-5 and 5e-5 of it); and the differences converge
+ * to the sensitivity as h^2: their gaps to it at 4 % and 2 % in a ratio
+ * near 4 (measured 3.6).  Along T_g the stroke moves at
+ * the noise level: the sensitivity (-3.1e-4 mm/degC) and differences of 0.25
+ * to 4 % (-6e-4 to +2.5e-4) only agree in being below 1e-3 mm/degC, against
+ * 3.1 mm/mm along the thickness. */
+Test(api, the_optimisers_gradient_agrees_with_extrapolated_differences, .timeout = 120)
+{
+    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+    static const char *const keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    double g[4];
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_gradients(a, metrics, 2, keys, 2, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    for (int m = 0; m < 2; m++) {
+        double d4 = central(a, metrics[m], keys[0], 0.04), d2 = central(a, metrics[m], keys[0], 0.02);
+        double sens = g[m * 2], ref = (4 * d2 - d4) / 3, rate = (d4 - sens) / (d2 - sens);
+        cr_log_info("d %s / d thickness: sensitivity %.6f, extrapolated differences %.6f mm/mm (rel %.1e; "
+                    "gap to the sensitivity 4 %% : 2 %% = %.2f)", metrics[m], sens, ref, fabs(sens / ref - 1), rate);
+        cr_expect(fabs(sens - ref) < 1e-3 * fabs(ref), "%s", metrics[m]);
+        cr_expect(rate > 2.5 && rate < 6, "the differences converge as h^2 (ratio %.2f)", rate);
+    }
+    double fd = central(a, metrics[0], keys[1], 0.01);
+    cr_log_info("d limit stroke / d T_g: sensitivity %.2e, 1 %% differences %.2e mm/degC", g[1], fd);
+    cr_expect(fabs(g[1]) < 1e-3 && fabs(fd) < 1e-3, "both at the noise level");
     smc_actuator_free(a);
 }
 
