@@ -21,6 +21,11 @@ class Error(ctypes.Structure):
 
 smc = ctypes.CDLL(LIB)
 P = ctypes.c_void_p
+# GSL's default error handler aborts the process, Python included
+# (smc/common.h): off, as in every host.  dlsym on libsmc's handle finds it in
+# libgsl, which libsmc links.
+smc.gsl_set_error_handler_off.restype = P
+smc.gsl_set_error_handler_off()
 smc.smc_actuator_alloc_file.argtypes = [ctypes.c_char_p, ctypes.POINTER(P), ctypes.POINTER(Error)]
 smc.smc_actuator_free.argtypes = [P]
 smc.smc_actuator_set.argtypes = [P, ctypes.c_char_p, ctypes.c_double, ctypes.POINTER(Error)]

@@ -158,7 +158,10 @@ int smc_actuator_get_text(const smc_actuator *a, const char *key, char *buf, siz
     const smc_param_info *pi = find(key, err);
     if (!pi)
         return SMC_EKEY;
-    smc_param_get_text(&a->p, pi, buf, len);
+    size_t n = smc_param_get_text(&a->p, pi, buf, len);
+    if (n >= len)
+        return smc_error_set(err, SMC_ERANGE, "%s: the text needs %zu bytes, the buffer has %zu (cut to fit)", key,
+                             n + 1, len);
     return SMC_OK;
 }
 
@@ -281,7 +284,7 @@ int smc_actuator_run(smc_actuator *a, smc_error *err)
 int smc_metric_sens_index(const char *name)
 {
     static const char *const names[] = {"max_deflection_mm", "settled_deflection_mm", "stroke_mm", "limit_stroke_mm"};
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; name && i < 4; i++)
         if (!strcmp(name, names[i]))
             return i;
     return -1;
@@ -292,7 +295,8 @@ int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d,
     const smc_trajectory *tr = a->tr;
     int which = smc_metric_sens_index(name);
     if (which < 0)
-        return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")", name);
+        return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
+                             name ? name : "(NULL)");
     if (!tr || !tr->nsens)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
     size_t ns = tr->nsens, last = tr->n - 1;
@@ -324,6 +328,8 @@ static const struct { const char *name; size_t off; } columns[] = {
 
 int smc_actuator_series(const smc_actuator *a, const char *column, double *out, size_t n, smc_error *err)
 {
+    if (!column)
+        return smc_error_set(err, SMC_EKEY, "series: NULL column name");
     if (!a->tr)
         return smc_error_set(err, SMC_EINVAL, "series %s: no run yet (smc_actuator_run)", column);
     if (n != a->tr->n)
@@ -339,6 +345,8 @@ int smc_actuator_series(const smc_actuator *a, const char *column, double *out, 
 
 int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, smc_error *err)
 {
+    if (!name)
+        return smc_error_set(err, SMC_EKEY, "metric: NULL name");
     if (!a->tr)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run yet (smc_actuator_run)", name);
     const smc_metrics *m = &a->mt;

@@ -212,7 +212,7 @@ static int check_metrics(const metric_list *ml, smc_error *err)
     for (size_t m = 0; m < ml->n; m++)
         if (smc_metric_sens_index(ml->name[m]) < 0)
             return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
-                                 ml->name[m]);
+                                 ml->name[m] ? ml->name[m] : "(NULL)");
     return SMC_OK;
 }
 

@@ -288,11 +288,12 @@ double smc_param_get_number(const smc_params *p, const smc_param_info *info)
     }
 }
 
-void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf, size_t len)
+size_t smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf, size_t len)
 {
     const char *field = (const char *)p + info->offset;
+    int n;
     if (info->type == SMC_PT_STRING) {
-        snprintf(buf, len, "%s", field);
+        n = snprintf(buf, len, "%s", field);
     } else if (info->type == SMC_PT_ENUM || info->type == SMC_PT_BOOL) {
         int v = *(const int *)field, idx = 0;
         const char *c = info->choices;
@@ -301,12 +302,13 @@ void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *b
             idx++;
         }
         const char *bar = strchr(c, '|');
-        snprintf(buf, len, "%.*s", bar ? (int)(bar - c) : (int)strlen(c), c);
+        n = snprintf(buf, len, "%.*s", bar ? (int)(bar - c) : (int)strlen(c), c);
     } else if (info->type == SMC_PT_INT) {
-        snprintf(buf, len, "%d", *(const int *)field);
+        n = snprintf(buf, len, "%d", *(const int *)field);
     } else {
-        snprintf(buf, len, "%.17g", *(const double *)field);
+        n = snprintf(buf, len, "%.17g", *(const double *)field);
     }
+    return n > 0 ? (size_t)n : 0;
 }
 
 int smc_params_validate(const smc_params *p, smc_error *err)

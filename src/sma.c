@@ -221,7 +221,7 @@ static double brent(double (*f)(double, void *), void *ctx, double lo, double hi
     gsl_function F = {f, ctx};
     gsl_root_fsolver *s = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     if (!s)
-        return 0.5 * (lo + hi);
+        return NAN; /* out of memory: reaches the caller as a non-finite value, not a made-up root */
     gsl_root_fsolver_set(s, &F, lo, hi);
     double r = 0.5 * (lo + hi);
     for (int it = 0; it < 200; it++) {

@@ -75,6 +75,9 @@ Test(api, every_numeric_key_round_trips_and_rejects_out_of_range)
     char buf[64];
     cr_expect_eq(smc_actuator_get_text(a, "sma.wire_shape", buf, sizeof buf, &e), SMC_OK);
     cr_expect_str_eq(buf, "round");
+    cr_expect_eq(smc_actuator_get_text(a, "sma.wire_shape", buf, 3, &e), SMC_ERANGE, "a cut text is an error");
+    cr_expect_str_eq(buf, "ro");
+    cr_expect(strstr(e.msg, "needs 6 bytes"), "%s", e.msg);
     cr_expect_eq(smc_actuator_set_text(a, "sma.Ms_C", "warm", &e), SMC_EPARSE);
     smc_actuator_free(a);
 }
@@ -120,6 +123,11 @@ Test(api, a_run_gives_series_and_metrics, .timeout = 60)
     cr_expect_eq(smc_actuator_series(a, "nope", d, n, &e), SMC_EKEY);
     cr_expect_eq(smc_actuator_series(a, "time_s", d, n - 1, &e), SMC_EINVAL);
     cr_expect_eq(smc_actuator_metric(a, "nope", &v, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_metric(a, NULL, &v, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_series(a, NULL, d, n, &e), SMC_EKEY);
+    cr_expect_eq(smc_actuator_metric_sens(a, NULL, &v, &e), SMC_EINVAL);
+    const char *keys[1] = {"smp.E_r_MPa"}, *no_metric[1] = {NULL};
+    cr_expect_eq(smc_actuator_gradients(a, no_metric, 1, keys, 1, 0, 1, &v, &e), SMC_EINVAL, "%s", e.msg);
     cr_expect_eq(smc_actuator_set(a, "sma.Mf_C", 80, &e), SMC_OK); /* above M_s: inconsistent */
     cr_expect_eq(smc_actuator_run(a, &e), SMC_EINVAL);
     cr_expect(strstr(e.msg, "sma.Mf_C"), "%s", e.msg);
@@ -611,7 +619,7 @@ Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
     free(out);
     snprintf(cmd, sizeof cmd,
              "cd %s && cc -std=c11 $CFLAGS $OLDPWD/examples/optimise.c $LDFLAGS $(PKG_CONFIG_PATH=%s/usr/lib/pkgconfig pkg-config --cflags "
-             "--libs smc gsl) -o optimise && cd $OLDPWD && LD_LIBRARY_PATH=%s/usr/lib %s/optimise configs/paper.ini 1 8",
+             "--libs smc) -o optimise && cd $OLDPWD && LD_LIBRARY_PATH=%s/usr/lib %s/optimise configs/paper.ini 1 8",
              dir, dir, dir, dir);
     cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
     cr_expect(strstr(out, "result:"), "%s", out);

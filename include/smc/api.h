@@ -41,7 +41,10 @@ int smc_actuator_clone(const smc_actuator *a, smc_actuator **out, smc_error *err
 void smc_actuator_free(smc_actuator *a);
 
 /** Route the library's messages (solver events at debug level) to lg; the
- *  struct is copied, lg->user must outlive the actuator.  NULL: drop them. */
+ *  struct is copied, lg->user must outlive the actuator.  NULL: drop them.
+ *  Clones carry the logger, and a gradient or sweep with threads > 1 runs
+ *  clones in parallel: lg->fn is then called from several threads at once
+ *  and must be thread-safe (or the caller gives each clone its own). */
 void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg);
 
 /** Set a numeric parameter by key: doubles as given, integers must be
@@ -59,7 +62,9 @@ int smc_actuator_set_text(smc_actuator *a, const char *key, const char *text, sm
  *  @return SMC_OK, SMC_EKEY, or SMC_EINVAL for a string key */
 int smc_actuator_get(const smc_actuator *a, const char *key, double *value, smc_error *err);
 
-/** Read any parameter as config text into buf (len bytes). */
+/** Read any parameter as config text into buf (len bytes).
+ *  @return SMC_OK; SMC_EKEY; SMC_ERANGE when it did not fit (buf then holds
+ *          the text cut to len - 1 characters, the message the size needed) */
 int smc_actuator_get_text(const smc_actuator *a, const char *key, char *buf, size_t len, smc_error *err);
 
 /** The whole parameter set (read-only view, valid until the next set). */

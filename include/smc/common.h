@@ -42,7 +42,8 @@ enum smc_log_level { SMC_LOG_ERROR = 0, SMC_LOG_WARN = 1, SMC_LOG_INFO = 2, SMC_
  * start-up (smc's own programs do), as the handler is process-wide state the
  * library does not change. */
 
-/** Caller-supplied logger. The library never prints by itself. */
+/** Caller-supplied logger. The library never prints by itself.  fn may be
+ * called from worker threads (threads > 1): it must be thread-safe there. */
 typedef void (*smc_log_fn)(void *user, int level, const char *msg);
 
 typedef struct smc_logger {

@@ -139,9 +139,11 @@ void smc_params_default(smc_params *p);
 int smc_param_set_text(smc_params *p, const smc_param_info *info, const char *text,
                        smc_error *err);
 
-/** Format the field's current value as config text. */
-void smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf,
-                        size_t len);
+/** Format the field's current value as config text into buf (len bytes,
+ * cut to fit); returns the text's full length, as snprintf does (>= len:
+ * it was cut). */
+size_t smc_param_get_text(const smc_params *p, const smc_param_info *info, char *buf,
+                          size_t len);
 
 /** Numeric view of a field (enum/bool/int as double); string fields give NAN. */
 double smc_param_get_number(const smc_params *p, const smc_param_info *info);
