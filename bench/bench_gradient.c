@@ -1,10 +1,9 @@
 /* Gradient benchmark (make bench): the cost of d metric / d key by IDAS
  * forward sensitivities in one run, against one plain run, on the
- * self-accommodated strip.  First the target: the optimiser example's
- * gradient over its continuous design parameters (thickness, T_g; both
- * metrics), less than 3x one run.  Then, beyond it, law constants (the
- * residual reads them: F_p in place) and up to 9 geometry and drive keys
- * (F_p across twin models, plus T_g).  The VM's speed drifts by up to 50 %
+ * self-accommodated strip: the optimiser example's gradient (thickness,
+ * T_g; both metrics), law constants (the residual reads them: F_p in place)
+ * and up to 9 geometry and drive keys (F_p across twin models, plus T_g).
+ * Target: all continuous design parameters below 3x one run.  The VM's speed drifts by up to 50 %
  * within minutes, so each gradient call is timed next to a plain run and
  * the ratio taken pair by pair: the median of 9 pairs, with their range.
  * (The fastest gradient over the fastest run is no better: a drift between
@@ -107,13 +106,14 @@ int main(void)
         rc = time_pairs(a, 2, opt_keys, 2, th, &c, &e);
         if (!rc)
             print_cost("the optimiser's gradient (limit stroke and settled along thickness and T_g)", th, &c,
-                       c.median < 3 ? "; target < 3x: met" : "; target < 3x: NOT met");
+                       c.median < 3 ? "; below 3x" : "; NOT below 3x");
     }
-    if (!rc)
-        printf("beyond the target:\n");
     static const size_t law_counts[] = {1, 2, 4, 8}, design_counts[] = {3, 6, 9};
     rc = rc || report(a, "law constants", law_keys, law_counts, 4, &e) ||
          report(a, "geometry and drive keys", design_keys, design_counts, 3, &e);
+    if (!rc)
+        printf("target: all continuous design parameters below 3x one run (the 9 geometry and drive keys: see "
+               "above)\n");
     if (rc)
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
     smc_actuator_free(a);
