@@ -4,9 +4,11 @@
 #ifndef SMC_API_METRIC_H
 #define SMC_API_METRIC_H
 
+#include "internal.h"
+
 #define SMC_METRIC_SENS_NAMES "max_deflection_mm, settled_deflection_mm, stroke_mm, limit_stroke_mm"
 
 /* 0..3 in the order of SMC_METRIC_SENS_NAMES, or -1: no derivative (or NULL). */
-int smc_metric_sens_index(const char *name);
+SMC_INTERNAL int smc_metric_sens_index(const char *name);
 
 #endif

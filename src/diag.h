@@ -4,6 +4,8 @@
 #ifndef SMC_DIAG_PRIVATE_H
 #define SMC_DIAG_PRIVATE_H
 
+#include "internal.h"
+
 #include <stddef.h>
 #include "smc/diagnose.h"
 #include "smc/protocol.h"
@@ -16,13 +18,13 @@ typedef struct smc_diag_eval_out {
 } smc_diag_eval_out;
 
 /* The protocol that drives p against run r (see smc/diagnose.h). */
-int smc_diag_drive(const smc_params *p, const smc_measured *r, smc_protocol **out, smc_error *err);
-int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out *o, smc_error *err);
+SMC_INTERNAL int smc_diag_drive(const smc_params *p, const smc_measured *r, smc_protocol **out, smc_error *err);
+SMC_INTERNAL int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out *o, smc_error *err);
 
-void smc_diag_features(const double *t, const double *y, const double *T, size_t n, double f[SMC_DIAG_NFEAT]);
+SMC_INTERNAL void smc_diag_features(const double *t, const double *y, const double *T, size_t n, double f[SMC_DIAG_NFEAT]);
 /* Accumulate one run into g (zero it first), then finish once. */
-void smc_diag_gap_add(smc_diag_gap *g, const double *t, const double *data, const double *model, const double *T,
+SMC_INTERNAL void smc_diag_gap_add(smc_diag_gap *g, const double *t, const double *data, const double *model, const double *T,
                       const int *phase, size_t n);
-void smc_diag_gap_finish(smc_diag_gap *g);
+SMC_INTERNAL void smc_diag_gap_finish(smc_diag_gap *g);
 
 #endif

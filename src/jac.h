@@ -2,6 +2,8 @@
 #ifndef SMC_JAC_H
 #define SMC_JAC_H
 
+#include "internal.h"
+
 #include <stddef.h>
 
 struct smc_jac {
@@ -19,9 +21,9 @@ struct smc_jac {
     size_t *hint, nhint, caphint, ihint;
 };
 
-void smc_jac_begin_pattern(struct smc_jac *J, size_t n);
-int smc_jac_finish_pattern(struct smc_jac *J); /* 0 ok */
-void smc_jac_zero(struct smc_jac *J);          /* switch to value mode, zero values */
-void smc_jac_release(struct smc_jac *J);
+SMC_INTERNAL void smc_jac_begin_pattern(struct smc_jac *J, size_t n);
+SMC_INTERNAL int smc_jac_finish_pattern(struct smc_jac *J); /* 0 ok */
+SMC_INTERNAL void smc_jac_zero(struct smc_jac *J);          /* switch to value mode, zero values */
+SMC_INTERNAL void smc_jac_release(struct smc_jac *J);
 
 #endif

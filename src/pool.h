@@ -4,8 +4,10 @@
 #ifndef SMC_POOL_H
 #define SMC_POOL_H
 
+#include "internal.h"
+
 #include <stddef.h>
 
-void smc_pool_run(size_t n, int threads, void (*fn)(size_t i, void *user), void *user);
+SMC_INTERNAL void smc_pool_run(size_t n, int threads, void (*fn)(size_t i, void *user), void *user);
 
 #endif

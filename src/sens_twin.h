@@ -9,6 +9,8 @@
 #ifndef SMC_SENS_TWIN_H
 #define SMC_SENS_TWIN_H
 
+#include "internal.h"
+
 #include <stddef.h>
 
 #include "smc/model.h"
@@ -20,31 +22,31 @@ typedef struct smc_twins smc_twins;
  *  is the base model's initial state.  SMC_ESOLVER if a step changes the
  *  model's structure (unknowns, roots, fibres) or moves the drive's
  *  breakpoints, SMC_EINVAL if neither step fits between the bounds. */
-int smc_twins_alloc(const smc_model *m, const smc_protocol *pr, const double *y0, const size_t *offsets,
+SMC_INTERNAL int smc_twins_alloc(const smc_model *m, const smc_protocol *pr, const double *y0, const size_t *offsets,
                     size_t ns, smc_twins **out, smc_error *err);
-void smc_twins_free(smc_twins *tw);
+SMC_INTERNAL void smc_twins_free(smc_twins *tw);
 
 /** Has parameter i a twin? */
-int smc_twins_has(const smc_twins *tw, size_t i);
+SMC_INTERNAL int smc_twins_has(const smc_twins *tw, size_t i);
 
 /** out += F_p_i + F_yp sp (sp NULL: F_p_i alone), the central difference
  *  (F_twin+(t, y, yp + h sp) - F_twin-(t, y, yp - h sp)) / 2 h_i, the twins
  *  on m's active set (the residual is affine in the rates, so their part is
  *  exact).  Non-zero if a value is not finite. */
-int smc_twins_add_residual(smc_twins *tw, const smc_model *m, size_t i, double t, const double *y,
+SMC_INTERNAL int smc_twins_add_residual(smc_twins *tw, const smc_model *m, size_t i, double t, const double *y,
                            const double *yp, const double *spv, const double *F, double *out);
 
 /** Root r's derivative along parameter i, differenced as the residual. */
-double smc_twins_root_dp(smc_twins *tw, const smc_model *m, size_t i, double t, const double *y,
+SMC_INTERNAL double smc_twins_root_dp(smc_twins *tw, const smc_model *m, size_t i, double t, const double *y,
                          const double *yp, const double *g0, size_t r);
 
 /** Differential part of the initial sensitivity: the twins' initial states
  *  differenced where id > 0, zero elsewhere (the algebraic part is
  *  projected afterwards). */
-void smc_twins_initial(smc_twins *tw, size_t i, const double *id, double *s);
+SMC_INTERNAL void smc_twins_initial(smc_twins *tw, size_t i, const double *id, double *s);
 
 /** Can the twins of the parameter at offset be built for the parameter set
  *  p (SMC_OK), or must its derivative go by differences? */
-int smc_twins_probe(const smc_params *p, size_t offset);
+SMC_INTERNAL int smc_twins_probe(const smc_params *p, size_t offset);
 
 #endif

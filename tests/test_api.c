@@ -561,6 +561,30 @@ static int sanitized(void)
     return f && strstr(f, "-fsanitize=address");
 }
 
+/* libsmc.so exports the API of include/smc and nothing else: every smc_
+ * function in its dynamic symbol table is declared in a public header (the
+ * private ones carry SMC_INTERNAL), and every function the headers declare,
+ * but for their static inline helpers, is there (204 of them). */
+Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
+{
+    char dir[FX_DIR], cmd[1024], *out;
+    fx_mkdtemp(dir);
+    snprintf(cmd, sizeof cmd,
+             "(nm -D --defined-only %s/libsmc.so | awk '$2 == \"T\" {print $3}' | grep '^smc_' | sort -u > %s/lib.txt && "
+             "cat include/smc/*.h | grep -v 'static inline' | grep -oE '\\bsmc_[A-Za-z0-9_]+\\(' | tr -d '(' | "
+             "sort -u > %s/api.txt && wc -l < %s/api.txt && comm -3 %s/lib.txt %s/api.txt)",
+             build_dir(), dir, dir, dir, dir, dir);
+    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    long n = strtol(out, NULL, 10);
+    const char *diff = strchr(out, '\n');
+    cr_log_info("%ld public functions", n);
+    cr_expect(n > 150, "the headers' functions were found: %s", out);
+    cr_expect(diff && diff[1] == '\0', "exported but not public (left) or public but not exported (right):\n%s",
+              diff ? diff + 1 : out);
+    free(out);
+    fx_rmtree(dir);
+}
+
 /* The optimiser example with a small budget: BFGS on thickness and T_g with
  * the API's gradients raises the limit-cycle stroke of the self-accommodated
  * strip from its start (the config's 2 mm, 44.59 degC: stroke 3.43 mm,
