@@ -77,17 +77,12 @@ static int in_list(const size_t *list, size_t n, size_t offset)
     return 0;
 }
 
-int smc_model_param_is_live(size_t offset)
-{
-    return in_list(live_fields, sizeof live_fields / sizeof live_fields[0], offset);
-}
-
 int smc_model_param_sens_kind(size_t offset)
 {
     const smc_param_info *pi = smc_param_by_offset(offset);
     if (!pi || pi->type != SMC_PT_DOUBLE)
         return SMC_SENS_NONE;
-    if (smc_model_param_is_live(offset))
+    if (in_list(live_fields, sizeof live_fields / sizeof live_fields[0], offset))
         return SMC_SENS_LIVE;
     if (in_list(no_sens_fields, sizeof no_sens_fields / sizeof no_sens_fields[0], offset))
         return SMC_SENS_NONE;
@@ -753,15 +748,20 @@ static double rate_slack(double T_dot)
  * switches is not good enough and made cells switch back and forth. */
 #define SMP_RATE_SLACK 1e-3
 
+/* The unknown xi of SMA fibre q (eps_t follows it). */
+static size_t sma_xi_index(const smc_model *m, size_t q)
+{
+    return smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+}
+
 /* State, rates and drive of SMA fibre q. */
 static void sma_point(const smc_model *m, size_t q, const drive *d, const double *y,
                       const double *yp, smc_sma_state *s, smc_sma_state *sd, smc_sma_point *pt)
 {
-    const smc_beam *b = &m->beam;
     int e = (int)(q / m->sec->n_sma);
     size_t i = q % m->sec->n_sma;
     const smc_fibre *f = &m->sec->fib[i];
-    size_t base = smc_beam_sec(b, e), o = base + 1 + f->state;
+    size_t o = sma_xi_index(m, q);
     s->xi = y[o];
     s->eps_t = y[o + 1];
     sd->xi = yp[o];
@@ -913,7 +913,7 @@ size_t smc_model_completed_states(smc_model *m, double t, const double *y, const
         sma_roots(&m->p.sma, m->snap[q], 0, &st, &sd, &pt, g); /* g[1]: the far edge under the branch it left */
         if (!(g[1] <= T_ON))
             continue;
-        size_t o = smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+        size_t o = sma_xi_index(m, q);
         idx[k++] = o; /* xi: 0 after A_f, 1 after M_f */
         if (m->snap[q] == SMC_SMA_REVERSE)
             idx[k++] = o + 1; /* eps_t = 0 after A_f */
@@ -929,7 +929,7 @@ int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index)
         return SMC_ROOT_ENTRY; /* sma_roots: g0, g1 of an elastic fibre are its surfaces */
     if (r % 2 == 0)
         return SMC_ROOT_RATE_EXIT;
-    *xi_index = smc_beam_sec(&m->beam, (int)(q / m->sec->n_sma)) + 1 + m->sec->fib[q % m->sec->n_sma].state;
+    *xi_index = sma_xi_index(m, q);
     return SMC_ROOT_BAND_END;
 }
 

@@ -101,7 +101,7 @@ static int twin_pair(smc_twins *tw, const smc_model *m, const smc_protocol *pr, 
                      size_t off, smc_error *err)
 {
     const smc_param_info *pi = smc_param_by_offset(off);
-    double p0 = *(const double *)((const char *)smc_model_params(m) + off);
+    double p0 = smc_param_get_number(smc_model_params(m), pi);
     double h = p0 != 0 ? TWIN_REL_STEP * fabs(p0) : TWIN_REL_STEP * fmin(1.0, 1e-2 * (pi->max - pi->min));
     for (size_t s = 0; s < 2; s++) {
         size_t j = 2 * i + s;

@@ -564,7 +564,7 @@ static int sanitized(void)
 /* libsmc.so exports the API of include/smc and nothing else: every smc_
  * function in its dynamic symbol table is declared in a public header (the
  * private ones carry SMC_INTERNAL), and every function the headers declare,
- * but for their static inline helpers, is there (204 of them). */
+ * but for their static inline helpers, is there (203 of them). */
 Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
 {
     char dir[FX_DIR], cmd[1024], *out;

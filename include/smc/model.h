@@ -42,17 +42,11 @@ const smc_params *smc_model_params(const smc_model *m);
  * (sensitivities perturb it in place). */
 double *smc_model_param_field(smc_model *m, size_t offset);
 
-/** Does the residual read the double parameter at this offset as it runs?
- * SMA and SMP law constants and the effects' law parameters do; geometry,
- * wire layout, densities, the drive and numerical settings are built into
- * the section, loads, thermal network and protocol at allocation and do not
- * (see smc_model_param_sens_kind). */
-int smc_model_param_is_live(size_t offset);
-
 enum { SMC_SENS_NONE = 0, SMC_SENS_LIVE = 1, SMC_SENS_TWIN = 2 };
 /** How forward sensitivities reach the parameter at this offset:
- * SMC_SENS_LIVE (kept in the model's parameters, read by the residual or
- * not at all: F_p by stepping it in place), SMC_SENS_TWIN (built into the
+ * SMC_SENS_LIVE (kept in the model's parameters and read by the residual as
+ * it runs, or not at all: the SMA and SMP law constants and the effects' law
+ * parameters; F_p by stepping it in place), SMC_SENS_TWIN (built into the
  * section, beam, loads, thermal network or drive amplitudes at allocation:
  * F_p across twin models allocated with the parameter stepped), or
  * SMC_SENS_NONE (numerics, drive durations, the measurement chain, and any
