@@ -44,6 +44,7 @@ typedef struct ws {
     double *Jy;                         /* [J.nnz] dF/dy */
     double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
     unsigned long jgen;                 /* counts the points jac_split assembled at */
+    double yp_scale;                    /* vec_scale of the rates there (for sens_update's steps) */
     double *last;                       /* [3 n ns]: per parameter the last (s, sp, residual) ... */
     unsigned long *last_gen;            /* [ns] ... and the point it is for (0: none) */
     size_t *zero;                       /* [n] unknowns of completed transformations (an event's) */
@@ -393,20 +394,27 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
 
 /* ---- forward sensitivities ------------------------------------------------- */
 
-/* The step of a directional difference of the root functions along
- * (s, sp) at an event: relative change 1e-5 of every unknown (measured
- * against max(|y_k|, 1e-3 max|y|)), the tightest binding: smaller steps
+/* The step of a directional difference along sv from y (the root functions
+ * at an event; the rates in sens_update): relative change 1e-5 of every
+ * component (measured against max(|y_k|, 1e-3 ymax), ymax = vec_scale(y)),
+ * the tightest binding: smaller steps
  * drown the difference in round-off; larger ones carry a fibre near xi = 0,
  * whose reverse law holds eps_t / xi, off its linear range. */
-static double state_step(ws *w, const double *y, const double *sv)
+static double state_step(const double *y, double ymax, const double *sv, size_t n)
 {
-    size_t n = smc_model_size(w->m);
-    double ymax = 1, r = 0;
-    for (size_t k = 0; k < n; k++)
-        ymax = fmax(ymax, fabs(y[k]));
+    double r = 0;
     for (size_t k = 0; k < n; k++)
         r = fmax(r, fabs(sv[k]) / fmax(fabs(y[k]), 1e-3 * ymax));
     return 1e-5 / fmax(r, 1e-5);
+}
+
+/* max(1, max_k |v_k|): state_step's scale of v. */
+static double vec_scale(const double *v, size_t n)
+{
+    double m = 1;
+    for (size_t k = 0; k < n; k++)
+        m = fmax(m, fabs(v[k]));
+    return m;
 }
 
 /* The step of a live parameter's forward difference: 1e-5 |p| (1e-5 at p = 0). */
@@ -420,7 +428,7 @@ static double root_direction(ws *w, double t, size_t i, size_t r, const double *
 {
     size_t n = smc_model_size(w->m);
     const double *sv = N_VGetArrayPointer(w->yS[i]), *spv = N_VGetArrayPointer(w->ypS[i]);
-    double d = state_step(w, y, sv);
+    double d = state_step(y, vec_scale(y, n), sv, n);
     for (size_t k = 0; k < n; k++) {
         w->ys[k] = y[k] + d * sv[k];
         w->yps[k] = yp[k] + d * spv[k];
@@ -455,6 +463,7 @@ static int jac_split(ws *w, double t, const double *y, const double *yp)
     memcpy(w->jy + n, yp, n * sizeof *yp);
     w->jt = t;
     w->jgen++;
+    w->yp_scale = vec_scale(yp, n);
     return 0;
 }
 
@@ -537,7 +546,7 @@ static int sens_update(ws *w, double t, const double *y, const double *yp, const
     if (dmax == 0)
         return 0;
     /* ys holds the rate change; the difference works in yps and Fs */
-    return add_rate_difference(w, t, y, yp, w->ys, state_step(w, yp, w->ys), F, out);
+    return add_rate_difference(w, t, y, yp, w->ys, state_step(yp, w->yp_scale, w->ys, n), F, out);
 }
 
 /* sens_fresh at a new point, sens_update at one parameter i was evaluated
