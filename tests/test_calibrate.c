@@ -380,6 +380,19 @@ static void expect_dsc_temps(const char *name, int with_heating_col)
     smc_dsc_free(&d);
 }
 
+/* A comparison against a cycle without samples is refused (it divided by
+ * zero), naming the file. */
+Test(calibrate, isobaric_compare_refuses_an_empty_cycle)
+{
+    smc_params p;
+    smc_params_default(&p);
+    smc_isobaric d = {.path = "empty.csv", .n = 0};
+    smc_isobaric_cmp k;
+    smc_error err = {0, ""};
+    cr_expect_eq(smc_isobaric_compare(&p.sma, 100.0, &d, &k, &err), SMC_EINVAL);
+    cr_expect(strstr(err.msg, "empty.csv: no samples"), "%s", err.msg);
+}
+
 Test(calibrate, dsc_tangent_construction_meets_baseline_at_mean_plus_minus_two_sd)
 {
     expect_dsc_temps("dsc_trend.csv", 0);
