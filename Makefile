@@ -66,6 +66,7 @@ $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_gradient
 	$(BUILD)/bench_cycle configs/paper.ini
 	$(BUILD)/bench_gradient
+	sh scripts/bench-ir.sh $(BUILD)/bench_gradient
 	$(BUILD)/bench_diagnose
 
 # API reference from the headers' doc comments (doxygen is optional).

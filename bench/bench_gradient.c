@@ -7,9 +7,15 @@
  * within minutes, so each gradient call is timed next to a plain run and
  * the ratio taken pair by pair: the median of 9 pairs, with their range.
  * (The fastest gradient over the fastest run is no better: a drift between
- * the two sets moved it from 6.3x to 8.3x.) */
+ * the two sets moved it from 6.3x to 8.3x.)
+ * `bench_gradient --count SET THREADS STAGES` (SET optimiser or design)
+ * loads the model, then (STAGES >= 1) does one plain run and (STAGES 2) one
+ * gradient, nothing else, for scripts/bench-ir.sh to count instructions
+ * under callgrind by difference: a cost the drift cannot move, and with
+ * threads the CPU the gradient takes, not its wall time. */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include <gsl/gsl_errno.h>
@@ -85,14 +91,42 @@ static int report(smc_actuator *a, const char *name, const char *const *keys, co
     return 0;
 }
 
-int main(void)
+static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+
+/* --count: one plain run (stages >= 1), then one gradient of both metrics along SET (stages 2). */
+static int count_once(smc_actuator *a, const char *set, int threads, int stages, smc_error *e)
+{
+    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+    int design = !strcmp(set, "design");
+    if (!design && strcmp(set, "optimiser")) {
+        smc_error_set(e, SMC_EINVAL, "--count: SET is optimiser or design, not '%s'", set);
+        return 1;
+    }
+    double g[64];
+    return (stages >= 1 && smc_actuator_run(a, e)) ||
+           (stages >= 2 &&
+            smc_actuator_gradients(a, metrics, 2, design ? design_keys : opt_keys, design ? 9 : 2, 0, threads, g, e));
+}
+
+int main(int argc, char **argv)
 {
     gsl_set_error_handler_off();
     smc_actuator *a;
     smc_error e = {0, ""};
+    if (argc != 1 && !(argc == 5 && !strcmp(argv[1], "--count"))) {
+        fprintf(stderr, "usage: bench_gradient [--count optimiser|design THREADS STAGES]\n");
+        return 2;
+    }
     if (smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e)) {
         fprintf(stderr, "bench_gradient: %s\n", e.msg);
         return 1;
+    }
+    if (argc == 5) {
+        int rc = count_once(a, argv[2], atoi(argv[3]), atoi(argv[4]), &e);
+        if (rc)
+            fprintf(stderr, "bench_gradient: %s\n", e.msg);
+        smc_actuator_free(a);
+        return rc;
     }
     cost c0;
     int rc = time_pairs(a, 1, law_keys, 1, 1, &c0, &e);
@@ -100,7 +134,6 @@ int main(void)
         printf("gradient of limit_stroke_mm (self-accommodated cycle, IDAS forward sensitivities); fastest run "
                "%.1f ms\n", c0.run_ms);
     /* examples/optimise.c's gradient: both metrics along its design vector */
-    static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
     for (int th = 1; !rc && th <= 2; th++) {
         cost c;
         rc = time_pairs(a, 2, opt_keys, 2, th, &c, &e);
