@@ -13,6 +13,7 @@
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include "jac.h"
+#include "kernels.h"
 #include "sens_twin.h"
 #include "smc/effects.h"
 
@@ -166,6 +167,9 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
     w->F1 = malloc(n * sizeof *w->F1);
     if (!w->y || !w->yp || !w->id || !w->x || !w->rhs || !w->F0 || !w->F1)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory (%zu unknowns)", n);
+    N_Vector tuned[5] = {w->y, w->yp, w->id, w->x, w->rhs}; /* IDAS clones y and yp: its vectors too */
+    for (int i = 0; i < 5; i++)
+        smc_kernels_vector(tuned[i]);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     smc_model_initial_state(m, y);
     smc_model_id(m, N_VGetArrayPointer(w->id)); /* the t0 rate projection needs it */
@@ -178,6 +182,7 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
         w->A[k] = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
         if (!w->A[k])
             return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
+        smc_kernels_sparse(w->A[k]);
         w->LS[k] = SUNLinSol_KLU(w->y, w->A[k], w->ctx);
         if (!w->LS[k])
             return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");

@@ -1,0 +1,123 @@
+/* Kernels for the serial N_Vector and sparse-matrix operations IDAS spends
+ * its time in.
+ * Debian 12's SUNDIALS 6.4.1 libraries are built without optimisation
+ * (objdump of libsundials_idas.so.5: every loop counter lives on the stack;
+ * a 145-element N_VScale executes about 2000 instructions), and those loops
+ * made a third of a plain run (the sparse matrix's zeroing another 2 %).  The kernels here are the same arithmetic,
+ * operation for operation and in the same order, compiled with smc's flags:
+ * the results are bit-identical (tests/test_kernels.c compares them with
+ * the stock N_V*_Serial on every case of their scalars). */
+#include "kernels.h"
+
+#include <math.h>
+#include <string.h>
+
+static sunindextype len(N_Vector v) { return NV_LENGTH_S(v); }
+static realtype *data(N_Vector v) { return NV_DATA_S(v); }
+
+/* z = a x + b y.  The stock kernel's cases differ in rounding only where it
+ * factors the scalar out: a = b gives a (x + y), a = -b gives a (x - y);
+ * its other cases (1 and -1 coefficients, axpy in place) round as a x + b y. */
+static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
+{
+    sunindextype n = len(z);
+    const realtype *xd = data(x), *yd = data(y);
+    realtype *zd = data(z);
+    if (a == b && !(a == 1 && b == 1))
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a * (xd[i] + yd[i]);
+    else if (a == -b && !(a == 1 || b == 1))
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a * (xd[i] - yd[i]);
+    else
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = a * xd[i] + b * yd[i];
+}
+
+static void scale(realtype c, N_Vector x, N_Vector z)
+{
+    sunindextype n = len(z);
+    const realtype *xd = data(x);
+    realtype *zd = data(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = c * xd[i];
+}
+
+static void constant(realtype c, N_Vector z)
+{
+    sunindextype n = len(z);
+    realtype *zd = data(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = c;
+}
+
+static realtype wsqr_sum(N_Vector x, N_Vector w)
+{
+    sunindextype n = len(x);
+    const realtype *xd = data(x), *wd = data(w);
+    realtype sum = 0;
+    for (sunindextype i = 0; i < n; i++) {
+        realtype p = xd[i] * wd[i];
+        sum += p * p;
+    }
+    return sum;
+}
+
+static realtype wrms_norm(N_Vector x, N_Vector w)
+{
+    return sqrt(wsqr_sum(x, w) / (realtype)len(x));
+}
+
+/* The error weights 1 / (rtol |y| + atol): abs, add_const and inv. */
+static void absolute(N_Vector x, N_Vector z)
+{
+    sunindextype n = len(z);
+    const realtype *xd = data(x);
+    realtype *zd = data(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = fabs(xd[i]);
+}
+
+static void add_const(N_Vector x, realtype b, N_Vector z)
+{
+    sunindextype n = len(z);
+    const realtype *xd = data(x);
+    realtype *zd = data(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = xd[i] + b;
+}
+
+static void inverse(N_Vector x, N_Vector z)
+{
+    sunindextype n = len(z);
+    const realtype *xd = data(x);
+    realtype *zd = data(z);
+    for (sunindextype i = 0; i < n; i++)
+        zd[i] = 1.0 / xd[i];
+}
+
+void smc_kernels_vector(N_Vector v)
+{
+    v->ops->nvlinearsum = linear_sum;
+    v->ops->nvscale = scale;
+    v->ops->nvconst = constant;
+    v->ops->nvwsqrsumlocal = wsqr_sum;
+    v->ops->nvwrmsnorm = wrms_norm;
+    v->ops->nvabs = absolute;
+    v->ops->nvaddconst = add_const;
+    v->ops->nvinv = inverse;
+}
+
+/* Values, column indices and row pointers to 0, as SUNMatZero_Sparse. */
+static int sparse_zero(SUNMatrix A)
+{
+    memset(SM_DATA_S(A), 0, (size_t)SM_NNZ_S(A) * sizeof(realtype));
+    memset(SM_INDEXVALS_S(A), 0, (size_t)SM_NNZ_S(A) * sizeof(sunindextype));
+    memset(SM_INDEXPTRS_S(A), 0, (size_t)(SM_NP_S(A) + 1) * sizeof(sunindextype));
+    return SUNMAT_SUCCESS;
+}
+
+void smc_kernels_sparse(SUNMatrix A)
+{
+    A->ops->zero = sparse_zero;
+}

@@ -1,0 +1,21 @@
+/* Private: optimised kernels for SUNDIALS' serial vectors and sparse
+ * matrices (see kernels.c). */
+#ifndef SMC_KERNELS_H
+#define SMC_KERNELS_H
+
+#include <nvector/nvector_serial.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include "internal.h"
+
+/* Point v's hot operations (linear sum, scale, constant, weighted RMS norm,
+ * and the error weights' absolute value, shift and inverse) at smc's
+ * kernels; clones (N_VClone, IDAS's own vectors) inherit them.  Results are
+ * bit-identical to the stock serial ones. */
+SMC_INTERNAL void smc_kernels_vector(N_Vector v);
+
+/* The same for a sparse matrix's zeroing (IDAS zeroes its matrix before
+ * every Jacobian evaluation). */
+SMC_INTERNAL void smc_kernels_sparse(SUNMatrix A);
+
+#endif
