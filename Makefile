@@ -29,6 +29,10 @@ $(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -c $< -o $@
 
+# The vector kernels stand in for Debian's unoptimised SUNDIALS loops
+# (src/kernels.c): vectorised, with the runtime alias check -O2 leaves out.
+$(BUILD)/src/kernels.o: CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
+
 $(BUILD)/libsmc.a: $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
