@@ -40,11 +40,10 @@ typedef struct ws {
     const size_t *soff;
     N_Vector *yS, *ypS;
     double *ys, *yps, *Fs; /* perturbed state, rates and residual */
-    double *dir;           /* [n] the rates' part of a fresh sensitivity residual, sp - cj s */
     double *yp_before, *g0, *g1, *dtau; /* rates before an event, root values, dtau/dp */
     smc_twins *tw;                      /* F_p of the parameters built in at allocation */
-    double *Jy;                         /* [J.nnz] dF/dy + jc dF/dy' */
-    double *jy, jt, jc;                 /* [2 n] (y, yp), t and cj they are for (jt NAN: none) */
+    double *Jy;                         /* [J.nnz] dF/dy */
+    double *jy, jt;                     /* [2 n] (y, yp) and t they are for (jt NAN: none) */
     unsigned long jgen;                 /* counts the points jac_split assembled at */
     double yp_scale;                    /* vec_scale of the rates there (for sens_update's steps) */
     double *last;                       /* [3 n ns]: per parameter the last (s, sp, residual) ... */
@@ -450,32 +449,30 @@ static double root_direction(ws *w, double t, size_t i, size_t r, const double *
     return gs + (w->g1[r] - w->g0[r]) / dp;
 }
 
-/* F_y + cj F_y' at (t, y, yp) into w->Jy, for the state part of the
- * sensitivity residuals: the Newton iterations' Jacobian (analytic but for
- * the fibre rows' law derivatives, forward differences within 1.4e-4 of
- * central ones) with a = 1, b = cj: IDAS's corrector moves sp by cj times
- * the move of s, so this matrix alone carries a residual from one iterate
- * to the next (sens_update).  cj = 0: F_y (the projections at restarts). */
-static int jac_split(ws *w, double t, const double *y, const double *yp, double cj)
+/* dF/dy at (t, y, yp) into w->Jy, for the state part of the sensitivity
+ * residuals: the Newton iterations' Jacobian (analytic but for the fibre
+ * rows' law derivatives, forward differences within 1.4e-4 of central
+ * ones), assembled with a = 1, b = 0 (a F_y + b F_y' on the differential
+ * rows, F_y on the algebraic ones). */
+static int jac_split(ws *w, double t, const double *y, const double *yp)
 {
     size_t n = smc_model_size(w->m);
-    if (t == w->jt && cj == w->jc && !memcmp(w->jy, y, n * sizeof *y) && !memcmp(w->jy + n, yp, n * sizeof *yp))
+    if (t == w->jt && !memcmp(w->jy, y, n * sizeof *y) && !memcmp(w->jy + n, yp, n * sizeof *yp))
         return 0; /* the staggered corrector's iterations share the point */
     smc_jac_zero(&w->J);
-    smc_model_jacobian(w->m, t, y, yp, 1.0, cj, &w->J);
+    smc_model_jacobian(w->m, t, y, yp, 1.0, 0.0, &w->J);
     if (w->J.miss)
         return -1;
     memcpy(w->Jy, w->J.val, w->J.nnz * sizeof *w->Jy);
     memcpy(w->jy, y, n * sizeof *y);
     memcpy(w->jy + n, yp, n * sizeof *yp);
     w->jt = t;
-    w->jc = cj;
     w->jgen++;
     w->yp_scale = vec_scale(yp, n);
     return 0;
 }
 
-/* out = (F_y + cj F_y') s from jac_split. */
+/* out = F_y s from jac_split. */
 static void jac_apply(const ws *w, const double *sv, double *out)
 {
     const struct smc_jac *J = &w->J;
@@ -519,46 +516,39 @@ static int add_param_part(ws *w, double t, size_t i, const double *y, const doub
 }
 
 /* The sensitivity residual F_y s + F_y' sp + F_p_i (sp NULL: without the
- * rate term), linear in (s, sp): (F_y + cj F_y') s from the Jacobian
- * (after jac_split at the same point), the rest, F_p + F_y' (sp - cj s), by
- * differences in the rates and the parameter only (sp NULL: cj = 0).
- * Directional differences along s were tried first:
+ * rate term), linear in (s, sp): F_y s from the Jacobian (after jac_split
+ * at the same point), the rest by differences in the rates and the
+ * parameter only.  Directional differences along s were tried first:
  * near a fibre's xi = 0 (reverse law eps_t' = (eps_t / xi) xi') no step in
  * y is both inside the linear range and above round-off, and IDAS's
  * sensitivity corrector failed to converge there. */
 static int sens_fresh(ws *w, double t, size_t i, const double *y, const double *yp, const double *F,
                       const double *sv, const double *spv, double *out)
 {
-    size_t n = smc_model_size(w->m);
     jac_apply(w, sv, out);
-    for (size_t k = 0; spv && k < n; k++)
-        w->dir[k] = spv[k] - w->jc * sv[k];
-    return add_param_part(w, t, i, y, yp, spv ? w->dir : NULL, F, out);
+    return add_param_part(w, t, i, y, yp, spv, F, out);
 }
 
 /* The same residual from the parameter's last one at this point (r0 at
- * (s0, sp0)), by linearity: r0 + (F_y + cj F_y') (s - s0) + F_y' d with
- * d = (sp - sp0) - cj (s - s0), so that F_p is not formed again (a twin's
- * costs two residuals, and IDAS's staggered corrector asks twice per
- * step).  IDAS moves sp by cj times the move of s, so d is round-off and
- * the update a matrix product; otherwise F_y' d by one difference of the
- * base residual (exact in the rates, as in add_param_part). */
+ * (s0, sp0)), by linearity: r0 + F_y (s - s0) + F_y' (sp - sp0), the rate
+ * part by one difference of the base residual (F_y' is exact in it, as in
+ * add_param_part), so that F_p is not formed again: a twin's costs two
+ * residuals, and IDAS's staggered corrector asks twice per step. */
 static int sens_update(ws *w, double t, const double *y, const double *yp, const double *F, const double *sv,
                        const double *spv, const double *last, double *out)
 {
     size_t n = smc_model_size(w->m);
     const double *s0 = last, *sp0 = last + n, *r0 = last + 2 * n;
-    double dmax = 0, scale = 0;
+    double dmax = 0;
     for (size_t k = 0; k < n; k++)
         w->ys[k] = sv[k] - s0[k];
     jac_apply(w, w->ys, out);
-    for (size_t k = 0; k < n; k++) { /* scale: the round-off of IDAS's sp = sp_pred + cj (s - s_pred) */
+    for (size_t k = 0; k < n; k++) {
         out[k] += r0[k];
-        w->ys[k] = (spv ? spv[k] - sp0[k] : 0.0) - w->jc * w->ys[k];
+        w->ys[k] = spv ? spv[k] - sp0[k] : 0.0;
         dmax = fmax(dmax, fabs(w->ys[k]));
-        scale = fmax(scale, (spv ? fabs(spv[k]) + fabs(sp0[k]) : 0.0) + w->jc * (fabs(sv[k]) + fabs(s0[k])));
     }
-    if (dmax <= 1e-12 * scale)
+    if (dmax == 0)
         return 0;
     /* ys holds the rate change; the difference works in yps and Fs */
     return add_rate_difference(w, t, y, yp, w->ys, state_step(yp, w->yp_scale, w->ys, n), F, out);
@@ -589,8 +579,7 @@ static int resS_fn(int Ns, realtype t, N_Vector y, N_Vector yp, N_Vector r, N_Ve
 {
     (void)t1, (void)t2, (void)t3;
     ws *w = ud;
-    realtype cj = 0;
-    if (IDAGetCurrentCj(w->ida, &cj) || jac_split(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), cj))
+    if (jac_split(w, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp)))
         return -1;
     for (int i = 0; i < Ns; i++)
         if (sens_direction(w, t, (size_t)i, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
@@ -611,7 +600,7 @@ static int sens_consistent(ws *w, double t, smc_error *err)
     double *rhs = N_VGetArrayPointer(w->rhs), *x = N_VGetArrayPointer(w->x);
     if (smc_model_residual(w->m, t, y, yp, w->F0))
         return smc_error_set(err, SMC_ENUMERIC, "non-finite residual at t = %.6g s (sensitivities)", t);
-    if (jac_split(w, t, y, yp, 0.0))
+    if (jac_split(w, t, y, yp))
         return smc_error_set(err, SMC_ESOLVER, "sensitivities: Jacobian entry outside its pattern at t = %.6g s", t);
     for (int pass = 0; pass < 2; pass++) { /* 0: algebraic part of s, 1: rates; one factorisation each */
         int slot;
@@ -645,7 +634,7 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     w->yS = N_VCloneVectorArray((int)w->ns, w->y);
     w->ypS = N_VCloneVectorArray((int)w->ns, w->y);
     size_t nr = smc_model_nroots(w->m);
-    w->ys = malloc(4 * n * sizeof *w->ys);
+    w->ys = malloc(3 * n * sizeof *w->ys);
     w->yp_before = malloc((n + 2 * nr + w->ns + 1) * sizeof *w->yp_before);
     w->Jy = malloc((w->J.nnz + 1) * sizeof *w->Jy);
     w->jy = malloc(2 * n * sizeof *w->jy);
@@ -662,7 +651,6 @@ static int sens_setup(ws *w, const smc_solve_opts *o, const smc_params *p, smc_e
     }
     w->yps = w->ys + n;
     w->Fs = w->yps + n;
-    w->dir = w->Fs + n;
     w->g0 = w->yp_before + n;
     w->g1 = w->g0 + nr;
     w->dtau = w->g1 + nr;
