@@ -301,6 +301,45 @@ Test(api, the_optimisers_gradient_agrees_with_extrapolated_differences, .timeout
     smc_actuator_free(a);
 }
 
+/* The sensitivities converge as the solver's tolerances tighten (rtol
+ * 1e-6 .. 1e-9, atol 1e-2 rtol), as the state does: at large cj (small
+ * steps) a sensitivity residual that is only right to O(cj h) shows here
+ * first; one did (d limit stroke/d thickness 2.62 at 1e-7, -7.3e4 at 1e-8,
+ * against 3.112).  Bound: 300 rtol relative to the 1e-9 value (the error
+ * goes as the tolerance).  Measured (2 cycles): d limit stroke/d thickness
+ * 3.1125065 / 3.1122167 / 3.1122189 / 3.1122201, i.e. 9.2e-5, 1.1e-6 and
+ * 3.9e-7 relative; d settled/d thickness 3.9e-5, 1.3e-6, 2.3e-7.  The T_g
+ * derivative, at the noise level by default (-3.1e-4 mm/degC), settles at
+ * -4.7e-5 / -4.8e-5 at 1e-8 / 1e-9 (bound 10 %). */
+Test(api, sensitivities_converge_as_the_tolerances_tighten, .timeout = 120)
+{
+    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+    static const char *const keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    double g[4][4];
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK);
+    for (int k = 0; k < 4; k++) {
+        double rtol = pow(10.0, -6 - k);
+        cr_assert_eq(smc_actuator_set(a, "solver.rtol", rtol, &e), SMC_OK, "%s", e.msg);
+        cr_assert_eq(smc_actuator_set(a, "solver.atol", 1e-2 * rtol, &e), SMC_OK, "%s", e.msg);
+        cr_assert_eq(smc_actuator_gradients(a, metrics, 2, keys, 2, 0, 1, g[k], &e), SMC_OK, "rtol %g: %s", rtol,
+                     e.msg);
+        cr_log_info("rtol %.0e: d stroke/d thickness %.7f, d settled/d thickness %.7f, d stroke/d T_g %.3e", rtol,
+                    g[k][0], g[k][2], g[k][1]);
+    }
+    for (int m = 0; m < 4; m += 2) { /* the thickness derivatives of both metrics */
+        double ref = g[3][m];
+        for (int k = 0; k < 3; k++)
+            cr_expect(fabs(g[k][m] - ref) < 300 * pow(10.0, -6 - k) * fabs(ref), "%s, rtol 1e-%d: %.7f against %.7f",
+                      metrics[m / 2], 6 + k, g[k][m], ref);
+        cr_expect(fabs(g[2][m] - ref) < fabs(g[0][m] - ref), "%s: no convergence", metrics[m / 2]);
+    }
+    cr_expect(fabs(g[2][1] - g[3][1]) < 0.1 * fabs(g[3][1]), "d stroke/d T_g settles: %.3e, %.3e", g[2][1], g[3][1]);
+    smc_actuator_free(a);
+}
+
 /* The keys built into the model at allocation (geometry, wire layout) go
  * through twin models; against the same closed form, differenced with a
  * relative step of 1e-4: 1e-3 relative.  The closed form bends the section
