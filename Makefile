@@ -30,8 +30,12 @@ $(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src
 	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -c $< -o $@
 
 # The vector kernels stand in for Debian's unoptimised SUNDIALS loops
-# (src/kernels.c): vectorised, with the runtime alias check -O2 leaves out.
-$(BUILD)/src/kernels.o: CFLAGS += -ftree-vectorize -fvect-cost-model=dynamic
+# (src/kernels.c): vectorised, with the runtime alias check -O2 leaves out,
+# and never contracted into FMAs (clang's default), which would break their
+# bit-identity with the stock loops.  Apart from CFLAGS, which make CFLAGS=...
+# replaces.
+SMC_KERNEL_FLAGS := -ftree-vectorize -fvect-cost-model=dynamic -ffp-contract=off
+$(BUILD)/src/kernels.o: SMC_CFLAGS += $(SMC_KERNEL_FLAGS)
 
 $(BUILD)/libsmc.a: $(LIB_OBJ)
 	@rm -f $@

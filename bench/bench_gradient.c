@@ -122,7 +122,12 @@ int main(int argc, char **argv)
         return 1;
     }
     if (argc == 5) {
-        int rc = count_once(a, argv[2], atoi(argv[3]), atoi(argv[4]), &e);
+        char *end1, *end2;
+        long th = strtol(argv[3], &end1, 10), st = strtol(argv[4], &end2, 10);
+        int rc = *end1 || *end2 || th < 1 || th > 64 || st < 0 || st > 2
+                     ? smc_error_set(&e, SMC_EINVAL, "--count: THREADS is 1..64 and STAGES 0, 1 or 2, not '%s' '%s'",
+                                     argv[3], argv[4])
+                     : count_once(a, argv[2], (int)th, (int)st, &e);
         if (rc)
             fprintf(stderr, "bench_gradient: %s\n", e.msg);
         smc_actuator_free(a);

@@ -1,12 +1,14 @@
 /* Kernels for the serial N_Vector and sparse-matrix operations IDAS spends
- * its time in.
- * Debian 12's SUNDIALS 6.4.1 libraries are built without optimisation
- * (objdump of libsundials_idas.so.5: every loop counter lives on the stack;
- * a 145-element N_VScale executes about 2000 instructions), and those loops
- * made a third of a plain run (the sparse matrix's zeroing another 2 %).  The kernels here are the same arithmetic,
- * operation for operation and in the same order, compiled with smc's flags:
- * the results are bit-identical (tests/test_kernels.c compares them with
- * the stock N_V*_Serial on every case of their scalars). */
+ * its time in.  Debian 12's SUNDIALS 6.4.1 libraries are built without
+ * optimisation (objdump of libsundials_idas.so.5: every loop counter lives
+ * on the stack; a 145-element N_VScale executes about 2000 instructions),
+ * and those loops made a third of a plain run (the sparse matrix's zeroing
+ * another 2 %).  The kernels here are the same arithmetic, operation for
+ * operation and in the same order, compiled optimised and without
+ * contraction into FMAs (the Makefile's SMC_KERNEL_FLAGS): the results are
+ * bit-identical but for which NaN a sum of two NaNs returns
+ * (tests/test_kernels.c compares them with the stock N_V*_Serial over
+ * special values and every case of their scalars). */
 #include "kernels.h"
 
 #include <math.h>
@@ -17,13 +19,14 @@ static realtype *data(N_Vector v) { return NV_DATA_S(v); }
 
 /* z = a x + b y.  The stock kernel's cases differ in rounding only where it
  * factors the scalar out: a = b gives a (x + y), a = -b gives a (x - y);
- * its other cases (1 and -1 coefficients, axpy in place) round as a x + b y. */
+ * its other cases (1 and -1 coefficients, axpy in place) round as a x + b y
+ * (a = b = -1 too: -y - x, whose zero is +0 where -(x + y) gives -0). */
 static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z)
 {
     sunindextype n = len(z);
     const realtype *xd = data(x), *yd = data(y);
     realtype *zd = data(z);
-    if (a == b && !(a == 1 && b == 1))
+    if (a == b && a != 1 && a != -1)
         for (sunindextype i = 0; i < n; i++)
             zd[i] = a * (xd[i] + yd[i]);
     else if (a == -b && !(a == 1 || b == 1))
@@ -34,13 +37,23 @@ static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector 
             zd[i] = a * xd[i] + b * yd[i];
 }
 
+/* z = c x; apart from x (in place the stock kernel always multiplies),
+ * c = 1 copies and c = -1 negates as it does (a product would keep a NaN's
+ * sign). */
 static void scale(realtype c, N_Vector x, N_Vector z)
 {
     sunindextype n = len(z);
     const realtype *xd = data(x);
     realtype *zd = data(z);
-    for (sunindextype i = 0; i < n; i++)
-        zd[i] = c * xd[i];
+    if (z != x && c == 1)
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = xd[i];
+    else if (z != x && c == -1)
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = -xd[i];
+    else
+        for (sunindextype i = 0; i < n; i++)
+            zd[i] = c * xd[i];
 }
 
 static void constant(realtype c, N_Vector z)

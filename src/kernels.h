@@ -11,7 +11,8 @@
 /* Point v's hot operations (linear sum, scale, constant, weighted RMS norm,
  * and the error weights' absolute value, shift and inverse) at smc's
  * kernels; clones (N_VClone, IDAS's own vectors) inherit them.  Results are
- * bit-identical to the stock serial ones. */
+ * bit-identical to the stock serial ones (but for the NaN a sum of two NaNs
+ * returns). */
 SMC_INTERNAL void smc_kernels_vector(N_Vector v);
 
 /* The same for a sparse matrix's zeroing (IDAS zeroes its matrix before

@@ -167,7 +167,7 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
     if (!w->y || !w->yp || !w->id || !w->x || !w->rhs || !w->F0 || !w->F1)
         return smc_error_set(err, SMC_ENOMEM, "solver: out of memory (%zu unknowns)", n);
     N_Vector tuned[5] = {w->y, w->yp, w->id, w->x, w->rhs}; /* IDAS clones y and yp: its vectors too */
-    for (int i = 0; i < 5; i++)
+    for (size_t i = 0; i < sizeof tuned / sizeof *tuned; i++)
         smc_kernels_vector(tuned[i]);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     smc_model_initial_state(m, y);

@@ -1,8 +1,11 @@
 /* The serial N_Vector and sparse-matrix kernels of src/kernels.c against
  * the stock ones (N_V*_Serial, SUNMatZero_Sparse from Debian's SUNDIALS):
- * bit for bit, on vectors with mixed magnitudes, signed zeros and every case
- * of the scalars the stock linear sum distinguishes (1, -1, equal, opposite,
- * zero, other), in place and not.  Bit-identical kernels leave every
+ * bit for bit (NaN against NaN: which NaN a sum of two returns is the one
+ * allowed difference), over special values (signed zeros, x = -y pairs,
+ * subnormals, huge values, infinities, NaN) in every pairing, lengths 0 to
+ * 8 (the vectorised loops' remainders) and 200, every case of the scalars
+ * the stock linear sum distinguishes (1, -1, equal, opposite, zero, other),
+ * and every aliasing of its operands.  Bit-identical kernels leave every
  * trajectory as it was. */
 #include <criterion/criterion.h>
 #include <math.h>
@@ -13,7 +16,15 @@
 
 #include "../src/kernels.h"
 
-#define N 145
+#define NMAX 200
+
+static const double special[] = {0.0, -0.0, 1.0, -1.0, 0.3, -0.3, 1e300, -1e300, 5e-324, -5e-324, 2.2e-308,
+                                 INFINITY, -INFINITY, NAN};
+#define NSPECIAL (sizeof special / sizeof special[0]) /* 14: 196 pairs fit in NMAX */
+static const double scalars[] = {1.0, -1.0, 0.0, -0.0, 0.3, -0.3, 2.5};
+#define NSCALAR (sizeof scalars / sizeof scalars[0])
+static const sunindextype lengths[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, NMAX};
+#define NLENGTH (sizeof lengths / sizeof lengths[0])
 
 typedef struct {
     SUNContext ctx;
@@ -33,111 +44,157 @@ static void fx_free(fixture *f)
     SUNContext_Free(&f->ctx);
 }
 
-/* A tuned vector and a stock one, both holding the same random entries. */
-static void pair(fixture *f, N_Vector *tuned, N_Vector *stock)
+/* Entry i of operand `which` (0, 1, ...): the first 196 entries pair every
+ * special value of operand 0 with every one of operand 1; random after. */
+static double entry(fixture *f, int which, sunindextype i)
 {
-    *tuned = N_VNew_Serial(N, f->ctx);
-    *stock = N_VNew_Serial(N, f->ctx);
-    cr_assert(*tuned && *stock);
-    smc_kernels_vector(*tuned);
-    double *t = NV_DATA_S((*tuned)), *s = NV_DATA_S((*stock));
-    for (int i = 0; i < N; i++) {
-        double u = gsl_rng_uniform(f->rng) - 0.5;
-        t[i] = i % 17 == 0 ? (i % 2 ? -0.0 : 0.0) : u * pow(10.0, (double)(i % 13) - 6);
-        s[i] = t[i];
-    }
+    size_t k = (size_t)i;
+    if (k < NSPECIAL * NSPECIAL)
+        return special[which ? k / NSPECIAL % NSPECIAL : k % NSPECIAL];
+    return (gsl_rng_uniform(f->rng) - 0.5) * pow(10.0, (double)(k % 13) - 6);
+}
+
+/* A tuned vector and a stock one of length n holding the same entries. */
+static void pair(fixture *f, sunindextype n, int which, N_Vector v[2])
+{
+    v[0] = N_VNew_Serial(n, f->ctx);
+    v[1] = N_VNew_Serial(n, f->ctx);
+    cr_assert(v[0] && v[1]);
+    smc_kernels_vector(v[0]);
+    for (sunindextype i = 0; i < n; i++)
+        NV_DATA_S(v[0])[i] = NV_DATA_S(v[1])[i] = entry(f, which, i);
+}
+
+/* Bit for bit; with any_nan, any NaN matches any NaN (a sum of two NaNs). */
+static int same_value(double a, double b, int any_nan)
+{
+    return memcmp(&a, &b, sizeof a) == 0 || (any_nan && isnan(a) && isnan(b));
+}
+
+static void same_as(N_Vector a, N_Vector b, int any_nan, const char *what)
+{
+    for (sunindextype i = 0; i < NV_LENGTH_S(a); i++)
+        cr_assert(same_value(NV_DATA_S(a)[i], NV_DATA_S(b)[i], any_nan), "%s, entry %ld: %a against stock %a", what,
+                  (long)i, NV_DATA_S(a)[i], NV_DATA_S(b)[i]);
 }
 
 static void same(N_Vector a, N_Vector b, const char *what)
 {
-    cr_assert(memcmp(NV_DATA_S(a), NV_DATA_S(b), N * sizeof(double)) == 0, "%s: not bit-identical", what);
+    same_as(a, b, 0, what);
 }
 
-static void destroy(N_Vector *v, int n)
+static void destroy(N_Vector v[2])
 {
-    for (int i = 0; i < n; i++)
-        N_VDestroy(v[i]);
+    N_VDestroy(v[0]);
+    N_VDestroy(v[1]);
 }
 
-static const double scalars[] = {1.0, -1.0, 0.0, 0.3, -0.3, 2.5};
-#define NS (sizeof scalars / sizeof scalars[0])
+/* One linear sum of each kind (s = 0 tuned, 1 stock) on x, y, z with the
+ * aliasing alias: 0 none, 1 z = x, 2 z = y, 3 y = x, 4 y = z = x. */
+static void linear_sum_case(double a, double b, int alias, N_Vector x[2], N_Vector y[2], N_Vector z[2])
+{
+    for (int s = 0; s < 2; s++) {
+        N_Vector yy = alias >= 3 ? x[s] : y[s];
+        N_Vector zz = alias == 1 || alias == 4 ? x[s] : alias == 2 ? y[s] : z[s];
+        if (s)
+            N_VLinearSum_Serial(a, x[s], b, yy, zz);
+        else
+            N_VLinearSum(a, x[s], b, yy, zz); /* through the tuned ops table */
+    }
+}
 
 Test(kernels, linear_sum_is_bit_identical_to_the_stock_kernel_in_every_case)
 {
     fixture f;
     fx_init(&f);
-    for (size_t i = 0; i < NS; i++)
-        for (size_t j = 0; j < NS; j++)
-            for (int alias = 0; alias < 3; alias++) { /* z apart, z = x, z = y */
-                N_Vector v[6];
-                pair(&f, &v[0], &v[1]); /* x */
-                pair(&f, &v[2], &v[3]); /* y */
-                pair(&f, &v[4], &v[5]); /* z */
-                double a = scalars[i], b = scalars[j];
-                N_Vector zt = alias == 1 ? v[0] : alias == 2 ? v[2] : v[4];
-                N_Vector zs = alias == 1 ? v[1] : alias == 2 ? v[3] : v[5];
-                N_VLinearSum(a, v[0], b, v[2], zt); /* through the tuned ops table */
-                N_VLinearSum_Serial(a, v[1], b, v[3], zs);
-                char what[64];
-                snprintf(what, sizeof what, "a = %g, b = %g, alias %d", a, b, alias);
-                same(zt, zs, what);
-                destroy(v, 6);
-            }
+    for (size_t l = 0; l < NLENGTH; l++)
+        for (size_t i = 0; i < NSCALAR; i++)
+            for (size_t j = 0; j < NSCALAR; j++)
+                for (int alias = 0; alias < 5; alias++) {
+                    N_Vector x[2], y[2], z[2];
+                    pair(&f, lengths[l], 0, x);
+                    pair(&f, lengths[l], 1, y);
+                    pair(&f, lengths[l], 2, z);
+                    linear_sum_case(scalars[i], scalars[j], alias, x, y, z);
+                    N_Vector *out = alias == 1 || alias == 4 ? x : alias == 2 ? y : z;
+                    char what[96];
+                    snprintf(what, sizeof what, "n %ld, a = %g, b = %g, alias %d", (long)lengths[l], scalars[i],
+                             scalars[j], alias);
+                    same_as(out[0], out[1], 1, what);
+                    destroy(x);
+                    destroy(y);
+                    destroy(z);
+                }
     fx_free(&f);
 }
 
-Test(kernels, scale_const_and_norms_are_bit_identical_and_clones_inherit_them)
+Test(kernels, scale_and_norms_are_bit_identical_at_every_length)
 {
     fixture f;
     fx_init(&f);
-    for (size_t i = 0; i < NS; i++)
-        for (int in_place = 0; in_place < 2; in_place++) {
-            N_Vector v[4];
-            pair(&f, &v[0], &v[1]);
-            pair(&f, &v[2], &v[3]);
-            N_VScale(scalars[i], v[0], in_place ? v[0] : v[2]);
-            N_VScale_Serial(scalars[i], v[1], in_place ? v[1] : v[3]);
-            same(in_place ? v[0] : v[2], in_place ? v[1] : v[3], "scale");
-            destroy(v, 4);
+    for (size_t l = 0; l < NLENGTH; l++) {
+        sunindextype n = lengths[l];
+        for (size_t i = 0; i < NSCALAR; i++)
+            for (int in_place = 0; in_place < 2; in_place++) {
+                N_Vector x[2], z[2];
+                pair(&f, n, 0, x);
+                pair(&f, n, 1, z);
+                N_VScale(scalars[i], x[0], in_place ? x[0] : z[0]);
+                N_VScale_Serial(scalars[i], x[1], in_place ? x[1] : z[1]);
+                same(in_place ? x[0] : z[0], in_place ? x[1] : z[1], "scale");
+                destroy(x);
+                destroy(z);
+            }
+        N_Vector x[2], w[2];
+        pair(&f, n, 0, x);
+        pair(&f, n, 1, w);
+        double nt = N_VWrmsNorm(x[0], w[0]), ns = N_VWrmsNorm_Serial(x[1], w[1]);
+        cr_assert(same_value(nt, ns, 1), "WRMS norm, n %ld: %a against %a", (long)n, nt, ns); /* NaN + NaN */
+        for (sunindextype k = NSPECIAL * NSPECIAL; n == NMAX && k-- > 0;) { /* finite too: NaN hides nothing */
+            NV_DATA_S(x[0])[k] = NV_DATA_S(x[1])[k] = 0.25 * (double)(k % 7) - 0.5;
+            NV_DATA_S(w[0])[k] = NV_DATA_S(w[1])[k] = 1.0 / (1.0 + (double)k);
         }
-    N_Vector x[2], w[2];
-    pair(&f, &x[0], &x[1]);
-    pair(&f, &w[0], &w[1]);
-    double nt = N_VWrmsNorm(x[0], w[0]), ns = N_VWrmsNorm_Serial(x[1], w[1]);
-    cr_assert(memcmp(&nt, &ns, sizeof nt) == 0, "WRMS norm %.17g vs %.17g", nt, ns);
-    double st = N_VWSqrSumLocal(x[0], w[0]), ss = N_VWSqrSumLocal_Serial(x[1], w[1]);
-    cr_assert(memcmp(&st, &ss, sizeof st) == 0, "weighted square sum %.17g vs %.17g", st, ss);
-    N_Vector c = N_VClone(x[0]); /* IDAS's own vectors are clones of the state */
-    cr_assert_not_null(c);
-    cr_assert(c->ops->nvlinearsum == x[0]->ops->nvlinearsum && c->ops->nvwrmsnorm == x[0]->ops->nvwrmsnorm);
-    cr_assert(c->ops->nvlinearsum != x[1]->ops->nvlinearsum, "the tuned table is smc's, not the stock one");
-    N_VConst(-0.0, c);
-    N_VConst_Serial(-0.0, w[1]);
-    cr_assert(memcmp(NV_DATA_S(c), NV_DATA_S(w[1]), N * sizeof(double)) == 0, "const");
-    N_VDestroy(c);
-    destroy(x, 2);
-    destroy(w, 2);
+        nt = N_VWSqrSumLocal(x[0], w[0]);
+        ns = N_VWSqrSumLocal_Serial(x[1], w[1]);
+        cr_assert(same_value(nt, ns, 0), "weighted square sum, n %ld: %a against %a", (long)n, nt, ns);
+        cr_assert(n < NMAX || isfinite(nt), "finite weights give a finite sum");
+        destroy(x);
+        destroy(w);
+    }
     fx_free(&f);
 }
 
-Test(kernels, error_weight_operations_are_bit_identical)
+Test(kernels, const_and_error_weight_operations_are_bit_identical_and_clones_inherit_them)
 {
     fixture f;
     fx_init(&f);
     N_Vector x[2], z[2];
-    pair(&f, &x[0], &x[1]);
-    pair(&f, &z[0], &z[1]);
+    pair(&f, NMAX, 0, x);
+    pair(&f, NMAX, 1, z);
     N_VAbs(x[0], z[0]);
     N_VAbs_Serial(x[1], z[1]);
     same(z[0], z[1], "abs");
     N_VAddConst(z[0], 1e-8, z[0]);
     N_VAddConst_Serial(z[1], 1e-8, z[1]);
     same(z[0], z[1], "add_const");
-    N_VInv(z[0], x[0]);
-    N_VInv_Serial(z[1], x[1]);
-    same(x[0], x[1], "inv");
-    destroy(x, 2);
-    destroy(z, 2);
+    N_VInv(x[0], z[0]); /* with zeros: infinities */
+    N_VInv_Serial(x[1], z[1]);
+    same(z[0], z[1], "inv");
+    N_VConst(-0.0, z[0]);
+    N_VConst_Serial(-0.0, z[1]);
+    same(z[0], z[1], "const");
+    N_Vector c = N_VClone(x[0]), *arr = N_VCloneVectorArray(3, x[0]); /* IDAS's vectors are clones of the state */
+    cr_assert(c && arr);
+    for (int k = -1; k < 3; k++) {
+        N_Vector v = k < 0 ? c : arr[k];
+        cr_assert(v->ops->nvlinearsum == x[0]->ops->nvlinearsum && v->ops->nvwrmsnorm == x[0]->ops->nvwrmsnorm &&
+                  v->ops->nvinv == x[0]->ops->nvinv);
+    }
+    cr_assert(c->ops->nvlinearsum != x[1]->ops->nvlinearsum, "the tuned table is smc's, not the stock one");
+    N_VDestroy(c);
+    N_VDestroyVectorArray(arr, 3);
+    destroy(x);
+    destroy(z);
     fx_free(&f);
 }
 
