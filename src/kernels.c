@@ -1,5 +1,5 @@
-/* Kernels for the serial N_Vector and sparse-matrix operations IDAS spends
- * its time in.  Debian 12's SUNDIALS 6.4.1 libraries are built without
+/* Kernels for the serial N_Vector, sparse-matrix and KLU operations IDAS
+ * spends its time in.  Debian 12's SUNDIALS 6.4.1 libraries are built without
  * optimisation (objdump of libsundials_idas.so.5: every loop counter lives
  * on the stack; a 145-element N_VScale executes about 2000 instructions),
  * and those loops made a third of a plain run (the sparse matrix's zeroing
@@ -13,6 +13,8 @@
 
 #include <math.h>
 #include <string.h>
+
+#include <sunlinsol/sunlinsol_klu.h>
 
 static sunindextype len(N_Vector v) { return NV_LENGTH_S(v); }
 static realtype *data(N_Vector v) { return NV_DATA_S(v); }
@@ -133,4 +135,30 @@ static int sparse_zero(SUNMatrix A)
 void smc_kernels_sparse(SUNMatrix A)
 {
     A->ops->zero = sparse_zero;
+}
+
+/* IDAReInit (every restart) re-initialises IDAS's linear solver, and KLU's
+ * then analyses the pattern afresh (AMD ordering; 6.5 % of a plain run),
+ * although smc's pattern is recorded once.  The analysis depends on the
+ * pattern alone, so factoring on the kept one gives the stock factors;
+ * without one (the first setup, or after SUNLinSol_KLUReInit), or for
+ * another size, the stock setup. */
+static int klu_setup(SUNLinearSolver S, SUNMatrix A)
+{
+    SUNLinearSolverContent_KLU c = S->content;
+    sun_klu_symbolic *sym = c->symbolic;
+    if (!c->first_factorize || !sym || SUNMatGetID(A) != SUNMATRIX_SPARSE || sym->n != SM_NP_S(A) ||
+        sym->nz != SM_INDEXPTRS_S(A)[SM_NP_S(A)])
+        return SUNLinSolSetup_KLU(S, A);
+    if (c->numeric)
+        sun_klu_free_numeric(&c->numeric, &c->common);
+    c->numeric = sun_klu_factor(SM_INDEXPTRS_S(A), SM_INDEXVALS_S(A), SM_DATA_S(A), sym, &c->common);
+    c->first_factorize = c->numeric == NULL;
+    c->last_flag = c->numeric ? SUNLS_SUCCESS : SUNLS_PACKAGE_FAIL_UNREC;
+    return c->last_flag;
+}
+
+void smc_kernels_klu(SUNLinearSolver S)
+{
+    S->ops->setup = klu_setup;
 }

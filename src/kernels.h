@@ -4,6 +4,7 @@
 #define SMC_KERNELS_H
 
 #include <nvector/nvector_serial.h>
+#include <sundials/sundials_linearsolver.h>
 #include <sunmatrix/sunmatrix_sparse.h>
 
 #include "internal.h"
@@ -18,5 +19,10 @@ SMC_INTERNAL void smc_kernels_vector(N_Vector v);
 /* The same for a sparse matrix's zeroing (IDAS zeroes its matrix before
  * every Jacobian evaluation). */
 SMC_INTERNAL void smc_kernels_sparse(SUNMatrix A);
+
+/* A KLU solver (SUNLinSol_KLU) that, re-initialised on the same pattern,
+ * factors on its kept symbolic analysis instead of redoing it: the same
+ * factors (the analysis depends on the pattern alone). */
+SMC_INTERNAL void smc_kernels_klu(SUNLinearSolver S);
 
 #endif

@@ -186,6 +186,7 @@ static int ws_init(ws *w, smc_model *m, smc_error *err)
         if (!w->LS[k])
             return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
         SUNLinSol_KLUSetOrdering(w->LS[k], 0); /* AMD: COLAMD fills the arrow-shaped blocks */
+        smc_kernels_klu(w->LS[k]);
     }
     return SMC_OK;
 }

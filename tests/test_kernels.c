@@ -1,18 +1,22 @@
-/* The serial N_Vector and sparse-matrix kernels of src/kernels.c against
- * the stock ones (N_V*_Serial, SUNMatZero_Sparse from Debian's SUNDIALS):
+/* The serial N_Vector, sparse-matrix and KLU kernels of src/kernels.c against
+ * the stock ones (N_V*_Serial, SUNMatZero_Sparse, SUNLinSolSetup_KLU from
+ * Debian's SUNDIALS):
  * bit for bit (NaN against NaN: which NaN a sum of two returns is the one
  * allowed difference), over special values (signed zeros, x = -y pairs,
  * subnormals, huge values, infinities, NaN) in every pairing, lengths 0 to
  * 8 (the vectorised loops' remainders) and 200, every case of the scalars
  * the stock linear sum distinguishes (1, -1, equal, opposite, zero, other),
- * and every aliasing of its operands.  Bit-identical kernels leave every
- * trajectory as it was. */
+ * and every aliasing of its operands; KLU re-initialised on the same
+ * pattern factors without a new analysis and solves bit-identically.
+ * Bit-identical kernels leave every trajectory as it was. */
 #include <criterion/criterion.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include <gsl/gsl_rng.h>
+
+#include <sunlinsol/sunlinsol_klu.h>
 
 #include "../src/kernels.h"
 
@@ -222,5 +226,81 @@ Test(kernels, sparse_zero_clears_what_the_stock_zero_clears)
     cr_assert(memcmp(SM_INDEXPTRS_S(A[0]), SM_INDEXPTRS_S(A[1]), 8 * sizeof(sunindextype)) == 0);
     for (int m = 0; m < 2; m++)
         SUNMatDestroy(A[m]);
+    fx_free(&f);
+}
+
+/* A 6x6 CSR matrix with an arrow pattern, values from v0 (diagonally dominant). */
+static SUNMatrix arrow(SUNContext ctx, double v0)
+{
+    SUNMatrix A = SUNSparseMatrix(6, 6, 16, CSR_MAT, ctx);
+    cr_assert_not_null(A);
+    sunindextype *rp = SM_INDEXPTRS_S(A), *ci = SM_INDEXVALS_S(A), k = 0;
+    for (sunindextype r = 0; r < 6; r++) {
+        rp[r] = k;
+        if (r > 0)
+            ci[k] = 0, SM_DATA_S(A)[k++] = 0.5 + v0 * (double)r;
+        ci[k] = r, SM_DATA_S(A)[k++] = 10.0 + v0 + (double)r;
+        if (r == 0)
+            for (sunindextype c = 1; c < 6; c++)
+                ci[k] = c, SM_DATA_S(A)[k++] = -0.25 * v0 * (double)c;
+    }
+    rp[6] = k;
+    return A;
+}
+
+/* Factor A (values v) and solve for b = (1, 2, ...) with the solver S. */
+static void factor_and_solve(SUNLinearSolver S, SUNMatrix A, double v, N_Vector x, N_Vector b)
+{
+    SUNMatrix B = arrow(x->sunctx, v);
+    memcpy(SM_DATA_S(A), SM_DATA_S(B), (size_t)SM_NNZ_S(B) * sizeof(double));
+    SUNMatDestroy(B);
+    cr_assert_eq(SUNLinSolSetup(S, A), SUNLS_SUCCESS);
+    cr_assert_eq(SUNLinSolSolve(S, A, x, b, 0.0), SUNLS_SUCCESS);
+}
+
+Test(kernels, klu_reinitialised_on_the_same_pattern_keeps_its_analysis_and_the_stock_factors)
+{
+    fixture f;
+    fx_init(&f);
+    SUNMatrix A[2] = {arrow(f.ctx, 1.0), arrow(f.ctx, 1.0)};
+    N_Vector x[2], b = N_VNew_Serial(6, f.ctx);
+    SUNLinearSolver S[2];
+    for (int i = 0; i < 6; i++)
+        NV_DATA_S(b)[i] = 1.0 + i;
+    for (int s = 0; s < 2; s++) { /* 0 tuned, 1 stock */
+        x[s] = N_VNew_Serial(6, f.ctx);
+        S[s] = SUNLinSol_KLU(x[s], A[s], f.ctx);
+        cr_assert(S[s] && x[s]);
+        cr_assert_eq(SUNLinSolInitialize(S[s]), SUNLS_SUCCESS);
+    }
+    smc_kernels_klu(S[0]);
+    for (int s = 0; s < 2; s++)
+        factor_and_solve(S[s], A[s], 1.0, x[s], b);
+    same(x[0], x[1], "first factorisation");
+    for (int s = 0; s < 2; s++) { /* a restart: IDAReInit re-initialises, then new values */
+        cr_assert_eq(SUNLinSolInitialize(S[s]), SUNLS_SUCCESS);
+        factor_and_solve(S[s], A[s], 7.0, x[s], b);
+    }
+    same(x[0], x[1], "after a re-initialisation");
+    /* no analysis happens: with an ordering KLU refuses, the stock setup fails where the tuned one factors */
+    for (int s = 0; s < 2; s++) {
+        SUNLinSol_KLUGetCommon(S[s])->ordering = 99;
+        cr_assert_eq(SUNLinSolInitialize(S[s]), SUNLS_SUCCESS);
+    }
+    cr_assert_eq(SUNLinSolSetup(S[1], A[1]), SUNLS_PACKAGE_FAIL_UNREC, "the stock setup analyses again");
+    cr_assert_eq(SUNLinSolSetup(S[0], A[0]), SUNLS_SUCCESS, "the tuned setup does not");
+    for (int s = 0; s < 2; s++) { /* a partial re-init drops the analysis: both analyse afresh */
+        SUNLinSol_KLUGetCommon(S[s])->ordering = 0;
+        cr_assert_eq(SUNLinSol_KLUReInit(S[s], A[s], 16, SUNKLU_REINIT_PARTIAL), SUNLS_SUCCESS);
+        factor_and_solve(S[s], A[s], 3.0, x[s], b);
+    }
+    same(x[0], x[1], "after SUNLinSol_KLUReInit");
+    cr_assert_not_null(SUNLinSol_KLUGetSymbolic(S[0]));
+    for (int s = 0; s < 2; s++) {
+        SUNLinSolFree(S[s]);
+        SUNMatDestroy(A[s]);
+        N_VDestroy(x[s]);
+    }
+    N_VDestroy(b);
     fx_free(&f);
 }
