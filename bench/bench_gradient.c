@@ -37,6 +37,9 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Both metrics of the optimiser example; time_pairs takes the first nm. */
+static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+
 typedef struct {
     double median, lo, hi, run_ms; /* pair ratios; the fastest plain run */
 } cost;
@@ -45,7 +48,6 @@ typedef struct {
 static int time_pairs(smc_actuator *a, size_t nm, const char *const *keys, size_t nk, int threads, cost *c,
                       smc_error *e)
 {
-    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
     double ratio[PAIRS], run = 1e30, g[64];
     for (int r = 0; r < PAIRS; r++) {
         double t0 = now_s();
@@ -96,7 +98,6 @@ static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
 /* --count: one plain run (stages >= 1), then one gradient of both metrics along SET (stages 2). */
 static int count_once(smc_actuator *a, const char *set, int threads, int stages, smc_error *e)
 {
-    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
     int design = !strcmp(set, "design");
     if (!design && strcmp(set, "optimiser")) {
         smc_error_set(e, SMC_EINVAL, "--count: SET is optimiser or design, not '%s'", set);

@@ -31,7 +31,7 @@ static void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector 
     if (a == b && a != 1 && a != -1)
         for (sunindextype i = 0; i < n; i++)
             zd[i] = a * (xd[i] + yd[i]);
-    else if (a == -b && !(a == 1 || b == 1))
+    else if (a == -b && a != 1 && a != -1)
         for (sunindextype i = 0; i < n; i++)
             zd[i] = a * (xd[i] - yd[i]);
     else

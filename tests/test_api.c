@@ -277,15 +277,25 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
  * the noise level: the sensitivity (-3.1e-4 mm/degC) and differences of 0.25
  * to 4 % (-6e-4 to +2.5e-4) only agree in being below 1e-3 mm/degC, against
  * 3.1 mm/mm along the thickness. */
-Test(api, the_optimisers_gradient_agrees_with_extrapolated_differences, .timeout = 120)
+static const char *const opt_metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
+static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
+
+/* The optimiser example's start: the self-accommodated strip, 2 cycles. */
+static smc_actuator *optimiser_start(void)
 {
-    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
-    static const char *const keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
     smc_actuator *a;
     smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK, "%s", e.msg);
+    return a;
+}
+
+Test(api, the_optimisers_gradient_agrees_with_extrapolated_differences, .timeout = 120)
+{
+    const char *const *metrics = opt_metrics, *const *keys = opt_keys;
+    smc_actuator *a = optimiser_start();
+    smc_error e = {0, ""};
     double g[4];
-    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
-    cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK);
     cr_assert_eq(smc_actuator_gradients(a, metrics, 2, keys, 2, 0, 1, g, &e), SMC_OK, "%s", e.msg);
     for (int m = 0; m < 2; m++) {
         double d4 = central(a, metrics[m], keys[0], 0.04), d2 = central(a, metrics[m], keys[0], 0.02);
@@ -313,13 +323,10 @@ Test(api, the_optimisers_gradient_agrees_with_extrapolated_differences, .timeout
  * -4.7e-5 / -4.8e-5 at 1e-8 / 1e-9 (bound 10 %). */
 Test(api, sensitivities_converge_as_the_tolerances_tighten, .timeout = 120)
 {
-    static const char *const metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
-    static const char *const keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
-    smc_actuator *a;
+    const char *const *metrics = opt_metrics, *const *keys = opt_keys;
+    smc_actuator *a = optimiser_start();
     smc_error e = {0, ""};
     double g[4][4];
-    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK);
-    cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK);
     for (int k = 0; k < 4; k++) {
         double rtol = pow(10.0, -6 - k);
         cr_assert_eq(smc_actuator_set(a, "solver.rtol", rtol, &e), SMC_OK, "%s", e.msg);
