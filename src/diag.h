@@ -1,6 +1,7 @@
-/* Private interface between the two halves of the diagnosis: diag_gap.c
- * (drive, model at the data's times, phases, features, gap statistics) and
- * diagnose.c (candidates, fits, ranking, held-out check). */
+/* Private interface between the parts of the diagnosis: diag_gap.c (drive,
+ * model at the data's times, phases, features, gap statistics), diag_fit.c
+ * (one candidate fitted with the nuisance constants), diag_rank.c (evidence,
+ * ranking, verdict) and diagnose.c (candidate set, stages, held-out check). */
 #ifndef SMC_DIAG_PRIVATE_H
 #define SMC_DIAG_PRIVATE_H
 
@@ -26,5 +27,41 @@ SMC_INTERNAL void smc_diag_features(const double *t, const double *y, const doub
 SMC_INTERNAL void smc_diag_gap_add(smc_diag_gap *g, const double *t, const double *data, const double *model, const double *T,
                       const int *phase, size_t n);
 SMC_INTERNAL void smc_diag_gap_finish(smc_diag_gap *g);
+
+#define BIC_SIGNIFICANT 10.0 /* "very strong" evidence (Kass & Raftery 1995) */
+#define BIC_CONFIDENT 6.0    /* "strong": margin below this is low confidence */
+#define NOISE_FACTOR 1.15    /* explained: the residual RMS within this factor of the noise */
+#define MIN_SHRINK_PCT 50.0  /* an effect must remove this share of the systematic gap nominal_refit leaves */
+
+/* Shared state of one diagnosis (diagnose.c fills it). */
+typedef struct diag_ctx {
+    const smc_params *nominal;
+    smc_measured *const *runs; /* training then held-out (spikes replaced) */
+    size_t ntrain, nhold, ntot; /* ntot: samples of the training runs */
+    double **y_nom;            /* [run] nominal model at the data's times */
+    int **phase;               /* [run] nominal phases */
+    double **T;                /* [run] nominal drive (wire) temperature */
+    double noise_mm, rss_nom;
+    double prior_w;            /* weight of a prior row: one prior sd costs prior_w^2 of RSS */
+    double *J_nuis;            /* [ntot x nnuis] nominal model's d deflection / d nuisance at nominal_refit */
+    size_t nnuis;
+    const smc_diag_opts *o;
+} diag_ctx;
+
+/* A fitted parameter into p: a registry key, or a nuisance band shift added
+ * to base's values of both of its keys (diagnose.c). */
+SMC_INTERNAL int smc_diag_set_param(smc_params *p, const smc_params *base, const char *key, double v, smc_error *err);
+/* Fit (or, without parameters, evaluate) one candidate on the training runs:
+ * its own parameters with the nuisances held, or (polish) all of them
+ * together from cd->x; the outcome in cd (status, msg, x, rss, after, ...). */
+SMC_INTERNAL void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish);
+/* The candidate at its fitted x on runs [0, nr): observed deflection into y
+ * (all runs' samples in order). */
+SMC_INTERNAL int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err);
+/* Evidence, ranking (winner first), verdict, confidence and downgrades. */
+SMC_INTERNAL void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d);
+/* Largest drift of the per-cycle error (max and end deflection) of model y
+ * against the training data, over the cycles after the first (mm). */
+SMC_INTERNAL double smc_diag_cycle_drift(const diag_ctx *d, const double *y, double *stroke_mm);
 
 #endif

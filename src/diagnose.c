@@ -14,28 +14,55 @@
 #include "smc/effects.h"
 #include "smc/fit.h"
 
-#define BIC_SIGNIFICANT 10.0 /* "very strong" evidence (Kass & Raftery 1995) */
-#define BIC_CONFIDENT 6.0    /* "strong": margin below this is low confidence */
-#define NOISE_FACTOR 1.15    /* explained: the residual RMS within this factor of the noise */
+#define OUTLIER_SIGMA 6.0    /* a sample this far from its neighbours' mean (in noise sd) is a spike */
+#define DRIFT_STROKE 0.05    /* a cycle-to-cycle drift of the error above this fraction of the stroke */
 
 /* Fit ranges: what an effect's parameters plausibly are in a printed strip
- * (sources in smc/effects.h); nominal_refit moves the uncertain nominal
- * constants by up to 6 degC. */
+ * (sources in smc/effects.h).  wire_offset and strip_thickness are
+ * fabrication tolerances of the nominal geometry, not switches. */
 static const smc_diag_candidate_info table[] = {
-    {"self_weight", "", {{"smp.density_g_per_cm3", 0.3, 5, 1, 0}}, 1, 0, 0},
-    {"ground_contact", "", {{0}}, 0, 0, 1}, /* 16 free elements: ~40x a nominal run */
-    {"thermal_expansion", "", {{"effects.alpha_smp_g_per_K", 0, 5e-4, 0, 0}, {"effects.alpha_smp_r_per_K", 0, 1e-3, 0, 0}}, 2, 0, 0},
-    {"viscoelastic", "", {{"effects.visco_modulus_MPa", 1, 3000, 1, 0}, {"effects.visco_tau_s", 0.1, 1000, 1, 0}}, 2, 0, 0},
-    {"print_prestrain", "", {{"effects.prestrain", -0.01, 0.01, 0, 0}, {"effects.prestrain_gradient_per_mm", -0.01, 0.01, 0, 0}}, 2, 0, 0},
+    {"self_weight", "", {{0}}, 0, 0, 0, 1},    /* pin-roller under its weight, 16 elements */
+    {"ground_contact", "", {{0}}, 0, 0, 0, 1}, /* free on a rigid ground under its weight, 16 elements */
+    {"thermal_expansion", "", {{"effects.alpha_smp_g_per_K", 0, 5e-4, 0, 0}, {"effects.alpha_smp_r_per_K", 0, 1e-3, 0, 0}}, 2, 0, 0, 0},
+    {"viscoelastic", "", {{"effects.visco_modulus_MPa", 1, 3000, 1, 0}, {"effects.visco_tau_s", 0.1, 1000, 1, 0}}, 2, 0, 0, 0},
+    {"print_prestrain", "", {{"effects.prestrain", -0.01, 0.01, 0, 0}, {"effects.prestrain_gradient_per_mm", -0.01, 0.01, 0, 0}}, 2, 0, 0, 0},
     {"measurement", "",
      {{"effects.measurement_lag_s", 0, 10, 0, 0}, {"effects.measurement_offset_mm", -3, 3, 0, 0},
-      {"effects.measurement_scale", 0.7, 1.4, 0, 0}}, 3, 0, 0},
-    {"imperfect_bond", "", {{"effects.bond_stiffness_N_per_mm2", 0.01, 1e5, 1, 0}}, 1, 0, 0},
-    {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0}}, 2, 1, 0},
-    {"stress_free_temps", "", {{0}}, 0, 0, 0},
-    {"stress_dependent_H", "", {{"sma.H_sat", 0.02, 0.12, 0, 0}, {"sma.sigma_crit_MPa", 0, 400, 0, 0}}, 2, 0, 0},
-    {"nominal_refit", "", {{"smp.Tg_C", -6, 6, 0, 1}, {"sma.As_C", -6, 6, 0, 1}, {"sma.Ms_C", -6, 6, 0, 1}}, 3, 0, 0},
+      {"effects.measurement_scale", 0.7, 1.4, 0, 0}}, 3, 0, 0, 0},
+    {"imperfect_bond", "", {{"effects.bond_stiffness_N_per_mm2", 0.01, 1e5, 1, 0}}, 1, 0, 0, 0},
+    {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0}}, 2, 1, 0, 0},
+    {"wire_offset", "", {{"sma.wire_offset_z_mm", -0.7, 0.7, 0, 0}}, 1, 0, 0, 0},
+    {"strip_thickness", "", {{"geometry.thickness_mm", -0.3, 0.3, 0, 1}}, 1, 0, 0, 0},
+    {"stress_free_temps", "", {{0}}, 0, 0, 0, 0},
+    {"stress_dependent_H", "", {{"sma.H_sat", 0.02, 0.12, 0, 0}, {"sma.sigma_crit_MPa", 0, 400, 0, 0}}, 2, 0, 0, 0},
+    {"nominal_refit", "", {{0}}, 0, 0, 0, 0}, /* the nuisance constants alone */
 };
+
+/* The uncertain nominal constants, fitted with every candidate under a
+ * Gaussian prior about the nominal value: a kinetics or material mismatch is
+ * then shared by all candidates instead of being absorbed by whichever has
+ * the most freedom.  A shift moves both ends of an SMA band together (the
+ * kinetics law itself is never a fitted choice). */
+typedef struct {
+    const char *key;       /* registry key, or a shift of key_a and key_b */
+    const char *key_a, *key_b;
+    double half_range, sd; /* bounds nominal +- half_range; prior sd (degC) */
+} nuisance_info;
+
+static const nuisance_info nuisances[] = {
+    {"smp.Tg_C", "smp.Tg_C", NULL, 30, 15},
+    {"sma.reverse_shift_C", "sma.As_C", "sma.Af_C", 15, 6},
+    {"sma.forward_shift_C", "sma.Ms_C", "sma.Mf_C", 15, 6},
+};
+#define NNUIS (sizeof nuisances / sizeof nuisances[0])
+
+static const nuisance_info *find_nuisance(const char *key)
+{
+    for (size_t i = 0; i < NNUIS; i++)
+        if (!strcmp(nuisances[i].key, key))
+            return &nuisances[i];
+    return NULL;
+}
 
 const smc_diag_candidate_info *smc_diag_candidate_table(size_t *n)
 {
@@ -72,284 +99,61 @@ static double get_number(const smc_params *p, const char *key)
     return pi ? smc_param_get_number(p, pi) : NAN;
 }
 
-/* ---- shared state of one diagnosis ---- */
-
-typedef struct {
-    const smc_params *nominal;
-    smc_measured *const *runs; /* training then held-out */
-    size_t ntrain, nhold, ntot; /* samples of the training runs */
-    double **y_nom;            /* [run] nominal model at the data's times */
-    int **phase;               /* [run] nominal phases */
-    double **T;                /* [run] nominal drive (wire) temperature */
-    double noise_mm, rss_nom;
-    const smc_diag_opts *o;
-} diag_ctx;
-
-/* ---- one candidate's fit ---- */
-
-typedef struct {
-    const diag_ctx *d;
-    size_t r0, nr;             /* runs evaluated: [r0, r0 + nr) */
-    smc_params *base;          /* [nr]: nominal + candidate switches + run sets */
-    size_t np;
-    const char *keys[SMC_DIAG_MAX_PAR];
-    int post[SMC_DIAG_MAX_PAR]; /* measurement parameters: applied after the model */
-    int measure;               /* the measurement effect is on */
-    double *cache, xc[SMC_DIAG_MAX_PAR]; /* true deflection at the last model parameters */
-    int cached;
-    double *y;                 /* observed model deflection, all runs */
-    long runs;
-    smc_error err;
-} fit_ctx;
-
-static size_t run_samples(const fit_ctx *c)
+/* A fitted parameter into p: a registry key, or a band shift added to the
+ * base values of both of its keys. */
+int smc_diag_set_param(smc_params *p, const smc_params *base, const char *key, double v, smc_error *err)
 {
-    size_t n = 0;
-    for (size_t i = 0; i < c->nr; i++)
-        n += c->d->runs[c->r0 + i]->n;
-    return n;
-}
-
-/* The measurement effect on a deflection series at the data's times. */
-static void apply_measurement(const smc_params *p, const smc_measured *r, double *y, double *tmp)
-{
-    smc_lag_filter(r->t_s, y, r->n, p->effects.measurement_lag_s, tmp);
-    for (size_t k = 0; k < r->n; k++)
-        y[k] = p->effects.measurement_scale * tmp[k] + p->effects.measurement_offset_mm;
-}
-
-static int same_model_params(const fit_ctx *c, const double *x)
-{
-    if (!c->cached)
-        return 0;
-    for (size_t j = 0; j < c->np; j++)
-        if (!c->post[j] && x[j] != c->xc[j])
-            return 0;
-    return 1;
-}
-
-/* Model deflection (observed) of every run at parameters x into c->y. */
-static int fit_eval(fit_ctx *c, const double *x)
-{
-    int reuse = same_model_params(c, x);
-    size_t off = 0;
-    for (size_t i = 0; i < c->nr; i++) {
-        const smc_measured *r = c->d->runs[c->r0 + i];
-        smc_params p = c->base[i];
-        for (size_t j = 0; j < c->np; j++) {
-            int rc = set_number(&p, c->keys[j], x[j], &c->err);
-            if (rc)
-                return rc;
-        }
-        if (!reuse) {
-            smc_diag_eval_out o = {.y = c->cache + off};
-            int rc = smc_diag_eval(&p, r, &o, &c->err);
-            c->runs++;
-            if (rc)
-                return rc;
-        }
-        memcpy(c->y + off, c->cache + off, r->n * sizeof *c->y);
-        if (c->measure)
-            apply_measurement(&p, r, c->y + off, c->y + run_samples(c)); /* scratch after y */
-        off += r->n;
-    }
-    memcpy(c->xc, x, c->np * sizeof *x);
-    c->cached = 1;
-    return SMC_OK;
-}
-
-static int fit_residual(const double *x, double *res, void *user)
-{
-    fit_ctx *c = user;
-    int rc = fit_eval(c, x);
-    if (rc)
-        return rc;
-    size_t off = 0;
-    for (size_t i = 0; i < c->nr; i++) {
-        const smc_measured *r = c->d->runs[c->r0 + i];
-        for (size_t k = 0; k < r->n; k++)
-            res[off + k] = c->y[off + k] - r->deflection_mm[k];
-        off += r->n;
-    }
-    return SMC_OK;
-}
-
-/* Switch settings of an effect: its switch and its requirements. */
-static int effect_sets(const char *name, char *buf, size_t len)
-{
-    size_t n;
-    const smc_effect_info *t = smc_effect_table(&n);
-    for (size_t i = 0; i < n; i++)
-        if (!strcmp(t[i].name, name)) {
-            snprintf(buf, len, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
-            return 1;
-        }
-    if (!strcmp(name, "nominal_refit")) {
-        buf[0] = '\0';
-        return 1;
-    }
-    return 0;
-}
-
-static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate *cd, size_t r0, size_t nr)
-{
-    memset(c, 0, sizeof *c);
-    c->d = d;
-    c->r0 = r0;
-    c->nr = nr;
-    c->np = cd->np;
-    for (size_t j = 0; j < cd->np; j++) {
-        c->keys[j] = cd->key[j];
-        c->post[j] = !strncmp(cd->key[j], "effects.measurement", 19);
-    }
-    size_t n = run_samples(c);
-    c->base = calloc(nr, sizeof *c->base);
-    c->cache = malloc(n * sizeof *c->cache);
-    c->y = malloc(2 * n * sizeof *c->y);
-    if (!c->base || !c->cache || !c->y)
-        return smc_error_set(&c->err, SMC_ENOMEM, "diagnosis: out of memory");
-    for (size_t i = 0; i < nr; i++) {
-        smc_params *p = &c->base[i];
-        *p = *d->nominal;
-        int rc = smc_config_apply_sets(p, cd->sets, &c->err);
-        if (!rc)
-            rc = smc_measured_apply_sets(d->runs[r0 + i], p, &c->err);
-        if (!rc)
-            rc = smc_config_finish(p, &c->err);
-        if (rc)
-            return rc;
-        c->measure = p->effects.measurement;
-    }
-    return SMC_OK;
-}
-
-static void fit_ctx_free(fit_ctx *c)
-{
-    free(c->base);
-    free(c->cache);
-    free(c->y);
-}
-
-/* Residual sum of squares of the training runs at x (c->y holds the model). */
-static double rss_at(fit_ctx *c, const double *x, int *rc)
-{
-    size_t n = run_samples(c);
-    double *res = malloc(n * sizeof *res), s = 0;
-    if (!res) {
-        *rc = SMC_ENOMEM;
-        return NAN;
-    }
-    *rc = fit_residual(x, res, c);
-    for (size_t k = 0; !*rc && k < n; k++)
-        s += res[k] * res[k];
-    free(res);
-    return s;
-}
-
-static double bic(double rss, size_t n, size_t k)
-{
-    return (double)n * log(rss / (double)n) + (double)k * log((double)n);
-}
-
-/* The gap of the current c->y against the training data, by the nominal phases. */
-static void gap_of(const fit_ctx *c, smc_diag_gap *g)
-{
-    memset(g, 0, sizeof *g);
-    size_t off = 0;
-    for (size_t i = 0; i < c->nr; i++) {
-        size_t ri = c->r0 + i;
-        const smc_measured *r = c->d->runs[ri];
-        smc_diag_gap_add(g, r->t_s, r->deflection_mm, c->y + off, c->d->T[ri], c->d->phase[ri], r->n);
-        off += r->n;
-    }
-    smc_diag_gap_finish(g);
-}
-
-/* Does the candidate move the model at all?  Its start and the two corners
- * of its box against the nominal model, anywhere on the training runs. */
-static int screen(fit_ctx *c, const smc_diag_candidate *cd, int *rc)
-{
-    double x[SMC_DIAG_MAX_PAR], move = 0, tol = fmax(0.01, 0.25 * c->d->noise_mm);
-    for (int corner = 0; corner < 3 && !*rc; corner++) {
-        for (size_t j = 0; j < cd->np; j++)
-            x[j] = corner == 0 ? cd->x[j] : (corner == 1 ? cd->lo[j] : cd->hi[j]);
-        if ((*rc = fit_eval(c, x)))
-            return 0;
-        size_t off = 0;
-        for (size_t i = 0; i < c->nr; i++) {
-            const smc_measured *r = c->d->runs[c->r0 + i];
-            for (size_t k = 0; k < r->n; k++)
-                move = fmax(move, fabs(c->y[off + k] - c->d->y_nom[c->r0 + i][k]));
-            off += r->n;
-        }
-    }
-    return move < tol;
-}
-
-static void store_fit(smc_diag_candidate *cd, const smc_fit_result *res)
-{
-    for (size_t j = 0; j < cd->np; j++) {
-        cd->x[j] = res->x[j];
-        cd->se[j] = res->se[j];
-        cd->flags[j] = res->flags[j];
-        for (size_t l = 0; l < cd->np; l++)
-            cd->corr[j * cd->np + l] = res->corr[j * cd->np + l];
-    }
-    cd->cond = res->cond;
-    cd->identifiable = res->identifiable;
-}
-
-static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd)
-{
-    const smc_diag_opts *o = c->d->o;
-    smc_fit_param par[SMC_DIAG_MAX_PAR];
-    for (size_t j = 0; j < cd->np; j++)
-        par[j] = (smc_fit_param){.name = cd->key[j], .value = cd->x[j], .lo = cd->lo[j], .hi = cd->hi[j],
-                                 .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50};
-    smc_fit_opts fo = {.starts = o->starts > 0 ? o->starts : 2, .xtol = 1e-4, .seed = o->seed, .max_iter = o->max_iter > 0 ? o->max_iter : 30,
-                      .fd_step = 1e-3}; /* above the integrator's noise (rtol 1e-6) */
-    smc_fit_result res;
-    memset(&res, 0, sizeof res);
-    int rc = smc_fit_run(par, cd->np, c->d->ntot, fit_residual, c, &fo, &res, &c->err);
-    if (!rc)
-        store_fit(cd, &res);
-    smc_fit_result_free(&res);
-    return rc;
-}
-
-/* Evaluate (np = 0) or fit one candidate on the training runs. */
-static void run_candidate(const diag_ctx *d, smc_diag_candidate *cd)
-{
-    double t0 = now_s();
-    fit_ctx c;
-    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
-    if (!rc && cd->np && !strchr(cd->name, '+'))
-        cd->no_signature = screen(&c, cd, &rc);
-    if (!rc && cd->np && !cd->no_signature)
-        rc = fit_candidate(&c, cd);
-    if (!rc) {
-        cd->rss = rss_at(&c, cd->x, &rc);
-        gap_of(&c, &cd->after);
-    }
-    if (!rc) {
-        size_t k = cd->no_signature ? 0 : cd->np;
-        cd->bic = bic(cd->rss, d->ntot, k);
-        cd->aic = (double)d->ntot * log(cd->rss / (double)d->ntot) + 2.0 * (double)k;
-        cd->delta_bic = cd->bic - bic(d->rss_nom, d->ntot, 0);
-        cd->shrink_pct = smc_diag_shrink_pct(sqrt(d->rss_nom / (double)d->ntot), cd->after.rms_mm, d->noise_mm);
-    }
-    cd->status = rc;
-    if (rc)
-        snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);
-    cd->model_runs = c.runs;
-    cd->wall_s = now_s() - t0;
-    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: %-34s %s rms %.4f mm, shrink %.1f %%, dBIC %.1f (%ld runs, %.1f s)",
-            cd->name, rc ? "failed:" : (cd->no_signature ? "no signature," : "fitted,"), rc ? NAN : cd->after.rms_mm,
-            cd->shrink_pct, cd->delta_bic, cd->model_runs, cd->wall_s);
-    fit_ctx_free(&c);
+    const nuisance_info *nu = find_nuisance(key);
+    if (!nu || !nu->key_b)
+        return set_number(p, key, v, err);
+    int rc = set_number(p, nu->key_a, get_number(base, nu->key_a) + v, err);
+    return rc ? rc : set_number(p, nu->key_b, get_number(base, nu->key_b) + v, err);
 }
 
 /* ---- candidate set ---- */
+
+/* Switch settings of an effect: its switch and its requirements ("" for a
+ * candidate that only moves nominal constants). */
+static void effect_sets(const char *name, char *buf, size_t len)
+{
+    size_t n;
+    const smc_effect_info *t = smc_effect_table(&n);
+    buf[0] = '\0';
+    for (size_t i = 0; i < n; i++)
+        if (!strcmp(t[i].name, name))
+            snprintf(buf, len, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+}
+
+static void append(char *buf, size_t len, const char *text)
+{
+    size_t l = strlen(buf);
+    snprintf(buf + l, len - l, "%s%s", l ? " " : "", text);
+}
+
+/* The discretisation a candidate's physics needs, whatever the nominal
+ * config's: a distributed load at least 16 beam elements (a pin-roller
+ * strip without load bends uniformly and is exact on 2; with its weight it
+ * is not), heat transfer the width resolved (20 x 8 cells, 0.5 x 0.25 mm, as
+ * configs/paper-experiment.ini; coarser width grids fail to converge on the
+ * SMA forward band here) and the wire-matrix conductance at most 3e4
+ * W/m^2/K (1e5 and above stall IDA; 3e3 -> 3e4 moves the first heating's
+ * peak by 0.06 mm). */
+static void discretise(const diag_ctx *d, smc_diag_candidate *cd)
+{
+    char note[160] = "";
+    int load = !!strstr(cd->name, "self_weight") || !!strstr(cd->name, "ground_contact");
+    if (load && d->nominal->beam.elements < 16)
+        append(note, sizeof note, "beam.elements=16");
+    if (strstr(cd->name, "heat_transfer")) {
+        if (d->nominal->section.smp_width_cells < 20)
+            append(note, sizeof note, "section.smp_width_cells=20 section.smp_thickness_cells=8");
+        if (d->nominal->thermal.contact_W_per_m2K > 3e4)
+            append(note, sizeof note, "thermal.contact_W_per_m2K=3e4");
+    }
+    snprintf(cd->discretisation, sizeof cd->discretisation, "%s", note);
+    if (note[0])
+        append(cd->sets, sizeof cd->sets, note);
+}
 
 static int already_on(const smc_params *p, const char *name)
 {
@@ -384,24 +188,55 @@ static int has_current(const smc_measured *r)
     return 0;
 }
 
-/* A single candidate from its table entry, starting at the nominal values. */
-static int init_single(const diag_ctx *d, const smc_diag_candidate_info *ci, smc_diag_candidate *cd)
+/* The wire must stay inside the strip: |z| + d/2 <= t/2 (less 0.02 mm). */
+static double wire_offset_limit(const smc_params *p)
+{
+    return 0.5 * p->geometry.thickness_mm - 0.5 * p->sma.wire_diameter_mm - 0.02;
+}
+
+static void add_param(smc_diag_candidate *cd, const char *key, double lo, double hi, double start)
+{
+    size_t j = cd->np++;
+    snprintf(cd->key[j], sizeof cd->key[j], "%s", key);
+    cd->lo[j] = lo;
+    cd->hi[j] = hi;
+    cd->x[j] = fmin(fmax(start, lo), hi);
+    cd->se[j] = NAN;
+}
+
+/* The nuisance constants, starting at start (NULL: the nominal values). */
+static void add_nuisances(const diag_ctx *d, smc_diag_candidate *cd, const double *start)
+{
+    for (size_t i = 0; i < NNUIS; i++) {
+        const nuisance_info *nu = &nuisances[i];
+        double v = nu->key_b ? 0 : get_number(d->nominal, nu->key);
+        add_param(cd, nu->key, v - nu->half_range, v + nu->half_range, start ? start[i] : v);
+        cd->nuisance[cd->np - 1] = 1;
+        cd->prior_mean[cd->np - 1] = v;
+        cd->prior_sd[cd->np - 1] = nu->sd;
+    }
+}
+
+/* A single candidate from its table entry, its effect parameters at the
+ * nominal values and the nuisances at start. */
+static int init_single(const diag_ctx *d, const smc_diag_candidate_info *ci, const double *start, smc_diag_candidate *cd)
 {
     memset(cd, 0, sizeof *cd);
     snprintf(cd->name, sizeof cd->name, "%s", ci->name);
+    cd->evaluate_only = ci->evaluate_only;
     effect_sets(ci->name, cd->sets, sizeof cd->sets);
     if (ci->extra_sets[0])
-        snprintf(cd->sets + strlen(cd->sets), sizeof cd->sets - strlen(cd->sets), " %s", ci->extra_sets);
-    cd->np = ci->np;
+        append(cd->sets, sizeof cd->sets, ci->extra_sets);
     for (size_t j = 0; j < ci->np; j++) {
         const smc_diag_param_info *pi = &ci->par[j];
-        double v = get_number(d->nominal, pi->key);
-        snprintf(cd->key[j], sizeof cd->key[j], "%s", pi->key);
-        cd->lo[j] = pi->relative ? v + pi->lo : pi->lo;
-        cd->hi[j] = pi->relative ? v + pi->hi : pi->hi;
-        cd->x[j] = fmin(fmax(v, cd->lo[j]), cd->hi[j]);
-        cd->se[j] = NAN;
+        double v = get_number(d->nominal, pi->key), lo = pi->relative ? v + pi->lo : pi->lo,
+               hi = pi->relative ? v + pi->hi : pi->hi;
+        if (!strcmp(pi->key, "sma.wire_offset_z_mm"))
+            lo = fmax(lo, -wire_offset_limit(d->nominal)), hi = fmin(hi, wire_offset_limit(d->nominal));
+        add_param(cd, pi->key, lo, hi, v);
     }
+    add_nuisances(d, cd, start);
+    discretise(d, cd);
     if (already_on(d->nominal, ci->name)) {
         cd->status = SMC_EINVAL;
         snprintf(cd->msg, sizeof cd->msg, "already on in the nominal model");
@@ -414,22 +249,32 @@ static int init_single(const diag_ctx *d, const smc_diag_candidate_info *ci, smc
     return cd->status == SMC_OK;
 }
 
-/* The pair a + b: both switches, both parameter sets, starting where each fitted. */
-static int init_pair(const smc_diag_candidate *a, const smc_diag_candidate *b, smc_diag_candidate *cd)
+/* The pair a + b: both switches and effect parameters, starting where each
+ * fitted, and one set of nuisances (a's fitted values). */
+static int init_pair(const diag_ctx *d, const smc_diag_candidate *a, const smc_diag_candidate *b, smc_diag_candidate *cd)
 {
-    if (a->np + b->np > SMC_DIAG_MAX_PAR)
-        return 0;
     memset(cd, 0, sizeof *cd);
     snprintf(cd->name, sizeof cd->name, "%.47s+%.47s", a->name, b->name);
-    snprintf(cd->sets, sizeof cd->sets, "%.255s %.255s", a->sets, b->sets);
+    cd->evaluate_only = a->evaluate_only || b->evaluate_only;
+    effect_sets(a->name, cd->sets, sizeof cd->sets);
+    char sb[512];
+    effect_sets(b->name, sb, sizeof sb);
+    append(cd->sets, sizeof cd->sets, sb);
+    double start[NNUIS];
     const smc_diag_candidate *src[2] = {a, b};
     for (int s = 0; s < 2; s++)
-        for (size_t j = 0; j < src[s]->np; j++, cd->np++) {
-            snprintf(cd->key[cd->np], sizeof cd->key[0], "%s", src[s]->key[j]);
-            cd->x[cd->np] = src[s]->x[j];
-            cd->lo[cd->np] = src[s]->lo[j];
-            cd->hi[cd->np] = src[s]->hi[j];
+        for (size_t j = 0; j < src[s]->np; j++) {
+            if (src[s]->nuisance[j]) {
+                if (s == 0)
+                    start[j - (src[s]->np - NNUIS)] = src[s]->x[j];
+                continue;
+            }
+            if (cd->np + NNUIS >= SMC_DIAG_MAX_PAR)
+                return 0;
+            add_param(cd, src[s]->key[j], src[s]->lo[j], src[s]->hi[j], src[s]->x[j]);
         }
+    add_nuisances(d, cd, start);
+    discretise(d, cd);
     return 1;
 }
 
@@ -438,28 +283,37 @@ static int init_pair(const smc_diag_candidate *a, const smc_diag_candidate *b, s
 typedef struct {
     const diag_ctx *d;
     smc_diag_candidate *c;
+    const size_t *idx; /* NULL: c[0..n) */
+    int polish;
 } cand_jobs;
 
 static void cand_job(size_t i, void *user)
 {
     cand_jobs *j = user;
-    if (j->c[i].status == SMC_OK)
-        run_candidate(j->d, &j->c[i]);
+    smc_diag_candidate *c = &j->c[j->idx ? j->idx[i] : i];
+    if (c->status == SMC_OK)
+        smc_diag_run_candidate(j->d, c, j->polish);
 }
 
-static void run_all(const diag_ctx *d, smc_diag_candidate *c, size_t n)
+static void run_all(const diag_ctx *d, smc_diag_candidate *c, const size_t *idx, size_t n, int polish)
 {
-    cand_jobs j = {d, c};
+    cand_jobs j = {d, c, idx, polish};
     smc_pool_run(n, d->o->threads, cand_job, &j);
 }
 
-static int by_bic(const void *a, const void *b)
+/* The finalists: the FINALISTS best-ranked fitted effects get their
+ * nuisances re-fitted with their own parameters. */
+#define FINALISTS 3
+static void polish_finalists(const diag_ctx *d, smc_diagnosis *r)
 {
-    const smc_diag_candidate *x = a, *y = b;
-    int fx = x->status != SMC_OK, fy = y->status != SMC_OK;
-    if (fx != fy)
-        return fx - fy;
-    return (x->bic > y->bic) - (x->bic < y->bic);
+    size_t idx[FINALISTS], n = 0;
+    for (size_t i = 0; i < r->ncand && n < FINALISTS; i++) {
+        const smc_diag_candidate *c = &r->cand[i];
+        if (c->status == SMC_OK && !c->no_signature && !c->evaluate_only && !c->polished &&
+            strcmp(c->name, "nominal_refit"))
+            idx[n++] = i;
+    }
+    run_all(d, r->cand, idx, n, 1);
 }
 
 /* ---- the diagnosis ---- */
@@ -474,6 +328,7 @@ static void ctx_free(diag_ctx *d, size_t nruns)
     free(d->y_nom);
     free(d->phase);
     free(d->T);
+    free(d->J_nuis);
 }
 
 /* The nominal model on every run: deflection, drive temperature and phases. */
@@ -521,14 +376,14 @@ static void nominal_gap(const diag_ctx *d, size_t r0, size_t nr, smc_diag_gap *g
     smc_diag_gap_finish(g);
 }
 
-/* Pooled noise of the training runs, from the second differences of data
+/* Pooled noise of runs [r0, r0 + nr), from the second differences of data
  * less the nominal model: the model takes out the signal's own curvature
  * (fast transformations at the sampling interval would inflate it), the gap
  * left is smooth on that scale. */
-static double pooled_noise(const diag_ctx *d)
+static double pooled_noise(const diag_ctx *d, size_t r0, size_t nr)
 {
     double s = 0;
-    for (size_t i = 0; i < d->ntrain; i++) {
+    for (size_t i = r0; i < r0 + nr; i++) {
         const smc_measured *r = d->runs[i];
         double *e = malloc(r->n * sizeof *e), v;
         if (!e)
@@ -539,106 +394,127 @@ static double pooled_noise(const diag_ctx *d)
         free(e);
         s += v * v;
     }
-    return sqrt(s / (double)d->ntrain);
+    return sqrt(s / (double)nr);
 }
 
+/* Spikes: a sample of data less nominal further than OUTLIER_SIGMA noise sd
+ * from its neighbours' mean (white noise: that difference has sd
+ * sqrt(1.5) sigma) is replaced by the mean of the neighbours' data. */
+static size_t replace_spikes(smc_measured *r, const double *y_nom, double noise)
+{
+    size_t n = 0;
+    double lim = OUTLIER_SIGMA * sqrt(1.5) * noise;
+    for (size_t k = 1; k + 1 < r->n && noise > 0; k++) {
+        double e0 = r->deflection_mm[k - 1] - y_nom[k - 1], e1 = r->deflection_mm[k] - y_nom[k],
+               e2 = r->deflection_mm[k + 1] - y_nom[k + 1];
+        if (fabs(e1 - 0.5 * (e0 + e2)) > lim) {
+            r->deflection_mm[k] = y_nom[k] + 0.5 * (e0 + e2);
+            n++;
+        }
+    }
+    return n;
+}
+
+/* The weight of a prior row.  The likelihood of n correlated samples is
+ * tempered to n_eff = n (1 - rho) / (1 + rho) independent ones (rho: lag-1
+ * autocorrelation of the nominal residual), so in least-squares units a
+ * prior (x - m)^2 / sd^2 costs s^2 n / n_eff with s^2 the nominal residual
+ * variance. */
+static double prior_weight(const smc_diag_gap *g)
+{
+    double rho = fmin(fmax(g->lag1, 0.0), 0.99);
+    return g->rms_mm * sqrt((1 + rho) / (1 - rho));
+}
+
+static int cand_alloc(size_t n, smc_diag_candidate **c, smc_error *err)
+{
+    *c = calloc(n, sizeof **c);
+    return *c ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
+}
+
+/* d deflection / d nuisance of the nominal model at nominal_refit's fit,
+ * by forward differences of 0.5 degC (for the evaluated-only candidates). */
+static int nuisance_jacobian(diag_ctx *d, const smc_diag_candidate *refit, smc_error *err)
+{
+    size_t n = d->ntot, m = refit->np;
+    double *y0 = malloc(n * sizeof *y0), *y1 = malloc(n * sizeof *y1);
+    d->J_nuis = malloc(n * m * sizeof *d->J_nuis);
+    d->nnuis = m;
+    int rc = !y0 || !y1 || !d->J_nuis ? smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory") : SMC_OK;
+    if (!rc)
+        rc = smc_diag_predict(d, refit, d->ntrain, y0, err);
+    for (size_t j = 0; !rc && j < m; j++) {
+        smc_diag_candidate t = *refit;
+        double h = t.x[j] + 0.5 <= t.hi[j] ? 0.5 : -0.5;
+        t.x[j] += h;
+        rc = smc_diag_predict(d, &t, d->ntrain, y1, err);
+        for (size_t k = 0; !rc && k < n; k++)
+            d->J_nuis[k * m + j] = (y1[k] - y0[k]) / h;
+    }
+    free(y0);
+    free(y1);
+    return rc;
+}
+
+/* Stage 1: the nuisance constants alone (nominal_refit); stage 2: every
+ * other candidate with the nuisances starting where stage 1 left them. */
 static int singles(const diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *err)
 {
-    size_t nt;
+    size_t nt, refit = 0;
     const smc_diag_candidate_info *t = smc_diag_candidate_table(&nt);
-    /* room for the pairs of the best three and nominal_refit (6) */
-    smc_diag_candidate *c = calloc(nt + 6, sizeof *c);
-    if (!c)
-        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-    *n = 0;
+    while (refit + 1 < nt && strcmp(t[refit].name, "nominal_refit"))
+        refit++;
+    smc_diag_candidate *c;
+    int rc = cand_alloc(nt + 3, &c, err); /* room for the three pairs of the best three */
+    if (rc)
+        return rc;
+    init_single(d, &t[refit], NULL, &c[0]);
+    smc_diag_run_candidate(d, &c[0], 0);
+    double start[NNUIS];
+    for (size_t i = 0; i < NNUIS; i++)
+        start[i] = c[0].status == SMC_OK ? c[0].x[i] : c[0].prior_mean[i];
+    if (c[0].status == SMC_OK && (rc = nuisance_jacobian((diag_ctx *)d, &c[0], err))) {
+        free(c);
+        return rc;
+    }
+    *n = 1;
     for (size_t i = 0; i < nt; i++)
-        if (t[i].on_request ? d->o->only && wanted(d->o->only, t[i].name) : wanted(d->o->only, t[i].name))
-            init_single(d, &t[i], &c[(*n)++]);
+        if (i != refit && (t[i].on_request ? d->o->only && wanted(d->o->only, t[i].name) : wanted(d->o->only, t[i].name)))
+            init_single(d, &t[i], start, &c[(*n)++]);
+    run_all(d, c + 1, NULL, *n - 1, 0);
     *out = c;
     return SMC_OK;
 }
 
-static int helps(const smc_diag_candidate *c)
+/* Pairs among the three best effects that help beyond the nuisances. */
+static size_t add_pairs(const diag_ctx *d, smc_diag_candidate *c, size_t n)
 {
-    return c->status == SMC_OK && !c->no_signature && c->delta_bic < -BIC_SIGNIFICANT;
-}
-
-/* Pairs among the three best helpful singles and nominal_refit. */
-static size_t add_pairs(smc_diag_candidate *c, size_t n)
-{
-    const smc_diag_candidate *top[4];
+    const smc_diag_candidate *top[3];
     size_t nt = 0, np = 0;
     for (size_t i = 0; i < n && nt < 3; i++)
-        if (helps(&c[i]))
+        if (c[i].status == SMC_OK && !c[i].no_signature && strcmp(c[i].name, "nominal_refit") &&
+            c[i].delta_refit < -BIC_SIGNIFICANT)
             top[nt++] = &c[i];
-    int have_refit = 0;
-    for (size_t i = 0; i < nt; i++)
-        have_refit |= !strcmp(top[i]->name, "nominal_refit");
-    for (size_t i = 0; i < n && !have_refit; i++)
-        if (!strcmp(c[i].name, "nominal_refit") && c[i].status == SMC_OK)
-            top[nt++] = &c[i], have_refit = 1;
     for (size_t a = 0; a < nt; a++)
         for (size_t b = a + 1; b < nt; b++)
-            np += init_pair(top[a], top[b], &c[n + np]);
+            np += init_pair(d, top[a], top[b], &c[n + np]);
     return np;
-}
-
-/* Do "a+b" and "b" name a common effect? */
-static int shares_effect(const char *x, const char *y)
-{
-    char a[96], *save = NULL;
-    snprintf(a, sizeof a, "%s", x);
-    for (char *tok = strtok_r(a, "+", &save); tok; tok = strtok_r(NULL, "+", &save)) {
-        size_t l = strlen(tok);
-        for (const char *s = y; (s = strstr(s, tok)); s += l)
-            if ((s == y || s[-1] == '+') && (s[l] == '+' || s[l] == '\0'))
-                return 1;
-    }
-    return 0;
-}
-
-static void verdict(smc_diagnosis *r, const diag_ctx *d)
-{
-    r->best = -1;
-    r->verdict = SMC_DIAG_UNEXPLAINED;
-    if (!r->ncand || !helps(&r->cand[0])) {
-        if (r->before.rms_mm <= NOISE_FACTOR * d->noise_mm)
-            r->verdict = SMC_DIAG_NO_GAP;
-        return;
-    }
-    const smc_diag_candidate *w = &r->cand[0];
-    /* only noise left: small enough, and no structure (a smooth leftover
-     * correlates neighbouring residuals) */
-    if (w->after.rms_mm <= NOISE_FACTOR * d->noise_mm && w->after.lag1 < 3.0 / sqrt((double)w->after.n))
-        r->verdict = SMC_DIAG_EXPLAINED;
-    else if (w->shrink_pct >= 50.0)
-        r->verdict = SMC_DIAG_PARTLY;
-    else
-        return;
-    r->best = 0;
-    r->margin_bic = INFINITY; /* to the best rival that shares no effect with the winner */
-    for (size_t i = 1; i < r->ncand; i++)
-        if (r->cand[i].status == SMC_OK && !shares_effect(w->name, r->cand[i].name)) {
-            r->margin_bic = r->cand[i].bic - w->bic;
-            break;
-        }
-    r->low_confidence = r->margin_bic < BIC_CONFIDENT;
 }
 
 /* The held-out check and the plotted series: nominal and the winner (or the
  * top-ranked candidate when unexplained) on every run. */
 static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
 {
-    size_t nr = d->ntrain + d->nhold;
+    size_t nr = d->ntrain + d->nhold, ns = 0;
     const smc_diag_candidate *w = r->best >= 0 ? &r->cand[r->best] : (r->ncand && r->cand[0].status == SMC_OK ? &r->cand[0] : NULL);
-    fit_ctx c;
-    int rc = SMC_OK;
-    memset(&c, 0, sizeof c);
-    if (w && (rc = fit_ctx_init(&c, d, w, 0, nr)) == SMC_OK)
-        rc = fit_eval(&c, w->x);
+    for (size_t i = 0; i < nr; i++)
+        ns += d->runs[i]->n;
+    double *y = malloc((ns ? ns : 1) * sizeof *y);
+    if (!y)
+        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
+    int rc = w ? smc_diag_predict(d, w, nr, y, err) : SMC_OK;
     if (rc) {
-        smc_error_set(err, rc, "diagnosis: %s on all runs: %s", w->name, c.err.msg);
-        fit_ctx_free(&c);
+        free(y);
         return rc;
     }
     size_t off = 0;
@@ -651,7 +527,7 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
         s->t_s = malloc(5 * m->n * sizeof(double));
         s->phase = malloc(m->n * sizeof(int));
         if (!s->t_s || !s->phase) {
-            fit_ctx_free(&c);
+            free(y);
             return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
         }
         s->data_mm = s->t_s + m->n;
@@ -662,27 +538,41 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
             s->t_s[k] = m->t_s[k];
             s->data_mm[k] = m->deflection_mm[k];
             s->nominal_mm[k] = d->y_nom[i][k];
-            s->corrected_mm[k] = w && r->best >= 0 ? c.y[off + k] : NAN;
+            s->corrected_mm[k] = w && r->best >= 0 ? y[off + k] : NAN;
             s->T_C[k] = d->T[i][k];
             s->phase[k] = d->phase[i][k];
         }
         if (w && i >= d->ntrain)
-            smc_diag_gap_add(&r->hold_after, m->t_s, m->deflection_mm, c.y + off, d->T[i], d->phase[i], m->n);
+            smc_diag_gap_add(&r->hold_after, m->t_s, m->deflection_mm, y + off, d->T[i], d->phase[i], m->n);
         off += m->n;
     }
     smc_diag_gap_finish(&r->hold_after);
-    fit_ctx_free(&c);
+    free(y);
     if (d->nhold) {
         nominal_gap(d, d->ntrain, d->nhold, &r->hold_before);
-        diag_ctx h = *d; /* the held-out runs' noise, the same way */
-        h.runs += d->ntrain;
-        h.y_nom += d->ntrain;
-        h.ntrain = d->nhold;
-        r->hold_noise_mm = pooled_noise(&h);
+        r->hold_noise_mm = pooled_noise(d, d->ntrain, d->nhold);
         r->hold_shrink_pct = w ? smc_diag_shrink_pct(r->hold_before.rms_mm, r->hold_after.rms_mm, r->hold_noise_mm) : NAN;
         r->hold_not_transferred = w && r->hold_shrink_pct < 0.5 * w->shrink_pct;
     }
     return SMC_OK;
+}
+
+/* The winner's drift over the cycles: the model at its fitted x against the
+ * training data. */
+static int winner_drift(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
+{
+    if (r->best < 0)
+        return SMC_OK;
+    double *y = malloc(d->ntot * sizeof *y), stroke = 0;
+    if (!y)
+        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
+    int rc = smc_diag_predict(d, &r->cand[r->best], d->ntrain, y, err);
+    if (!rc) {
+        r->cycle_drift_mm = smc_diag_cycle_drift(d, y, &stroke);
+        r->cycle_drift = r->cycle_drift_mm > DRIFT_STROKE * stroke && r->cycle_drift_mm > 3 * d->noise_mm;
+    }
+    free(y);
+    return rc;
 }
 
 static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
@@ -690,24 +580,75 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     int rc = nominal_runs(d, d->ntrain + d->nhold, err);
     if (rc)
         return rc;
+    double noise = pooled_noise(d, 0, d->ntrain);
+    for (size_t i = 0; i < d->ntrain + d->nhold; i++)
+        r->noutliers += replace_spikes(d->runs[i], d->y_nom[i], noise);
     nominal_gap(d, 0, d->ntrain, &r->before);
-    r->noise_mm = d->noise_mm = pooled_noise(d);
+    r->noise_mm = d->noise_mm = pooled_noise(d, 0, d->ntrain);
     d->rss_nom = r->before.rms_mm * r->before.rms_mm * (double)d->ntot;
-    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: nominal gap %.4f mm RMS over %zu samples (noise %.4f mm), dominant phase %s",
-            r->before.rms_mm, d->ntot, d->noise_mm, smc_diag_phase_name(r->before.dominant_phase));
+    d->prior_w = prior_weight(&r->before);
+    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: nominal gap %.4f mm RMS over %zu samples (noise %.4f mm, %zu spikes replaced), dominant phase %s",
+            r->before.rms_mm, d->ntot, d->noise_mm, r->noutliers, smc_diag_phase_name(r->before.dominant_phase));
     if ((rc = singles(d, &r->cand, &r->ncand, err)))
         return rc;
-    run_all(d, r->cand, r->ncand);
-    qsort(r->cand, r->ncand, sizeof *r->cand, by_bic);
-    verdict(r, d);
+    smc_diag_rank(r, d);
+    polish_finalists(d, r);
+    smc_diag_rank(r, d);
     if (r->verdict != SMC_DIAG_EXPLAINED && r->verdict != SMC_DIAG_NO_GAP && !d->o->no_pairs) {
-        size_t np = add_pairs(r->cand, r->ncand);
-        run_all(d, r->cand + r->ncand, np);
+        size_t np = add_pairs(d, r->cand, r->ncand);
+        run_all(d, r->cand + r->ncand, NULL, np, 0);
         r->ncand += np;
-        qsort(r->cand, r->ncand, sizeof *r->cand, by_bic);
-        verdict(r, d);
+        smc_diag_rank(r, d);
     }
-    return predict(r, d, err);
+    if ((rc = winner_drift(r, d, err)))
+        return rc;
+    if (r->cycle_drift) {
+        snprintf(r->downgrade, sizeof r->downgrade, "the per-cycle error drifts by %.2f mm over the cycles: "
+                 "%s does not follow a cycle-to-cycle change", r->cycle_drift_mm, r->cand[r->best].name);
+        r->best = -1;
+        r->verdict = SMC_DIAG_UNEXPLAINED;
+    }
+    if ((rc = predict(r, d, err)))
+        return rc;
+    if (r->hold_not_transferred && r->best >= 0) {
+        size_t l = strlen(r->downgrade);
+        snprintf(r->downgrade + l, sizeof r->downgrade - l, "%sthe held-out runs do not confirm it", l ? "; " : "");
+        if (r->verdict == SMC_DIAG_EXPLAINED)
+            r->verdict = SMC_DIAG_PARTLY;
+        r->confidence = "low";
+    }
+    return SMC_OK;
+}
+
+/* Copies of the runs whose deflection the spike check may change. */
+static smc_measured **copy_runs(smc_measured *const *train, size_t ntrain, smc_measured *const *hold, size_t nhold)
+{
+    size_t n = ntrain + nhold;
+    smc_measured **c = calloc(n ? n : 1, sizeof *c);
+    for (size_t i = 0; c && i < n; i++) {
+        const smc_measured *src = i < ntrain ? train[i] : hold[i - ntrain];
+        c[i] = malloc(sizeof *c[i]);
+        double *y = c[i] ? malloc(src->n * sizeof *y) : NULL;
+        if (!y) {
+            for (size_t j = 0; j <= i; j++)
+                free(c[j]);
+            free(c);
+            return NULL;
+        }
+        *c[i] = *src;
+        memcpy(y, src->deflection_mm, src->n * sizeof *y);
+        c[i]->deflection_mm = y;
+    }
+    return c;
+}
+
+static void free_copies(smc_measured **c, size_t n)
+{
+    for (size_t i = 0; c && i < n; i++) {
+        free(c[i]->deflection_mm);
+        free(c[i]);
+    }
+    free(c);
 }
 
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
@@ -721,25 +662,24 @@ int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain,
     if (ntrain < 1)
         return smc_error_set(err, SMC_EINVAL, "diagnosis: at least one training run is needed");
     smc_diagnosis *r = calloc(1, sizeof *r);
-    smc_measured **runs = calloc(ntrain + nhold, sizeof *runs);
+    smc_measured **runs = copy_runs(train, ntrain, hold, nhold);
     if (r)
         r->series = calloc(ntrain + nhold, sizeof *r->series);
     if (!r || !runs || !r->series) {
-        free(runs);
+        free_copies(runs, ntrain + nhold);
         smc_diagnosis_free(r);
         return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
     }
     r->ntrain = ntrain;
     r->nhold = nhold;
-    memcpy(runs, train, ntrain * sizeof *runs);
-    if (nhold)
-        memcpy(runs + ntrain, hold, nhold * sizeof *runs);
+    r->rival = -1;
+    r->confidence = "low";
     diag_ctx d = {.nominal = p, .runs = runs, .ntrain = ntrain, .nhold = nhold, .o = opts};
     for (size_t i = 0; i < ntrain; i++)
         d.ntot += train[i]->n;
     int rc = diagnose(r, &d, err);
     ctx_free(&d, ntrain + nhold);
-    free(runs);
+    free_copies(runs, ntrain + nhold);
     r->wall_s = now_s() - t0;
     if (rc) {
         smc_diagnosis_free(r);

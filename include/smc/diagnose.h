@@ -79,7 +79,7 @@ typedef struct smc_diag_gap {
     int dominant_feature;
 } smc_diag_gap;
 
-#define SMC_DIAG_MAX_PAR 8
+#define SMC_DIAG_MAX_PAR 12
 
 typedef struct smc_diag_candidate {
     char name[96];           /* effect name, "nominal_refit", or "a+b" for a pair */
@@ -91,10 +91,20 @@ typedef struct smc_diag_candidate {
     char key[SMC_DIAG_MAX_PAR][64];
     double x[SMC_DIAG_MAX_PAR], se[SMC_DIAG_MAX_PAR], lo[SMC_DIAG_MAX_PAR], hi[SMC_DIAG_MAX_PAR];
     int flags[SMC_DIAG_MAX_PAR];               /* SMC_FIT_* */
+    int nuisance[SMC_DIAG_MAX_PAR];            /* 1: a nuisance constant (shared by every candidate, Gaussian prior) */
+    double prior_sd[SMC_DIAG_MAX_PAR], prior_mean[SMC_DIAG_MAX_PAR]; /* nuisance priors */
     double corr[SMC_DIAG_MAX_PAR * SMC_DIAG_MAX_PAR];
     double cond;
     int identifiable;
-    double rss, aic, bic, delta_bic;           /* delta against the nominal model */
+    double rss, aic, bic, delta_bic;           /* raw BIC (independent samples); delta against the nominal model */
+    double evidence;                           /* -2 ln(evidence), tempered to the effective sample size */
+    double delta_refit;                        /* evidence against nominal_refit (the nuisance constants alone) */
+    double shrink_refit_pct;                   /* of nominal_refit's systematic gap */
+    int effect_on_bound;                       /* an effect parameter (not a nuisance) ended on its bound */
+    int evaluate_only;                         /* see smc_diag_candidate_info */
+    int polished;                              /* a finalist: nuisances re-fitted with its own parameters */
+    int not_over_parts;                        /* a pair no better than its better part: never the winner */
+    char discretisation[160];                  /* numerical settings its physics needs, beyond the nominal's */
     double shrink_pct;                         /* of the systematic gap, smc_diag_shrink_pct */
     smc_diag_gap after;
     long model_runs;
@@ -129,8 +139,16 @@ typedef struct smc_diagnosis {
     smc_diag_candidate *cand;   /* ranked: best BIC first, failed ones last */
     int best;                   /* index into cand of the winner, -1 when unexplained */
     int verdict;                /* enum smc_diag_verdict */
-    double margin_bic;          /* BIC of the runner-up minus the winner's (confidence) */
+    double margin_bic;          /* evidence of the best rival explanation minus the winner's (confidence) */
     int low_confidence;         /* margin_bic < 6 */
+    int rival;                  /* index into cand of that rival (-1: none) */
+    double n_eff;               /* effective sample size of the evidence (lag-1 autocorrelation of the best fit) */
+    double rho_eff;             /* that autocorrelation */
+    const char *confidence;     /* "high", "medium", "low" (static text) */
+    char downgrade[256];        /* why the verdict is weaker than the fit alone says ("" none) */
+    size_t noutliers;           /* samples replaced by their neighbours' mean (spikes above 6 sigma) */
+    double cycle_drift_mm;      /* the winner's largest cycle-to-cycle drift of its per-cycle error */
+    int cycle_drift;            /* that drift exceeds what any candidate follows: unexplained */
     /* held out: nominal and the winner (or, when unexplained, the top ranked) */
     smc_diag_gap hold_before, hold_after;
     double hold_shrink_pct, hold_noise_mm;
@@ -165,6 +183,8 @@ typedef struct smc_diag_candidate_info {
     size_t np;
     int needs_current;       /* driven by the runs' current_A (heat transfer) */
     int on_request;          /* costly: tried only when named in opts.only */
+    int evaluate_only;       /* not fitted: evaluated once at the nominal values and the nuisances of
+                                nominal_refit (a known load on a 16-element beam, 30-40 nominal runs) */
 } smc_diag_candidate_info;
 
 /** The built-in candidates (static, not to be freed); their count into *n. */

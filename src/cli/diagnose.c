@@ -112,6 +112,11 @@ static void jparams(FILE *f, const smc_diag_candidate *c)
         jfield(f, "std_error", c->se[j]);
         jfield(f, "lower", c->lo[j]);
         jfield(f, "upper", c->hi[j]);
+        fprintf(f, ", \"nuisance\": %s", c->nuisance[j] ? "true" : "false");
+        if (c->nuisance[j]) {
+            jfield(f, "prior_mean", c->prior_mean[j]);
+            jfield(f, "prior_sd", c->prior_sd[j]);
+        }
         fputs(", \"flags\": ", f);
         smc_json_string(f, flags);
         fputc('}', f);
@@ -141,7 +146,14 @@ static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
     jfield(f, "residual_lag1_autocorrelation", c->status ? NAN : c->after.lag1);
     jfield(f, "shrink_pct", c->status ? NAN : c->shrink_pct);
     jfield(f, "delta_bic", c->status ? NAN : c->delta_bic);
-    jfield(f, "bic", c->status ? NAN : c->bic);
+    jfield(f, "evidence", c->status ? NAN : c->evidence);
+    jfield(f, "delta_vs_nominal_refit", c->status ? NAN : c->delta_refit);
+    jfield(f, "shrink_vs_nominal_refit_pct", c->status ? NAN : c->shrink_refit_pct);
+    fprintf(f, ", \"polished\": %s, \"evaluated_only\": %s, \"pair_not_over_parts\": %s, \"effect_on_bound\": %s, "
+               "\"discretisation\": ", c->polished ? "true" : "false", c->evaluate_only ? "true" : "false",
+            c->not_over_parts ? "true" : "false", c->effect_on_bound ? "true" : "false");
+    smc_json_string(f, c->discretisation);
+    jfield(f, "bic_independent_samples", c->status ? NAN : c->bic);
     jfield(f, "aic", c->status ? NAN : c->aic);
     jfield(f, "condition_number", c->cond);
     fprintf(f, ", \"identifiable\": %s, \"dominant_phase_after\": \"%s\", ", c->identifiable ? "true" : "false",
@@ -200,7 +212,18 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
     smc_json_number(f, w ? w->shrink_pct : NAN);
     fputs(",\n  \"margin_bic\": ", f);
     smc_json_number(f, w ? d->margin_bic : NAN);
-    fprintf(f, ",\n  \"low_confidence\": %s,\n", w && d->low_confidence ? "true" : "false");
+    fprintf(f, ",\n  \"low_confidence\": %s,\n  \"confidence\": \"%s\",\n  \"rival\": ", w && d->low_confidence ? "true" : "false",
+            w ? d->confidence : "none");
+    smc_json_string(f, w && d->rival >= 0 ? d->cand[d->rival].name : "");
+    fputs(",\n  \"downgraded_because\": ", f);
+    smc_json_string(f, d->downgrade);
+    fputs(",\n  \"effective_samples\": ", f);
+    smc_json_number(f, d->n_eff);
+    fputs(",\n  \"effective_lag1_autocorrelation\": ", f);
+    smc_json_number(f, d->rho_eff);
+    fprintf(f, ",\n  \"spikes_replaced\": %zu,\n  \"cycle_drift_mm\": ", d->noutliers);
+    smc_json_number(f, d->cycle_drift_mm);
+    fputs(",\n", f);
     jholdout(f, d, rf);
     fputs("  \"ranking\": [\n", f);
     for (size_t i = 0; i < d->ncand; i++)

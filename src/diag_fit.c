@@ -1,0 +1,366 @@
+/* One candidate of the diagnosis: its switches on the nominal model, its
+ * parameters and the nuisance constants fitted to the training runs (GSL
+ * multifit through smc/fit.h) with the nuisances' Gaussian priors as extra
+ * residual rows, and the model it predicts (smc/diagnose.h). */
+#include "diag.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "smc/config.h"
+#include "smc/effects.h"
+#include "smc/fit.h"
+
+#include <gsl/gsl_linalg.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+typedef struct {
+    const diag_ctx *d;
+    size_t r0, nr;             /* runs evaluated: [r0, r0 + nr) */
+    smc_params *base;          /* [nr]: nominal + candidate switches + run sets */
+    size_t np, nprior;
+    const char *keys[SMC_DIAG_MAX_PAR];
+    int post[SMC_DIAG_MAX_PAR]; /* measurement parameters: applied after the model */
+    double sd[SMC_DIAG_MAX_PAR], mean[SMC_DIAG_MAX_PAR]; /* priors (sd 0: none) */
+    int measure;               /* the measurement effect is on */
+    double *cache, xc[SMC_DIAG_MAX_PAR]; /* true deflection at the last model parameters */
+    int cached;
+    double *y;                 /* observed model deflection, all runs */
+    long runs;
+    smc_error err;
+} fit_ctx;
+
+static size_t run_samples(const fit_ctx *c)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < c->nr; i++)
+        n += c->d->runs[c->r0 + i]->n;
+    return n;
+}
+
+/* The measurement effect on a deflection series at the data's times. */
+static void apply_measurement(const smc_params *p, const smc_measured *r, double *y, double *tmp)
+{
+    smc_lag_filter(r->t_s, y, r->n, p->effects.measurement_lag_s, tmp);
+    for (size_t k = 0; k < r->n; k++)
+        y[k] = p->effects.measurement_scale * tmp[k] + p->effects.measurement_offset_mm;
+}
+
+static int same_model_params(const fit_ctx *c, const double *x)
+{
+    if (!c->cached)
+        return 0;
+    for (size_t j = 0; j < c->np; j++)
+        if (!c->post[j] && x[j] != c->xc[j])
+            return 0;
+    return 1;
+}
+
+/* Model deflection (observed) of every run at parameters x into c->y. */
+static int fit_eval(fit_ctx *c, const double *x)
+{
+    int reuse = same_model_params(c, x);
+    size_t off = 0;
+    for (size_t i = 0; i < c->nr; i++) {
+        const smc_measured *r = c->d->runs[c->r0 + i];
+        smc_params p = c->base[i];
+        for (size_t j = 0; j < c->np; j++) {
+            int rc = smc_diag_set_param(&p, &c->base[i], c->keys[j], x[j], &c->err);
+            if (rc)
+                return rc;
+        }
+        if (!reuse) {
+            smc_diag_eval_out o = {.y = c->cache + off};
+            int rc = smc_diag_eval(&p, r, &o, &c->err);
+            c->runs++;
+            if (rc)
+                return rc;
+        }
+        memcpy(c->y + off, c->cache + off, r->n * sizeof *c->y);
+        if (c->measure)
+            apply_measurement(&p, r, c->y + off, c->y + run_samples(c)); /* scratch after y */
+        off += r->n;
+    }
+    memcpy(c->xc, x, c->np * sizeof *x);
+    c->cached = 1;
+    return SMC_OK;
+}
+
+/* Model less data on every sample, then the priors: w (x - mean) / sd. */
+static int fit_residual(const double *x, double *res, void *user)
+{
+    fit_ctx *c = user;
+    int rc = fit_eval(c, x);
+    if (rc)
+        return rc;
+    size_t off = 0;
+    for (size_t i = 0; i < c->nr; i++) {
+        const smc_measured *r = c->d->runs[c->r0 + i];
+        for (size_t k = 0; k < r->n; k++)
+            res[off + k] = c->y[off + k] - r->deflection_mm[k];
+        off += r->n;
+    }
+    for (size_t j = 0; j < c->np; j++)
+        if (c->sd[j] > 0)
+            res[off++] = c->d->prior_w * (x[j] - c->mean[j]) / c->sd[j];
+    return SMC_OK;
+}
+
+static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate *cd, size_t r0, size_t nr)
+{
+    memset(c, 0, sizeof *c);
+    c->d = d;
+    c->r0 = r0;
+    c->nr = nr;
+    c->np = cd->np;
+    for (size_t j = 0; j < cd->np; j++) {
+        c->keys[j] = cd->key[j];
+        c->post[j] = !strncmp(cd->key[j], "effects.measurement", 19);
+        c->sd[j] = cd->nuisance[j] ? cd->prior_sd[j] : 0;
+        c->mean[j] = cd->prior_mean[j];
+        c->nprior += c->sd[j] > 0;
+    }
+    size_t n = run_samples(c);
+    c->base = calloc(nr, sizeof *c->base);
+    c->cache = malloc(n * sizeof *c->cache);
+    c->y = malloc(2 * n * sizeof *c->y);
+    if (!c->base || !c->cache || !c->y)
+        return smc_error_set(&c->err, SMC_ENOMEM, "diagnosis: out of memory");
+    for (size_t i = 0; i < nr; i++) {
+        smc_params *p = &c->base[i];
+        *p = *d->nominal;
+        int rc = smc_config_apply_sets(p, cd->sets, &c->err);
+        if (!rc)
+            rc = smc_measured_apply_sets(d->runs[r0 + i], p, &c->err);
+        if (!rc)
+            rc = smc_config_finish(p, &c->err);
+        if (rc)
+            return rc;
+        c->measure = p->effects.measurement;
+    }
+    return SMC_OK;
+}
+
+static void fit_ctx_free(fit_ctx *c)
+{
+    free(c->base);
+    free(c->cache);
+    free(c->y);
+}
+
+/* Residual sum of squares of the data rows at x (c->y then holds the model). */
+static double rss_at(fit_ctx *c, const double *x, int *rc)
+{
+    size_t n = run_samples(c);
+    double *res = malloc((n + c->nprior) * sizeof *res), s = 0;
+    if (!res) {
+        *rc = SMC_ENOMEM;
+        return NAN;
+    }
+    *rc = fit_residual(x, res, c);
+    for (size_t k = 0; !*rc && k < n; k++)
+        s += res[k] * res[k];
+    free(res);
+    return s;
+}
+
+/* The gap of the current c->y against the training data, by the nominal phases. */
+static void gap_of(const fit_ctx *c, smc_diag_gap *g)
+{
+    memset(g, 0, sizeof *g);
+    size_t off = 0;
+    for (size_t i = 0; i < c->nr; i++) {
+        size_t ri = c->r0 + i;
+        const smc_measured *r = c->d->runs[ri];
+        smc_diag_gap_add(g, r->t_s, r->deflection_mm, c->y + off, c->d->T[ri], c->d->phase[ri], r->n);
+        off += r->n;
+    }
+    smc_diag_gap_finish(g);
+}
+
+/* Does the candidate's own effect move the model at all?  Its start and the
+ * two corners of its effect parameters' box (nuisances at their start)
+ * against the nominal model, anywhere on the training runs. */
+static int screen(fit_ctx *c, const smc_diag_candidate *cd, int *rc)
+{
+    double x[SMC_DIAG_MAX_PAR], move = 0, tol = fmax(0.01, 0.25 * c->d->noise_mm);
+    for (int corner = 0; corner < 3 && !*rc; corner++) {
+        for (size_t j = 0; j < cd->np; j++)
+            x[j] = cd->nuisance[j] ? cd->prior_mean[j] : (corner == 0 ? cd->x[j] : corner == 1 ? cd->lo[j] : cd->hi[j]);
+        if ((*rc = fit_eval(c, x)))
+            return 0;
+        size_t off = 0;
+        for (size_t i = 0; i < c->nr; i++) {
+            const smc_measured *r = c->d->runs[c->r0 + i];
+            for (size_t k = 0; k < r->n; k++)
+                move = fmax(move, fabs(c->y[off + k] - c->d->y_nom[c->r0 + i][k]));
+            off += r->n;
+        }
+    }
+    return move < tol;
+}
+
+static void store_fit(smc_diag_candidate *cd, const smc_fit_result *res)
+{
+    for (size_t j = 0; j < cd->np; j++) {
+        cd->x[j] = res->x[j];
+        cd->se[j] = res->se[j];
+        cd->flags[j] = res->flags[j];
+        for (size_t l = 0; l < cd->np; l++)
+            cd->corr[j * cd->np + l] = res->corr[j * cd->np + l];
+        cd->effect_on_bound |= !cd->nuisance[j] && (res->flags[j] & SMC_FIT_AT_BOUND);
+    }
+    cd->cond = res->cond;
+    cd->identifiable = res->identifiable;
+}
+
+/* One least-squares fit of cd from cd->x: the parameters with hold[j] set
+ * stay where they are. */
+static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int starts, int max_iter)
+{
+    smc_fit_param par[SMC_DIAG_MAX_PAR];
+    for (size_t j = 0; j < cd->np; j++)
+        par[j] = (smc_fit_param){.name = cd->key[j], .value = cd->x[j], .lo = cd->lo[j], .hi = cd->hi[j],
+                                 .fixed = hold[j], .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50};
+    smc_fit_opts fo = {.starts = starts, .xtol = 1e-4, .seed = c->d->o->seed, .max_iter = max_iter,
+                      .fd_step = 1e-3}; /* above the integrator's noise (rtol 1e-6) */
+    smc_fit_result res;
+    memset(&res, 0, sizeof res);
+    int rc = smc_fit_run(par, cd->np, c->d->ntot + c->nprior, fit_residual, c, &fo, &res, &c->err);
+    if (!rc)
+        store_fit(cd, &res);
+    smc_fit_result_free(&res);
+    return rc;
+}
+
+/* Without polish: the candidate's own parameters, the nuisances held where
+ * the nuisance-only fit left them (multi-start: the effects' ranges are
+ * wide).  With polish: everything together from cd->x (one start, a few
+ * iterations: the nuisances only re-balance).  nominal_refit (nuisances
+ * alone) is always a full multi-start fit. */
+static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
+{
+    const smc_diag_opts *o = c->d->o;
+    int hold[SMC_DIAG_MAX_PAR], none[SMC_DIAG_MAX_PAR] = {0}, own = 0;
+    int starts = o->starts > 0 ? o->starts : 2, iter = o->max_iter > 0 ? o->max_iter : 30;
+    for (size_t j = 0; j < cd->np; j++)
+        hold[j] = cd->nuisance[j], own += !cd->nuisance[j];
+    if (own == (int)cd->np || !strcmp(cd->name, "nominal_refit"))
+        return fit_once(c, cd, none, starts, iter);
+    if (polish)
+        return fit_once(c, cd, none, 1, 8);
+    return own ? fit_once(c, cd, hold, starts, iter) : SMC_OK;
+}
+
+/* Prior part of the objective at x: sum of (w (x - mean) / sd)^2. */
+static double prior_cost(const fit_ctx *c, const double *x)
+{
+    double s = 0;
+    for (size_t j = 0; j < c->np; j++)
+        if (c->sd[j] > 0) {
+            double z = c->d->prior_w * (x[j] - c->mean[j]) / c->sd[j];
+            s += z * z;
+        }
+    return s;
+}
+
+/* An evaluated-only candidate's nuisances re-balanced by Gauss-Newton steps
+ * that borrow the nuisance Jacobian of the cheap nominal model (d->J_nuis,
+ * at nominal_refit's values): a costly run is made only to check each step.
+ * The nuisances are the candidate's last NNUIS parameters. */
+static int rebalance(fit_ctx *c, smc_diag_candidate *cd)
+{
+    size_t n = run_samples(c), m = c->d->nnuis, j0 = cd->np - m;
+    double x[SMC_DIAG_MAX_PAR], best;
+    int rc = SMC_OK;
+    if (!c->d->J_nuis || m == 0 || m > 4)
+        return SMC_OK;
+    memcpy(x, cd->x, cd->np * sizeof *x);
+    best = rss_at(c, x, &rc) + prior_cost(c, x);
+    for (int it = 0; it < 2 && !rc; it++) {
+        double A[16] = {0}, b[4] = {0}, dx[4];
+        for (size_t k = 0, i = 0, k0 = 0; k < n; k++) {
+            while (k - k0 >= c->d->runs[c->r0 + i]->n)
+                k0 += c->d->runs[c->r0 + i++]->n;
+            double r = c->y[k] - c->d->runs[c->r0 + i]->deflection_mm[k - k0];
+            for (size_t a = 0; a < m; a++) {
+                b[a] -= c->d->J_nuis[k * m + a] * r;
+                for (size_t e = 0; e < m; e++)
+                    A[a * m + e] += c->d->J_nuis[k * m + a] * c->d->J_nuis[k * m + e];
+            }
+        }
+        for (size_t a = 0; a < m; a++) {
+            double w = c->d->prior_w / c->sd[j0 + a];
+            A[a * m + a] += w * w;
+            b[a] -= w * w * (x[j0 + a] - c->mean[j0 + a]);
+        }
+        gsl_matrix_view Av = gsl_matrix_view_array(A, m, m);
+        gsl_vector_view bv = gsl_vector_view_array(b, m), xv = gsl_vector_view_array(dx, m);
+        if (gsl_linalg_cholesky_decomp1(&Av.matrix) || gsl_linalg_cholesky_solve(&Av.matrix, &bv.vector, &xv.vector))
+            break;
+        double xt[SMC_DIAG_MAX_PAR];
+        memcpy(xt, x, cd->np * sizeof *xt);
+        for (size_t a = 0; a < m; a++)
+            xt[j0 + a] = fmin(fmax(x[j0 + a] + dx[a], cd->lo[j0 + a]), cd->hi[j0 + a]);
+        double cost = rss_at(c, xt, &rc) + prior_cost(c, xt);
+        if (rc || !(cost < best))
+            break;
+        best = cost;
+        memcpy(x, xt, cd->np * sizeof *x);
+    }
+    memcpy(cd->x, x, cd->np * sizeof *x);
+    return rc;
+}
+
+void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish)
+{
+    double t0 = now_s();
+    fit_ctx c;
+    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
+    size_t neffect = 0;
+    for (size_t j = 0; j < cd->np; j++)
+        neffect += !cd->nuisance[j];
+    if (!rc && neffect && !strchr(cd->name, '+') && !polish)
+        cd->no_signature = screen(&c, cd, &rc);
+    if (!rc && cd->np && !cd->no_signature && !cd->evaluate_only)
+        rc = fit_candidate(&c, cd, polish);
+    if (!rc && cd->evaluate_only)
+        rc = rebalance(&c, cd);
+    cd->polished |= polish;
+    if (!rc) {
+        cd->rss = rss_at(&c, cd->x, &rc);
+        gap_of(&c, &cd->after);
+    }
+    cd->status = rc;
+    if (rc)
+        snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);
+    cd->model_runs += c.runs;
+    cd->wall_s += now_s() - t0;
+    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: %-34s %s rms %.4f mm (%ld runs, %.1f s)", cd->name,
+            rc ? "failed:" : (cd->no_signature ? "no signature," : cd->evaluate_only ? "evaluated," : polish ? "polished," : "fitted,"),
+            rc ? NAN : cd->after.rms_mm, c.runs, now_s() - t0);
+    fit_ctx_free(&c);
+}
+
+int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err)
+{
+    fit_ctx c;
+    int rc = fit_ctx_init(&c, d, cd, 0, nr);
+    if (!rc)
+        rc = fit_eval(&c, cd->x);
+    if (rc)
+        smc_error_set(err, rc, "diagnosis: %s on all runs: %s", cd->name, c.err.msg);
+    else
+        memcpy(y, c.y, run_samples(&c) * sizeof *y);
+    fit_ctx_free(&c);
+    return rc;
+}
