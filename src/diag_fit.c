@@ -251,14 +251,28 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
 {
     const smc_diag_opts *o = c->d->o;
     int hold[SMC_DIAG_MAX_PAR], none[SMC_DIAG_MAX_PAR] = {0}, own = 0;
-    int starts = o->starts > 0 ? o->starts : 2, iter = o->max_iter > 0 ? o->max_iter : 30;
+    int starts = o->starts > 0 ? o->starts : 2, iter = o->max_iter > 0 ? o->max_iter : 15;
+    if (cd->costly)
+        starts = 1;
     for (size_t j = 0; j < cd->np; j++)
         hold[j] = cd->nuisance[j], own += !cd->nuisance[j];
     if (own == (int)cd->np || !strcmp(cd->name, "nominal_refit"))
         return fit_once(c, cd, none, starts, iter);
     if (polish)
-        return fit_once(c, cd, none, 1, 8);
-    return own ? fit_once(c, cd, hold, starts, iter) : SMC_OK;
+        return fit_once(c, cd, none, 1, 6);
+    return own ? fit_once(c, cd, hold, own > 1 ? starts : 1, iter) : SMC_OK;
+}
+
+/* An evaluated-only candidate's measurement-chain parameters (in a pair):
+ * fitted on the one costly model run they post-process (fit_eval's cache). */
+static int fit_post(fit_ctx *c, smc_diag_candidate *cd)
+{
+    int hold[SMC_DIAG_MAX_PAR], any = 0;
+    for (size_t j = 0; j < cd->np; j++) {
+        hold[j] = cd->nuisance[j] || !c->post[j];
+        any |= !hold[j];
+    }
+    return any ? fit_once(c, cd, hold, 1, 15) : SMC_OK;
 }
 
 /* Prior part of the objective at x: sum of (w (x - mean) / sd)^2. */
@@ -333,6 +347,8 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
         cd->no_signature = screen(&c, cd, &rc);
     if (!rc && cd->np && !cd->no_signature && !cd->evaluate_only)
         rc = fit_candidate(&c, cd, polish);
+    if (!rc && cd->evaluate_only)
+        rc = fit_post(&c, cd);
     if (!rc && cd->evaluate_only)
         rc = rebalance(&c, cd);
     cd->polished |= polish;

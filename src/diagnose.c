@@ -224,6 +224,7 @@ static int init_single(const diag_ctx *d, const smc_diag_candidate_info *ci, con
     memset(cd, 0, sizeof *cd);
     snprintf(cd->name, sizeof cd->name, "%s", ci->name);
     cd->evaluate_only = ci->evaluate_only;
+    cd->costly = ci->evaluate_only || ci->needs_current;
     effect_sets(ci->name, cd->sets, sizeof cd->sets);
     if (ci->extra_sets[0])
         append(cd->sets, sizeof cd->sets, ci->extra_sets);
@@ -256,6 +257,7 @@ static int init_pair(const diag_ctx *d, const smc_diag_candidate *a, const smc_d
     memset(cd, 0, sizeof *cd);
     snprintf(cd->name, sizeof cd->name, "%.47s+%.47s", a->name, b->name);
     cd->evaluate_only = a->evaluate_only || b->evaluate_only;
+    cd->costly = a->costly || b->costly;
     effect_sets(a->name, cd->sets, sizeof cd->sets);
     char sb[512];
     effect_sets(b->name, sb, sizeof sb);
@@ -309,7 +311,7 @@ static void polish_finalists(const diag_ctx *d, smc_diagnosis *r)
     size_t idx[FINALISTS], n = 0;
     for (size_t i = 0; i < r->ncand && n < FINALISTS; i++) {
         const smc_diag_candidate *c = &r->cand[i];
-        if (c->status == SMC_OK && !c->no_signature && !c->evaluate_only && !c->polished &&
+        if (c->status == SMC_OK && !c->no_signature && !c->costly && !c->polished &&
             strcmp(c->name, "nominal_refit"))
             idx[n++] = i;
     }

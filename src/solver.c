@@ -934,8 +934,16 @@ static int integrate(ws *w, smc_trajectory *tr, const smc_solve_opts *o, const d
          * restart decide instead. */
         if (flag == IDA_ROOT_RETURN && same_t >= 2 && tb - t < 1e-6 * (1 + fabs(tb)) && tb < te)
             continue;
+        /* Roots that keep firing a hair before the end of the run (as before
+         * a breakpoint, above) need no restart: nothing is integrated after
+         * them, and the last outputs take the state reached. */
+        if (same_t > MAX_EVENTS_SAME_T && te - t < 1e-6 * (1 + fabs(te))) {
+            while (k < nout)
+                record(w, tr, o, tout[k++]);
+            break;
+        }
         if (same_t > MAX_EVENTS_SAME_T)
-            return smc_error_set(err, SMC_ESOLVER, "mode switches chatter at t = %.6g s", t);
+            return smc_error_set(err, SMC_ESOLVER, "mode switches chatter at t = %.9g s (run ends at %.9g s)", t, te);
         if (o->log && flag == IDA_ROOT_RETURN) {
             int nr = (int)smc_model_nroots(w->m), *info = malloc((size_t)nr * sizeof *info), k0 = 0, k1 = 0;
             if (info && !IDAGetRootInfo(w->ida, info))

@@ -103,6 +103,7 @@ typedef struct smc_diag_candidate {
     int effect_on_bound;                       /* an effect parameter (not a nuisance) ended on its bound */
     int evaluate_only;                         /* see smc_diag_candidate_info */
     int polished;                              /* a finalist: nuisances re-fitted with its own parameters */
+    int costly;                                /* a run costs 10-40 nominal runs: one start, never polished */
     int not_over_parts;                        /* a pair no better than its better part: never the winner */
     char discretisation[160];                  /* numerical settings its physics needs, beyond the nominal's */
     double shrink_pct;                         /* of the systematic gap, smc_diag_shrink_pct */
