@@ -19,7 +19,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test bench blind examples docs plots check-mem install clean
+.PHONY: all deps run test bench blind blind-same examples docs plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -87,12 +87,19 @@ examples: $(EXAMPLES)
 $(BUILD)/optimise: $(BUILD)/examples/optimise.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
-# Blind validation of the gap diagnosis: 24 seeded cases (BLIND_CASES=N for more).
+# The gap diagnosis on data it did not make: the 12 runs of an independent
+# simulator (../shared/data/blind-dev) scored by ../shared/tools/score-blind.py.
+blind: deps all
+	SMC=$(BUILD)/smc sh scripts/blind-dev.sh ../shared/data/blind-dev out/blind-dev
+
+# The same-model suite (cases smc synthesised itself: a consistency check of
+# the inverse problem, kept as a regression test): 24 seeded cases
+# (BLIND_CASES=N for more).
 BLIND_CASES ?= 24
 $(BUILD)/blind: $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a $(LDLIBS)
 
-blind: deps all $(BUILD)/blind
+blind-same: deps all $(BUILD)/blind
 	$(BUILD)/blind $(BLIND_CASES) out/blind
 
 # The diagnosis tests run a small blind set (bench/blind.c).

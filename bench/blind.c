@@ -54,7 +54,9 @@ static double sgn(gsl_rng *r) { return gsl_rng_uniform(r) < 0.5 ? -1.0 : 1.0; }
 static void truth(int label, int off, const smc_params *nom, gsl_rng *r, char *buf, size_t len)
 {
     switch (label) {
-    case 0: snprintf(buf, len, "effects.self_weight=on smp.density_g_per_cm3=%.4g", uni(r, 0.9, 1.5)); break;
+    case 0: /* on the 16 elements a distributed load needs (the candidate's mesh) */
+        snprintf(buf, len, "effects.self_weight=on beam.elements=16 smp.density_g_per_cm3=%.4g", uni(r, 0.9, 1.5));
+        break;
     case 1:
         snprintf(buf, len, "effects.viscoelastic=on effects.visco_modulus_MPa=%.4g effects.visco_tau_s=%.4g",
                  logu(r, 100, 1000), logu(r, 1, 30));

@@ -252,7 +252,7 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
     const smc_diag_opts *o = c->d->o;
     int hold[SMC_DIAG_MAX_PAR], none[SMC_DIAG_MAX_PAR] = {0}, own = 0;
     int starts = o->starts > 0 ? o->starts : 2, iter = o->max_iter > 0 ? o->max_iter : 15;
-    if (cd->costly)
+    if (cd->evaluate_only)
         starts = 1;
     for (size_t j = 0; j < cd->np; j++)
         hold[j] = cd->nuisance[j], own += !cd->nuisance[j];

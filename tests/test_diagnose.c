@@ -184,12 +184,20 @@ static smc_diagnosis *diagnose_design_run(double (*extra)(double t), char dir[FX
     return diagnose(&p, *r, NULL);
 }
 
-/* Data from the nominal model itself: nothing to explain, no winner. */
+/* Two 3 mm spikes (15 noise sd) at sampled times, 20 s and 70.5 s. */
+static double spikes(double t)
+{
+    return fabs(t - 20.0) < 1e-9 || fabs(t - 70.5) < 1e-9 ? 3.0 : 0.0;
+}
+
+/* Data from the nominal model itself, with two spikes: the spikes are
+ * replaced (exactly two), nothing is left to explain, no winner. */
 Test(diagnose, nominal_data_has_no_gap, .timeout = 120)
 {
     char dir[FX_DIR];
     smc_measured *r;
-    smc_diagnosis *d = diagnose_design_run(NULL, dir, &r);
+    smc_diagnosis *d = diagnose_design_run(spikes, dir, &r);
+    cr_expect_eq(d->noutliers, 2, "%zu spikes replaced", d->noutliers);
     cr_expect_eq(d->verdict, SMC_DIAG_NO_GAP);
     cr_expect_eq(d->best, -1);
     cr_expect(fabs(d->noise_mm - 0.2) < 0.03);
@@ -260,15 +268,16 @@ Test(diagnose, small_blind_set, .timeout = 300)
     fx_rmtree(dir);
 }
 
-/* Two effects at once (self-weight and a camera offset): no single candidate
- * reaches the noise, the pair does and wins. */
+/* Two effects at once (self-weight on 16 elements at the nominal densities,
+ * and a camera offset): no single candidate reaches the noise, the pair does
+ * and wins (the self-weight model is evaluated once, the offset fitted on it). */
 Test(diagnose, two_effects_are_found_as_a_pair, .timeout = 240)
 {
     smc_params p = nominal("configs/paper-self-accommodated.ini", coarse), q = p;
     char dir[FX_DIR];
     fx_mkdtemp(dir);
     apply(&q, drive);
-    apply(&q, "effects.self_weight=on smp.density_g_per_cm3=1.2 effects.measurement=on "
+    apply(&q, "effects.self_weight=on beam.elements=16 effects.measurement=on "
               "effects.measurement_offset_mm=0.8 effects.measurement_lag_s=0");
     smc_measured *r = measured(&q, drive, NULL, dir, "run.csv");
     smc_diagnosis *d = diagnose(&p, r, "self_weight,measurement,print_prestrain,nominal_refit");
@@ -343,4 +352,82 @@ Test(diagnose, command_writes_its_files_and_rejects_bad_data, .timeout = 120)
     cr_expect_eq(fx_run_smc(dir, diag2), 2);
     cr_expect(!fx_exists(out2), "nothing written for bad data");
     fx_rmtree(dir);
+}
+
+/* A wrong SMP grade in smc's own model: T_g 20 degC above the nominal.  The
+ * nuisance fit (T_g within +-30 degC) finds it, nominal_refit wins, and no
+ * added effect is named. */
+Test(diagnose, a_shifted_glass_transition_is_a_nominal_refit, .timeout = 240)
+{
+    smc_params p = nominal("configs/paper-self-accommodated.ini", coarse), q = p;
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    apply(&q, drive);
+    char tg[64];
+    snprintf(tg, sizeof tg, "smp.Tg_C=%.6g", p.smp.Tg_C + 20);
+    apply(&q, tg);
+    smc_measured *r = measured(&q, drive, NULL, dir, "run.csv");
+    smc_diagnosis *d = diagnose(&p, r, "nominal_refit,viscoelastic,measurement,print_prestrain");
+    const smc_diag_candidate *w = d->best >= 0 ? &d->cand[d->best] : NULL;
+    cr_assert(w, "a winner");
+    cr_expect(!strcmp(w->name, "nominal_refit"), "winner %s", w->name);
+    cr_expect_eq(d->best, 0, "ranking[0] is the winner");
+    for (size_t j = 0; j < w->np; j++)
+        if (!strcmp(w->key[j], "smp.Tg_C"))
+            cr_expect(fabs(w->x[j] - q.smp.Tg_C) < 2.0, "T_g %.2f against %.2f", w->x[j], q.smp.Tg_C);
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+    fx_rmtree(dir);
+}
+
+/* ---- the development set of an independent simulator ----
+ * ../shared/data/blind-dev: Brinson kinetics, its own grids, effects and
+ * noise (`make blind` runs all 12).  Two cases here: a no-effect run and a
+ * strong in-list effect, with every candidate, as the scorer runs them. */
+#define DEV_SET "../shared/data/blind-dev"
+
+static smc_diagnosis *diagnose_dev_case(const char *name, smc_measured **run)
+{
+    char path[FX_PATH];
+    snprintf(path, sizeof path, DEV_SET "/%s.csv", name);
+    if (!fx_exists(path))
+        cr_skip_test("no development set at " DEV_SET);
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load(DEV_SET "/nominal.ini", &p, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_measured_read(path, run, &e), SMC_OK, "%s", e.msg);
+    smc_diagnosis *d;
+    smc_diag_opts o = {.threads = 2, .seed = 0};
+    cr_assert_eq(smc_diagnose(&p, run, 1, NULL, 0, &o, &d, &e), SMC_OK, "%s", e.msg);
+    const smc_diag_candidate *w = d->best >= 0 ? &d->cand[d->best] : NULL;
+    cr_log_info("%s: gap %.4f mm (noise %.4f), verdict %s, winner %s (%.4f mm), confidence %s, rival %s, %.1f s", name,
+                d->before.rms_mm, d->noise_mm, smc_diag_verdict_name(d->verdict), w ? w->name : "-",
+                w ? w->after.rms_mm : NAN, d->confidence, d->rival >= 0 ? d->cand[d->rival].name : "-", d->wall_s);
+    return d;
+}
+
+/* case_12: no effect, only the other simulator's model-form gap (0.71 mm
+ * against 0.20 mm noise): no added effect may be claimed. */
+Test(diagnose, dev_set_no_effect_run_claims_no_effect, .timeout = 600)
+{
+    smc_measured *r;
+    smc_diagnosis *d = diagnose_dev_case("case_12", &r);
+    const char *name = d->best >= 0 ? d->cand[d->best].name : "";
+    cr_expect(d->best < 0 || !strcmp(name, "nominal_refit"), "claimed %s (%s)", name, smc_diag_verdict_name(d->verdict));
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
+}
+
+/* case_02: a camera lag of 3 s with a -0.4 mm offset (1.78 mm RMS): the
+ * measurement candidate is named, alone. */
+Test(diagnose, dev_set_strong_effect_is_named_alone, .timeout = 600)
+{
+    smc_measured *r;
+    smc_diagnosis *d = diagnose_dev_case("case_02", &r);
+    const char *name = d->best >= 0 ? d->cand[d->best].name : "";
+    cr_expect(!strcmp(name, "measurement"), "winner %s (%s)", name, smc_diag_verdict_name(d->verdict));
+    cr_expect(d->verdict == SMC_DIAG_EXPLAINED || d->verdict == SMC_DIAG_PARTLY);
+    cr_expect_eq(d->best, 0, "ranking[0] is the winner");
+    smc_diagnosis_free(d);
+    smc_measured_free(r);
 }

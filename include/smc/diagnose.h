@@ -13,21 +13,39 @@
  * martensite fraction and glassy fraction at each sample, and by feature
  * (max and settled deflection, rise and fall time, onset temperature).
  *
- * Which: every candidate is switched on and its parameters fitted within
- * their bounds (smc/fit.h: gsl_multifit_nlinear with multi-start) to all
- * training runs at once; candidates are ranked by BIC = n ln(RSS/n) + k ln n.
- * When no single candidate brings the gap to the noise level, pairs of the
- * best ones are tried.  A winner must lower BIC by more than 10; the gap
- * is then "explained" when it leaves a residual RMS within 1.15x the noise
- * and a residual without structure (lag-1 autocorrelation below 3/sqrt(n))
- * estimated from the data itself (second differences of data less the
- * nominal model, smc_diag_noise), "partly
- * explained" when it removes at least half of the systematic gap
- * (smc_diag_shrink_pct); else "unexplained", with no winner forced.
+ * Which: the nuisance constants (T_g within 30 degC, the SMA reverse and
+ * forward bands shifted within 15 degC, Gaussian priors of 15 and 6 degC)
+ * are fitted alone first (nominal_refit, which names no added effect), then
+ * with every candidate (smc/fit.h: gsl_multifit_nlinear with multi-start):
+ * its own parameters with the nuisances held at nominal_refit's values, and
+ * for the three best a joint polish, so that a mismatch of the nominal
+ * constants (or of the kinetics law) is shared by all candidates.  Each
+ * candidate runs on the discretisation its physics needs (distributed loads:
+ * 16 elements, evaluated once at the nominal densities with the nuisances
+ * re-balanced by Gauss-Newton steps on the nominal model's Jacobian; heat
+ * transfer: a 20 x 8 cell grid).  Evidence: -2 ln of a Gaussian likelihood
+ * tempered to the effective sample size n (1 - rho) / (1 + rho) (rho: lag-1
+ * autocorrelation of the best fit's residual), plus ln n_eff per parameter
+ * and the nuisance priors.  An added effect wins when it beats nominal_refit
+ * by 10 and removes half the systematic gap nominal_refit leaves; else
+ * nominal_refit when it beats the nominal model by 10; else "unexplained".
+ * Pairs of the three best effects are tried when no single one reaches the
+ * noise, and a pair must beat both of its parts by 10.  The margin is taken
+ * to the best candidate sharing no effect with the winner.  "explained":
+ * the winner leaves an RMS within 1.15x the noise and no structure;
+ * "partly explained": it removes at least half of the nominal model's
+ * systematic gap (smc_diag_shrink_pct); the verdict is downgraded (explained
+ * -> partly) for a small margin, an effect parameter on its bound or a
+ * held-out failure, and becomes "unexplained" when the winner's per-cycle
+ * error of the maximum drifts over the cycles after the first by more than
+ * 5 % of the stroke (and 3 noise sd): a cycle-to-cycle change no candidate
+ * follows.  The noise is estimated from the data itself (second differences
+ * of data less the nominal model, smc_diag_noise); samples further than 6
+ * noise sd from their neighbours' mean are replaced by it (spikes).
  *
  * Held out: the winner's fitted parameters predict the held-out runs
  * unchanged; a gain that does not transfer (held-out shrink below half the
- * training shrink) is flagged.
+ * training shrink) is flagged and lowers the confidence.
  *
  * Thread-safe: no globals; candidates run in parallel on opts.threads. */
 #ifndef SMC_DIAGNOSE_H
@@ -103,7 +121,7 @@ typedef struct smc_diag_candidate {
     int effect_on_bound;                       /* an effect parameter (not a nuisance) ended on its bound */
     int evaluate_only;                         /* see smc_diag_candidate_info */
     int polished;                              /* a finalist: nuisances re-fitted with its own parameters */
-    int costly;                                /* a run costs 10-40 nominal runs: one start, never polished */
+    int costly;                                /* a run costs 10-40 nominal runs: never polished */
     int not_over_parts;                        /* a pair no better than its better part: never the winner */
     char discretisation[160];                  /* numerical settings its physics needs, beyond the nominal's */
     double shrink_pct;                         /* of the systematic gap, smc_diag_shrink_pct */

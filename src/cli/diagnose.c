@@ -236,6 +236,8 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
 
 /* ---- report.md ---- */
 
+#define BIC_SIGNIFICANT_REPORT 10.0 /* as the diagnosis: a candidate helps when its evidence is 10 below nominal_refit */
+
 static void md_phases(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
 {
     fputs("| phase | samples | bias before (mm) | RMS before (mm) | share before | RMS after (mm) | share after |\n"
@@ -267,7 +269,7 @@ static void md_features(FILE *f, const smc_diagnosis *d, const smc_diag_candidat
 
 static void md_ranking(FILE *f, const smc_diagnosis *d)
 {
-    fputs("\n| rank | candidate | RMS after (mm) | shrink | ΔBIC | fitted parameters (± standard error) | note |\n"
+    fputs("\n| rank | candidate | RMS after (mm) | shrink | Δ evidence | fitted parameters (± standard error; * nuisance) | note |\n"
           "|---|---|---|---|---|---|---|\n", f);
     for (size_t i = 0; i < d->ncand; i++) {
         const smc_diag_candidate *c = &d->cand[i];
@@ -275,20 +277,53 @@ static void md_ranking(FILE *f, const smc_diagnosis *d)
             fprintf(f, "| - | %s | - | - | - | - | %s |\n", c->name, c->msg);
             continue;
         }
-        fprintf(f, "| %zu | %s | %.4f | %.1f %% | %.1f | ", i + 1, c->name, c->after.rms_mm, c->shrink_pct, c->delta_bic);
+        fprintf(f, "| %zu | %s | %.4f | %.1f %% | %.1f | ", i + 1, c->name, c->after.rms_mm, c->shrink_pct, c->delta_refit);
         for (size_t j = 0; j < c->np; j++)
-            fprintf(f, "%s%s = %.4g ± %.2g", j ? "; " : "", c->key[j], c->x[j], c->se[j]);
-        fprintf(f, " | %s%s |\n", c->no_signature ? "no signature in these runs" : "",
-                !c->no_signature && c->np && !c->identifiable ? "not identifiable (condition number or flags)" : "");
+            fprintf(f, "%s%s%s = %.4g ± %.2g", j ? "; " : "", c->nuisance[j] ? "*" : "", c->key[j], c->x[j], c->se[j]);
+        fprintf(f, " | %s%s%s%s%s%s%s |\n", c->no_signature ? "no signature in these runs" : "",
+                c->delta_refit >= -BIC_SIGNIFICANT_REPORT && !c->no_signature && strcmp(c->name, "nominal_refit") ? "no help beyond nominal_refit" : "",
+                c->effect_on_bound ? "; effect parameter on its bound" : "",
+                c->not_over_parts ? "; pair no better than its parts" : "",
+                c->evaluate_only ? "; evaluated at the nominal densities, nuisances re-balanced" : "",
+                c->discretisation[0] ? "; on " : "", c->discretisation);
     }
+}
+
+/* The answer in two sentences: what and how sure, against which rival. */
+static void md_answer(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
+{
+    if (d->verdict == SMC_DIAG_NO_GAP) {
+        fprintf(f, "**No significant gap**: the nominal model is within %.3f mm RMS of the data, the noise being %.3f mm. "
+                   "Nothing needs explaining.\n\n", d->before.rms_mm, d->noise_mm);
+        return;
+    }
+    if (!w) {
+        fprintf(f, "**Unexplained**: the nominal model misses the data by %.3f mm RMS (noise %.3f mm), mostly in %s, and no "
+                   "candidate explains that beyond refitting the nominal constants. ", d->before.rms_mm, d->noise_mm,
+                smc_diag_phase_name(d->before.dominant_phase));
+        fprintf(f, "%s%s\n\n", d->downgrade[0] ? "Why: " : "The cause is outside the candidate list (or several act at once).",
+                d->downgrade);
+        return;
+    }
+    const smc_diag_candidate *rv = d->rival >= 0 ? &d->cand[d->rival] : NULL;
+    fprintf(f, "**%s by %s**: the gap of %.3f mm RMS falls to %.3f mm (noise %.3f mm, %.0f %% of the systematic gap removed). ",
+            smc_diag_verdict_name(d->verdict), w->name, d->before.rms_mm, w->after.rms_mm, d->noise_mm, w->shrink_pct);
+    if (rv)
+        fprintf(f, "Confidence %s: the best different explanation, %s, is %.1f evidence units worse (%.3f mm)%s%s.\n\n",
+                d->confidence, rv->name, d->margin_bic, rv->after.rms_mm, d->downgrade[0] ? "; " : "", d->downgrade);
+    else
+        fprintf(f, "Confidence %s: no other candidate helps%s%s.\n\n", d->confidence, d->downgrade[0] ? "; " : "",
+                d->downgrade);
 }
 
 static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
 {
     const smc_diag_candidate *w = winner(d);
-    fprintf(f, "# Sim-to-real gap diagnosis\n\nTraining runs: %d, held-out runs: %d, %zu samples; noise estimated "
-               "from the data %.4f mm.\n\n",
-            rf->ntrain, rf->nhold, d->before.n, d->noise_mm);
+    fputs("# Sim-to-real gap diagnosis\n\n", f);
+    md_answer(f, d, w);
+    fprintf(f, "Training runs: %d, held-out runs: %d, %zu samples; noise estimated from the data %.4f mm; %zu spike%s "
+               "replaced by the mean of its neighbours.\n\n",
+            rf->ntrain, rf->nhold, d->before.n, d->noise_mm, d->noutliers, d->noutliers == 1 ? "" : "s");
     fprintf(f, "## Where\n\nNominal gap: RMS %.4f mm, bias %+.4f mm.  Dominant phase: **%s** (%.1f %% of the squared "
                "error); dominant feature: **%s**.\n\n",
             d->before.rms_mm, d->before.bias_mm, smc_diag_phase_name(d->before.dominant_phase),
@@ -296,16 +331,12 @@ static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
             smc_diag_feature_name(d->before.dominant_feature));
     md_phases(f, d, w);
     md_features(f, d, w);
-    fprintf(f, "\n## Which\n\nVerdict: **%s**", smc_diag_verdict_name(d->verdict));
-    if (w)
-        fprintf(f, ": **%s** brings the RMS gap from %.4f to %.4f mm (shrink %.1f %%, ΔBIC %.1f; margin to the best "
-                   "rival %.1f%s).\n",
-                w->name, d->before.rms_mm, w->after.rms_mm, w->shrink_pct, w->delta_bic, d->margin_bic,
-                d->low_confidence ? ", low confidence" : "");
-    else
-        fputs(d->verdict == SMC_DIAG_NO_GAP ? ": the nominal model is already within the noise.\n"
-                                            : ": no candidate brings the gap to the noise or halves it; none is forced.\n",
-              f);
+    fprintf(f, "\n## Which\n\nEvery candidate is fitted together with the nuisance constants (T_g, the SMA reverse and "
+               "forward band shifts, Gaussian priors), so a mismatch of the nominal constants is shared by all of them; "
+               "nominal_refit is the nuisances alone and names no added effect.  Evidence is -2 ln of a Gaussian "
+               "likelihood tempered to %.0f effective samples (lag-1 autocorrelation %.3f of the best fit's residual), "
+               "with an Occam term per parameter and the priors; Δ columns are against nominal_refit.\n",
+            d->n_eff, d->rho_eff);
     md_ranking(f, d);
     fputs("\n## Held out\n\n", f);
     if (!d->nhold)
