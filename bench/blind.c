@@ -66,8 +66,9 @@ static void truth(int label, int off, const smc_params *nom, gsl_rng *r, char *b
                  sgn(r) * uni(r, 1e-3, 4e-3), sgn(r) * uni(r, 0.5e-3, 2e-3));
         break;
     case 3:
-        snprintf(buf, len, "effects.measurement=on effects.measurement_lag_s=%.4g effects.measurement_offset_mm=%.4g "
-                 "effects.measurement_scale=%.4g", uni(r, 0.5, 3), sgn(r) * uni(r, 0.2, 1), uni(r, 0.9, 1.1));
+        /* lag and offset: a scale error is no candidate (it has no signature of its own) */
+        snprintf(buf, len, "effects.measurement=on effects.measurement_lag_s=%.4g effects.measurement_offset_mm=%.4g",
+                 uni(r, 0.5, 3), sgn(r) * uni(r, 0.2, 1));
         break;
     case 4: snprintf(buf, len, "sma.stress_dependent_temps=off"); break;
     default:

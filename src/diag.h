@@ -60,8 +60,9 @@ SMC_INTERNAL void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *
 SMC_INTERNAL int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err);
 /* Evidence, ranking (winner first), verdict, confidence and downgrades. */
 SMC_INTERNAL void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d);
-/* Largest drift of the per-cycle error of the maximum deflection of model
- * y against the training data, over the cycles after the first (mm). */
+/* Largest change of the data's per-cycle maximum deflection over the cycles
+ * after the first that model y follows by less than half (mm); the data's
+ * stroke into *stroke_mm. */
 SMC_INTERNAL double smc_diag_cycle_drift(const diag_ctx *d, const double *y, double *stroke_mm);
 
 #endif

@@ -252,14 +252,16 @@ double smc_diag_cycle_drift(const diag_ctx *d, const double *y, double *stroke_m
         const smc_measured *r = d->runs[i];
         size_t st[65], m = cycle_starts(d->T[i], r->n, st, 64);
         st[m] = r->n;
-        double e2[1] = {NAN};
+        double d2 = NAN, m2 = NAN; /* the second cycle's maxima: data, model */
         for (size_t c = 1; c < m; c++) { /* the cycles after the first */
             double dm, de, mm, me; /* max and end of data and model */
             cycle_features(r->deflection_mm, st[c], st[c + 1], &dm, &de);
             cycle_features(y + off, st[c], st[c + 1], &mm, &me);
             if (c == 1)
-                e2[0] = mm - dm;
-            drift = fmax(drift, fabs(mm - dm - e2[0]));
+                d2 = dm, m2 = mm;
+            double dd = dm - d2, dmod = mm - m2;
+            if (fabs(dd - dmod) > 0.5 * fabs(dd)) /* the model follows less than half of it */
+                drift = fmax(drift, fabs(dd));
         }
         for (size_t k = 0; k < r->n; k++)
             lo = fmin(lo, r->deflection_mm[k]), hi = fmax(hi, r->deflection_mm[k]);

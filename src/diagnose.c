@@ -15,7 +15,7 @@
 #include "smc/fit.h"
 
 #define OUTLIER_SIGMA 6.0    /* a sample this far from its neighbours' mean (in noise sd) is a spike */
-#define DRIFT_STROKE 0.05    /* a cycle-to-cycle drift of the error above this fraction of the stroke */
+#define DRIFT_STROKE 0.05    /* a cycle-to-cycle change of the data's peak above this fraction of the stroke */
 
 /* Fit ranges: what an effect's parameters plausibly are in a printed strip
  * (sources in smc/effects.h).  wire_offset and strip_thickness are
@@ -26,9 +26,9 @@ static const smc_diag_candidate_info table[] = {
     {"thermal_expansion", "", {{"effects.alpha_smp_g_per_K", 0, 5e-4, 0, 0}, {"effects.alpha_smp_r_per_K", 0, 1e-3, 0, 0}}, 2, 0, 0, 0},
     {"viscoelastic", "", {{"effects.visco_modulus_MPa", 1, 3000, 1, 0}, {"effects.visco_tau_s", 0.1, 1000, 1, 0}}, 2, 0, 0, 0},
     {"print_prestrain", "", {{"effects.prestrain", -0.01, 0.01, 0, 0}, {"effects.prestrain_gradient_per_mm", -0.01, 0.01, 0, 0}}, 2, 0, 0, 0},
-    {"measurement", "",
-     {{"effects.measurement_lag_s", 0, 10, 0, 0}, {"effects.measurement_offset_mm", -3, 3, 0, 0},
-      {"effects.measurement_scale", 0.7, 1.4, 0, 0}}, 3, 0, 0, 0},
+    /* lag and offset; the scale is the config's: a scale error has no signature
+     * of its own (every effect that changes the stroke mimics it) */
+    {"measurement", "", {{"effects.measurement_lag_s", 0, 10, 0, 0}, {"effects.measurement_offset_mm", -3, 3, 0, 0}}, 2, 0, 0, 0},
     {"imperfect_bond", "", {{"effects.bond_stiffness_N_per_mm2", 0.01, 1e5, 1, 0}}, 1, 0, 0, 0},
     {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0}}, 2, 1, 0, 0},
     {"wire_offset", "", {{"sma.wire_offset_z_mm", -0.7, 0.7, 0, 0}}, 1, 0, 0, 0},
@@ -605,8 +605,8 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     if ((rc = winner_drift(r, d, err)))
         return rc;
     if (r->cycle_drift) {
-        snprintf(r->downgrade, sizeof r->downgrade, "the per-cycle error drifts by %.2f mm over the cycles: "
-                 "%s does not follow a cycle-to-cycle change", r->cycle_drift_mm, r->cand[r->best].name);
+        snprintf(r->downgrade, sizeof r->downgrade, "the data's peak deflection changes by %.2f mm from cycle to "
+                 "cycle and %s does not follow it", r->cycle_drift_mm, r->cand[r->best].name);
         r->best = -1;
         r->verdict = SMC_DIAG_UNEXPLAINED;
     }
