@@ -225,12 +225,13 @@ static void store_fit(smc_diag_candidate *cd, const smc_fit_result *res)
 
 /* One least-squares fit of cd from cd->x: the parameters with hold[j] set
  * stay where they are. */
-static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int starts, int max_iter)
+static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int starts, int max_iter, double spread)
 {
     smc_fit_param par[SMC_DIAG_MAX_PAR];
     for (size_t j = 0; j < cd->np; j++)
         par[j] = (smc_fit_param){.name = cd->key[j], .value = cd->x[j], .lo = cd->lo[j], .hi = cd->hi[j],
-                                 .fixed = hold[j], .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50};
+                                 .fixed = hold[j], .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50,
+                                 .spread = spread};
     smc_fit_opts fo = {.starts = starts, .xtol = 1e-4, .seed = c->d->o->seed, .max_iter = max_iter,
                       .fd_step = 1e-3}; /* above the integrator's noise (rtol 1e-6) */
     smc_fit_result res;
@@ -256,11 +257,13 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
         starts = 1;
     for (size_t j = 0; j < cd->np; j++)
         hold[j] = cd->nuisance[j], own += !cd->nuisance[j];
-    if (own == (int)cd->np || !strcmp(cd->name, "nominal_refit"))
-        return fit_once(c, cd, none, starts, iter);
+    if (!strcmp(cd->name, "nominal_refit")) /* T_g anywhere in +-30 degC: stratified over the box */
+        return fit_once(c, cd, none, starts + 1, iter, 1.0);
+    if (own == (int)cd->np)
+        return fit_once(c, cd, none, starts, iter, 0);
     if (polish)
-        return fit_once(c, cd, none, 1, 6);
-    return own ? fit_once(c, cd, hold, own > 1 ? starts : 1, iter) : SMC_OK;
+        return fit_once(c, cd, none, 1, 6, 0);
+    return own ? fit_once(c, cd, hold, own > 1 ? starts : 1, iter, 0) : SMC_OK;
 }
 
 /* An evaluated-only candidate's measurement-chain parameters (in a pair):
@@ -272,7 +275,7 @@ static int fit_post(fit_ctx *c, smc_diag_candidate *cd)
         hold[j] = cd->nuisance[j] || !c->post[j];
         any |= !hold[j];
     }
-    return any ? fit_once(c, cd, hold, 1, 15) : SMC_OK;
+    return any ? fit_once(c, cd, hold, 1, 15, 0) : SMC_OK;
 }
 
 /* Prior part of the objective at x: sum of (w (x - mean) / sd)^2. */

@@ -167,6 +167,8 @@ static int winner(const smc_diagnosis *r, const diag_ctx *d)
     const smc_diag_candidate *c = e >= 0 ? &r->cand[e] : NULL;
     if (c && c->delta_refit < -BIC_SIGNIFICANT && c->shrink_refit_pct >= MIN_SHRINK_PCT)
         return e;
+    if (c && c->delta_refit < -BIC_SIGNIFICANT)
+        return -1; /* an effect matters beyond the nuisances but explains too little: no winner */
     for (size_t i = 0; i < r->ncand; i++)
         if (is_refit(&r->cand[i]) && usable(&r->cand[i]) && r->cand[i].delta_bic < -BIC_SIGNIFICANT)
             return (int)i;
