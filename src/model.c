@@ -786,9 +786,16 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
     }
     double rate = smc_sma_teff_rate(p, mode, s, sd, pt);
     g[0] = rate_slack(pt->T_dot) + (mode == SMC_SMA_FORWARD ? -rate : rate);
-    /* g1: the band's far edge (M_f or A_f, shifted by stress) */
+    /* g1: the band's far edge (M_f or A_f, shifted by stress); on the reverse
+     * branch also xi reaching XI_PIN (in degC through the band's width), below
+     * which the active-set step does not keep a fibre on it either: the
+     * reverse law holds eps_t / xi, which at xi ~ atol is integration noise.
+     * Without this event fibres went on transforming down to xi = 1e-10, and
+     * IDA's steps collapsed to 1e-16 s (a 16-element strip under self-weight
+     * at rtol 1e-10: "mode switches chatter" at t = 39.38 s). */
     g[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt->T, sig) - p->Mf_C
-                                   : p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s);
+                                   : fmin(p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s),
+                                          (s->xi - XI_PIN) * (p->Af_C - p->As_C));
 }
 
 void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g)
@@ -815,8 +822,16 @@ static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
                       const smc_sma_state *sd, const smc_sma_point *pt)
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
-    int on_fwd = s->xi < 1 - XI_PIN && (mode == SMC_SMA_FORWARD || smc_sma_teff_fwd(p, pt->T, sig) <= smc_sma_surface_fwd(p, s->xi) + T_ON);
-    int on_rev = s->xi > XI_PIN && (mode == SMC_SMA_REVERSE || smc_sma_teff_rev(p, pt->T, sig, s) >= smc_sma_surface_rev(p, s->xi) - T_ON);
+    double tf = smc_sma_teff_fwd(p, pt->T, sig), tr = smc_sma_teff_rev(p, pt->T, sig, s);
+    /* A band ends at its far edge (M_f, A_f shifted by stress): a fibre within
+     * T_ON of it has completed the transformation and leaves the branch (nor
+     * enters it), with the fibre whose edge root fired.  Fibres that regulate
+     * at |sigma| ~ 0 on cooling reach M_f together; one restart per fibre
+     * (their xi differ from 1 only by the integration error) made a 64-element
+     * strip under self-weight stop with "mode switches chatter". */
+    int fwd_done = tf <= p->Mf_C + T_ON, rev_done = tr >= p->Af_C - T_ON;
+    int on_fwd = s->xi < 1 - XI_PIN && !fwd_done && (mode == SMC_SMA_FORWARD || tf <= smc_sma_surface_fwd(p, s->xi) + T_ON);
+    int on_rev = s->xi > XI_PIN && !rev_done && (mode == SMC_SMA_REVERSE || tr >= smc_sma_surface_rev(p, s->xi) - T_ON);
     double slack = rate_slack(pt->T_dot);
     double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
     if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)

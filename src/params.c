@@ -73,7 +73,7 @@ static const smc_param_info table[] = {
     I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
     I("section", "sma_cells", section.sma_cells, "20", 2, 200, "fibre layers across each wire's thickness (20: bending stiffness within 0.35 % for square and round wires)"),
 
-    I("beam", "elements", beam.elements, "16", 1, 4096, "beam elements along the arc length (16: within 0.35 % of the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh)"),
+    I("beam", "elements", beam.elements, "16", 1, 4096, "beam elements along the arc length (16: within 0.35 % of the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh; a distributed load, effects.self_weight or ground_contact, needs at least 16)"),
     E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever|free", "pin at s = 0 and roller at s = L (paper), clamp at s = 0, or free ends resting on the ground (needs effects.ground_contact; x held at s = 0)"),
 
     D("solver", "rtol", solver.rtol, "", "1e-6", 1e-12, 0.1, "IDA relative tolerance"),
@@ -352,6 +352,11 @@ int smc_params_validate(const smc_params *p, smc_error *err)
     if (p->beam.supports == SMC_SUPPORT_FREE && !(p->effects.ground_contact && p->effects.self_weight))
         return smc_error_set(err, SMC_EINVAL, "beam.supports = free needs effects.ground_contact = on and "
                              "effects.self_weight = on (the ground and gravity hold the strip)");
+    if ((p->effects.self_weight || p->effects.ground_contact) && p->beam.elements < SMC_MIN_LOADED_ELEMENTS)
+        return smc_error_set(err, SMC_EINVAL, "beam.elements = %d is too coarse for a distributed load (effects.%s = on): "
+                             "it needs beam.elements >= %d (the loaded strip converges from there: 16 elements are within "
+                             "5e-4 mm of the elastica, 2 elements 0.36 mm off)", p->beam.elements,
+                             p->effects.self_weight ? "self_weight" : "ground_contact", SMC_MIN_LOADED_ELEMENTS);
     if (p->thermal.bare_wire && p->thermal.model != SMC_THERMAL_CONDUCTION)
         return smc_error_set(err, SMC_EINVAL, "thermal.bare_wire = on needs thermal.model = conduction");
     if (p->thermal.model == SMC_THERMAL_CONDUCTION && p->sma.wire_count == 0)

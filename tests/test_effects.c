@@ -12,6 +12,7 @@
 #include "smc/effects.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
+#include "smc/params.h"
 #include "smc/smp.h"
 #include "smc/solver.h"
 
@@ -81,31 +82,135 @@ Test(effects, self_weight_cantilever_matches_the_uniform_load_table)
     }
 }
 
-/* The paper cycle with gravity opposing the bending: the hot deflection drops.
- * The drop is reported against w L^3/EI and the straight-beam estimate
- * 5 w L^4/(384 EI) with the hot section's EI; it must be positive and below
- * that estimate (measured 0.78 vs 1.81 mm at w L^3/EI = 1.74: the curved,
- * pre-bent strip carries its weight better than a straight one). */
-Test(effects, self_weight_lowers_the_hot_deflection, .timeout = 60)
+/* Independent reference for the hot strip under its own weight: the
+ * inextensible elastica of a strip with natural curvature kn (< 0: it arches
+ * to +y) and bending stiffness EI, pinned at s = 0, on a roller at s = L,
+ * under a dead load w per length in -y (gravity opposing the bending).  The
+ * roller carries no horizontal force, so with the pin's reaction w L/2 the
+ * bending moment is w (x L/2 - s x + int_0^s x) and
+ *   theta' = kn + w (x L/2 - s x + I)/EI,  x' = cos theta,  y' = sin theta,  I' = x;
+ * by symmetry theta(L/2) = 0, found by the secant method on theta(0); the
+ * deflection is y(L/2).  RK4 with 4000 steps (error ~1e-12 mm). */
+static double elastica_shot(double theta0, double kn, double EI, double w, double L, double *defl)
+{
+    const int n = 4000;
+    double h = 0.5 * L / n, u[4] = {theta0, 0, 0, 0}; /* theta, x, y, I */
+    for (int i = 0; i < n; i++) {
+        double k[4][4], v[4], s0 = i * h;
+        for (int st = 0; st < 4; st++) {
+            double c = st == 0 ? 0 : (st == 3 ? 1 : 0.5), s = s0 + c * h;
+            for (int j = 0; j < 4; j++)
+                v[j] = u[j] + (st ? c * h * k[st - 1][j] : 0);
+            k[st][0] = kn + w * (v[1] * 0.5 * L - s * v[1] + v[3]) / EI;
+            k[st][1] = cos(v[0]);
+            k[st][2] = sin(v[0]);
+            k[st][3] = v[1];
+        }
+        for (int j = 0; j < 4; j++)
+            u[j] += h / 6 * (k[0][j] + 2 * k[1][j] + 2 * k[2][j] + k[3][j]);
+    }
+    *defl = u[2];
+    return u[0];
+}
+
+static double elastica_deflection(double kn, double EI, double w, double L)
+{
+    double a = -0.5 * kn * L, b = 0.9 * a, d, fa = elastica_shot(a, kn, EI, w, L, &d), fb = elastica_shot(b, kn, EI, w, L, &d);
+    for (int it = 0; it < 60 && fabs(fb) > 1e-15; it++) {
+        double c = b - fb * (b - a) / (fb - fa);
+        a = b, fa = fb, b = c, fb = elastica_shot(b, kn, EI, w, L, &d);
+    }
+    elastica_shot(b, kn, EI, w, L, &d);
+    return d;
+}
+
+/* Max deflection of the paper cycle with the weight w (N/mm, opposing the
+ * bending) on ne elements: through effects.self_weight, or (manual, any mesh:
+ * the switch refuses fewer than SMC_MIN_LOADED_ELEMENTS) as the same dead
+ * load set on the model directly. */
+static double weighted_max(smc_params p, int ne, double rtol, int manual, double w)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    smc_metrics mt;
+    p.beam.elements = ne;
+    p.solver.rtol = rtol;
+    p.solver.atol = rtol < 1e-8 ? 1e-12 : p.solver.atol;
+    p.effects.self_weight = !manual;
+    cr_assert_eq(smc_model_alloc(&p, &m, &e), SMC_OK, "%s", e.msg);
+    if (manual) {
+        smc_beam_loads ld;
+        smc_model_get_loads(m, &ld);
+        ld.q_y_N_per_mm += w;
+        smc_model_set_loads(m, &ld, 1.0);
+    }
+    cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p.output.samples_per_cycle * p.protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%d elements: %s", ne, e.msg);
+    cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
+    double d = mt.max_deflection_mm;
+    smc_metrics_release(&mt);
+    smc_trajectory_free(tr);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return d;
+}
+
+/* The paper cycle with gravity opposing the bending, under refinement.  The
+ * hot strip (austenite wire, rubbery SMP) is an elastic strip with natural
+ * curvature kn = kappa0 EI_A/(EI_A + EI_r) (the section's fibre sums): its
+ * elastica under w (above) gives 16.7190 mm (an independent review's own
+ * shooting: 16.7190 mm at EI = 70.84 N mm^2, w = 2.404e-4 N/mm).  Measured:
+ * 2 / 4 / 8 / 16 elements at rtol 1e-10 17.0816 / 16.7674 / 16.7244 /
+ * 16.7194 mm, observed order 2.87, 3.10 (asserted in [2.5, 3.5]); 16 / 32 /
+ * 64 elements at the default rtol within 4.1e-4 / 2e-5 / 1e-5 mm of the
+ * elastica (asserted: 5e-4 mm, the issue's bound).  The 2 elements of
+ * configs/paper.ini are 0.36 mm off, hence the minimum of 16 with a
+ * distributed load, which is refused below it.  The switch and the manual
+ * load agree to 1e-9 mm (the switch's weight is the fibres' sum). */
+Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 240)
 {
     smc_params p = load("configs/paper.ini");
-    smc_metrics a = run_metrics(&p);
-    p.effects.self_weight = 1;
-    smc_metrics b = run_metrics(&p);
     smc_section *sec;
     smc_error e = {0, ""};
     cr_assert_eq(smc_section_alloc(&p, &sec, &e), SMC_OK);
-    double EI = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa) + smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
+    double EIA = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa), EIr = smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
+    double EI = EIA + EIr, kn = -EIA / EI / p.sma.shape_set_radius_mm, L = p.geometry.length_mm;
     double w = 1e-6 * p.effects.gravity_m_per_s2 * (p.sma.density_g_per_cm3 * sec->area_sma_mm2 + p.smp.density_g_per_cm3 * sec->area_smp_mm2);
-    double L = p.geometry.length_mm, est = 5 * w * pow(L, 4) / (384 * EI);
-    cr_log_info("hot deflection without / with gravity: %.4f / %.4f mm (drop %.4f mm); linear estimate 5wL^4/384EI = %.4f mm; "
-                "w L^3/EI = %.4f", a.max_deflection_mm, b.max_deflection_mm, a.max_deflection_mm - b.max_deflection_mm, est,
-                w * L * L * L / EI);
-    cr_expect(b.max_deflection_mm < a.max_deflection_mm);
-    cr_expect(a.max_deflection_mm - b.max_deflection_mm < est);
     smc_section_free(sec);
-    smc_metrics_release(&a);
-    smc_metrics_release(&b);
+    double ref = elastica_deflection(kn, EI, w, L), ref0 = elastica_deflection(kn, EI, 0, L);
+    double arc = (1 - cos(0.5 * kn * L)) / -kn; /* unloaded: the sagitta of the arc */
+    cr_log_info("hot section EI = %.4f N mm^2, kn = %.6e 1/mm, w = %.5e N/mm: elastica %.5f mm (unloaded %.6f, arc %.6f)",
+                EI, kn, w, ref, ref0, arc);
+    cr_expect(fabs(ref0 - arc) < 1e-9, "the shooting reproduces the unloaded arc");
+    cr_expect(fabs(ref - 16.7190) < 1e-4, "elastica %.5f mm vs the review's 16.7190 mm", ref);
+    double d[4];
+    for (int k = 0; k < 4; k++)
+        d[k] = weighted_max(p, 2 << k, 1e-10, 1, w);
+    double o1 = log2((d[0] - d[1]) / (d[1] - d[2])), o2 = log2((d[1] - d[2]) / (d[2] - d[3]));
+    cr_log_info("self-weight at rtol 1e-10: 2 / 4 / 8 / 16 elements %.5f / %.5f / %.5f / %.5f mm, observed order %.2f, %.2f",
+                d[0], d[1], d[2], d[3], o1, o2);
+    cr_expect(o1 > 2.5 && o1 < 3.5 && o2 > 2.5 && o2 < 3.5, "observed order %.2f, %.2f", o1, o2);
+    cr_expect(fabs(d[0] - ref) > 0.3, "2 elements are far off (%.4f mm)", d[0] - ref);
+    for (int k = 0; k < 3; k++) {
+        int ne = 16 << k;
+        double dk = weighted_max(p, ne, p.solver.rtol, 0, w);
+        cr_log_info("effects.self_weight on %d elements: %.5f mm (elastica %+.2e mm)", ne, dk, dk - ref);
+        cr_expect(fabs(dk - ref) < 5e-4, "%d elements: %.5f vs elastica %.5f mm", ne, dk, ref);
+        if (k == 0) {
+            double dm = weighted_max(p, ne, p.solver.rtol, 1, w);
+            cr_expect(fabs(dm - dk) < 1e-9, "switch %.9f vs manual load %.9f mm", dk, dm);
+        }
+    }
+    smc_params q = p;
+    q.effects.self_weight = 1;
+    q.beam.elements = SMC_MIN_LOADED_ELEMENTS - 1;
+    cr_expect_eq(smc_params_validate(&q, &e), SMC_EINVAL);
+    cr_expect(strstr(e.msg, "beam.elements") && strstr(e.msg, ">= 16"), "%s", e.msg);
+    q.effects.self_weight = 0;
+    cr_expect_eq(smc_params_validate(&q, &e), SMC_OK, "no load: any mesh");
 }
 
 /* Timoshenko (1925) bimetal: two layers of thickness t1, t2, moduli E1, E2 and

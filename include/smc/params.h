@@ -151,8 +151,15 @@ double smc_param_get_number(const smc_params *p, const smc_param_info *info);
 /** Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
 void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
 
+/** Fewest beam elements a run with a distributed load (effects.self_weight
+ * or effects.ground_contact) is allowed: under self-weight the paper strip's
+ * hot deflection is 0.36 mm off on 2 elements and within 5e-4 mm of the
+ * elastica from 16 on (tests/test_effects.c, self_weight_mesh_refinement). */
+#define SMC_MIN_LOADED_ELEMENTS 16
+
 /** Cross-parameter physical consistency (M_f < M_s, A_s < A_f, T_l < T_h,
- * wire inside the strip, ...). */
+ * wire inside the strip, a distributed load on at least
+ * SMC_MIN_LOADED_ELEMENTS elements, ...). */
 int smc_params_validate(const smc_params *p, smc_error *err);
 
 #endif
