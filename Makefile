@@ -19,7 +19,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test bench blind examples docs plots check-mem install clean
+.PHONY: all deps run test mutants bench blind examples docs plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -55,6 +55,11 @@ TEST_BINS := $(TST_SRC:tests/%.c=$(BUILD)/%)
 # Tests run with the repo root as working directory; SMC_BIN lets CLI tests find the program.
 test: deps all $(TEST_BINS) $(EXAMPLES)
 	@set -e; for t in $(TEST_BINS); do echo "== $$t"; SMC_BIN=$(BUILD)/smc $$t --jobs 2; done
+
+# Each scripts/mutants/*.patch breaks one piece of physics and names the test
+# that must then fail; applied one at a time to a temporary copy of the tree.
+mutants: deps all
+	@BUILD=$(BUILD) sh scripts/mutants.sh
 
 run: deps all
 	$(BUILD)/smc run configs/paper.ini --out out/paper

@@ -456,10 +456,19 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (16) elements; on
+     * them the differences at the default rtol scatter by 2e-3 (event
+     * location), hence rtol 1e-8 for this part */
+    cr_assert_eq(smc_actuator_set(a, "beam.elements", 16, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "solver.rtol", 1e-8, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "solver.atol", 1e-10, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 1, &e), SMC_OK, "%s", e.msg);
     max_gradient_vs(a, "smp.density_g_per_cm3", 1.2, 0, 1e-3, "self weight");
     max_gradient_vs(a, "smp.density_g_per_cm3", 30, 1e-2, 1e-3, "at the bound rho_SMP = 30");
     cr_assert_eq(smc_actuator_set(a, "effects.self_weight", 0, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "beam.elements", 2, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "solver.rtol", 1e-6, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "solver.atol", 1e-8, &e), SMC_OK, "%s", e.msg);
     max_gradient_vs(a, "sma.wire_offset_z_mm", 0.845, 1e-3, 1e-3, "wire at the top face");
     /* a step that changes the fibre count (a 0.4 mm wire on 0.1 mm wide SMP
      * cells: at 0.4 - h the cells beside it are no longer fully taken): the

@@ -363,7 +363,7 @@ static void forced_run(const char *const *sets, int ex, const char *const *needl
 Test(forced, moduli_near_zero_under_self_weight_fail_at_t0)
 {
     const char *sets[] = {"smp.E_g_MPa=1e-3", "smp.E_r_MPa=1e-4", "sma.E_A_MPa=1", "sma.E_M_MPa=1",
-                          "effects.self_weight=on", NULL};
+                          "effects.self_weight=on", "beam.elements=16", NULL};
     const char *want[] = {"smc run: equilibrium correction did not converge at t = 0 s", NULL};
     forced_run(sets, 1, want);
 }
@@ -438,10 +438,13 @@ Test(forced, temperature_table_with_a_jump)
  *  - u T_g = 3000 makes the glassy fraction's tanh differences 0/0 at every
  *    temperature (smp.c falls back to tanh(a) - tanh(b) beyond |a| = 300):
  *    caught at the start;
- *  - sma.H = 0 with thermal expansion and viscoelasticity: the residual turns
- *    NaN at the first restart (end of heating, t = 5 s);
  *  - the same 0/0 only at and below 0 degC (u T_g = 300, v = 1, T_l = -10)
- *    under a table that cools to -20 degC: the residual is NaN from
+ *    under a table that cools to exactly 0 degC at its first breakpoint
+ *    (t = 5 s) and warms again: NaN at the first restart, the consistent
+ *    rates' residuals.  (sma.H = 0 with thermal expansion and
+ *    viscoelasticity did this until a fibre whose reverse T_eff is +inf,
+ *    past A_f, no longer enters the reverse branch there);
+ *  - the same 0/0 under a table that cools to -20 degC: the residual is NaN from
  *    t = 9.1667 s on.  IDA cuts its step towards that time until the step
  *    budget is spent; the solver keeps the earliest non-finite residual past
  *    the time reached and names it (before, the message was IDA's
@@ -455,9 +458,15 @@ Test(forced, nan_in_the_residual_at_the_start)
 
 Test(forced, nan_in_the_residual_at_the_first_restart)
 {
-    const char *sets[] = {"sma.H=0", "effects.thermal_expansion=on", "effects.viscoelastic=on", NULL};
-    const char *want[] = {"smc run: non-finite residual at t = 5 s", NULL};
+    char dir[FX_DIR], tab[FX_PATH], set[FX_PATH + 32];
+    fx_mkdtemp(dir);
+    cr_assert_eq(fx_write(dir, "zero.csv", "time_s,temperature_C\n0,26\n5,0\n10,26\n", tab), 0);
+    snprintf(set, sizeof set, "protocol.table_file=%s", tab);
+    const char *sets[] = {"protocol.kind=table", set, "smp.u_per_C=1", "smp.Tg_C=300", "smp.v_per_C=1",
+                          "smp.Tl_C=-10", NULL};
+    const char *want[] = {"smc run: non-finite residual at t = 5 s (restart)", NULL};
     forced_run(sets, 1, want);
+    fx_rmtree(dir);
 }
 
 Test(forced, nan_in_the_residual_mid_run)
@@ -527,7 +536,8 @@ Test(forced, failing_points_record_their_error_and_the_sweep_goes_on, .timeout =
                           "smp.E_r_MPa = 1.64715, 1.64715, 1.64715, 1.64715, 1e-4, 1.64715\n"
                           "sma.E_A_MPa = 78000, 78000, 78000, 78000, 1, 78000\n"
                           "sma.E_M_MPa = 28000, 28000, 28000, 28000, 1, 28000\n"
-                          "effects.self_weight = off, off, off, off, on, off\n",
+                          "effects.self_weight = off, off, off, off, on, off\n"
+                          "beam.elements = 2, 2, 2, 2, 16, 2\n",
                           sw),
                  0);
     snprintf(out, sizeof out, "%s/out", dir);

@@ -11,6 +11,7 @@
 #include "../src/jac.h"
 #include "smc/config.h"
 #include "smc/model.h"
+#include "smc/params.h"
 
 static double check(smc_params *p, const char *name)
 {
@@ -98,6 +99,7 @@ Test(jacobian, free_strip_on_the_ground)
 {
     smc_params p = small();
     p.beam.supports = SMC_SUPPORT_FREE;
+    p.beam.elements = SMC_MIN_LOADED_ELEMENTS;
     p.effects.self_weight = p.effects.ground_contact = 1;
     cr_expect(check(&p, "ground contact") < 1e-5);
 }
