@@ -6,7 +6,8 @@
 # that run fails; one that passes survived, and the target fails.  The tree
 # itself is never modified.
 #
-# Each patch starts with the lines (before the diff):
+# Arguments: the patches to try (default: all).  Each patch starts with the
+# lines (before the diff):
 #   must-fail: build/test_NAME
 #   filter: SUITE/TEST-GLOB
 #   why: the physics the mutant breaks
@@ -16,7 +17,8 @@ root=$(pwd)
 build=${BUILD:-build}
 survivors=0
 killed=0
-for p in scripts/mutants/*.patch; do
+patches=${*:-scripts/mutants/*.patch}
+for p in $patches; do
     [ -f "$p" ] || continue
     bin=$(sed -n 's/^must-fail: *//p' "$p" | head -1)
     filter=$(sed -n 's/^filter: *//p' "$p" | head -1)

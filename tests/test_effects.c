@@ -614,7 +614,9 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     for (size_t i = 0; i < n; i++) {
         smc_params p = base;
         char set[192];
-        snprintf(set, sizeof set, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+        /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (ground contact's requires say so) */
+        snprintf(set, sizeof set, "%s=%s %s%s", t[i].switch_key, t[i].on_value, t[i].requires,
+                 strcmp(t[i].name, "self_weight") ? "" : " beam.elements=16");
         apply_sets(&p, set);
         smc_error e = {0, ""};
         cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "%s: %s", t[i].name, e.msg);

@@ -5,6 +5,7 @@
 #include <criterion/criterion.h>
 #include <gsl/gsl_linalg.h>
 #include <math.h>
+#include <stdlib.h>
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -29,12 +30,21 @@ typedef struct {
     smc_metrics mt;
 } run;
 
-static run simulate(const smc_params *p)
+/* The measured errors quoted below are this file's numbers against the same
+ * runs with SMC_TEST_RTOL=1e-9 (atol 1e-11) in the environment: the
+ * integration error of each figure (what a tolerance of 10x it leaves room
+ * for; a change of the physics moves the figures by more). */
+static run simulate(const smc_params *p0)
 {
     run r = {0};
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
+    smc_params pp = *p0, *p = &pp;
+    if (getenv("SMC_TEST_RTOL") && *getenv("SMC_TEST_RTOL")) {
+        pp.solver.rtol = atof(getenv("SMC_TEST_RTOL"));
+        pp.solver.atol = 1e-2 * pp.solver.rtol;
+    }
     cr_assert_eq(smc_params_validate(p, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
@@ -52,9 +62,11 @@ static void release(run *r)
     smc_trajectory_free(r->tr);
 }
 
-/* Integral of Joule + latent - losses equals the change of stored heat (1 % of
- * the Joule energy), with latent heat on, over heating and cooling. */
-Test(thermal, energy_balance_closes_within_1_percent, .timeout = 60)
+/* Integral of Joule + latent - losses equals the change of stored heat, with
+ * latent heat on, over heating and cooling: measured defect 2.05e-6 of the
+ * Joule energy (the trapezoid rule over 3000 samples; 3.4e-6 at rtol 1e-9),
+ * asserted to 2.1e-5 (10x; it was 1 %). */
+Test(thermal, energy_balance_closes, .timeout = 60)
 {
     smc_params p = load("configs/paper-experiment.ini");
     p.thermal.latent_heat = 1;
@@ -73,14 +85,16 @@ Test(thermal, energy_balance_closes_within_1_percent, .timeout = 60)
         net += (pj + 0.5 * (a->latent_W + b->latent_W) - 0.5 * (a->loss_W + b->loss_W)) * dt;
     }
     double dE = tr->s[tr->n - 1].heat.stored_J - tr->s[0].heat.stored_J;
-    cr_log_info("energy: Joule %.3f J, stored change %.3f J, Joule + latent - losses %.3f J, defect %.3g %%", in,
-                dE, net, 100 * fabs(dE - net) / in);
-    cr_expect(fabs(dE - net) < 0.01 * in);
+    cr_log_info("energy: Joule %.3f J, stored change %.3f J, Joule + latent - losses %.3f J, defect %.3e of the Joule energy", in,
+                dE, net, fabs(dE - net) / in);
+    cr_expect(fabs(dE - net) < 2.1e-5 * in, "defect %.3e", fabs(dE - net) / in);
     release(&r);
 }
 
 /* Bare wire in air, 1 A for 120 s (time constant ~7 s): T = T_amb + I^2 R'/(h P)
- * with the austenite resistivity, within 0.5 % of the rise. */
+ * with the austenite resistivity.  Measured difference 6.2e-4 K (3.4e-5 K at
+ * rtol 1e-9); asserted to 6e-3 K (it was 0.5 % of the rise, 0.7 K). */
+#define BARE_WIRE_TOL_K 6e-3
 Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
 {
     smc_params p = load("configs/paper-experiment.ini");
@@ -97,8 +111,8 @@ Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
         if (fabs(r.tr->s[k].t_s - 120.0) < 1e-9)
             Tw = r.tr->s[k].heat.T_wire_C;
     double want = p.protocol.room_temperature_C + rise;
-    cr_log_info("bare wire at 1 A: %.3f degC vs lumped balance %.3f degC", Tw, want);
-    cr_expect(fabs(Tw - want) < 0.005 * rise);
+    cr_log_info("bare wire at 1 A: %.6f degC vs lumped balance %.6f degC (difference %.2e K)", Tw, want, Tw - want);
+    cr_expect(fabs(Tw - want) < BARE_WIRE_TOL_K, "%.6f vs %.6f degC", Tw, want);
     release(&r);
 }
 
@@ -198,7 +212,11 @@ Test(thermal, slab_transient_matches_series_at_order_2, .timeout = 60)
 
 /* Very high conductivity and film coefficients with the ambient following the
  * paper's ramp: the cross-section follows the uniform temperature, and max and
- * settled deflection equal the isothermal model's within 1 % of the max. */
+ * settled deflection equal the isothermal model's (17.864 / 14.436 mm).
+ * Measured differences 1.7e-6 / 5.4e-5 mm; asserted to 2e-5 / 6e-4 mm (10x;
+ * it was 1 % of the max, 0.18 mm). */
+#define HIGH_K_TOL_MAX_MM 2e-5
+#define HIGH_K_TOL_SETTLED_MM 6e-4
 Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
 {
     smc_params iso = load("configs/paper-self-accommodated.ini"), p = iso;
@@ -208,27 +226,54 @@ Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
     p.thermal.contact_W_per_m2K = 1e9;
     p.section.smp_width_cells = 2;
     run a = simulate(&iso), b = simulate(&p);
-    cr_log_info("isothermal: max %.4f settled %.4f mm; conduction (k, h -> inf): max %.4f settled %.4f mm",
-                a.mt.max_deflection_mm, a.mt.settled_deflection_mm, b.mt.max_deflection_mm, b.mt.settled_deflection_mm);
-    cr_expect(fabs(a.mt.max_deflection_mm - b.mt.max_deflection_mm) < 0.01 * a.mt.max_deflection_mm);
-    cr_expect(fabs(a.mt.settled_deflection_mm - b.mt.settled_deflection_mm) < 0.01 * a.mt.max_deflection_mm);
+    cr_log_info("isothermal: max %.6f settled %.6f mm; conduction (k, h -> inf): max %.6f settled %.6f mm "
+                "(differences %.2e, %.2e mm)", a.mt.max_deflection_mm, a.mt.settled_deflection_mm, b.mt.max_deflection_mm,
+                b.mt.settled_deflection_mm, b.mt.max_deflection_mm - a.mt.max_deflection_mm,
+                b.mt.settled_deflection_mm - a.mt.settled_deflection_mm);
+    cr_expect(fabs(a.mt.max_deflection_mm - b.mt.max_deflection_mm) < HIGH_K_TOL_MAX_MM);
+    cr_expect(fabs(a.mt.settled_deflection_mm - b.mt.settled_deflection_mm) < HIGH_K_TOL_SETTLED_MM);
     release(&a);
     release(&b);
 }
 
-/* The paper's explanation of its gap (Sec. 3.2), quantified: the rubbery share
- * of the SMP when the wire reaches A_f and at the end of heating, and max and
- * settled deflection against the isothermal model. */
+/* The paper's explanation of its gap (Sec. 3.2), quantified: when the wire
+ * reaches A_f (interpolated between samples 0.1 s apart; with the 240 default
+ * samples, 2.67 s apart, the first sample past it read 2.7 s, 4.5 % rubbery,
+ * 0.21 mm) the rubbery share of the SMP and the deflection, the rubbery share
+ * at the end of heating, and max and settled deflection.  Every figure is
+ * asserted to 10x its measured error (the difference to SMC_TEST_RTOL=1e-9
+ * and, for the interpolated ones, to 0.01 s samples: SMC_TEST_SAMPLES=64000),
+ * or a floor of 1e-5 where that is below 1e-6. */
+/*                       figure      measured error                          tolerance */
+#define EXP_T_AF_S        1.37697,  5e-3 /* 5.1e-4 s sampling (0.01 s: 1.37646), 1.2e-4 s rtol */
+#define EXP_RUB_AF        0.020293, 1e-5 /* < 1e-6: floor */
+#define EXP_D_AF_MM       0.16087,  2e-2 /* 2.1e-3 mm sampling (0.01 s: 0.16293), 1.7e-5 rtol */
+#define EXP_RUB_END       0.899517, 1e-5 /* < 1e-6: floor */
+#define EXP_MAX_MM        17.89614, 9e-4 /* 8.8e-5 mm rtol */
+#define EXP_SETTLED_H_MM  0.000201, 1e-5 /* < 1e-6 mm: floor */
+#define EXP_SETTLED_SA_MM 14.49783, 1.5e-3 /* 1.5e-4 mm rtol */
+static void expect_figure(const char *what, double got, double want, double tol)
+{
+    cr_log_info("%-32s %.6f (figure %.6f, tolerance %.1e)", what, got, want, tol);
+    cr_expect(fabs(got - want) <= tol, "%s: %.6f vs %.6f (tolerance %.1e)", what, got, want, tol);
+}
+#define FIGURE(what, got, fig) expect_figure(what, got, fig)
+
 Test(thermal, paper_experiment_softens_only_near_the_wire_at_first, .timeout = 120)
 {
     const char *cfg[2] = {"configs/paper-experiment.ini", "configs/paper-self-accommodated.ini"};
     smc_params pe = load(cfg[0]);
+    pe.output.samples_per_cycle = getenv("SMC_TEST_SAMPLES") ? atoi(getenv("SMC_TEST_SAMPLES")) : 6400; /* 0.1 s apart */
     run r = simulate(&pe);
     double rub_af = NAN, t_af = NAN, d_af = NAN, rub_end = NAN;
-    for (size_t k = 0; k < r.tr->n; k++) {
-        const smc_sample *s = &r.tr->s[k];
-        if (isnan(t_af) && s->heat.T_wire_C >= pe.sma.Af_C)
-            t_af = s->t_s, rub_af = s->heat.rubbery_fraction, d_af = s->deflection_mm;
+    for (size_t k = 1; k < r.tr->n; k++) {
+        const smc_sample *a = &r.tr->s[k - 1], *s = &r.tr->s[k];
+        if (isnan(t_af) && s->heat.T_wire_C >= pe.sma.Af_C) {
+            double f = (pe.sma.Af_C - a->heat.T_wire_C) / (s->heat.T_wire_C - a->heat.T_wire_C);
+            t_af = a->t_s + f * (s->t_s - a->t_s);
+            rub_af = a->heat.rubbery_fraction + f * (s->heat.rubbery_fraction - a->heat.rubbery_fraction);
+            d_af = a->deflection_mm + f * (s->deflection_mm - a->deflection_mm);
+        }
         if (fabs(s->t_s - pe.protocol.heat_time_s) < 1e-9)
             rub_end = s->heat.rubbery_fraction;
     }
@@ -238,11 +283,18 @@ Test(thermal, paper_experiment_softens_only_near_the_wire_at_first, .timeout = 1
     run rs = simulate(&sa);
     smc_params pis = load(cfg[1]);
     run ri = simulate(&pis);
-    cr_log_info("paper experiment: wire at A_f after %.2f s: rubbery SMP %.1f %% of the area, deflection %.3f mm; "
-                "end of heating (%.0f s): rubbery %.1f %%", t_af, 100 * rub_af, d_af, pe.protocol.heat_time_s, 100 * rub_end);
-    cr_log_info("max / settled deflection: conduction constant H %.3f / %.4f mm, conduction self-accommodated %.3f / %.3f mm, "
-                "isothermal self-accommodated %.3f / %.3f mm", r.mt.max_deflection_mm, r.mt.settled_deflection_mm,
+    cr_log_info("paper experiment: wire at A_f after %.4f s: rubbery SMP %.3f %% of the area, deflection %.4f mm; "
+                "end of heating (%.0f s): rubbery %.3f %%", t_af, 100 * rub_af, d_af, pe.protocol.heat_time_s, 100 * rub_end);
+    cr_log_info("max / settled deflection: conduction constant H %.5f / %.6f mm, conduction self-accommodated %.5f / %.5f mm, "
+                "isothermal self-accommodated %.5f / %.5f mm", r.mt.max_deflection_mm, r.mt.settled_deflection_mm,
                 rs.mt.max_deflection_mm, rs.mt.settled_deflection_mm, ri.mt.max_deflection_mm, ri.mt.settled_deflection_mm);
+    FIGURE("wire at A_f (s)", t_af, EXP_T_AF_S);
+    FIGURE("rubbery share then", rub_af, EXP_RUB_AF);
+    FIGURE("deflection then (mm)", d_af, EXP_D_AF_MM);
+    FIGURE("rubbery share at 40 s", rub_end, EXP_RUB_END);
+    FIGURE("max deflection (mm)", r.mt.max_deflection_mm, EXP_MAX_MM);
+    FIGURE("settled, constant H (mm)", r.mt.settled_deflection_mm, EXP_SETTLED_H_MM);
+    FIGURE("settled, self-accommodated (mm)", rs.mt.settled_deflection_mm, EXP_SETTLED_SA_MM);
     cr_expect(rub_af < 0.2, "most of the SMP is still glassy when the wire reaches A_f");
     cr_expect(rub_end > rub_af);
     release(&r);
