@@ -16,6 +16,18 @@
 #include "smc/smp.h"
 #include "smc/solver.h"
 
+/* Figures the README quotes, each asserted to 10x its measured error (the
+ * difference to SMC_TEST_RTOL=1e-9; see the tests). */
+#define MINOR_MAX_MM 7.157658     /* 4.0e-5 mm */
+#define MINOR_SETTLED_MM 6.502868 /* 1.15e-4 mm */
+#define MINOR_TOL_MM 1.2e-3
+#define VISCO_SETTLED_60_MM 14.613478 /* 1.25e-4 mm */
+#define VISCO_SETTLED_6_MM 15.112412  /* 3.0e-5 mm */
+#define VISCO_TOL_MM 1.3e-3
+#define GROUND_MAX_MM 17.076353     /* 4.0e-5 mm */
+#define GROUND_SETTLED_MM 12.442796 /* 4.8e-4 mm */
+#define GROUND_TOL_MM 5e-3
+
 static smc_params load(const char *path)
 {
     smc_params p;
@@ -24,8 +36,23 @@ static smc_params load(const char *path)
     return p;
 }
 
-static smc_metrics run_metrics_stats(const smc_params *p, smc_solver_stats *stats)
+/* SMC_TEST_RTOL=1e-9 in the environment runs every simulation of this file at
+ * that rtol (atol 1e-2 rtol): the measured errors quoted below are the
+ * figures' differences to those runs. */
+static smc_params test_tolerance(const smc_params *p0)
 {
+    smc_params p = *p0;
+    const char *r = getenv("SMC_TEST_RTOL");
+    if (r && *r) {
+        p.solver.rtol = atof(r);
+        p.solver.atol = 1e-2 * p.solver.rtol;
+    }
+    return p;
+}
+
+static smc_metrics run_metrics_stats(const smc_params *p0, smc_solver_stats *stats)
+{
+    smc_params pp = test_tolerance(p0), *p = &pp;
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
@@ -530,8 +557,11 @@ Test(effects, wlf_shift_factor_at_two_temperatures)
     cr_expect(fabs(smc_smp_visco_shift(C1, C2, Tg + 10, Tg) / pow(10, -C1 * 10 / (C2 + 10)) - 1) < 1e-12);
 }
 
-/* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle differ with the
- * Maxwell branch (settled by > 0.1 mm) and agree without it (1e-3 mm). */
+/* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
+ * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
+ * VISCO_SETTLED_6_MM with it (README 14.61 / 15.11 mm), measured error
+ * 1.25e-4 / 3.0e-5 mm, asserted to 1.3e-3 mm (it was only a difference above
+ * 0.1 mm). */
 Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -544,10 +574,11 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
             settled[v][k] = mt.settled_deflection_mm;
             smc_metrics_release(&mt);
         }
-    cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.4f / %.4f mm, viscoelastic %.4f / %.4f mm",
+    cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.6f / %.6f mm, viscoelastic %.6f / %.6f mm",
                 settled[0][0], settled[0][1], settled[1][0], settled[1][1]);
     cr_expect(fabs(settled[0][0] - settled[0][1]) < 1e-3);
-    cr_expect(fabs(settled[1][0] - settled[1][1]) > 0.1);
+    cr_expect(fabs(settled[1][0] - VISCO_SETTLED_60_MM) < VISCO_TOL_MM, "60 s: %.6f", settled[1][0]);
+    cr_expect(fabs(settled[1][1] - VISCO_SETTLED_6_MM) < VISCO_TOL_MM, "6 s: %.6f", settled[1][1]);
 }
 
 /* A flat strip lying on the ground under its own weight (free ends, uniform
@@ -579,7 +610,9 @@ Test(effects, flat_strip_on_the_ground_stays_flat, .timeout = 60)
 }
 
 /* The paper cycle resting on the ground (free ends, gravity, contact) against
- * the pin-roller model: gravity lowers the hot deflection; reported. */
+ * the pin-roller model: max GROUND_MAX_MM, settled GROUND_SETTLED_MM (README
+ * 17.08 / 12.44 mm; pin-roller without gravity 17.86 / 14.44), measured error
+ * 4.0e-5 / 4.8e-4 mm, asserted to 5e-3 mm (it was only "lower"). */
 Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -588,9 +621,10 @@ Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
     p.beam.elements = 16;
     p.effects.self_weight = p.effects.ground_contact = 1;
     smc_metrics b = run_metrics(&p);
-    cr_log_info("pin-roller, no gravity: max %.4f settled %.4f mm; on the ground: max %.4f settled %.4f mm",
+    cr_log_info("pin-roller, no gravity: max %.6f settled %.6f mm; on the ground: max %.6f settled %.6f mm",
                 a.max_deflection_mm, a.settled_deflection_mm, b.max_deflection_mm, b.settled_deflection_mm);
-    cr_expect(b.max_deflection_mm < a.max_deflection_mm && b.settled_deflection_mm < a.settled_deflection_mm);
+    cr_expect(fabs(b.max_deflection_mm - GROUND_MAX_MM) < GROUND_TOL_MM, "max %.6f", b.max_deflection_mm);
+    cr_expect(fabs(b.settled_deflection_mm - GROUND_SETTLED_MM) < GROUND_TOL_MM, "settled %.6f", b.settled_deflection_mm);
     smc_metrics_release(&a);
     smc_metrics_release(&b);
 }
@@ -643,18 +677,20 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
 }
 
 /* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
- * recovers only part of its martensite, the strip bends part way (between 5 %
- * and 95 % of the full-cycle maximum) and the cycle completes and settles. */
+ * recovers only part of its martensite, the strip bends part way and the
+ * cycle completes and settles: max MINOR_MAX_MM, settled MINOR_SETTLED_MM
+ * (README 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
+ * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm). */
 Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
     smc_metrics full = run_metrics(&p);
     p.protocol.T_max_C = 65;
     smc_metrics part = run_metrics(&p);
-    cr_log_info("heating to 100 degC: max %.4f settled %.4f mm; to 65 degC (minor loop): max %.4f settled %.4f mm",
+    cr_log_info("heating to 100 degC: max %.6f settled %.6f mm; to 65 degC (minor loop): max %.6f settled %.6f mm",
                 full.max_deflection_mm, full.settled_deflection_mm, part.max_deflection_mm, part.settled_deflection_mm);
-    cr_expect(part.max_deflection_mm > 0.05 * full.max_deflection_mm && part.max_deflection_mm < 0.95 * full.max_deflection_mm);
-    cr_expect(isfinite(part.settled_deflection_mm));
+    cr_expect(fabs(part.max_deflection_mm - MINOR_MAX_MM) < MINOR_TOL_MM, "max %.6f", part.max_deflection_mm);
+    cr_expect(fabs(part.settled_deflection_mm - MINOR_SETTLED_MM) < MINOR_TOL_MM, "settled %.6f", part.settled_deflection_mm);
     smc_metrics_release(&full);
     smc_metrics_release(&part);
 }
