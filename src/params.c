@@ -110,6 +110,7 @@ static const smc_param_info table[] = {
     D("thermal", "latent_heat_J_per_kg", thermal.latent_heat_J_per_kg, "J/kg", "24200", 0, 1e7, "NiTi transformation latent heat (latent_heat = on)"),
     B("thermal", "bare_wire", thermal.bare_wire, "off", "check mode: the wire alone in air (no SMP heat path)"),
     D("thermal", "h_wire_W_per_m2K", thermal.h_wire_W_per_m2K, "W/(m^2 K)", "60", 0, 1e9, "convection from a bare wire (bare_wire = on)"),
+    E("thermal", "wire_section", thermal.wire_section, "mechanical", "mechanical|round", "the wire's electrical and thermal section (Joule heat I^2 rho/A, heat capacity, latent heat, perimeter to the SMP and the air): mechanical = the mechanical model's wire (sma.wire_shape; square: d^2, 0.0961 mm^2 at 0.31 mm), round = the real round wire (pi d^2/4, 0.0755 mm^2) while the mechanics keep sma.wire_shape"),
 
     I("output", "samples_per_cycle", output.samples_per_cycle, "240", 2, 1000000, "rows of timeseries.csv per cycle"),
     D("cycles", "periodic_tol_mm", cycles.periodic_tol_mm, "mm", "0.01", 0, 1e3, "a cycle study is periodic from the cycle after which every stroke changes by less than this"),

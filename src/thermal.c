@@ -24,9 +24,10 @@ static int alloc_arrays(smc_thermal *th, size_t nfib, size_t maxlink)
     th->lb = calloc(maxlink + 1, sizeof(size_t));
     th->lg = calloc(maxlink + 1, sizeof(double));
     th->A_w = calloc(th->nwire + 1, sizeof(double));
+    th->A_e = calloc(th->nwire + 1, sizeof(double));
     th->latent = calloc(th->nwire + 1, sizeof(double));
     th->node_of_fibre = calloc(nfib + 1, sizeof(size_t));
-    return th->C && th->G_amb && th->P_rad && th->P_top && th->la && th->lb && th->lg && th->A_w &&
+    return th->C && th->G_amb && th->P_rad && th->P_top && th->la && th->lb && th->lg && th->A_w && th->A_e &&
                    th->latent && th->node_of_fibre
                ? SMC_OK
                : SMC_ENOMEM;
@@ -77,11 +78,20 @@ static void cell_faces(smc_thermal *th, const smc_params *p, const smc_section *
     }
 }
 
+/* The perimeter of the wire's electrical and thermal section (thermal.wire_section). */
+static double wire_perimeter(const smc_params *p)
+{
+    double d = p->sma.wire_diameter_mm;
+    int round = p->thermal.wire_section == SMC_WIRE_SECTION_ROUND || p->sma.wire_shape == SMC_WIRE_ROUND;
+    return round ? PI * d : 4 * d;
+}
+
 /* Wire k to cell c: interface conductance in series with the SMP between the
- * wire surface and the cell centroid, over the cell's share of the perimeter. */
+ * wire surface and the cell centroid, over the cell's share of the perimeter
+ * (its share of the mechanical wire's overlap, A_w). */
 static double wire_cell_g(const smc_params *p, const smc_section *s, const smc_fibre *f, double A_w)
 {
-    double d = p->sma.wire_diameter_mm, perim = p->sma.wire_shape == SMC_WIRE_ROUND ? PI * d : 4 * d;
+    double d = p->sma.wire_diameter_mm, perim = wire_perimeter(p);
     double yc = ((f->overlap_wire + 0.5) / p->sma.wire_count - 0.5) * p->geometry.width_mm;
     double dist = hypot(f->y_mm - yc, f->z_mm - p->sma.wire_offset_z_mm) - 0.5 * d;
     double delta = fmax(dist, 0.25 * fmin(s->dy_mm, s->dz_mm));
@@ -91,14 +101,16 @@ static double wire_cell_g(const smc_params *p, const smc_section *s, const smc_f
 
 static void build_wires(smc_thermal *th, const smc_params *p, const smc_section *s)
 {
-    double d = p->sma.wire_diameter_mm, perim = p->sma.wire_shape == SMC_WIRE_ROUND ? PI * d : 4 * d;
+    double d = p->sma.wire_diameter_mm, perim = wire_perimeter(p);
     for (size_t i = 0; i < s->n_sma; i++)
         th->A_w[s->fib[i].wire] += s->fib[i].area_mm2;
     for (size_t k = 0; k < th->nwire; k++) {
         size_t node = th->ncell + k;
-        th->C[node] = rhoc_mm(p->sma.density_g_per_cm3, p->thermal.cp_sma_J_per_kgK) * th->A_w[k];
+        /* mechanical: the section's own wire (today's behaviour); round: the real wire */
+        th->A_e[k] = p->thermal.wire_section == SMC_WIRE_SECTION_ROUND ? 0.25 * PI * d * d : th->A_w[k];
+        th->C[node] = rhoc_mm(p->sma.density_g_per_cm3, p->thermal.cp_sma_J_per_kgK) * th->A_e[k];
         if (p->thermal.latent_heat)
-            th->latent[k] = 1e-3 * p->sma.density_g_per_cm3 * p->thermal.latent_heat_J_per_kg * th->A_w[k];
+            th->latent[k] = 1e-3 * p->sma.density_g_per_cm3 * p->thermal.latent_heat_J_per_kg * th->A_e[k];
         if (p->thermal.bare_wire) {
             th->G_amb[node] = h_mm(p->thermal.h_wire_W_per_m2K) * perim;
             th->P_rad[node] = p->thermal.radiation ? p->thermal.emissivity * SIGMA_SB * perim : 0;
@@ -157,6 +169,7 @@ void smc_thermal_free(smc_thermal *th)
     free(th->lb);
     free(th->lg);
     free(th->A_w);
+    free(th->A_e);
     free(th->latent);
     free(th->node_of_fibre);
     free(th);
@@ -165,12 +178,12 @@ void smc_thermal_free(smc_thermal *th)
 double smc_thermal_joule(const smc_thermal *th, size_t k, double I_A, double xi)
 {
     double rho = th->rho_A + xi * (th->rho_M - th->rho_A); /* Ohm mm */
-    return 1e3 * I_A * I_A * rho / th->A_w[k];            /* W/mm -> mW/mm */
+    return 1e3 * I_A * I_A * rho / th->A_e[k];            /* W/mm -> mW/mm */
 }
 
 double smc_thermal_djoule(const smc_thermal *th, size_t k, double I_A)
 {
-    return 1e3 * I_A * I_A * (th->rho_M - th->rho_A) / th->A_w[k];
+    return 1e3 * I_A * I_A * (th->rho_M - th->rho_A) / th->A_e[k];
 }
 
 static double radiation(double P, double T, double T_amb)

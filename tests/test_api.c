@@ -578,6 +578,9 @@ Test(api, sensitivities_of_the_drive_through_heat_transfer, .timeout = 120)
     smc_params p;
     smc_error e = {0, ""};
     cr_assert_eq(smc_config_load("configs/paper-experiment.ini", &p, &e), SMC_OK);
+    /* the window above was chosen on the mechanical (square) section's timeline;
+     * the round wire heats 27 % faster and snaps flat earlier */
+    p.thermal.wire_section = SMC_WIRE_SECTION_MECHANICAL;
     p.protocol.heat_time_s = 15;
     p.protocol.cool_time_s = 60;
     const size_t off[3] = {offsetof(smc_params, protocol.current_A), offsetof(smc_params, thermal.resistivity_A_uohm_cm),

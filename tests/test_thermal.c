@@ -63,9 +63,9 @@ static void release(run *r)
 }
 
 /* Integral of Joule + latent - losses equals the change of stored heat, with
- * latent heat on, over heating and cooling: measured defect 2.05e-6 of the
- * Joule energy (the trapezoid rule over 3000 samples; 3.4e-6 at rtol 1e-9),
- * asserted to 2.1e-5 (10x; it was 1 %). */
+ * latent heat on, over heating and cooling: measured defect 7.1e-6 of the
+ * Joule energy on the round wire (the trapezoid rule over 3000 samples; 8.5e-6
+ * at rtol 1e-9; 2.05e-6 on the square), asserted to 7.1e-5 (10x; it was 1 %). */
 Test(thermal, energy_balance_closes, .timeout = 60)
 {
     smc_params p = load("configs/paper-experiment.ini");
@@ -87,33 +87,42 @@ Test(thermal, energy_balance_closes, .timeout = 60)
     double dE = tr->s[tr->n - 1].heat.stored_J - tr->s[0].heat.stored_J;
     cr_log_info("energy: Joule %.3f J, stored change %.3f J, Joule + latent - losses %.3f J, defect %.3e of the Joule energy", in,
                 dE, net, fabs(dE - net) / in);
-    cr_expect(fabs(dE - net) < 2.1e-5 * in, "defect %.3e", fabs(dE - net) / in);
+    cr_expect(fabs(dE - net) < 7.1e-5 * in, "defect %.3e", fabs(dE - net) / in);
     release(&r);
 }
 
 /* Bare wire in air, 1 A for 120 s (time constant ~7 s): T = T_amb + I^2 R'/(h P)
- * with the austenite resistivity.  Measured difference 6.2e-4 K (3.4e-5 K at
- * rtol 1e-9); asserted to 6e-3 K (it was 0.5 % of the rise, 0.7 K). */
+ * with the austenite resistivity, on both electrical and thermal sections
+ * (thermal.wire_section): the mechanical square (A = d^2, P = 4 d: 165.863
+ * degC) and the round wire (pi d^2/4, pi d: 252.737 degC, I^2 R'/(hP) 16/pi^2
+ * times the square's).  Measured difference 6.2e-4 K (square; 3.4e-5 K at
+ * rtol 1e-9) and 2.4e-4 K (round); asserted to 6e-3 K (it was 0.5 % of the
+ * rise, 0.7 K, on the square alone). */
 #define BARE_WIRE_TOL_K 6e-3
 Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
 {
-    smc_params p = load("configs/paper-experiment.ini");
-    p.thermal.bare_wire = 1;
-    p.protocol.current_A = 1.0;
-    p.protocol.heat_time_s = 120; /* 240 samples over 240 s: one at t = 120 s */
-    p.protocol.cool_time_s = 120;
-    run r = simulate(&p);
-    double d = p.sma.wire_diameter_mm, A = d * d, P = 4 * d; /* square wire */
-    double Rp = 1e-5 * p.thermal.resistivity_A_uohm_cm / A;             /* Ohm/mm */
-    double rise = 1.0 * Rp / (1e-3 * p.thermal.h_wire_W_per_m2K * P) * 1e3; /* K: W/mm over W/(mm K) */
-    double Tw = 0;
-    for (size_t k = 0; k < r.tr->n; k++)
-        if (fabs(r.tr->s[k].t_s - 120.0) < 1e-9)
-            Tw = r.tr->s[k].heat.T_wire_C;
-    double want = p.protocol.room_temperature_C + rise;
-    cr_log_info("bare wire at 1 A: %.6f degC vs lumped balance %.6f degC (difference %.2e K)", Tw, want, Tw - want);
-    cr_expect(fabs(Tw - want) < BARE_WIRE_TOL_K, "%.6f vs %.6f degC", Tw, want);
-    release(&r);
+    for (int round = 0; round < 2; round++) {
+        smc_params p = load("configs/paper-experiment.ini");
+        p.thermal.bare_wire = 1;
+        p.thermal.wire_section = round ? SMC_WIRE_SECTION_ROUND : SMC_WIRE_SECTION_MECHANICAL;
+        p.sma.wire_shape = SMC_WIRE_SQUARE;
+        p.protocol.current_A = 1.0;
+        p.protocol.heat_time_s = 120; /* 240 samples over 240 s: one at t = 120 s */
+        p.protocol.cool_time_s = 120;
+        run r = simulate(&p);
+        double d = p.sma.wire_diameter_mm, A = round ? 0.25 * M_PI * d * d : d * d, P = round ? M_PI * d : 4 * d;
+        double Rp = 1e-5 * p.thermal.resistivity_A_uohm_cm / A;             /* Ohm/mm */
+        double rise = 1.0 * Rp / (1e-3 * p.thermal.h_wire_W_per_m2K * P) * 1e3; /* K: W/mm over W/(mm K) */
+        double Tw = 0;
+        for (size_t k = 0; k < r.tr->n; k++)
+            if (fabs(r.tr->s[k].t_s - 120.0) < 1e-9)
+                Tw = r.tr->s[k].heat.T_wire_C;
+        double want = p.protocol.room_temperature_C + rise;
+        cr_log_info("bare %s wire at 1 A: %.6f degC vs lumped balance %.6f degC (difference %.2e K)",
+                    round ? "round" : "square", Tw, want, Tw - want);
+        cr_expect(fabs(Tw - want) < BARE_WIRE_TOL_K, "%s: %.6f vs %.6f degC", round ? "round" : "square", Tw, want);
+        release(&r);
+    }
 }
 
 /* ---- 1D slab: implicit (Crank-Nicolson) integration of the network alone ---- */
@@ -237,21 +246,22 @@ Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
 }
 
 /* The paper's explanation of its gap (Sec. 3.2), quantified: when the wire
- * reaches A_f (interpolated between samples 0.1 s apart; with the 240 default
- * samples, 2.67 s apart, the first sample past it read 2.7 s, 4.5 % rubbery,
- * 0.21 mm) the rubbery share of the SMP and the deflection, the rubbery share
- * at the end of heating, and max and settled deflection.  Every figure is
- * asserted to 10x its measured error (the difference to SMC_TEST_RTOL=1e-9
- * and, for the interpolated ones, to 0.01 s samples: SMC_TEST_SAMPLES=64000),
- * or a floor of 1e-5 where that is below 1e-6. */
-/*                       figure      measured error                          tolerance */
-#define EXP_T_AF_S        1.37697,  5e-3 /* 5.1e-4 s sampling (0.01 s: 1.37646), 1.2e-4 s rtol */
-#define EXP_RUB_AF        0.020293, 1e-5 /* < 1e-6: floor */
-#define EXP_D_AF_MM       0.16087,  2e-2 /* 2.1e-3 mm sampling (0.01 s: 0.16293), 1.7e-5 rtol */
-#define EXP_RUB_END       0.899517, 1e-5 /* < 1e-6: floor */
-#define EXP_MAX_MM        17.89614, 9e-4 /* 8.8e-5 mm rtol */
-#define EXP_SETTLED_H_MM  0.000201, 1e-5 /* < 1e-6 mm: floor */
-#define EXP_SETTLED_SA_MM 14.49783, 1.5e-3 /* 1.5e-4 mm rtol */
+ * reaches A_f (a second run of the first 2 s sampled every 0.5 ms, linear
+ * interpolation; with the 240 default samples, 2.67 s apart, the first sample
+ * past it read 2.7 s) the rubbery share of the SMP and the deflection, the
+ * rubbery share at the end of heating, and max and settled deflection.  Every
+ * figure is asserted to 10x its measured error (the difference to
+ * SMC_TEST_RTOL=1e-9 and, for the interpolated ones, to 0.05 ms samples:
+ * SMC_TEST_SAMPLES=40020), or a floor of 1e-5 where that is below 1e-6. */
+/* The round wire's electrical section (paper-experiment.ini: thermal.wire_section = round).
+ *                        figure      tolerance  measured error */
+#define EXP_T_AF_S        0.620486, 9e-4   /* 8.1e-5 s rtol, 5e-6 s sampling (0.05 ms) */
+#define EXP_RUB_AF        0.0,      1e-5   /* 0: floor */
+#define EXP_D_AF_MM       0.145493, 1e-4   /* 9e-6 mm rtol, 1e-6 mm sampling */
+#define EXP_RUB_END       1.0,      1e-5   /* 0: floor */
+#define EXP_MAX_MM        17.896254, 2e-4  /* 1.6e-5 mm rtol */
+#define EXP_SETTLED_H_MM  0.000145, 1e-5   /* 1e-6 mm: floor */
+#define EXP_SETTLED_SA_MM 14.497710, 8e-4  /* 7.2e-5 mm rtol */
 static void expect_figure(const char *what, double got, double want, double tol)
 {
     cr_log_info("%-32s %.6f (figure %.6f, tolerance %.1e)", what, got, want, tol);
@@ -263,20 +273,29 @@ Test(thermal, paper_experiment_softens_only_near_the_wire_at_first, .timeout = 1
 {
     const char *cfg[2] = {"configs/paper-experiment.ini", "configs/paper-self-accommodated.ini"};
     smc_params pe = load(cfg[0]);
-    pe.output.samples_per_cycle = getenv("SMC_TEST_SAMPLES") ? atoi(getenv("SMC_TEST_SAMPLES")) : 6400; /* 0.1 s apart */
     run r = simulate(&pe);
     double rub_af = NAN, t_af = NAN, d_af = NAN, rub_end = NAN;
-    for (size_t k = 1; k < r.tr->n; k++) {
-        const smc_sample *a = &r.tr->s[k - 1], *s = &r.tr->s[k];
-        if (isnan(t_af) && s->heat.T_wire_C >= pe.sma.Af_C) {
+    for (size_t k = 0; k < r.tr->n; k++)
+        if (fabs(r.tr->s[k].t_s - pe.protocol.heat_time_s) < 1e-9)
+            rub_end = r.tr->s[k].heat.rubbery_fraction;
+    /* the first 2 s again (the same drive until then), sampled every 0.5 ms */
+    smc_params early = pe;
+    early.protocol.heat_time_s = 2;
+    early.protocol.hold_hot_s = early.protocol.hold_cold_s = 0;
+    early.protocol.cool_time_s = 0.001;
+    early.protocol.cycles = 1;
+    early.output.samples_per_cycle = getenv("SMC_TEST_SAMPLES") ? atoi(getenv("SMC_TEST_SAMPLES")) : 4002;
+    run re = simulate(&early);
+    for (size_t k = 1; k < re.tr->n && isnan(t_af); k++) {
+        const smc_sample *a = &re.tr->s[k - 1], *s = &re.tr->s[k];
+        if (s->heat.T_wire_C >= pe.sma.Af_C) {
             double f = (pe.sma.Af_C - a->heat.T_wire_C) / (s->heat.T_wire_C - a->heat.T_wire_C);
             t_af = a->t_s + f * (s->t_s - a->t_s);
             rub_af = a->heat.rubbery_fraction + f * (s->heat.rubbery_fraction - a->heat.rubbery_fraction);
             d_af = a->deflection_mm + f * (s->deflection_mm - a->deflection_mm);
         }
-        if (fabs(s->t_s - pe.protocol.heat_time_s) < 1e-9)
-            rub_end = s->heat.rubbery_fraction;
     }
+    release(&re);
     smc_params sa = pe; /* the same experiment with self-accommodated martensite */
     sa.sma.H_model = SMC_H_STRESS;
     sa.sma.sigma_crit_MPa = 300;

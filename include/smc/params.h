@@ -26,6 +26,10 @@ enum smc_protocol_kind {
 };
 enum smc_gravity_sense { SMC_GRAVITY_OPPOSES = 0, SMC_GRAVITY_ASSISTS = 1 };
 enum smc_thermal_model { SMC_THERMAL_ISOTHERMAL = 0, SMC_THERMAL_CONDUCTION = 1 };
+/* The wire's electrical and thermal section (thermal.wire_section): the
+ * mechanical model's (sma.wire_shape, e.g. COMSOL's square) or a round wire
+ * of sma.wire_diameter_mm. */
+enum smc_wire_section { SMC_WIRE_SECTION_MECHANICAL = 0, SMC_WIRE_SECTION_ROUND = 1 };
 
 typedef struct smc_sma_params {
     int wire_count;             /* wires, evenly spaced across the width */
@@ -86,6 +90,7 @@ typedef struct smc_params {
         double latent_heat_J_per_kg;
         int bare_wire;                  /* bool: the wire alone in air (calibration check) */
         double h_wire_W_per_m2K;        /* bare wire in air */
+        int wire_section;               /* enum smc_wire_section: Joule heat, heat capacity, perimeter */
     } thermal;
     struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
     struct { double periodic_tol_mm; } cycles;

@@ -26,8 +26,9 @@ typedef struct smc_thermal {
     double *P_top;             /* [n] share of the upper face (mm), for the surface mean */
     size_t nlink, *la, *lb;    /* node pairs */
     double *lg;                /* their conductances, mW/(K mm) */
-    double *A_w;               /* [nwire] wire areas, mm^2 */
-    double *latent;            /* [nwire] rho L A_w, mJ/mm (0: off) */
+    double *A_w;               /* [nwire] wire areas of the mechanical section, mm^2 */
+    double *A_e;               /* [nwire] electrical and thermal areas (thermal.wire_section), mm^2 */
+    double *latent;            /* [nwire] rho L A_e, mJ/mm (0: off) */
     double rho_M, rho_A;       /* resistivities, Ohm mm */
     size_t *node_of_fibre;     /* [section fibres] thermal node */
 } smc_thermal;
