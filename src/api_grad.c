@@ -226,8 +226,8 @@ static int by_sens(const smc_actuator *a, const char *key)
     return kind == SMC_SENS_LIVE || (kind == SMC_SENS_TWIN && smc_twins_probe(smc_actuator_params(a), off) == SMC_OK);
 }
 
-int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
-                           size_t nk, double rel_step, int threads, double *grad, smc_error *err)
+int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
+                               size_t nk, double rel_step, int threads, double *grad, int *how, smc_error *err)
 {
     metric_list ml = {metrics, nm};
     int *sens = calloc(nk + 1, sizeof *sens);
@@ -245,6 +245,8 @@ int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t n
             fd[nfd++] = keys[k];
         }
     }
+    for (size_t k = 0; !rc && how && k < nk; k++)
+        how[k] = sens[k] ? SMC_GRAD_SENSITIVITY : SMC_GRAD_DIFFERENCES;
     if (!rc)
         rc = sens_part(a, &ml, keys, sens, nk, threads, grad, err);
     if (!rc && nfd)
@@ -253,6 +255,12 @@ int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t n
     free(fd);
     free(fdi);
     return rc;
+}
+
+int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
+                           size_t nk, double rel_step, int threads, double *grad, smc_error *err)
+{
+    return smc_actuator_gradients_how(a, metrics, nm, keys, nk, rel_step, threads, grad, NULL, err);
 }
 
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,

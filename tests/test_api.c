@@ -479,6 +479,11 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     cr_assert_eq(smc_actuator_set(a, "section.smp_width_cells", 100, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_actuator_set(a, "sma.wire_offset_z_mm", 0, &e), SMC_OK, "%s", e.msg);
     max_gradient_vs(a, "sma.wire_diameter_mm", 0.4, 0, 1e-7, "fibre count changes with the step");
+    const char *wd = "sma.wire_diameter_mm", *mx = "max_deflection_mm";
+    int how = 0;
+    double gw;
+    cr_assert_eq(smc_actuator_gradients_how(a, &mx, 1, &wd, 1, 0, 1, &gw, &how, &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(how, SMC_GRAD_DIFFERENCES, "twins that cannot be built are reported as differences");
     size_t bad[2] = {offsetof(smc_params, sma.wire_count), offsetof(smc_params, effects.measurement_scale)};
     for (int k = 0; k < 2; k++)
         cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), SMC_EINVAL, "%s", e.msg);
@@ -502,6 +507,21 @@ Test(api, gradients_of_several_metrics_equal_one_call_each, .timeout = 120)
         for (int k = 0; k < 3; k++)
             cr_expect_eq(both[3 * m + k], one[k], "%s along %s", metrics[m], keys[k]);
     }
+    /* how each key's derivative came about: a twin key and a law constant by
+     * sensitivities, the drive's duration and the numerics by differences;
+     * the same numbers as without the report */
+    const char *keys4[4] = {"geometry.thickness_mm", "protocol.heat_time_s", "smp.E_r_MPa", "solver.rtol"};
+    int how[4] = {0, 0, 0, 0};
+    const int want_how[4] = {SMC_GRAD_SENSITIVITY, SMC_GRAD_DIFFERENCES, SMC_GRAD_SENSITIVITY, SMC_GRAD_DIFFERENCES};
+    double g4[8];
+    cr_assert_eq(smc_actuator_gradients_how(a, metrics, 2, keys4, 4, 0, 2, g4, how, &e), SMC_OK, "%s", e.msg);
+    for (int k = 0; k < 4; k++) {
+        cr_log_info("%s: %s", keys4[k], how[k] == SMC_GRAD_SENSITIVITY ? "sensitivity" : "differences");
+        cr_expect_eq(how[k], want_how[k], "%s: how %d", keys4[k], how[k]);
+    }
+    for (int m = 0; m < 2; m++)
+        for (int k = 0; k < 3; k++)
+            cr_expect_eq(g4[4 * m + k], both[3 * m + k], "%s along %s with the report", metrics[m], keys4[k]);
     const char *bad[1] = {"wall_time_s"};
     cr_expect_eq(smc_actuator_gradients(a, bad, 1, keys, 3, 0, 1, both, &e), SMC_EINVAL);
     cr_expect(strstr(e.msg, "no derivative"), "%s", e.msg);

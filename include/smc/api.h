@@ -176,4 +176,21 @@ int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const
 int smc_actuator_gradients(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
                            size_t nk, double rel_step, int threads, double *grad, smc_error *err);
 
+/** How a key's derivative was computed (smc_actuator_gradients_how). */
+enum smc_grad_how {
+    SMC_GRAD_SENSITIVITY = 1, /**< IDAS forward sensitivities of one run */
+    SMC_GRAD_DIFFERENCES = 2  /**< central differences of whole runs (relative step rel_step) */
+};
+
+/** smc_actuator_gradients that also reports, per key, how its derivative was
+ *  computed: how[k] (nk entries, caller-owned) is SMC_GRAD_SENSITIVITY or
+ *  SMC_GRAD_DIFFERENCES.  Differences for the keys no model can carry (the
+ *  numerics, the drive's durations, the measurement chain), for a twin key
+ *  whose twins cannot be built for this design, and for the keys beyond
+ *  what the sensitivity runs take (64 per thread).  On an error before the
+ *  runs how[] is left as it was.
+ *  @return as smc_actuator_gradient */
+int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
+                               size_t nk, double rel_step, int threads, double *grad, int *how, smc_error *err);
+
 #endif
