@@ -13,6 +13,8 @@
 #include "smc/metrics.h"
 #include "smc/model.h"
 #include "smc/params.h"
+#include "smc/section.h"
+#include "smc/sma.h"
 #include "smc/smp.h"
 #include "smc/solver.h"
 
@@ -676,11 +678,94 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     smc_metrics_release(&mt);
 }
 
+/* Independent reference for a temperature cycle of the unloaded pin-roller
+ * strip: its curvature is uniform, so the strip is one section.  Here that
+ * section is solved quasi-statically, written apart from the beam, the DAE
+ * and its events: the temperature steps by dT along room -> T_max -> room,
+ * and at each step Newton finds eps0, kappa with N = sum sigma A = 0 and
+ * M = -sum z sigma A = 0, every fibre by its material's incremental return
+ * map (smc_sma_update_strain, smc_smp_update_strain, tangents from them) from
+ * its state at the previous step.  The mid-span deflection of the uniform
+ * arc is (1 + eps0)(1 - cos(kappa L/2))/kappa.  Returns the largest and the
+ * final deflection (mm). */
+static void section_cycle(const smc_params *p, double dT, double *dmax, double *dend)
+{
+    smc_section *sec;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(p, &sec, &e), SMC_OK, "%s", e.msg);
+    size_t n = sec->n;
+    smc_sma_state *sa = calloc(n, sizeof *sa), *sa1 = calloc(n, sizeof *sa1);
+    smc_smp_state *sp = calloc(n, sizeof *sp), *sp1 = calloc(n, sizeof *sp1);
+    for (size_t i = 0; i < n; i++)
+        if (sec->fib[i].material == SMC_MAT_SMA)
+            smc_sma_state_init_flat(&p->sma, sec->fib[i].eps_mem_full, &sa[i]);
+    double T0 = p->protocol.room_temperature_C, T1 = p->protocol.T_max_C, L = p->geometry.length_mm;
+    int nup = (int)lround((T1 - T0) / dT), nstep = 2 * nup;
+    double e0 = 0, k = 0, Told = T0, big = 0, d = 0;
+    for (int st = 1; st <= nstep; st++) {
+        double T = st <= nup ? T0 + (T1 - T0) * st / nup : T1 - (T1 - T0) * (st - nup) / nup;
+        for (int it = 0; it < 50; it++) {
+            double N = 0, M = 0, a11 = 0, a12 = 0, a22 = 0;
+            for (size_t i = 0; i < n; i++) {
+                const smc_fibre *f = &sec->fib[i];
+                double eps = e0 - k * f->z_mm, sig, Et;
+                if (f->material == SMC_MAT_SMA) {
+                    smc_sma_result r;
+                    sa1[i] = sa[i];
+                    cr_assert_eq(smc_sma_update_strain(&p->sma, &sa1[i], eps, f->eps_mem_full, T, &r, &e), SMC_OK, "%s", e.msg);
+                    sig = r.sigma, Et = r.tangent;
+                } else {
+                    smc_smp_result r;
+                    sp1[i] = sp[i];
+                    cr_assert_eq(smc_smp_update_strain(&p->smp, &sp1[i], eps, Told, T, &r, &e), SMC_OK, "%s", e.msg);
+                    sig = r.sigma, Et = r.tangent;
+                }
+                double A = f->area_mm2, z = f->z_mm;
+                N += sig * A;
+                M -= z * sig * A;
+                a11 += Et * A;
+                a12 -= Et * A * z; /* dN/dkappa = -dM/de0 ... both -sum Et A z */
+                a22 += Et * A * z * z;
+            }
+            /* dN/de0 = a11, dN/dk = a12, dM/de0 = a12, dM/dk = a22 */
+            double det = a11 * a22 - a12 * a12, de = (-N * a22 + M * a12) / det, dk = (-M * a11 + N * a12) / det;
+            e0 += de;
+            k += dk;
+            if (fabs(dk) < 1e-14 && fabs(de) < 1e-14)
+                break;
+        }
+        for (size_t i = 0; i < n; i++) { /* commit the converged step */
+            const smc_fibre *f = &sec->fib[i];
+            double eps = e0 - k * f->z_mm;
+            if (f->material == SMC_MAT_SMA) {
+                smc_sma_result r;
+                smc_sma_update_strain(&p->sma, &sa[i], eps, f->eps_mem_full, T, &r, &e);
+            } else {
+                smc_smp_result r;
+                smc_smp_update_strain(&p->smp, &sp[i], eps, Told, T, &r, &e);
+            }
+        }
+        Told = T;
+        d = fabs(k) > 1e-12 ? (1 + e0) * (1 - cos(0.5 * k * L)) / fabs(k) : 0;
+        big = fmax(big, d);
+    }
+    *dmax = big;
+    *dend = d;
+    free(sa);
+    free(sa1);
+    free(sp);
+    free(sp1);
+    smc_section_free(sec);
+}
+
 /* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
  * recovers only part of its martensite, the strip bends part way and the
  * cycle completes and settles: max MINOR_MAX_MM, settled MINOR_SETTLED_MM
  * (README 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
- * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm). */
+ * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm).
+ * Against the independent section reference (section_cycle: return maps,
+ * N = M = 0, dT 0.005 degC, converged to 2e-6 mm in dT): 4.0e-5 / 1.16e-4 mm
+ * for the minor loop, and the full cycle likewise, to the same 1.2e-3 mm. */
 Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -689,6 +774,21 @@ Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
     smc_metrics part = run_metrics(&p);
     cr_log_info("heating to 100 degC: max %.6f settled %.6f mm; to 65 degC (minor loop): max %.6f settled %.6f mm",
                 full.max_deflection_mm, full.settled_deflection_mm, part.max_deflection_mm, part.settled_deflection_mm);
+    double rmax[2], rend[2], fmax_, fend;
+    for (int j = 0; j < 2; j++)
+        section_cycle(&p, j ? 0.005 : 0.01, &rmax[j], &rend[j]);
+    smc_params pf = p;
+    pf.protocol.T_max_C = 100;
+    section_cycle(&pf, 0.01, &fmax_, &fend);
+    cr_log_info("section reference (dT 0.01 / 0.005 degC): max %.6f / %.6f settled %.6f / %.6f mm; model - reference "
+                "%.2e / %.2e mm; full cycle: reference %.6f / %.6f mm, model - reference %.2e / %.2e mm", rmax[0], rmax[1],
+                rend[0], rend[1], part.max_deflection_mm - rmax[1], part.settled_deflection_mm - rend[1], fmax_, fend,
+                full.max_deflection_mm - fmax_, full.settled_deflection_mm - fend);
+    cr_expect(fabs(rmax[0] - rmax[1]) < 1e-5 && fabs(rend[0] - rend[1]) < 1e-5, "the reference converged in dT");
+    cr_expect(fabs(part.max_deflection_mm - rmax[1]) < MINOR_TOL_MM, "max vs the section reference");
+    cr_expect(fabs(part.settled_deflection_mm - rend[1]) < MINOR_TOL_MM, "settled vs the section reference");
+    cr_expect(fabs(full.max_deflection_mm - fmax_) < MINOR_TOL_MM, "full cycle max vs the section reference");
+    cr_expect(fabs(full.settled_deflection_mm - fend) < MINOR_TOL_MM, "full cycle settled vs the section reference");
     cr_expect(fabs(part.max_deflection_mm - MINOR_MAX_MM) < MINOR_TOL_MM, "max %.6f", part.max_deflection_mm);
     cr_expect(fabs(part.settled_deflection_mm - MINOR_SETTLED_MM) < MINOR_TOL_MM, "settled %.6f", part.settled_deflection_mm);
     smc_metrics_release(&full);
