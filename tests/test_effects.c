@@ -794,3 +794,66 @@ Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
     smc_metrics_release(&full);
     smc_metrics_release(&part);
 }
+
+/* Independent reference for ground contact: a heavy strip (weight w per
+ * length, EI) on a rigid ground, lifted at its end by a vertical force F
+ * with no end moment, lifts off over the length l = 2F/w (moment balance of
+ * the lifted part about the lift-off point, where the curvature is 0) and
+ * its end rises by delta = w l^4 / (24 EI) in the small-deflection limit
+ * (with the lifted end held horizontal instead, F = 2wl/3 and delta =
+ * w l^4/(72 EI), the issue's form; the free support leaves the end's slope
+ * free).  An elastic strip, E = 1 MPa, l = 30 mm of 80 (delta/l = 0.015),
+ * ground stiffness 1e3 N/mm^2 per length.  The smoothed penalty stiffens
+ * only to weight / smoothing at its equilibrium sink, a foundation of length
+ * (4 EI smoothing / w)^(1/4) (1.0 / 0.58 mm at smoothing 1e-5 / 1e-6 mm, on
+ * 320 and 640 elements): measured -4.2e-4 .. -2.4e-4 and -5.7e-4 .. -4.1e-4
+ * of delta (the lift-off length from it to 1.4e-4), asserted to 6e-3 (10x).
+ * (smoothing 1e-3 mm, the foundation 3.3 mm long: +1.3 %) */
+#define LIFT_OFF_TOL 6e-3
+static double lift_off_delta(double K, double smooth, int ne, double l, double *want)
+{
+    smc_params p;
+    smc_params_default(&p);
+    p.beam.supports = SMC_SUPPORT_FREE;
+    p.beam.elements = ne;
+    p.effects.self_weight = p.effects.ground_contact = 1;
+    p.effects.ground_stiffness_N_per_mm2 = K;
+    p.effects.ground_smoothing_mm = smooth;
+    smc_model *m;
+    smc_error e = {0, ""};
+    const double E = 1;
+    cr_assert_eq(smc_model_alloc_elastic(&p, E, 24, &m, &e), SMC_OK, "%s", e.msg);
+    const smc_section *sec = smc_model_section(m);
+    double EI = smc_section_EI(sec, SMC_MAT_ELASTIC, E), w = 0;
+    for (size_t i = 0; i < sec->n; i++)
+        w += 1e-6 * p.smp.density_g_per_cm3 * p.effects.gravity_m_per_s2 * sec->fib[i].area_mm2;
+    smc_beam_loads ld;
+    smc_model_get_loads(m, &ld);
+    ld.tip_Fy_N = 0.5 * w * l;
+    smc_model_set_loads(m, &ld, 1.0);
+    double *y = malloc(smc_model_size(m) * sizeof *y);
+    smc_model_initial_state(m, y);
+    cr_assert_eq(smc_static_solve(m, 50, y, &e), SMC_OK, "%s", e.msg);
+    const smc_beam *b = smc_model_beam(m);
+    double d = y[smc_beam_node(b, b->ne) + SMC_BEAM_Y] - y[smc_beam_node(b, 0) + SMC_BEAM_Y];
+    *want = w * pow(l, 4) / (24 * EI);
+    free(y);
+    smc_model_free(m);
+    return d;
+}
+
+Test(effects, ground_contact_lift_off_matches_the_heavy_strip, .timeout = 120)
+{
+    const double l = 20;
+    double want = 0;
+    for (int j = 0; j < 2; j++) {
+        double sm = j == 0 ? 1e-5 : 1e-6;
+        for (int r = 0; r < 2; r++) {
+            int ne = 320 << r;
+            double d = lift_off_delta(1e3, sm, ne, l, &want), lm = l * pow(d / want, 0.25);
+            cr_log_info("lift-off: smoothing %.0e mm, %d elements: end raised %.6f mm, heavy strip %.6f mm (rel %.2e); "
+                        "lift-off length (24 EI delta / w)^(1/4) %.5f mm for %.0f", sm, ne, d, want, d / want - 1, lm, l);
+            cr_expect(fabs(d / want - 1) < LIFT_OFF_TOL, "smoothing %g, %d elements: rel %.2e", sm, ne, d / want - 1);
+        }
+    }
+}
