@@ -66,7 +66,9 @@ static int bench_effects(const char *cfg)
     for (size_t i = 0; i < n; i++) {
         smc_params p = base;
         char set[256], *save = NULL;
-        snprintf(set, sizeof set, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+        /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (ground contact's requires say so) */
+        snprintf(set, sizeof set, "%s=%s %s%s", t[i].switch_key, t[i].on_value, t[i].requires,
+                 strcmp(t[i].name, "self_weight") ? "" : " beam.elements=16");
         for (char *tok = strtok_r(set, " ", &save); tok; tok = strtok_r(NULL, " ", &save))
             smc_config_apply_set(&p, tok, &e);
         if (timed(&p, &med, &tr))

@@ -157,6 +157,8 @@ static double elastica_deflection(double kn, double EI, double w, double L)
  * bending) on ne elements: through effects.self_weight, or (manual, any mesh:
  * the switch refuses fewer than SMC_MIN_LOADED_ELEMENTS) as the same dead
  * load set on the model directly. */
+static long weighted_roots; /* root events of the last weighted_max (logged) */
+
 static double weighted_max(smc_params p, int ne, double rtol, int manual, double w)
 {
     smc_error e = {0, ""};
@@ -180,6 +182,7 @@ static double weighted_max(smc_params p, int ne, double rtol, int manual, double
     cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%d elements: %s", ne, e.msg);
     cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
     double d = mt.max_deflection_mm;
+    weighted_roots = tr->stats.root_events;
     smc_metrics_release(&mt);
     smc_trajectory_free(tr);
     smc_protocol_free(pr);
@@ -198,7 +201,11 @@ static double weighted_max(smc_params p, int ne, double rtol, int manual, double
  * elastica (asserted: 5e-4 mm, the issue's bound).  The 2 elements of
  * configs/paper.ini are 0.36 mm off, hence the minimum of 16 with a
  * distributed load, which is refused below it.  The switch and the manual
- * load agree to 1e-9 mm (the switch's weight is the fibres' sum). */
+ * load agree to 1e-9 mm (the switch's weight is the fibres' sum).  (The
+ * 64-element run stopped with "mode switches chatter" at M_f before the two
+ * band-end rules of model.c: 593 fibres reached M_f one restart each; either
+ * rule alone lets it through at the default rtol, and rtol 1e-10 needs the
+ * reverse branch's end at xi = XI_PIN.) */
 Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 240)
 {
     smc_params p = load("configs/paper.ini");
@@ -226,7 +233,9 @@ Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 2
     for (int k = 0; k < 3; k++) {
         int ne = 16 << k;
         double dk = weighted_max(p, ne, p.solver.rtol, 0, w);
-        cr_log_info("effects.self_weight on %d elements: %.5f mm (elastica %+.2e mm)", ne, dk, dk - ref);
+        cr_log_info("effects.self_weight on %d elements: %.5f mm (elastica %+.2e mm), %ld root events", ne, dk, dk - ref,
+                    weighted_roots);
+
         cr_expect(fabs(dk - ref) < 5e-4, "%d elements: %.5f vs elastica %.5f mm", ne, dk, ref);
         if (k == 0) {
             double dm = weighted_max(p, ne, p.solver.rtol, 1, w);
@@ -240,6 +249,24 @@ Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 2
     cr_expect(strstr(e.msg, "beam.elements") && strstr(e.msg, ">= 16"), "%s", e.msg);
     q.effects.self_weight = 0;
     cr_expect_eq(smc_params_validate(&q, &e), SMC_OK, "no load: any mesh");
+}
+
+/* Fibres that reach a band's far edge together leave it at one restart (the
+ * active-set step ends the band of every fibre within T_ON of it): the paper
+ * cycle takes 25 root events and the self-accommodated one 34 (57 and 95 with
+ * one restart per fibre); asserted below 1.5x. */
+Test(effects, fibres_at_a_band_end_leave_it_together, .timeout = 60)
+{
+    const char *cfg[2] = {"configs/paper.ini", "configs/paper-self-accommodated.ini"};
+    const long bound[2] = {38, 51};
+    for (int k = 0; k < 2; k++) {
+        smc_params p = load(cfg[k]);
+        smc_solver_stats st;
+        smc_metrics mt = run_metrics_stats(&p, &st);
+        cr_log_info("%s: %ld root events, %ld mode changes", cfg[k], st.root_events, st.mode_changes);
+        cr_expect(st.root_events < bound[k], "%s: %ld root events", cfg[k], st.root_events);
+        smc_metrics_release(&mt);
+    }
 }
 
 /* Timoshenko (1925) bimetal: two layers of thickness t1, t2, moduli E1, E2 and
