@@ -29,6 +29,10 @@
 #define GROUND_MAX_MM 17.076353     /* 4.0e-5 mm */
 #define GROUND_SETTLED_MM 12.442796 /* 4.8e-4 mm */
 #define GROUND_TOL_MM 5e-3
+#define PRESTRAIN_CURL_MM 0.270133   /* < 1e-6 mm: floor 1e-5 */
+#define PRESTRAIN_CURL_TOL_MM 1e-5
+#define PRESTRAIN_OFFSET_MM 0.231717 /* 3.0e-5 mm */
+#define PRESTRAIN_OFFSET_TOL_MM 3e-4
 
 static smc_params load(const char *path)
 {
@@ -476,8 +480,9 @@ Test(effects, imperfect_bond_follows_the_shear_lag_formula, .timeout = 120)
 }
 
 /* Deflection at time t of a run. */
-static double deflection_at(const smc_params *p, const double *times, double *out, int n)
+static double deflection_at(const smc_params *p0, const double *times, double *out, int n)
 {
+    smc_params pp = test_tolerance(p0), *p = &pp;
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
@@ -500,7 +505,9 @@ static double deflection_at(const smc_params *p, const double *times, double *ou
  * softens, i.e. during the first heating, at 55 degC (above T_g, below A_s).
  * The difference with and without prestrain at that phase changes from cycle
  * 1 to cycle 2 by the recovered prestrain's curl, and not from cycle 2 to 3
- * (below 1 % of that change). */
+ * (below 1 % of that change).  The README's figures, 0.270 mm of curl in
+ * cycle 1 and a 0.232 mm offset in cycles 2 and 3, asserted to 10x their
+ * measured error (PRESTRAIN_* above; they were not asserted). */
 Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -516,9 +523,11 @@ Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
     double D[3];
     for (int c = 0; c < 3; c++) {
         D[c] = with[c] - without[c];
-        cr_log_info("cycle %d at 55 degC heating: %.4f mm with prestrain, %.4f without (difference %.4f)", c + 1, with[c],
+        cr_log_info("cycle %d at 55 degC heating: %.6f mm with prestrain, %.6f without (difference %.6f)", c + 1, with[c],
                     without[c], D[c]);
     }
+    cr_expect(fabs(D[0] - PRESTRAIN_CURL_MM) < PRESTRAIN_CURL_TOL_MM, "cycle 1: %.6f mm", D[0]);
+    cr_expect(fabs(D[1] - PRESTRAIN_OFFSET_MM) < PRESTRAIN_OFFSET_TOL_MM, "cycle 2: %.6f mm", D[1]);
     cr_expect(fabs(D[0] - D[1]) > 0.02, "the first heating recovers the prestrain");
     cr_expect(fabs(D[2] - D[1]) < 0.01 * fabs(D[0] - D[1]), "later cycles repeat");
 }
