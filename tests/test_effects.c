@@ -595,11 +595,17 @@ Test(effects, wlf_shift_factor_at_two_temperatures)
     cr_expect(fabs(smc_smp_visco_shift(C1, C2, Tg + 10, Tg) / pow(10, -C1 * 10 / (C2 + 10)) - 1) < 1e-12);
 }
 
+static void section_cycle(const smc_params *p, double dT, double *dmax, double *dend);
+
 /* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
  * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
  * VISCO_SETTLED_6_MM with it (README 14.61 / 15.11 mm), measured error
  * 1.25e-4 / 3.0e-5 mm, asserted to 1.3e-3 mm (it was only a difference above
- * 0.1 mm). */
+ * 0.1 mm).  Independent reference: section_cycle with a Maxwell branch in each
+ * SMP fibre updated by its exact exponential over each step (strain linear in
+ * time, tau at the step's mid temperature): 14.613609 / 15.112385 mm at dT =
+ * 0.01 degC (0.005: 14.613614 / 15.112393; SMC_TEST_DT sets it), the model
+ * -1.3e-4 / +2.7e-5 mm from it, asserted to the same 1.3e-3 mm. */
 Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -615,6 +621,16 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
     cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.6f / %.6f mm, viscoelastic %.6f / %.6f mm",
                 settled[0][0], settled[0][1], settled[1][0], settled[1][1]);
     cr_expect(fabs(settled[0][0] - settled[0][1]) < 1e-3);
+    for (int k = 0; k < 2; k++) {
+        double rmax, rend;
+        smc_params q = p;
+        q.effects.viscoelastic = 1;
+        q.protocol.heat_time_s = q.protocol.cool_time_s = k ? 6 : 60;
+        section_cycle(&q, getenv("SMC_TEST_DT") ? atof(getenv("SMC_TEST_DT")) : 0.01, &rmax, &rend);
+        cr_log_info("%s s cycles, section reference with the Maxwell branch: settled %.6f mm (model %+.2e)", k ? "6" : "60",
+                    rend, settled[1][k] - rend);
+        cr_expect(fabs(settled[1][k] - rend) < VISCO_TOL_MM, "%d: model %.6f vs reference %.6f", k, settled[1][k], rend);
+    }
     cr_expect(fabs(settled[1][0] - VISCO_SETTLED_60_MM) < VISCO_TOL_MM, "60 s: %.6f", settled[1][0]);
     cr_expect(fabs(settled[1][1] - VISCO_SETTLED_6_MM) < VISCO_TOL_MM, "6 s: %.6f", settled[1][1]);
 }
@@ -732,6 +748,9 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
     size_t n = sec->n;
     smc_sma_state *sa = calloc(n, sizeof *sa), *sa1 = calloc(n, sizeof *sa1);
     smc_smp_state *sp = calloc(n, sizeof *sp), *sp1 = calloc(n, sizeof *sp1);
+    double *q = calloc(n, sizeof *q), *epsc = calloc(n, sizeof *epsc); /* Maxwell overstress, committed strain */
+    const double Ev = p->effects.visco_modulus_MPa;
+    const int visco = p->effects.viscoelastic;
     for (size_t i = 0; i < n; i++)
         if (sec->fib[i].material == SMC_MAT_SMA)
             smc_sma_state_init_flat(&p->sma, sec->fib[i].eps_mem_full, &sa[i]);
@@ -740,6 +759,13 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
     double e0 = 0, k = 0, Told = T0, big = 0, d = 0;
     for (int st = 1; st <= nstep; st++) {
         double T = st <= nup ? T0 + (T1 - T0) * st / nup : T1 - (T1 - T0) * (st - nup) / nup;
+        /* the Maxwell branch over the step's duration h, tau at its mid
+         * temperature (WLF), strain linear in time: the exact update
+         * q+ = q e^(-h/tau) + Ev (d eps / h) tau (1 - e^(-h/tau)) */
+        double h = (st <= nup ? p->protocol.heat_time_s : p->protocol.cool_time_s) / nup;
+        double tau = p->effects.visco_tau_s * smc_smp_visco_shift(p->effects.wlf_C1, p->effects.wlf_C2_K, 0.5 * (T + Told),
+                                                                  p->smp.Tg_C);
+        double decay = exp(-h / tau), gain = Ev * tau / h * (1 - decay);
         for (int it = 0; it < 50; it++) {
             double N = 0, M = 0, a11 = 0, a12 = 0, a22 = 0;
             for (size_t i = 0; i < n; i++) {
@@ -755,6 +781,10 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
                     sp1[i] = sp[i];
                     cr_assert_eq(smc_smp_update_strain(&p->smp, &sp1[i], eps, Told, T, &r, &e), SMC_OK, "%s", e.msg);
                     sig = r.sigma, Et = r.tangent;
+                    if (visco) {
+                        sig += q[i] * decay + gain * (eps - epsc[i]);
+                        Et += gain;
+                    }
                 }
                 double A = f->area_mm2, z = f->z_mm;
                 N += sig * A;
@@ -779,7 +809,9 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
             } else {
                 smc_smp_result r;
                 smc_smp_update_strain(&p->smp, &sp[i], eps, Told, T, &r, &e);
+                q[i] = q[i] * decay + gain * (eps - epsc[i]);
             }
+            epsc[i] = eps;
         }
         Told = T;
         d = fabs(k) > 1e-12 ? (1 + e0) * (1 - cos(0.5 * k * L)) / fabs(k) : 0;
@@ -791,6 +823,8 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
     free(sa1);
     free(sp);
     free(sp1);
+    free(q);
+    free(epsc);
     smc_section_free(sec);
 }
 
