@@ -725,7 +725,7 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     smc_error e = {0, ""};
     cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "combined: %s", e.msg);
     smc_metrics mt = run_metrics(&p);
-    cr_log_info("all effects together: max %.4f settled %.4f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
+    cr_log_info("all effects together: max %.6f settled %.6f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
     cr_expect(isfinite(mt.max_deflection_mm) && mt.max_deflection_mm > 0);
     smc_metrics_release(&mt);
 }
