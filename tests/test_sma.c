@@ -428,19 +428,21 @@ static double recovered_strain(const smc_sma_params *a, double sigma)
 }
 
 /* Spec sec. 3: recovered strain of a constant-stress actuation cycle is H_cur(sigma);
- * constant-H model (the paper), 100 MPa: equals H = 0.056 to rel 1e-3. */
+ * constant-H model (the paper), 100 MPa: equals H = 0.056 (measured 1e-15 relative:
+ * exact to round-off; asserted to the floor 1e-12, it was 1e-3). */
 Test(sma, recovered_strain_equals_H_constant_model_at_100MPa_spec3)
 {
     smc_sma_params a = sma_defaults();
     a.H_model = SMC_H_CONSTANT;
     double rec = recovered_strain(&a, 100.0);
     cr_log_info("constant H: recovered %.8f, H %.8f, rel err %.3g", rec, a.H, fabs(rec - a.H) / a.H);
-    cr_assert(fabs(rec - a.H) <= 1e-3 * a.H, "recovered %.8f vs H %.8f", rec, a.H);
+    cr_assert(fabs(rec - a.H) <= 1e-12 * a.H, "recovered %.8f vs H %.8f", rec, a.H);
 }
 
 /* Spec sec. 3 H_cur option (Lagoudas 2012): H_min = 0, H_sat = 0.056, k_t = 0.01/MPa,
  * sigma_crit = 20 MPa.  Recovered strain equals smc_sma_hcur(sigma) and the formula
- * H_min + (H_sat - H_min)(1 - exp(-k_t(|sigma| - sigma_crit))) at 50, 100, 200 MPa (rel 1e-3);
+ * H_min + (H_sat - H_min)(1 - exp(-k_t(|sigma| - sigma_crit))) at 50, 100, 200 MPa (measured
+ * <= 7e-16 relative: exact to round-off; asserted to the floor 1e-12, it was 1e-3);
  * at 10 MPa (< sigma_crit) it is H_min (abs 1e-9: no transformation strain at all). */
 Test(sma, recovered_strain_equals_Hcur_stress_model_Lagoudas2012_spec3)
 {
@@ -454,10 +456,11 @@ Test(sma, recovered_strain_equals_Hcur_stress_model_Lagoudas2012_spec3)
     for (int k = 0; k < 3; k++) {
         double rec = recovered_strain(&a, sig[k]);
         double hl = smc_sma_hcur(&a, sig[k]), hf = hcur_ref(&a, sig[k]);
-        cr_log_info("H_cur at %g MPa: recovered %.8f, smc_sma_hcur %.8f, formula %.8f", sig[k], rec, hl, hf);
-        cr_expect(fabs(rec - hl) <= 1e-3 * hl, "%g MPa: recovered %.8f vs smc_sma_hcur %.8f", sig[k], rec, hl);
-        cr_expect(fabs(hl - hf) <= 1e-3 * hf, "%g MPa: smc_sma_hcur %.8f vs formula %.8f", sig[k], hl, hf);
-        cr_expect(fabs(rec - hf) <= 1e-3 * hf, "%g MPa: recovered %.8f vs formula %.8f", sig[k], rec, hf);
+        cr_log_info("H_cur at %g MPa: recovered %.8f, smc_sma_hcur %.8f, formula %.8f (rel %.1e, %.1e)", sig[k], rec, hl, hf,
+                    fabs(rec / hf - 1), fabs(hl / hf - 1));
+        cr_expect(fabs(rec - hl) <= 1e-12 * hl, "%g MPa: recovered %.8f vs smc_sma_hcur %.8f", sig[k], rec, hl);
+        cr_expect(fabs(hl - hf) <= 1e-12 * hf, "%g MPa: smc_sma_hcur %.8f vs formula %.8f", sig[k], hl, hf);
+        cr_expect(fabs(rec - hf) <= 1e-12 * hf, "%g MPa: recovered %.8f vs formula %.8f", sig[k], rec, hf);
     }
     double rec = recovered_strain(&a, 10.0);
     cr_log_info("H_cur at 10 MPa: recovered %.3g, smc_sma_hcur %.3g", rec, smc_sma_hcur(&a, 10.0));
