@@ -549,18 +549,19 @@ static double rate_vs_incremental(const smc_sma_params *a, int mode, smc_sma_sta
  *  constant strain cooling (150 MPa in austenite, H_cur = 0 via sigma_crit above the
  *  stress) in FORWARD mode and constrained heating from detwinned martensite (eps = eps_t
  *  = 0.01, constant H) in REVERSE mode.
- * Tolerance 1e-3 on xi: Euler's global error is about dT/2 * total variation of
- * dxi/dT (< 1e-4 here), so 1e-3 leaves 10x margin yet catches a wrong rate. */
+ * Tolerance on xi: 10x each case's measured difference (3.4e-5, 4.0e-5, 2.9e-5,
+ * 5.9e-6, 1.9e-5: Euler's global error, about dT/2 * total variation of dxi/dT);
+ * it was 1e-3 for all. */
 Test(sma, rate_form_integrates_to_incremental_path_header)
 {
     smc_sma_params a = sma_defaults();
     double xe, d;
     d = rate_vs_incremental(&a, SMC_SMA_FORWARD, (smc_sma_state){0.0, 0.0}, 0.0, a.Ms_C + 2, a.Mf_C - 2, &xe);
     cr_log_info("rate vs incremental, stress-free cooling FORWARD: max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe >= 1.0 - PIN, "stress-free cooling: max |dxi| %.3g, xi end %g", d, xe);
+    cr_expect(d <= 3.5e-4 && xe >= 1.0 - PIN, "stress-free cooling: max |dxi| %.3g, xi end %g", d, xe);
     d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.0}, 0.0, a.As_C - 2, a.Af_C + 2, &xe);
     cr_log_info("rate vs incremental, stress-free heating REVERSE: max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe <= PIN, "stress-free heating: max |dxi| %.3g, xi end %g", d, xe);
+    cr_expect(d <= 4.1e-4 && xe <= PIN, "stress-free heating: max |dxi| %.3g, xi end %g", d, xe);
 
     smc_sma_params b = a;
     b.H_model = SMC_H_STRESS;
@@ -568,20 +569,20 @@ Test(sma, rate_form_integrates_to_incremental_path_header)
     b.H_min = 0.0;
     d = rate_vs_incremental(&b, SMC_SMA_FORWARD, (smc_sma_state){0.0, 0.0}, 150.0 / b.E_A_MPa, 100.0, 30.0, &xe);
     cr_log_info("rate vs incremental, constant-strain cooling FORWARD: max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe > 0.99, "constant-strain cooling: max |dxi| %.3g, xi end %g", d, xe);
+    cr_expect(d <= 3e-4 && xe > 0.99, "constant-strain cooling: max |dxi| %.3g, xi end %g", d, xe);
     /* constrained recovery: with the |sigma| reverse shift the surfaces keep their gap at any
      * stress, so the whole heating stays on the reverse branch */
     smc_sma_params c = a;
     c.reverse_shift = SMC_REVERSE_ABS;
     d = rate_vs_incremental(&c, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 95.0, &xe);
     cr_log_info("rate vs incremental, constrained heating REVERSE (abs shift): max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating (abs): max |dxi| %.3g, xi end %g", d, xe);
+    cr_expect(d <= 6e-5 && xe < 0.9, "constrained heating (abs): max |dxi| %.3g, xi end %g", d, xe);
     /* directional shift sigma (eps_t/xi)/(H C_A): the recovery stress (eps_t/xi = 0.01 << H)
      * reaches the forward surface M_s + |sigma|/C_M near 66 C, where stress-induced martensite
      * competes (a different branch); compare up to 64 C */
     d = rate_vs_incremental(&a, SMC_SMA_REVERSE, (smc_sma_state){1.0, 0.01}, 0.01, 50.0, 64.0, &xe);
     cr_log_info("rate vs incremental, constrained heating REVERSE (directional): max |dxi| %.3g (xi end %g)", d, xe);
-    cr_expect(d <= 1e-3 && xe < 0.9, "constrained heating (directional): max |dxi| %.3g, xi end %g", d, xe);
+    cr_expect(d <= 1.9e-4 && xe < 0.9, "constrained heating (directional): max |dxi| %.3g, xi end %g", d, xe);
 }
 
 /* Header: smc_sma_rates is linear in the rates (s_dot, eps_dot, T_dot) at fixed values,
