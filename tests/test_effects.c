@@ -12,8 +12,27 @@
 #include "smc/effects.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
+#include "smc/params.h"
+#include "smc/section.h"
+#include "smc/sma.h"
 #include "smc/smp.h"
 #include "smc/solver.h"
+
+/* Figures the README quotes, each asserted to 10x its measured error (the
+ * difference to SMC_TEST_RTOL=1e-9; see the tests). */
+#define MINOR_MAX_MM 7.157658     /* 4.0e-5 mm */
+#define MINOR_SETTLED_MM 6.502868 /* 1.15e-4 mm */
+#define MINOR_TOL_MM 1.2e-3
+#define VISCO_SETTLED_60_MM 14.613478 /* 1.25e-4 mm */
+#define VISCO_SETTLED_6_MM 15.112412  /* 3.0e-5 mm */
+#define VISCO_TOL_MM 1.3e-3
+#define GROUND_MAX_MM 17.076353     /* 4.0e-5 mm */
+#define GROUND_SETTLED_MM 12.442796 /* 4.8e-4 mm */
+#define GROUND_TOL_MM 5e-3
+#define PRESTRAIN_CURL_MM 0.270133   /* < 1e-6 mm: floor 1e-5 */
+#define PRESTRAIN_CURL_TOL_MM 1e-5
+#define PRESTRAIN_OFFSET_MM 0.231717 /* 3.0e-5 mm */
+#define PRESTRAIN_OFFSET_TOL_MM 3e-4
 
 static smc_params load(const char *path)
 {
@@ -23,8 +42,23 @@ static smc_params load(const char *path)
     return p;
 }
 
-static smc_metrics run_metrics_stats(const smc_params *p, smc_solver_stats *stats)
+/* SMC_TEST_RTOL=1e-9 in the environment runs every simulation of this file at
+ * that rtol (atol 1e-2 rtol): the measured errors quoted below are the
+ * figures' differences to those runs. */
+static smc_params test_tolerance(const smc_params *p0)
 {
+    smc_params p = *p0;
+    const char *r = getenv("SMC_TEST_RTOL");
+    if (r && *r) {
+        p.solver.rtol = atof(r);
+        p.solver.atol = 1e-2 * p.solver.rtol;
+    }
+    return p;
+}
+
+static smc_metrics run_metrics_stats(const smc_params *p0, smc_solver_stats *stats)
+{
+    smc_params pp = test_tolerance(p0), *p = &pp;
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
@@ -81,31 +115,162 @@ Test(effects, self_weight_cantilever_matches_the_uniform_load_table)
     }
 }
 
-/* The paper cycle with gravity opposing the bending: the hot deflection drops.
- * The drop is reported against w L^3/EI and the straight-beam estimate
- * 5 w L^4/(384 EI) with the hot section's EI; it must be positive and below
- * that estimate (measured 0.78 vs 1.81 mm at w L^3/EI = 1.74: the curved,
- * pre-bent strip carries its weight better than a straight one). */
-Test(effects, self_weight_lowers_the_hot_deflection, .timeout = 60)
+/* Independent reference for the hot strip under its own weight: the
+ * inextensible elastica of a strip with natural curvature kn (< 0: it arches
+ * to +y) and bending stiffness EI, pinned at s = 0, on a roller at s = L,
+ * under a dead load w per length in -y (gravity opposing the bending).  The
+ * roller carries no horizontal force, so with the pin's reaction w L/2 the
+ * bending moment is w (x L/2 - s x + int_0^s x) and
+ *   theta' = kn + w (x L/2 - s x + I)/EI,  x' = cos theta,  y' = sin theta,  I' = x;
+ * by symmetry theta(L/2) = 0, found by the secant method on theta(0); the
+ * deflection is y(L/2).  RK4 with 4000 steps (error ~1e-12 mm). */
+static double elastica_shot(double theta0, double kn, double EI, double w, double L, double *defl)
+{
+    const int n = 4000;
+    double h = 0.5 * L / n, u[4] = {theta0, 0, 0, 0}; /* theta, x, y, I */
+    for (int i = 0; i < n; i++) {
+        double k[4][4], v[4], s0 = i * h;
+        for (int st = 0; st < 4; st++) {
+            double c = st == 0 ? 0 : (st == 3 ? 1 : 0.5), s = s0 + c * h;
+            for (int j = 0; j < 4; j++)
+                v[j] = u[j] + (st ? c * h * k[st - 1][j] : 0);
+            k[st][0] = kn + w * (v[1] * 0.5 * L - s * v[1] + v[3]) / EI;
+            k[st][1] = cos(v[0]);
+            k[st][2] = sin(v[0]);
+            k[st][3] = v[1];
+        }
+        for (int j = 0; j < 4; j++)
+            u[j] += h / 6 * (k[0][j] + 2 * k[1][j] + 2 * k[2][j] + k[3][j]);
+    }
+    *defl = u[2];
+    return u[0];
+}
+
+static double elastica_deflection(double kn, double EI, double w, double L)
+{
+    double a = -0.5 * kn * L, b = 0.9 * a, d, fa = elastica_shot(a, kn, EI, w, L, &d), fb = elastica_shot(b, kn, EI, w, L, &d);
+    for (int it = 0; it < 60 && fabs(fb) > 1e-15; it++) {
+        double c = b - fb * (b - a) / (fb - fa);
+        a = b, fa = fb, b = c, fb = elastica_shot(b, kn, EI, w, L, &d);
+    }
+    elastica_shot(b, kn, EI, w, L, &d);
+    return d;
+}
+
+/* Max deflection of the paper cycle with the weight w (N/mm, opposing the
+ * bending) on ne elements: through effects.self_weight, or (manual, any mesh:
+ * the switch refuses fewer than SMC_MIN_LOADED_ELEMENTS) as the same dead
+ * load set on the model directly. */
+static long weighted_roots; /* root events of the last weighted_max (logged) */
+
+static double weighted_max(smc_params p, int ne, double rtol, int manual, double w)
+{
+    smc_error e = {0, ""};
+    smc_model *m;
+    smc_protocol *pr;
+    smc_trajectory *tr;
+    smc_metrics mt;
+    p.beam.elements = ne;
+    p.solver.rtol = rtol;
+    p.solver.atol = rtol < 1e-8 ? 1e-12 : p.solver.atol;
+    p.effects.self_weight = !manual;
+    cr_assert_eq(smc_model_alloc(&p, &m, &e), SMC_OK, "%s", e.msg);
+    if (manual) {
+        smc_beam_loads ld;
+        smc_model_get_loads(m, &ld);
+        ld.q_y_N_per_mm += w;
+        smc_model_set_loads(m, &ld, 1.0);
+    }
+    cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p.output.samples_per_cycle * p.protocol.cycles};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%d elements: %s", ne, e.msg);
+    cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
+    double d = mt.max_deflection_mm;
+    weighted_roots = tr->stats.root_events;
+    smc_metrics_release(&mt);
+    smc_trajectory_free(tr);
+    smc_protocol_free(pr);
+    smc_model_free(m);
+    return d;
+}
+
+/* The paper cycle with gravity opposing the bending, under refinement.  The
+ * hot strip (austenite wire, rubbery SMP) is an elastic strip with natural
+ * curvature kn = kappa0 EI_A/(EI_A + EI_r) (the section's fibre sums): its
+ * elastica under w (above) gives 16.7190 mm (an independent review's own
+ * shooting: 16.7190 mm at EI = 70.84 N mm^2, w = 2.404e-4 N/mm).  Measured:
+ * 2 / 4 / 8 / 16 elements at rtol 1e-10 17.0816 / 16.7674 / 16.7244 /
+ * 16.7194 mm, observed order 2.87, 3.10 (asserted in [2.5, 3.5]); 16 / 32 /
+ * 64 elements at the default rtol within 4.1e-4 / 2e-5 / 1e-5 mm of the
+ * elastica (asserted: 5e-4 mm, the issue's bound).  The 2 elements of
+ * configs/paper.ini are 0.36 mm off, hence the minimum of 16 with a
+ * distributed load, which is refused below it.  The switch and the manual
+ * load agree to 1e-9 mm (the switch's weight is the fibres' sum).  (The
+ * 64-element run stopped with "mode switches chatter" at M_f before the two
+ * band-end rules of model.c: 593 fibres reached M_f one restart each; either
+ * rule alone lets it through at the default rtol, and rtol 1e-10 needs the
+ * reverse branch's end at xi = XI_PIN.) */
+Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 240)
 {
     smc_params p = load("configs/paper.ini");
-    smc_metrics a = run_metrics(&p);
-    p.effects.self_weight = 1;
-    smc_metrics b = run_metrics(&p);
     smc_section *sec;
     smc_error e = {0, ""};
     cr_assert_eq(smc_section_alloc(&p, &sec, &e), SMC_OK);
-    double EI = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa) + smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
+    double EIA = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa), EIr = smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
+    double EI = EIA + EIr, kn = -EIA / EI / p.sma.shape_set_radius_mm, L = p.geometry.length_mm;
     double w = 1e-6 * p.effects.gravity_m_per_s2 * (p.sma.density_g_per_cm3 * sec->area_sma_mm2 + p.smp.density_g_per_cm3 * sec->area_smp_mm2);
-    double L = p.geometry.length_mm, est = 5 * w * pow(L, 4) / (384 * EI);
-    cr_log_info("hot deflection without / with gravity: %.4f / %.4f mm (drop %.4f mm); linear estimate 5wL^4/384EI = %.4f mm; "
-                "w L^3/EI = %.4f", a.max_deflection_mm, b.max_deflection_mm, a.max_deflection_mm - b.max_deflection_mm, est,
-                w * L * L * L / EI);
-    cr_expect(b.max_deflection_mm < a.max_deflection_mm);
-    cr_expect(a.max_deflection_mm - b.max_deflection_mm < est);
     smc_section_free(sec);
-    smc_metrics_release(&a);
-    smc_metrics_release(&b);
+    double ref = elastica_deflection(kn, EI, w, L), ref0 = elastica_deflection(kn, EI, 0, L);
+    double arc = (1 - cos(0.5 * kn * L)) / -kn; /* unloaded: the sagitta of the arc */
+    cr_log_info("hot section EI = %.4f N mm^2, kn = %.6e 1/mm, w = %.5e N/mm: elastica %.5f mm (unloaded %.6f, arc %.6f)",
+                EI, kn, w, ref, ref0, arc);
+    cr_expect(fabs(ref0 - arc) < 1e-9, "the shooting reproduces the unloaded arc");
+    cr_expect(fabs(ref - 16.7190) < 1e-4, "elastica %.5f mm vs the review's 16.7190 mm", ref);
+    double d[4];
+    for (int k = 0; k < 4; k++)
+        d[k] = weighted_max(p, 2 << k, 1e-10, 1, w);
+    double o1 = log2((d[0] - d[1]) / (d[1] - d[2])), o2 = log2((d[1] - d[2]) / (d[2] - d[3]));
+    cr_log_info("self-weight at rtol 1e-10: 2 / 4 / 8 / 16 elements %.5f / %.5f / %.5f / %.5f mm, observed order %.2f, %.2f",
+                d[0], d[1], d[2], d[3], o1, o2);
+    cr_expect(o1 > 2.5 && o1 < 3.5 && o2 > 2.5 && o2 < 3.5, "observed order %.2f, %.2f", o1, o2);
+    cr_expect(fabs(d[0] - ref) > 0.3, "2 elements are far off (%.4f mm)", d[0] - ref);
+    for (int k = 0; k < 3; k++) {
+        int ne = 16 << k;
+        double dk = weighted_max(p, ne, p.solver.rtol, 0, w);
+        cr_log_info("effects.self_weight on %d elements: %.5f mm (elastica %+.2e mm), %ld root events", ne, dk, dk - ref,
+                    weighted_roots);
+
+        cr_expect(fabs(dk - ref) < 5e-4, "%d elements: %.5f vs elastica %.5f mm", ne, dk, ref);
+        if (k == 0) {
+            double dm = weighted_max(p, ne, p.solver.rtol, 1, w);
+            cr_expect(fabs(dm - dk) < 1e-9, "switch %.9f vs manual load %.9f mm", dk, dm);
+        }
+    }
+    smc_params q = p;
+    q.effects.self_weight = 1;
+    q.beam.elements = SMC_MIN_LOADED_ELEMENTS - 1;
+    cr_expect_eq(smc_params_validate(&q, &e), SMC_EINVAL);
+    cr_expect(strstr(e.msg, "beam.elements") && strstr(e.msg, ">= 16"), "%s", e.msg);
+    q.effects.self_weight = 0;
+    cr_expect_eq(smc_params_validate(&q, &e), SMC_OK, "no load: any mesh");
+}
+
+/* Fibres that reach a band's far edge together leave it at one restart (the
+ * active-set step ends the band of every fibre within T_ON of it): the paper
+ * cycle takes 25 root events and the self-accommodated one 34 (57 and 95 with
+ * one restart per fibre); asserted below 1.5x. */
+Test(effects, fibres_at_a_band_end_leave_it_together, .timeout = 60)
+{
+    const char *cfg[2] = {"configs/paper.ini", "configs/paper-self-accommodated.ini"};
+    const long bound[2] = {38, 51};
+    for (int k = 0; k < 2; k++) {
+        smc_params p = load(cfg[k]);
+        smc_solver_stats st;
+        smc_metrics mt = run_metrics_stats(&p, &st);
+        cr_log_info("%s: %ld root events, %ld mode changes", cfg[k], st.root_events, st.mode_changes);
+        cr_expect(st.root_events < bound[k], "%s: %ld root events", cfg[k], st.root_events);
+        smc_metrics_release(&mt);
+    }
 }
 
 /* Timoshenko (1925) bimetal: two layers of thickness t1, t2, moduli E1, E2 and
@@ -315,8 +480,9 @@ Test(effects, imperfect_bond_follows_the_shear_lag_formula, .timeout = 120)
 }
 
 /* Deflection at time t of a run. */
-static double deflection_at(const smc_params *p, const double *times, double *out, int n)
+static double deflection_at(const smc_params *p0, const double *times, double *out, int n)
 {
+    smc_params pp = test_tolerance(p0), *p = &pp;
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
@@ -339,7 +505,9 @@ static double deflection_at(const smc_params *p, const double *times, double *ou
  * softens, i.e. during the first heating, at 55 degC (above T_g, below A_s).
  * The difference with and without prestrain at that phase changes from cycle
  * 1 to cycle 2 by the recovered prestrain's curl, and not from cycle 2 to 3
- * (below 1 % of that change). */
+ * (below 1 % of that change).  The README's figures, 0.270 mm of curl in
+ * cycle 1 and a 0.232 mm offset in cycles 2 and 3, asserted to 10x their
+ * measured error (PRESTRAIN_* above; they were not asserted). */
 Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -355,9 +523,11 @@ Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
     double D[3];
     for (int c = 0; c < 3; c++) {
         D[c] = with[c] - without[c];
-        cr_log_info("cycle %d at 55 degC heating: %.4f mm with prestrain, %.4f without (difference %.4f)", c + 1, with[c],
+        cr_log_info("cycle %d at 55 degC heating: %.6f mm with prestrain, %.6f without (difference %.6f)", c + 1, with[c],
                     without[c], D[c]);
     }
+    cr_expect(fabs(D[0] - PRESTRAIN_CURL_MM) < PRESTRAIN_CURL_TOL_MM, "cycle 1: %.6f mm", D[0]);
+    cr_expect(fabs(D[1] - PRESTRAIN_OFFSET_MM) < PRESTRAIN_OFFSET_TOL_MM, "cycle 2: %.6f mm", D[1]);
     cr_expect(fabs(D[0] - D[1]) > 0.02, "the first heating recovers the prestrain");
     cr_expect(fabs(D[2] - D[1]) < 0.01 * fabs(D[0] - D[1]), "later cycles repeat");
 }
@@ -425,8 +595,17 @@ Test(effects, wlf_shift_factor_at_two_temperatures)
     cr_expect(fabs(smc_smp_visco_shift(C1, C2, Tg + 10, Tg) / pow(10, -C1 * 10 / (C2 + 10)) - 1) < 1e-12);
 }
 
-/* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle differ with the
- * Maxwell branch (settled by > 0.1 mm) and agree without it (1e-3 mm). */
+static void section_cycle(const smc_params *p, double dT, double *dmax, double *dend);
+
+/* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
+ * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
+ * VISCO_SETTLED_6_MM with it (README 14.61 / 15.11 mm), measured error
+ * 1.25e-4 / 3.0e-5 mm, asserted to 1.3e-3 mm (it was only a difference above
+ * 0.1 mm).  Independent reference: section_cycle with a Maxwell branch in each
+ * SMP fibre updated by its exact exponential over each step (strain linear in
+ * time, tau at the step's mid temperature): 14.613609 / 15.112385 mm at dT =
+ * 0.01 degC (0.005: 14.613614 / 15.112393; SMC_TEST_DT sets it), the model
+ * -1.3e-4 / +2.7e-5 mm from it, asserted to the same 1.3e-3 mm. */
 Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -439,10 +618,21 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
             settled[v][k] = mt.settled_deflection_mm;
             smc_metrics_release(&mt);
         }
-    cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.4f / %.4f mm, viscoelastic %.4f / %.4f mm",
+    cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.6f / %.6f mm, viscoelastic %.6f / %.6f mm",
                 settled[0][0], settled[0][1], settled[1][0], settled[1][1]);
     cr_expect(fabs(settled[0][0] - settled[0][1]) < 1e-3);
-    cr_expect(fabs(settled[1][0] - settled[1][1]) > 0.1);
+    for (int k = 0; k < 2; k++) {
+        double rmax, rend;
+        smc_params q = p;
+        q.effects.viscoelastic = 1;
+        q.protocol.heat_time_s = q.protocol.cool_time_s = k ? 6 : 60;
+        section_cycle(&q, getenv("SMC_TEST_DT") ? atof(getenv("SMC_TEST_DT")) : 0.01, &rmax, &rend);
+        cr_log_info("%s s cycles, section reference with the Maxwell branch: settled %.6f mm (model %+.2e)", k ? "6" : "60",
+                    rend, settled[1][k] - rend);
+        cr_expect(fabs(settled[1][k] - rend) < VISCO_TOL_MM, "%d: model %.6f vs reference %.6f", k, settled[1][k], rend);
+    }
+    cr_expect(fabs(settled[1][0] - VISCO_SETTLED_60_MM) < VISCO_TOL_MM, "60 s: %.6f", settled[1][0]);
+    cr_expect(fabs(settled[1][1] - VISCO_SETTLED_6_MM) < VISCO_TOL_MM, "6 s: %.6f", settled[1][1]);
 }
 
 /* A flat strip lying on the ground under its own weight (free ends, uniform
@@ -474,7 +664,9 @@ Test(effects, flat_strip_on_the_ground_stays_flat, .timeout = 60)
 }
 
 /* The paper cycle resting on the ground (free ends, gravity, contact) against
- * the pin-roller model: gravity lowers the hot deflection; reported. */
+ * the pin-roller model: max GROUND_MAX_MM, settled GROUND_SETTLED_MM (README
+ * 17.08 / 12.44 mm; pin-roller without gravity 17.86 / 14.44), measured error
+ * 4.0e-5 / 4.8e-4 mm, asserted to 5e-3 mm (it was only "lower"). */
 Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -483,9 +675,10 @@ Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
     p.beam.elements = 16;
     p.effects.self_weight = p.effects.ground_contact = 1;
     smc_metrics b = run_metrics(&p);
-    cr_log_info("pin-roller, no gravity: max %.4f settled %.4f mm; on the ground: max %.4f settled %.4f mm",
+    cr_log_info("pin-roller, no gravity: max %.6f settled %.6f mm; on the ground: max %.6f settled %.6f mm",
                 a.max_deflection_mm, a.settled_deflection_mm, b.max_deflection_mm, b.settled_deflection_mm);
-    cr_expect(b.max_deflection_mm < a.max_deflection_mm && b.settled_deflection_mm < a.settled_deflection_mm);
+    cr_expect(fabs(b.max_deflection_mm - GROUND_MAX_MM) < GROUND_TOL_MM, "max %.6f", b.max_deflection_mm);
+    cr_expect(fabs(b.settled_deflection_mm - GROUND_SETTLED_MM) < GROUND_TOL_MM, "settled %.6f", b.settled_deflection_mm);
     smc_metrics_release(&a);
     smc_metrics_release(&b);
 }
@@ -509,7 +702,9 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     for (size_t i = 0; i < n; i++) {
         smc_params p = base;
         char set[192];
-        snprintf(set, sizeof set, "%s=%s %s", t[i].switch_key, t[i].on_value, t[i].requires);
+        /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (ground contact's requires say so) */
+        snprintf(set, sizeof set, "%s=%s %s%s", t[i].switch_key, t[i].on_value, t[i].requires,
+                 strcmp(t[i].name, "self_weight") ? "" : " beam.elements=16");
         apply_sets(&p, set);
         smc_error e = {0, ""};
         cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "%s: %s", t[i].name, e.msg);
@@ -530,24 +725,205 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     smc_error e = {0, ""};
     cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "combined: %s", e.msg);
     smc_metrics mt = run_metrics(&p);
-    cr_log_info("all effects together: max %.4f settled %.4f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
+    cr_log_info("all effects together: max %.6f settled %.6f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
     cr_expect(isfinite(mt.max_deflection_mm) && mt.max_deflection_mm > 0);
     smc_metrics_release(&mt);
 }
 
+/* Independent reference for a temperature cycle of the unloaded pin-roller
+ * strip: its curvature is uniform, so the strip is one section.  Here that
+ * section is solved quasi-statically, written apart from the beam, the DAE
+ * and its events: the temperature steps by dT along room -> T_max -> room,
+ * and at each step Newton finds eps0, kappa with N = sum sigma A = 0 and
+ * M = -sum z sigma A = 0, every fibre by its material's incremental return
+ * map (smc_sma_update_strain, smc_smp_update_strain, tangents from them) from
+ * its state at the previous step.  The mid-span deflection of the uniform
+ * arc is (1 + eps0)(1 - cos(kappa L/2))/kappa.  Returns the largest and the
+ * final deflection (mm). */
+static void section_cycle(const smc_params *p, double dT, double *dmax, double *dend)
+{
+    smc_section *sec;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(p, &sec, &e), SMC_OK, "%s", e.msg);
+    size_t n = sec->n;
+    smc_sma_state *sa = calloc(n, sizeof *sa), *sa1 = calloc(n, sizeof *sa1);
+    smc_smp_state *sp = calloc(n, sizeof *sp), *sp1 = calloc(n, sizeof *sp1);
+    double *q = calloc(n, sizeof *q), *epsc = calloc(n, sizeof *epsc); /* Maxwell overstress, committed strain */
+    const double Ev = p->effects.visco_modulus_MPa;
+    const int visco = p->effects.viscoelastic;
+    for (size_t i = 0; i < n; i++)
+        if (sec->fib[i].material == SMC_MAT_SMA)
+            smc_sma_state_init_flat(&p->sma, sec->fib[i].eps_mem_full, &sa[i]);
+    double T0 = p->protocol.room_temperature_C, T1 = p->protocol.T_max_C, L = p->geometry.length_mm;
+    int nup = (int)lround((T1 - T0) / dT), nstep = 2 * nup;
+    double e0 = 0, k = 0, Told = T0, big = 0, d = 0;
+    for (int st = 1; st <= nstep; st++) {
+        double T = st <= nup ? T0 + (T1 - T0) * st / nup : T1 - (T1 - T0) * (st - nup) / nup;
+        /* the Maxwell branch over the step's duration h, tau at its mid
+         * temperature (WLF), strain linear in time: the exact update
+         * q+ = q e^(-h/tau) + Ev (d eps / h) tau (1 - e^(-h/tau)) */
+        double h = (st <= nup ? p->protocol.heat_time_s : p->protocol.cool_time_s) / nup;
+        double tau = p->effects.visco_tau_s * smc_smp_visco_shift(p->effects.wlf_C1, p->effects.wlf_C2_K, 0.5 * (T + Told),
+                                                                  p->smp.Tg_C);
+        double decay = exp(-h / tau), gain = Ev * tau / h * (1 - decay);
+        for (int it = 0; it < 50; it++) {
+            double N = 0, M = 0, a11 = 0, a12 = 0, a22 = 0;
+            for (size_t i = 0; i < n; i++) {
+                const smc_fibre *f = &sec->fib[i];
+                double eps = e0 - k * f->z_mm, sig, Et;
+                if (f->material == SMC_MAT_SMA) {
+                    smc_sma_result r;
+                    sa1[i] = sa[i];
+                    cr_assert_eq(smc_sma_update_strain(&p->sma, &sa1[i], eps, f->eps_mem_full, T, &r, &e), SMC_OK, "%s", e.msg);
+                    sig = r.sigma, Et = r.tangent;
+                } else {
+                    smc_smp_result r;
+                    sp1[i] = sp[i];
+                    cr_assert_eq(smc_smp_update_strain(&p->smp, &sp1[i], eps, Told, T, &r, &e), SMC_OK, "%s", e.msg);
+                    sig = r.sigma, Et = r.tangent;
+                    if (visco) {
+                        sig += q[i] * decay + gain * (eps - epsc[i]);
+                        Et += gain;
+                    }
+                }
+                double A = f->area_mm2, z = f->z_mm;
+                N += sig * A;
+                M -= z * sig * A;
+                a11 += Et * A;
+                a12 -= Et * A * z; /* dN/dkappa = -dM/de0 ... both -sum Et A z */
+                a22 += Et * A * z * z;
+            }
+            /* dN/de0 = a11, dN/dk = a12, dM/de0 = a12, dM/dk = a22 */
+            double det = a11 * a22 - a12 * a12, de = (-N * a22 + M * a12) / det, dk = (-M * a11 + N * a12) / det;
+            e0 += de;
+            k += dk;
+            if (fabs(dk) < 1e-14 && fabs(de) < 1e-14)
+                break;
+        }
+        for (size_t i = 0; i < n; i++) { /* commit the converged step */
+            const smc_fibre *f = &sec->fib[i];
+            double eps = e0 - k * f->z_mm;
+            if (f->material == SMC_MAT_SMA) {
+                smc_sma_result r;
+                smc_sma_update_strain(&p->sma, &sa[i], eps, f->eps_mem_full, T, &r, &e);
+            } else {
+                smc_smp_result r;
+                smc_smp_update_strain(&p->smp, &sp[i], eps, Told, T, &r, &e);
+                q[i] = q[i] * decay + gain * (eps - epsc[i]);
+            }
+            epsc[i] = eps;
+        }
+        Told = T;
+        d = fabs(k) > 1e-12 ? (1 + e0) * (1 - cos(0.5 * k * L)) / fabs(k) : 0;
+        big = fmax(big, d);
+    }
+    *dmax = big;
+    *dend = d;
+    free(sa);
+    free(sa1);
+    free(sp);
+    free(sp1);
+    free(q);
+    free(epsc);
+    smc_section_free(sec);
+}
+
 /* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
- * recovers only part of its martensite, the strip bends part way (between 5 %
- * and 95 % of the full-cycle maximum) and the cycle completes and settles. */
+ * recovers only part of its martensite, the strip bends part way and the
+ * cycle completes and settles: max MINOR_MAX_MM, settled MINOR_SETTLED_MM
+ * (README 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
+ * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm).
+ * Against the independent section reference (section_cycle: return maps,
+ * N = M = 0, dT 0.005 degC, converged to 2e-6 mm in dT): 4.0e-5 / 1.16e-4 mm
+ * for the minor loop, and the full cycle likewise, to the same 1.2e-3 mm. */
 Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
     smc_metrics full = run_metrics(&p);
     p.protocol.T_max_C = 65;
     smc_metrics part = run_metrics(&p);
-    cr_log_info("heating to 100 degC: max %.4f settled %.4f mm; to 65 degC (minor loop): max %.4f settled %.4f mm",
+    cr_log_info("heating to 100 degC: max %.6f settled %.6f mm; to 65 degC (minor loop): max %.6f settled %.6f mm",
                 full.max_deflection_mm, full.settled_deflection_mm, part.max_deflection_mm, part.settled_deflection_mm);
-    cr_expect(part.max_deflection_mm > 0.05 * full.max_deflection_mm && part.max_deflection_mm < 0.95 * full.max_deflection_mm);
-    cr_expect(isfinite(part.settled_deflection_mm));
+    double rmax[2], rend[2], fmax_, fend;
+    for (int j = 0; j < 2; j++)
+        section_cycle(&p, j ? 0.005 : 0.01, &rmax[j], &rend[j]);
+    smc_params pf = p;
+    pf.protocol.T_max_C = 100;
+    section_cycle(&pf, 0.01, &fmax_, &fend);
+    cr_log_info("section reference (dT 0.01 / 0.005 degC): max %.6f / %.6f settled %.6f / %.6f mm; model - reference "
+                "%.2e / %.2e mm; full cycle: reference %.6f / %.6f mm, model - reference %.2e / %.2e mm", rmax[0], rmax[1],
+                rend[0], rend[1], part.max_deflection_mm - rmax[1], part.settled_deflection_mm - rend[1], fmax_, fend,
+                full.max_deflection_mm - fmax_, full.settled_deflection_mm - fend);
+    cr_expect(fabs(rmax[0] - rmax[1]) < 1e-5 && fabs(rend[0] - rend[1]) < 1e-5, "the reference converged in dT");
+    cr_expect(fabs(part.max_deflection_mm - rmax[1]) < MINOR_TOL_MM, "max vs the section reference");
+    cr_expect(fabs(part.settled_deflection_mm - rend[1]) < MINOR_TOL_MM, "settled vs the section reference");
+    cr_expect(fabs(full.max_deflection_mm - fmax_) < MINOR_TOL_MM, "full cycle max vs the section reference");
+    cr_expect(fabs(full.settled_deflection_mm - fend) < MINOR_TOL_MM, "full cycle settled vs the section reference");
+    cr_expect(fabs(part.max_deflection_mm - MINOR_MAX_MM) < MINOR_TOL_MM, "max %.6f", part.max_deflection_mm);
+    cr_expect(fabs(part.settled_deflection_mm - MINOR_SETTLED_MM) < MINOR_TOL_MM, "settled %.6f", part.settled_deflection_mm);
     smc_metrics_release(&full);
     smc_metrics_release(&part);
+}
+
+/* Independent reference for ground contact: a heavy strip (weight w per
+ * length, EI) on a rigid ground, lifted at its end by a vertical force F
+ * with no end moment, lifts off over the length l = 2F/w (moment balance of
+ * the lifted part about the lift-off point, where the curvature is 0) and
+ * its end rises by delta = w l^4 / (24 EI) in the small-deflection limit
+ * (with the lifted end held horizontal instead, F = 2wl/3 and delta =
+ * w l^4/(72 EI), the issue's form; the free support leaves the end's slope
+ * free).  An elastic strip, E = 1 MPa, l = 30 mm of 80 (delta/l = 0.015),
+ * ground stiffness 1e3 N/mm^2 per length.  The smoothed penalty stiffens
+ * only to weight / smoothing at its equilibrium sink, a foundation of length
+ * (4 EI smoothing / w)^(1/4) (1.0 / 0.58 mm at smoothing 1e-5 / 1e-6 mm, on
+ * 320 and 640 elements): measured -4.2e-4 .. -2.4e-4 and -5.7e-4 .. -4.1e-4
+ * of delta (the lift-off length from it to 1.4e-4), asserted to 6e-3 (10x).
+ * (smoothing 1e-3 mm, the foundation 3.3 mm long: +1.3 %) */
+#define LIFT_OFF_TOL 6e-3
+static double lift_off_delta(double K, double smooth, int ne, double l, double *want)
+{
+    smc_params p;
+    smc_params_default(&p);
+    p.beam.supports = SMC_SUPPORT_FREE;
+    p.beam.elements = ne;
+    p.effects.self_weight = p.effects.ground_contact = 1;
+    p.effects.ground_stiffness_N_per_mm2 = K;
+    p.effects.ground_smoothing_mm = smooth;
+    smc_model *m;
+    smc_error e = {0, ""};
+    const double E = 1;
+    cr_assert_eq(smc_model_alloc_elastic(&p, E, 24, &m, &e), SMC_OK, "%s", e.msg);
+    const smc_section *sec = smc_model_section(m);
+    double EI = smc_section_EI(sec, SMC_MAT_ELASTIC, E), w = 0;
+    for (size_t i = 0; i < sec->n; i++)
+        w += 1e-6 * p.smp.density_g_per_cm3 * p.effects.gravity_m_per_s2 * sec->fib[i].area_mm2;
+    smc_beam_loads ld;
+    smc_model_get_loads(m, &ld);
+    ld.tip_Fy_N = 0.5 * w * l;
+    smc_model_set_loads(m, &ld, 1.0);
+    double *y = malloc(smc_model_size(m) * sizeof *y);
+    smc_model_initial_state(m, y);
+    cr_assert_eq(smc_static_solve(m, 50, y, &e), SMC_OK, "%s", e.msg);
+    const smc_beam *b = smc_model_beam(m);
+    double d = y[smc_beam_node(b, b->ne) + SMC_BEAM_Y] - y[smc_beam_node(b, 0) + SMC_BEAM_Y];
+    *want = w * pow(l, 4) / (24 * EI);
+    free(y);
+    smc_model_free(m);
+    return d;
+}
+
+Test(effects, ground_contact_lift_off_matches_the_heavy_strip, .timeout = 120)
+{
+    const double l = 20;
+    double want = 0;
+    for (int j = 0; j < 2; j++) {
+        double sm = j == 0 ? 1e-5 : 1e-6;
+        for (int r = 0; r < 2; r++) {
+            int ne = 320 << r;
+            double d = lift_off_delta(1e3, sm, ne, l, &want), lm = l * pow(d / want, 0.25);
+            cr_log_info("lift-off: smoothing %.0e mm, %d elements: end raised %.6f mm, heavy strip %.6f mm (rel %.2e); "
+                        "lift-off length (24 EI delta / w)^(1/4) %.5f mm for %.0f", sm, ne, d, want, d / want - 1, lm, l);
+            cr_expect(fabs(d / want - 1) < LIFT_OFF_TOL, "smoothing %g, %d elements: rel %.2e", sm, ne, d / want - 1);
+        }
+    }
 }

@@ -26,6 +26,10 @@ enum smc_protocol_kind {
 };
 enum smc_gravity_sense { SMC_GRAVITY_OPPOSES = 0, SMC_GRAVITY_ASSISTS = 1 };
 enum smc_thermal_model { SMC_THERMAL_ISOTHERMAL = 0, SMC_THERMAL_CONDUCTION = 1 };
+/* The wire's electrical and thermal section (thermal.wire_section): the
+ * mechanical model's (sma.wire_shape, e.g. COMSOL's square) or a round wire
+ * of sma.wire_diameter_mm. */
+enum smc_wire_section { SMC_WIRE_SECTION_MECHANICAL = 0, SMC_WIRE_SECTION_ROUND = 1 };
 
 typedef struct smc_sma_params {
     int wire_count;             /* wires, evenly spaced across the width */
@@ -86,6 +90,7 @@ typedef struct smc_params {
         double latent_heat_J_per_kg;
         int bare_wire;                  /* bool: the wire alone in air (calibration check) */
         double h_wire_W_per_m2K;        /* bare wire in air */
+        int wire_section;               /* enum smc_wire_section: Joule heat, heat capacity, perimeter */
     } thermal;
     struct { int samples_per_cycle; char shape_times_s[SMC_PATH_LEN]; } output;
     struct { double periodic_tol_mm; } cycles;
@@ -151,8 +156,15 @@ double smc_param_get_number(const smc_params *p, const smc_param_info *info);
 /** Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
 void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
 
+/** Fewest beam elements a run with a distributed load (effects.self_weight
+ * or effects.ground_contact) is allowed: under self-weight the paper strip's
+ * hot deflection is 0.36 mm off on 2 elements and within 5e-4 mm of the
+ * elastica from 16 on (tests/test_effects.c, self_weight_mesh_refinement). */
+#define SMC_MIN_LOADED_ELEMENTS 16
+
 /** Cross-parameter physical consistency (M_f < M_s, A_s < A_f, T_l < T_h,
- * wire inside the strip, ...). */
+ * wire inside the strip, a distributed load on at least
+ * SMC_MIN_LOADED_ELEMENTS elements, ...). */
 int smc_params_validate(const smc_params *p, smc_error *err);
 
 #endif
