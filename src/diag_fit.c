@@ -217,7 +217,10 @@ static void store_fit(smc_diag_candidate *cd, const smc_fit_result *res)
         cd->flags[j] = res->flags[j];
         for (size_t l = 0; l < cd->np; l++)
             cd->corr[j * cd->np + l] = res->corr[j * cd->np + l];
-        cd->effect_on_bound |= !cd->nuisance[j] && (res->flags[j] & SMC_FIT_AT_BOUND);
+        /* a bound at zero is the parameter's "none" (no lag, no expansion):
+         * ending there is no sign of a fit that wants to go further */
+        cd->effect_on_bound |= !cd->nuisance[j] && (res->flags[j] & SMC_FIT_AT_BOUND) &&
+                               !(fabs(res->x[j]) < 1e-9 * (fabs(cd->hi[j]) + fabs(cd->lo[j])) && (cd->lo[j] == 0 || cd->hi[j] == 0));
     }
     cd->cond = res->cond;
     cd->identifiable = res->identifiable;

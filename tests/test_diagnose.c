@@ -283,7 +283,9 @@ Test(diagnose, two_effects_are_found_as_a_pair, .timeout = 240)
     smc_diagnosis *d = diagnose(&p, r, "self_weight,measurement,print_prestrain,nominal_refit");
     const char *name = d->best >= 0 ? d->cand[d->best].name : "";
     cr_expect(strstr(name, "self_weight") && strstr(name, "measurement"), "winner %s", name);
-    cr_expect_eq(d->verdict, SMC_DIAG_EXPLAINED);
+    cr_expect_eq(d->verdict, SMC_DIAG_EXPLAINED, "%s (%s; rival %s, margin %.1f, lag1 %.3f)", smc_diag_verdict_name(d->verdict),
+                 d->downgrade, d->rival >= 0 ? d->cand[d->rival].name : "-", d->margin_bic,
+                 d->best >= 0 ? d->cand[d->best].after.lag1 : NAN);
     smc_diagnosis_free(d);
     smc_measured_free(r);
     fx_rmtree(dir);
