@@ -74,8 +74,11 @@ static const smc_diag_candidate *find(const smc_diagnosis *r, const char *name)
     return NULL;
 }
 
-/* A pair must beat each of its parts significantly, else the simpler one stands. */
-static void mark_pairs(smc_diagnosis *r)
+/* A pair must bring the gap to the noise (two causes are named only when
+ * together they explain the data: off-model, a second effect's partial gain
+ * is model-form error it absorbs) and beat each of its parts significantly;
+ * else the simpler one stands. */
+static void mark_pairs(smc_diagnosis *r, const diag_ctx *d)
 {
     for (size_t i = 0; i < r->ncand; i++) {
         smc_diag_candidate *c = &r->cand[i];
@@ -86,7 +89,7 @@ static void mark_pairs(smc_diagnosis *r)
         *plus = '\0';
         const smc_diag_candidate *pa = find(r, a), *pb = find(r, plus + 1);
         double parts = fmin(pa && usable(pa) ? pa->evidence : INFINITY, pb && usable(pb) ? pb->evidence : INFINITY);
-        c->not_over_parts = !(c->evidence < parts - BIC_SIGNIFICANT);
+        c->not_over_parts = !(c->evidence < parts - BIC_SIGNIFICANT) || c->after.rms_mm > NOISE_FACTOR * d->noise_mm;
     }
 }
 
@@ -119,7 +122,7 @@ static void score_all(smc_diagnosis *r, const diag_ctx *d)
     double e_refit = refit && refit->status == SMC_OK ? refit->evidence : e_nom;
     for (size_t i = 0; i < r->ncand; i++)
         r->cand[i].delta_refit = r->cand[i].evidence - e_refit;
-    mark_pairs(r);
+    mark_pairs(r, d);
     qsort(r->cand, r->ncand, sizeof *r->cand, by_evidence);
 }
 

@@ -283,7 +283,7 @@ static void md_ranking(FILE *f, const smc_diagnosis *d)
         fprintf(f, " | %s%s%s%s%s%s%s |\n", c->no_signature ? "no signature in these runs" : "",
                 c->delta_refit >= -BIC_SIGNIFICANT_REPORT && !c->no_signature && strcmp(c->name, "nominal_refit") ? "no help beyond nominal_refit" : "",
                 c->effect_on_bound ? "; effect parameter on its bound" : "",
-                c->not_over_parts ? "; pair no better than its parts" : "",
+                c->not_over_parts ? "; pair not accepted (above the noise, or no better than its parts)" : "",
                 c->evaluate_only ? "; evaluated at the nominal densities, nuisances re-balanced" : "",
                 c->discretisation[0] ? "; on " : "", c->discretisation);
     }
