@@ -54,8 +54,11 @@ static double sgn(gsl_rng *r) { return gsl_rng_uniform(r) < 0.5 ? -1.0 : 1.0; }
 static void truth(int label, int off, const smc_params *nom, gsl_rng *r, char *buf, size_t len)
 {
     switch (label) {
-    case 0: /* on the 16 elements a distributed load needs (the candidate's mesh) */
-        snprintf(buf, len, "effects.self_weight=on beam.elements=16 smp.density_g_per_cm3=%.4g", uni(r, 0.9, 1.5));
+    case 0: /* on the 16 elements a distributed load needs, at the nominal densities: the
+             * candidate evaluates the load the modeller knows and fits no density (the
+             * draw is kept so the other cases' parameters stay as they were) */
+        (void)uni(r, 0.9, 1.5);
+        snprintf(buf, len, "effects.self_weight=on beam.elements=16");
         break;
     case 1:
         snprintf(buf, len, "effects.viscoelastic=on effects.visco_modulus_MPa=%.4g effects.visco_tau_s=%.4g",
