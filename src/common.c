@@ -1,8 +1,10 @@
 /* Status codes, error records and logging helpers. */
 #include "smc/common.h"
+#include "internal.h"
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <time.h>
 
 int smc_error_set(smc_error *err, int code, const char *fmt, ...)
 {
@@ -36,4 +38,11 @@ void smc_log(const smc_logger *lg, int level, const char *fmt, ...)
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
     lg->fn(lg->user, level, buf);
+}
+
+double smc_now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }

@@ -8,20 +8,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "smc/config.h"
 #include "smc/effects.h"
 #include "smc/fit.h"
 
 #include <gsl/gsl_linalg.h>
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 typedef struct {
     const diag_ctx *d;
@@ -343,7 +335,7 @@ static int rebalance(fit_ctx *c, smc_diag_candidate *cd)
 
 void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish)
 {
-    double t0 = now_s();
+    double t0 = smc_now_s();
     fit_ctx c;
     int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
     size_t neffect = 0;
@@ -366,10 +358,10 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
     if (rc)
         snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);
     cd->model_runs += c.runs;
-    cd->wall_s += now_s() - t0;
+    cd->wall_s += smc_now_s() - t0;
     smc_log(d->o->log, SMC_LOG_INFO, "diagnose: %-34s %s rms %.4f mm (%ld runs, %.1f s)", cd->name,
             rc ? "failed:" : (cd->no_signature ? "no signature," : cd->evaluate_only ? "evaluated," : polish ? "polished," : "fitted,"),
-            rc ? NAN : cd->after.rms_mm, c.runs, now_s() - t0);
+            rc ? NAN : cd->after.rms_mm, c.runs, smc_now_s() - t0);
     fit_ctx_free(&c);
 }
 

@@ -164,7 +164,7 @@ static void winner_first(smc_diagnosis *r)
     r->best = 0;
 }
 
-static int winner(const smc_diagnosis *r, const diag_ctx *d)
+static int winner(const smc_diagnosis *r)
 {
     int e = best_effect(r);
     const smc_diag_candidate *c = e >= 0 ? &r->cand[e] : NULL;
@@ -175,7 +175,6 @@ static int winner(const smc_diagnosis *r, const diag_ctx *d)
     for (size_t i = 0; i < r->ncand; i++)
         if (is_refit(&r->cand[i]) && usable(&r->cand[i]) && r->cand[i].delta_bic < -BIC_SIGNIFICANT)
             return (int)i;
-    (void)d;
     return -1;
 }
 
@@ -192,7 +191,7 @@ void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d)
         r->verdict = SMC_DIAG_NO_GAP;
         return;
     }
-    int w = winner(r, d);
+    int w = winner(r);
     if (w < 0)
         return;
     const smc_diag_candidate *c = &r->cand[w];
@@ -232,21 +231,18 @@ static size_t cycle_starts(const double *T, size_t n, size_t *start, size_t max)
     return m;
 }
 
-/* Mean of y over [a, b) smoothed over 5 samples: its maximum and its end. */
-static void cycle_features(const double *y, size_t a, size_t b, double *ymax, double *yend)
+/* The maximum over [a, b) of y smoothed over 5 samples. */
+static double cycle_max(const double *y, size_t a, size_t b)
 {
-    *ymax = -INFINITY;
+    double ymax = -INFINITY;
     for (size_t k = a; k < b; k++) {
         size_t lo = k >= a + 2 ? k - 2 : a, hi = k + 2 < b ? k + 2 : b - 1;
         double s = 0;
         for (size_t j = lo; j <= hi; j++)
             s += y[j];
-        *ymax = fmax(*ymax, s / (double)(hi - lo + 1));
+        ymax = fmax(ymax, s / (double)(hi - lo + 1));
     }
-    size_t t = b - a < 3 ? b - a : 3;
-    *yend = 0;
-    for (size_t k = b - t; k < b; k++)
-        *yend += y[k] / (double)t;
+    return ymax;
 }
 
 double smc_diag_cycle_drift(const diag_ctx *d, const double *y, double *stroke_mm)
@@ -259,9 +255,7 @@ double smc_diag_cycle_drift(const diag_ctx *d, const double *y, double *stroke_m
         st[m] = r->n;
         double d2 = NAN, m2 = NAN; /* the second cycle's maxima: data, model */
         for (size_t c = 1; c < m; c++) { /* the cycles after the first */
-            double dm, de, mm, me; /* max and end of data and model */
-            cycle_features(r->deflection_mm, st[c], st[c + 1], &dm, &de);
-            cycle_features(y + off, st[c], st[c + 1], &mm, &me);
+            double dm = cycle_max(r->deflection_mm, st[c], st[c + 1]), mm = cycle_max(y + off, st[c], st[c + 1]);
             if (c == 1)
                 d2 = dm, m2 = mm;
             double dd = dm - d2, dmod = mm - m2;

@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "smc/config.h"
 #include "smc/effects.h"
@@ -74,13 +73,6 @@ const char *smc_diag_verdict_name(int v)
 {
     static const char *const names[] = {"explained", "partly explained", "unexplained", "no significant gap"};
     return v >= 0 && v <= SMC_DIAG_NO_GAP ? names[v] : "?";
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static int set_number(smc_params *p, const char *key, double v, smc_error *err)
@@ -460,7 +452,7 @@ static int nuisance_jacobian(diag_ctx *d, const smc_diag_candidate *refit, smc_e
 
 /* Stage 1: the nuisance constants alone (nominal_refit); stage 2: every
  * other candidate with the nuisances starting where stage 1 left them. */
-static int singles(const diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *err)
+static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *err)
 {
     size_t nt, refit = 0;
     const smc_diag_candidate_info *t = smc_diag_candidate_table(&nt);
@@ -475,7 +467,7 @@ static int singles(const diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_e
     double start[NNUIS];
     for (size_t i = 0; i < NNUIS; i++)
         start[i] = c[0].status == SMC_OK ? c[0].x[i] : c[0].prior_mean[i];
-    if (c[0].status == SMC_OK && (rc = nuisance_jacobian((diag_ctx *)d, &c[0], err))) {
+    if (c[0].status == SMC_OK && (rc = nuisance_jacobian(d, &c[0], err))) {
         free(c);
         return rc;
     }
@@ -656,7 +648,7 @@ static void free_copies(smc_measured **c, size_t n)
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
                  size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err)
 {
-    double t0 = now_s();
+    double t0 = smc_now_s();
     smc_diag_opts o0 = {0};
     if (!opts)
         opts = &o0;
@@ -682,7 +674,7 @@ int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain,
     int rc = diagnose(r, &d, err);
     ctx_free(&d, ntrain + nhold);
     free_copies(runs, ntrain + nhold);
-    r->wall_s = now_s() - t0;
+    r->wall_s = smc_now_s() - t0;
     if (rc) {
         smc_diagnosis_free(r);
         return rc;

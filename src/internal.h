@@ -8,4 +8,7 @@
 
 #define SMC_INTERNAL __attribute__((visibility("hidden")))
 
+/* Monotonic wall clock in seconds (for wall_s fields and progress). */
+SMC_INTERNAL double smc_now_s(void);
+
 #endif
