@@ -55,6 +55,11 @@ SMC_INTERNAL int smc_diag_set_param(smc_params *p, const smc_params *base, const
  * its own parameters with the nuisances held, or (polish) all of them
  * together from cd->x; the outcome in cd (status, msg, x, rss, after, ...). */
 SMC_INTERNAL void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish);
+/* The fit's objective at cd->x (data rows' RSS + prior rows), NAN when the
+ * model fails; the run is counted in cd. */
+SMC_INTERNAL double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd);
+/* The prior rows' part of that objective at cd->x. */
+SMC_INTERNAL double smc_diag_prior_cost(const diag_ctx *d, const smc_diag_candidate *cd);
 /* The candidate at its fitted x on runs [0, nr): observed deflection into y
  * (all runs' samples in order). */
 SMC_INTERNAL int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err);

@@ -252,8 +252,8 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
         starts = 1;
     for (size_t j = 0; j < cd->np; j++)
         hold[j] = cd->nuisance[j], own += !cd->nuisance[j];
-    if (!strcmp(cd->name, "nominal_refit")) /* T_g anywhere in +-30 degC: stratified over the box */
-        return fit_once(c, cd, none, starts + 1, iter, 1.0);
+    if (!strcmp(cd->name, "nominal_refit")) /* one start: the stage starts it from several scan points */
+        return fit_once(c, cd, none, 1, iter, 0);
     if (own == (int)cd->np)
         return fit_once(c, cd, none, starts, iter, 0);
     if (polish)
@@ -273,16 +273,30 @@ static int fit_post(fit_ctx *c, smc_diag_candidate *cd)
     return any ? fit_once(c, cd, hold, 1, 15, 0) : SMC_OK;
 }
 
-/* Prior part of the objective at x: sum of (w (x - mean) / sd)^2. */
-static double prior_cost(const fit_ctx *c, const double *x)
+/* Prior part of the objective at x: sum of (w (x - mean) / sd)^2 over the
+ * parameters with a prior (sd > 0). */
+static double prior_sum(double w, size_t np, const double *x, const double *mean, const double *sd)
 {
     double s = 0;
-    for (size_t j = 0; j < c->np; j++)
-        if (c->sd[j] > 0) {
-            double z = c->d->prior_w * (x[j] - c->mean[j]) / c->sd[j];
+    for (size_t j = 0; j < np; j++)
+        if (sd[j] > 0) {
+            double z = w * (x[j] - mean[j]) / sd[j];
             s += z * z;
         }
     return s;
+}
+
+static double prior_cost(const fit_ctx *c, const double *x)
+{
+    return prior_sum(c->d->prior_w, c->np, x, c->mean, c->sd);
+}
+
+double smc_diag_prior_cost(const diag_ctx *d, const smc_diag_candidate *cd)
+{
+    double sd[SMC_DIAG_MAX_PAR];
+    for (size_t j = 0; j < cd->np; j++)
+        sd[j] = cd->nuisance[j] ? cd->prior_sd[j] : 0;
+    return prior_sum(d->prior_w, cd->np, cd->x, cd->prior_mean, sd);
 }
 
 /* An evaluated-only candidate's nuisances re-balanced by Gauss-Newton steps
@@ -363,6 +377,19 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
             rc ? "failed:" : (cd->no_signature ? "no signature," : cd->evaluate_only ? "evaluated," : polish ? "polished," : "fitted,"),
             rc ? NAN : cd->after.rms_mm, c.runs, smc_now_s() - t0);
     fit_ctx_free(&c);
+}
+
+double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd)
+{
+    double t0 = smc_now_s(), cost = NAN;
+    fit_ctx c;
+    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
+    if (!rc)
+        cost = rss_at(&c, cd->x, &rc) + smc_diag_prior_cost(d, cd);
+    cd->model_runs += c.runs;
+    cd->wall_s += smc_now_s() - t0;
+    fit_ctx_free(&c);
+    return rc ? NAN : cost;
 }
 
 int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err)

@@ -28,7 +28,10 @@ static const smc_diag_candidate_info table[] = {
     /* lag and offset; the scale is the config's: a scale error has no signature
      * of its own (every effect that changes the stroke mimics it) */
     {"measurement", "", {{"effects.measurement_lag_s", 0, 10, 0, 0}, {"effects.measurement_offset_mm", -3, 3, 0, 0}}, 2, 0, 0, 0},
-    {"imperfect_bond", "", {{"effects.bond_stiffness_N_per_mm2", 0.01, 1e5, 1, 0}}, 1, 0, 0, 0},
+    /* as a series interface compliance: the shear-lag slip has no signature on
+     * a centred wire (no axial wire force in bending; on the development
+     * set's bond case it left the refit's RMS unchanged at every stiffness) */
+    {"imperfect_bond", "effects.bond_model=series", {{"effects.bond_strain_ratio", 0.1, 1, 0, 0}}, 1, 0, 0, 0},
     {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0}}, 2, 1, 0, 0},
     {"wire_offset", "", {{"sma.wire_offset_z_mm", -0.7, 0.7, 0, 0}}, 1, 0, 0, 0},
     {"strip_thickness", "", {{"geometry.thickness_mm", -0.3, 0.3, 0, 1}}, 1, 0, 0, 0},
@@ -450,6 +453,98 @@ static int nuisance_jacobian(diag_ctx *d, const smc_diag_candidate *refit, smc_e
     return rc;
 }
 
+/* ---- stage 1: nominal_refit from several starts ---- */
+
+/* T_g may be off by tens of degrees (a wrong SMP grade) and the gap is flat
+ * or multimodal in it: on a T_g 23 degC above the nominal the nominal value
+ * is a local minimum (RMS 0.78 mm there, 0.33 mm at the truth's T_g).  So
+ * the refit starts from the nominal values and from the best points of a
+ * scan of T_g over its box (SMA shifts at 0); starts and scan run in
+ * parallel, the lowest objective (data RSS + priors) wins, the earlier
+ * start on a tie: the result does not depend on the thread count. */
+#define TG_SCAN 7
+
+typedef struct {
+    const diag_ctx *d;
+    smc_diag_candidate *c;
+    double *cost;
+} scan_jobs;
+
+static void scan_job(size_t i, void *user)
+{
+    scan_jobs *j = user;
+    j->cost[i] = smc_diag_objective(j->d, &j->c[i]);
+}
+
+static size_t key_index(const smc_diag_candidate *cd, const char *key)
+{
+    for (size_t j = 0; j < cd->np; j++)
+        if (!strcmp(cd->key[j], key))
+            return j;
+    return cd->np;
+}
+
+/* The scan's points into s[0..TG_SCAN) (from c0) and their objectives; the
+ * starts into st: c0 first, then the best scan points other than c0's T_g.
+ * Returns the number of starts. */
+static size_t refit_starts(const diag_ctx *d, const smc_diag_candidate *c0, smc_diag_candidate *s, smc_diag_candidate *st,
+                           size_t nstart, long *runs)
+{
+    size_t g = key_index(c0, "smp.Tg_C"), ns = 1;
+    double cost[TG_SCAN];
+    st[0] = *c0;
+    if (g == c0->np)
+        return 1;
+    for (size_t i = 0; i < TG_SCAN; i++) {
+        s[i] = *c0;
+        s[i].x[g] = c0->lo[g] + (c0->hi[g] - c0->lo[g]) * (double)i / (TG_SCAN - 1);
+    }
+    scan_jobs j = {d, s, cost};
+    smc_pool_run(TG_SCAN, d->o->threads, scan_job, &j);
+    for (size_t i = 0; i < TG_SCAN; i++)
+        *runs += s[i].model_runs;
+    while (ns < nstart) {
+        size_t b = TG_SCAN;
+        for (size_t i = 0; i < TG_SCAN; i++)
+            if (isfinite(cost[i]) && fabs(s[i].x[g] - c0->x[g]) > 1e-9 && (b == TG_SCAN || cost[i] < cost[b]))
+                b = i;
+        if (b == TG_SCAN)
+            break;
+        st[ns] = s[b];
+        st[ns++].model_runs = 0;
+        cost[b] = NAN;
+    }
+    return ns;
+}
+
+static void refit_multistart(const diag_ctx *d, smc_diag_candidate *c0)
+{
+    double t0 = smc_now_s();
+    size_t nstart = d->o->starts > 0 ? (size_t)d->o->starts : 2, best = 0;
+    nstart = nstart < TG_SCAN ? nstart : TG_SCAN;
+    long runs = 0;
+    smc_diag_candidate *s = calloc(TG_SCAN + nstart, sizeof *s);
+    if (!s) {
+        c0->status = SMC_ENOMEM;
+        snprintf(c0->msg, sizeof c0->msg, "diagnosis: out of memory");
+        return;
+    }
+    size_t ns = refit_starts(d, c0, s, s + TG_SCAN, nstart, &runs);
+    smc_diag_candidate *st = s + TG_SCAN;
+    run_all(d, st, NULL, ns, 0);
+    double cost[TG_SCAN];
+    for (size_t i = 0; i < ns; i++) {
+        runs += st[i].model_runs;
+        cost[i] = st[i].status == SMC_OK ? st[i].rss + smc_diag_prior_cost(d, &st[i]) : NAN;
+        if (i > 0 && isfinite(cost[i]) && !(cost[best] <= cost[i]))
+            best = i;
+    }
+    *c0 = st[best];
+    c0->model_runs = runs;
+    c0->wall_s = smc_now_s() - t0;
+    free(s);
+}
+
 /* Stage 1: the nuisance constants alone (nominal_refit); stage 2: every
  * other candidate with the nuisances starting where stage 1 left them. */
 static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *err)
@@ -463,7 +558,7 @@ static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *
     if (rc)
         return rc;
     init_single(d, &t[refit], NULL, &c[0]);
-    smc_diag_run_candidate(d, &c[0], 0);
+    refit_multistart(d, &c[0]);
     double start[NNUIS];
     for (size_t i = 0; i < NNUIS; i++)
         start[i] = c[0].status == SMC_OK ? c[0].x[i] : c[0].prior_mean[i];

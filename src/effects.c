@@ -20,7 +20,7 @@ static const char *const p_none[] = {NULL};
 static const char *const p_contact[] = {"effects.ground_stiffness_N_per_mm2", "effects.ground_smoothing_mm", NULL};
 static const char *const p_visco[] = {"effects.visco_modulus_MPa", "effects.visco_tau_s", "effects.wlf_C1",
                                       "effects.wlf_C2_K", NULL};
-static const char *const p_bond[] = {"effects.bond_stiffness_N_per_mm2", NULL};
+static const char *const p_bond[] = {"effects.bond_stiffness_N_per_mm2", "effects.bond_model", "effects.bond_strain_ratio", NULL};
 static const char *const p_hcur[] = {"sma.H_sat", "sma.k_t_per_MPa", "sma.sigma_crit_MPa", NULL};
 
 static const smc_effect_info table[] = {
@@ -42,8 +42,8 @@ static const smc_effect_info table[] = {
      "observed deflection as a first-order lag of the true one, with offset and scale",
      "camera tracking lag of a fraction of a second; a scale bar off by a few percent"},
     {"imperfect_bond", "effects.imperfect_bond", "on", "", p_bond,
-     "finite wire-matrix interface shear stiffness: the wires slip and transfer force over a shear-lag length",
-     "Cox shear lag k = 2 pi G_m / ln(R/r): about 5 G_m, so 1e3 N/mm^2 glassy, a few N/mm^2 rubbery; a debonded wire less"},
+     "imperfect wire-matrix interface: shear_lag (the wires slip and transfer force over a shear-lag length) or series (a compliant interface layer in series with the wire, bond_model = series)",
+     "Cox shear lag k = 2 pi G_m / ln(R/r): about 5 G_m, so 1e3 N/mm^2 glassy, a few N/mm^2 rubbery; a debonded wire less; series: a ratio of 1 is a perfect bond, below it a more compliant interface (no published value for printed SMP: a fit parameter)"},
     {"heat_transfer", "thermal.model", "conduction", "protocol.kind=current", p_heat,
      "temperature solved over the cross-section (thermal.model = conduction) instead of uniform",
      "spec sec. 6: k 0.2 W/m/K, h 5-15 W/m^2/K, Flexinol resistivity 80-100 micro-ohm cm"},

@@ -99,6 +99,9 @@ static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
     if (!m)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->p = *p;
+    m->p.sma.series_bond_factor = p->effects.imperfect_bond && p->effects.bond_model == SMC_BOND_SERIES
+                                      ? 1.0 / p->effects.bond_strain_ratio - 1.0
+                                      : 0.0;
     m->load_scale = 1.0;
     m->T_const = p->protocol.room_temperature_C;
     *out = m;
@@ -122,7 +125,7 @@ static int alloc_work(smc_model *m, smc_error *err)
     m->dM = m->dN + 2 * ne;
     m->Nw = m->dM + 2 * ne;
     m->boff = m->beam.n;
-    m->nslip = m->p.effects.imperfect_bond && m->sec->n_sma ? (size_t)ne + 1 : 0;
+    m->nslip = m->p.effects.imperfect_bond && m->p.effects.bond_model == SMC_BOND_SHEAR_LAG && m->sec->n_sma ? (size_t)ne + 1 : 0;
     return SMC_OK;
 }
 

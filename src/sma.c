@@ -28,9 +28,11 @@ double smc_sma_dabs(const smc_sma_params *p, double sigma)
     return t + x * (1.0 - t * t);
 }
 
+/* The wire's compliance at martensite fraction xi, with a series bond's
+ * interface compliance added (its strain counts in the wire's elastic strain). */
 double smc_sma_compliance(const smc_sma_params *p, double xi)
 {
-    return 1.0 / p->E_A_MPa + xi * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa);
+    return (1.0 + p->series_bond_factor) / p->E_A_MPa + xi * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa);
 }
 
 static double ramp(const smc_sma_params *p, double T)

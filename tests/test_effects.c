@@ -479,6 +479,41 @@ Test(effects, imperfect_bond_follows_the_shear_lag_formula, .timeout = 120)
     }
 }
 
+/* The series interface compliance (bond_model = series): an interface of
+ * compliance (1/eta - 1)/E_A in series with the wire carries its force, so in
+ * a linear section the wire acts with the series modulus 1/(1/E + S_i) and
+ * its free strain unchanged.  The glassy thermal-mismatch strip above (a
+ * martensitic wire at 40 degC) against that section's perfect-bond
+ * deflection (uniform curvature and stretch) within 1e-7 (measured 3e-9);
+ * eta = 1 is the perfect bond to round-off, a smaller eta a stiffer
+ * interface's loss: the wire's share of the bending falls. */
+Test(effects, series_bond_is_a_series_spring_in_a_linear_section, .timeout = 60)
+{
+    smc_params p = off_centre_40C();
+    p.effects.thermal_expansion = 1;
+    p.smp.Tg_C = 150;
+    double perfect = bond_deflection(p, 0, 4);
+    p.effects.imperfect_bond = 1;
+    p.effects.bond_model = SMC_BOND_SERIES;
+    const double eta[3] = {1.0, 0.8, 0.5};
+    for (int j = 0; j < 3; j++) {
+        smc_params q = p, eq = p;
+        q.effects.bond_strain_ratio = eta[j];
+        q.beam.elements = 4;
+        smc_metrics mt = run_metrics(&q);
+        eq.sma.E_M_MPa = 1.0 / (1.0 / p.sma.E_M_MPa + (1.0 / eta[j] - 1.0) / p.sma.E_A_MPa);
+        double want = shear_lag_deflection(&eq, 0);
+        cr_log_info("series bond eta %.1f: deflection %.7f mm, equivalent section %.7f mm (perfect bond %.7f mm), "
+                    "relative error %.1e", eta[j], mt.max_deflection_mm, want, perfect, fabs(mt.max_deflection_mm / want - 1));
+        cr_expect(fabs(mt.max_deflection_mm - want) < 1e-7 * want);
+        if (eta[j] == 1.0)
+            cr_expect(fabs(mt.max_deflection_mm - perfect) < 1e-9 * perfect);
+        else
+            cr_expect(mt.max_deflection_mm < 0.99 * perfect);
+        smc_metrics_release(&mt);
+    }
+}
+
 /* Deflection at time t of a run. */
 static double deflection_at(const smc_params *p0, const double *times, double *out, int n)
 {

@@ -114,3 +114,16 @@ Test(jacobian, imperfect_bond_with_heat_transfer)
     p.protocol.kind = SMC_PROTOCOL_CURRENT;
     cr_expect(check(&p, "imperfect bond + heat transfer") < 1e-5);
 }
+
+Test(jacobian, series_bond_with_heat_transfer)
+{
+    smc_params p = small();
+    p.effects.imperfect_bond = 1;
+    p.effects.bond_model = SMC_BOND_SERIES;
+    p.effects.bond_strain_ratio = 0.6;
+    cr_expect(check(&p, "series bond") < 1e-5);
+    p.thermal.model = SMC_THERMAL_CONDUCTION;
+    p.section.smp_width_cells = 3;
+    p.protocol.kind = SMC_PROTOCOL_CURRENT;
+    cr_expect(check(&p, "series bond + heat transfer") < 1e-5);
+}

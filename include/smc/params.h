@@ -17,6 +17,7 @@ enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
 enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
 enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
+enum smc_bond_model { SMC_BOND_SHEAR_LAG = 0, SMC_BOND_SERIES = 1 };
 enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1, SMC_SUPPORT_FREE = 2 };
 enum smc_protocol_kind {
     SMC_PROTOCOL_RAMP = 0,         /* uniform temperature ramp cycles */
@@ -49,6 +50,10 @@ typedef struct smc_sma_params {
     int memory;                 /* enum smc_sma_memory */
     double abs_smoothing_MPa;   /* width of the smoothed |sigma| (regularises sign(sigma)) */
     double density_g_per_cm3;
+    /* not a key: set by the model from effects.bond_strain_ratio (imperfect_bond
+     * with bond_model = series), 1/eta - 1, so that an interface compliance
+     * (1/eta - 1)/E_A is in series with the wire's own; 0: perfect bond */
+    double series_bond_factor;
 } smc_sma_params;
 
 enum smc_smp_mixture { SMC_MIX_REUSS = 0, SMC_MIX_VOIGT = 1 };
@@ -110,6 +115,8 @@ typedef struct smc_params {
         double measurement_lag_s, measurement_offset_mm, measurement_scale;
         int imperfect_bond;            /* bool */
         double bond_stiffness_N_per_mm2;
+        int bond_model;                /* enum smc_bond_model */
+        double bond_strain_ratio;
     } effects;
 } smc_params;
 
