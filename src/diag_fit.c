@@ -240,9 +240,10 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
 
 /* Without polish: the candidate's own parameters, the nuisances held where
  * the nuisance-only fit left them (multi-start: the effects' ranges are
- * wide).  With polish: everything together from cd->x (one start, a few
- * iterations: the nuisances only re-balance).  nominal_refit (nuisances
- * alone) is always a full multi-start fit. */
+ * wide; a pair one start, from its parts' fits).  With polish: everything
+ * together from cd->x (one start, a few iterations: the nuisances only
+ * re-balance).  nominal_refit (nuisances alone): one start from cd->x, the
+ * stage runs it from several (diagnose.c). */
 static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
 {
     const smc_diag_opts *o = c->d->o;
@@ -258,6 +259,8 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
         return fit_once(c, cd, none, starts, iter, 0);
     if (polish)
         return fit_once(c, cd, none, 1, 6, 0);
+    if (strchr(cd->name, '+')) /* a pair starts where each part's own fit ended: one start */
+        starts = 1;
     return own ? fit_once(c, cd, hold, own > 1 ? starts : 1, iter, 0) : SMC_OK;
 }
 
