@@ -42,15 +42,18 @@ typedef struct diag_ctx {
     int **phase;               /* [run] nominal phases */
     double **T;                /* [run] nominal drive (wire) temperature */
     double noise_mm, rss_nom;
+    size_t nhold_samples;      /* samples of the held-out runs */
+    double rss_nom_hold;       /* the nominal model's RSS on them */
     double prior_w;            /* weight of a prior row: one prior sd costs prior_w^2 of RSS */
     double *J_nuis;            /* [ntot x nnuis] nominal model's d deflection / d nuisance at nominal_refit */
     size_t nnuis;
     const smc_diag_opts *o;
 } diag_ctx;
 
-/* A fitted parameter into p: a registry key, or a nuisance band shift added
- * to base's values of both of its keys (diagnose.c). */
-SMC_INTERNAL int smc_diag_set_param(smc_params *p, const smc_params *base, const char *key, double v, smc_error *err);
+/* A fitted parameter into p: a registry key, or a nuisance pseudo-key (an
+ * SMA band's shift or width) added to p's values of both of its keys, so p
+ * must start from the run's base values (diagnose.c). */
+SMC_INTERNAL int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err);
 /* Fit (or, without parameters, evaluate) one candidate on the training runs:
  * its own parameters with the nuisances held, or (polish) all of them
  * together from cd->x; the outcome in cd (status, msg, x, rss, after, ...). */

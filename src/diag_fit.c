@@ -66,7 +66,7 @@ static int fit_eval(fit_ctx *c, const double *x)
         const smc_measured *r = c->d->runs[c->r0 + i];
         smc_params p = c->base[i];
         for (size_t j = 0; j < c->np; j++) {
-            int rc = smc_diag_set_param(&p, &c->base[i], c->keys[j], x[j], &c->err);
+            int rc = smc_diag_set_param(&p, c->keys[j], x[j], &c->err);
             if (rc)
                 return rc;
         }
@@ -240,7 +240,8 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
 
 /* Without polish: the candidate's own parameters, the nuisances held where
  * the nuisance-only fit left them (multi-start: the effects' ranges are
- * wide; a pair one start, from its parts' fits).  With polish: everything
+ * wide; a pair one start, from its parts' fits; a switch without
+ * parameters re-fits the nuisances with it on).  With polish: everything
  * together from cd->x (one start, a few iterations: the nuisances only
  * re-balance).  nominal_refit (nuisances alone): one start from cd->x, the
  * stage runs it from several (diagnose.c). */
@@ -261,7 +262,9 @@ static int fit_candidate(fit_ctx *c, smc_diag_candidate *cd, int polish)
         return fit_once(c, cd, none, 1, 6, 0);
     if (strchr(cd->name, '+')) /* a pair starts where each part's own fit ended: one start */
         starts = 1;
-    return own ? fit_once(c, cd, hold, own > 1 ? starts : 1, iter, 0) : SMC_OK;
+    if (!own) /* a switch without parameters: the nuisances re-fitted with it on */
+        return fit_once(c, cd, none, 1, iter, 0);
+    return fit_once(c, cd, hold, own > 1 ? starts : 1, iter, 0);
 }
 
 /* An evaluated-only candidate's measurement-chain parameters (in a pair):
@@ -306,17 +309,18 @@ double smc_diag_prior_cost(const diag_ctx *d, const smc_diag_candidate *cd)
  * that borrow the nuisance Jacobian of the cheap nominal model (d->J_nuis,
  * at nominal_refit's values): a costly run is made only to check each step.
  * The nuisances are the candidate's last NNUIS parameters. */
+#define MAX_NUIS 8
 static int rebalance(fit_ctx *c, smc_diag_candidate *cd)
 {
     size_t n = run_samples(c), m = c->d->nnuis, j0 = cd->np - m;
     double x[SMC_DIAG_MAX_PAR], best;
     int rc = SMC_OK;
-    if (!c->d->J_nuis || m == 0 || m > 4)
+    if (!c->d->J_nuis || m == 0 || m > MAX_NUIS)
         return SMC_OK;
     memcpy(x, cd->x, cd->np * sizeof *x);
     best = rss_at(c, x, &rc) + prior_cost(c, x);
     for (int it = 0; it < 2 && !rc; it++) {
-        double A[16] = {0}, b[4] = {0}, dx[4];
+        double A[MAX_NUIS * MAX_NUIS] = {0}, b[MAX_NUIS] = {0}, dx[MAX_NUIS];
         for (size_t k = 0, i = 0, k0 = 0; k < n; k++) {
             while (k - k0 >= c->d->runs[c->r0 + i]->n)
                 k0 += c->d->runs[c->r0 + i++]->n;
@@ -350,6 +354,20 @@ static int rebalance(fit_ctx *c, smc_diag_candidate *cd)
     return rc;
 }
 
+/* The held-out runs predicted at cd->x, parameters unchanged: their RSS. */
+static int holdout_rss(const diag_ctx *d, smc_diag_candidate *cd, smc_error *err)
+{
+    fit_ctx h;
+    int rc = fit_ctx_init(&h, d, cd, d->ntrain, d->nhold);
+    if (!rc)
+        cd->rss_hold = rss_at(&h, cd->x, &rc);
+    if (rc)
+        smc_error_set(err, rc, "held-out runs: %s", h.err.msg);
+    cd->model_runs += h.runs;
+    fit_ctx_free(&h);
+    return rc;
+}
+
 void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish)
 {
     double t0 = smc_now_s();
@@ -371,6 +389,8 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
         cd->rss = rss_at(&c, cd->x, &rc);
         gap_of(&c, &cd->after);
     }
+    if (!rc && d->nhold)
+        rc = holdout_rss(d, cd, &c.err);
     cd->status = rc;
     if (rc)
         snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);

@@ -36,12 +36,25 @@ static void effective_samples(smc_diagnosis *r, const diag_ctx *d)
     r->n_eff = fmax(2.0, (double)d->ntot * (1 - rho) / (1 + rho));
 }
 
+/* -2 ln of the held-out runs' predictive likelihood at the fitted
+ * parameters (the same tempered, profiled form; 0 without held-out runs):
+ * p(train, held out) = p(train) p(held out | train), so a candidate that
+ * only the training run cannot tell from another is told by how it
+ * predicts a run at another drive. */
+static double holdout_term(const smc_diagnosis *r, const diag_ctx *d, double rss_hold)
+{
+    if (!d->nhold_samples || !(rss_hold > 0))
+        return 0;
+    double nh = (double)d->nhold_samples, neff = fmax(2.0, nh * (1 - r->rho_eff) / (1 + r->rho_eff));
+    return neff * log(rss_hold / nh);
+}
+
 /* -2 ln evidence: the tempered Gaussian likelihood profiled over the
- * residual variance, a BIC-type Occam term per fitted parameter and the
- * nuisances' Gaussian priors. */
+ * residual variance, a BIC-type Occam term per fitted parameter, the
+ * nuisances' Gaussian priors and the held-out runs' predictive term. */
 static double evidence(const smc_diagnosis *r, const diag_ctx *d, const smc_diag_candidate *c)
 {
-    double n = (double)d->ntot, e = r->n_eff * log(c->rss / n);
+    double n = (double)d->ntot, e = r->n_eff * log(c->rss / n) + holdout_term(r, d, c->rss_hold);
     for (size_t j = 0; j < c->np; j++) {
         e += log(r->n_eff);
         if (c->nuisance[j]) {
@@ -105,7 +118,7 @@ static int by_evidence(const void *a, const void *b)
 static void score_all(smc_diagnosis *r, const diag_ctx *d)
 {
     effective_samples(r, d);
-    double n = (double)d->ntot, e_nom = r->n_eff * log(d->rss_nom / n);
+    double n = (double)d->ntot, e_nom = r->n_eff * log(d->rss_nom / n) + holdout_term(r, d, d->rss_nom_hold);
     const smc_diag_candidate *refit = find(r, "nominal_refit");
     double rms_refit = refit && refit->status == SMC_OK ? refit->after.rms_mm : r->before.rms_mm;
     for (size_t i = 0; i < r->ncand; i++) {
@@ -164,11 +177,26 @@ static void winner_first(smc_diagnosis *r)
     r->best = 0;
 }
 
-static int winner(const smc_diagnosis *r)
+/* Does nominal_refit leave a gap beyond the noise on the training runs?
+ * Its RSS above the white-noise expectation n sigma^2 by more than three
+ * standard deviations of a chi-square (sqrt(2 n)). */
+static int refit_gap_significant(const smc_diagnosis *r, const diag_ctx *d)
+{
+    const smc_diag_candidate *refit = find(r, "nominal_refit");
+    double n = (double)d->ntot, s2 = d->noise_mm * d->noise_mm;
+    return !refit || !usable(refit) || !(s2 > 0) || refit->rss / s2 - n > 3 * sqrt(2 * n);
+}
+
+/* The share guard is against an effect that absorbs model-form error: where
+ * nominal_refit leaves no significant gap there is none to absorb (its
+ * "half of the gap" would be half of the noise), and the evidence (with the
+ * held-out runs) decides alone. */
+static int winner(const smc_diagnosis *r, const diag_ctx *d)
 {
     int e = best_effect(r);
     const smc_diag_candidate *c = e >= 0 ? &r->cand[e] : NULL;
-    if (c && c->delta_refit < -BIC_SIGNIFICANT && c->shrink_refit_pct >= MIN_SHRINK_PCT)
+    int share_ok = c && (c->shrink_refit_pct >= MIN_SHRINK_PCT || !refit_gap_significant(r, d));
+    if (c && c->delta_refit < -BIC_SIGNIFICANT && share_ok)
         return e;
     if (c && c->delta_refit < -BIC_SIGNIFICANT)
         return -1; /* an effect matters beyond the nuisances but explains too little: no winner */
@@ -191,7 +219,7 @@ void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d)
         r->verdict = SMC_DIAG_NO_GAP;
         return;
     }
-    int w = winner(r);
+    int w = winner(r, d);
     if (w < 0)
         return;
     const smc_diag_candidate *c = &r->cand[w];

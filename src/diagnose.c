@@ -43,18 +43,23 @@ static const smc_diag_candidate_info table[] = {
 /* The uncertain nominal constants, fitted with every candidate under a
  * Gaussian prior about the nominal value: a kinetics or material mismatch is
  * then shared by all candidates instead of being absorbed by whichever has
- * the most freedom.  A shift moves both ends of an SMA band together (the
- * kinetics law itself is never a fitted choice). */
+ * the most freedom.  An SMA band's shift moves both of its ends together,
+ * its width change them apart, half each (the band stays ordered: the
+ * nominal widths are 17.5 and 20.8 degC); the kinetics law itself is never
+ * a fitted choice. */
 typedef struct {
-    const char *key;       /* registry key, or a shift of key_a and key_b */
+    const char *key;       /* registry key, or a pseudo-key moving key_a and key_b */
     const char *key_a, *key_b;
+    double ca, cb;         /* a pseudo-key's value v moves key_a by ca v, key_b by cb v */
     double half_range, sd; /* bounds nominal +- half_range; prior sd (degC) */
 } nuisance_info;
 
 static const nuisance_info nuisances[] = {
-    {"smp.Tg_C", "smp.Tg_C", NULL, 30, 15},
-    {"sma.reverse_shift_C", "sma.As_C", "sma.Af_C", 15, 6},
-    {"sma.forward_shift_C", "sma.Ms_C", "sma.Mf_C", 15, 6},
+    {"smp.Tg_C", "smp.Tg_C", NULL, 0, 0, 30, 15},
+    {"sma.reverse_shift_C", "sma.As_C", "sma.Af_C", 1, 1, 15, 6},
+    {"sma.forward_shift_C", "sma.Ms_C", "sma.Mf_C", 1, 1, 15, 6},
+    {"sma.reverse_width_C", "sma.As_C", "sma.Af_C", -0.5, 0.5, 10, 5},
+    {"sma.forward_width_C", "sma.Mf_C", "sma.Ms_C", -0.5, 0.5, 10, 5},
 };
 #define NNUIS (sizeof nuisances / sizeof nuisances[0])
 
@@ -96,13 +101,14 @@ static double get_number(const smc_params *p, const char *key)
 
 /* A fitted parameter into p: a registry key, or a band shift added to the
  * base values of both of its keys. */
-int smc_diag_set_param(smc_params *p, const smc_params *base, const char *key, double v, smc_error *err)
+int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err)
 {
     const nuisance_info *nu = find_nuisance(key);
     if (!nu || !nu->key_b)
         return set_number(p, key, v, err);
-    int rc = set_number(p, nu->key_a, get_number(base, nu->key_a) + v, err);
-    return rc ? rc : set_number(p, nu->key_b, get_number(base, nu->key_b) + v, err);
+    /* added to p's values, so that a band's shift and width compose */
+    int rc = set_number(p, nu->key_a, get_number(p, nu->key_a) + nu->ca * v, err);
+    return rc ? rc : set_number(p, nu->key_b, get_number(p, nu->key_b) + nu->cb * v, err);
 }
 
 /* ---- candidate set ---- */
@@ -373,6 +379,21 @@ static void nominal_gap(const diag_ctx *d, size_t r0, size_t nr, smc_diag_gap *g
     smc_diag_gap_finish(g);
 }
 
+/* The held-out runs' samples and the nominal model's RSS on them. */
+static void holdout_nominal(diag_ctx *d)
+{
+    d->nhold_samples = 0;
+    d->rss_nom_hold = 0;
+    for (size_t i = d->ntrain; i < d->ntrain + d->nhold; i++) {
+        const smc_measured *r = d->runs[i];
+        for (size_t k = 0; k < r->n; k++) {
+            double e = d->y_nom[i][k] - r->deflection_mm[k];
+            d->rss_nom_hold += e * e;
+        }
+        d->nhold_samples += r->n;
+    }
+}
+
 /* Pooled noise of runs [r0, r0 + nr), from the second differences of data
  * less the nominal model: the model takes out the signal's own curvature
  * (fast transformations at the sampling interval would inflate it), the gap
@@ -545,6 +566,56 @@ static void refit_multistart(const diag_ctx *d, smc_diag_candidate *c0)
     free(s);
 }
 
+/* ---- stage 2: the candidates from the refit's nuisances (and the nominal's) ---- */
+
+/* Did the refit move a nuisance by more than one prior sd? */
+static int refit_moved(const smc_diag_candidate *r)
+{
+    for (size_t j = 0; j < r->np; j++)
+        if (r->nuisance[j] && fabs(r->x[j] - r->prior_mean[j]) > r->prior_sd[j])
+            return 1;
+    return 0;
+}
+
+/* The n candidates c fitted with their nuisances held at the refit's values;
+ * when the refit moved a nuisance far (a T_g shift also delays the return on
+ * cooling as a viscoelastic SMP does, so the refit's basin can be another
+ * effect's), each fitted candidate also from the nominal nuisances, keeping
+ * the lower objective (the refit's basin on a tie). */
+static int run_singles(const diag_ctx *d, smc_diag_candidate *c, size_t n, const smc_diag_candidate *refit,
+                       smc_error *err)
+{
+    if (!refit_moved(refit)) {
+        run_all(d, c, NULL, n, 0);
+        return SMC_OK;
+    }
+    smc_diag_candidate *all;
+    int rc = cand_alloc(2 * n, &all, err);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < n; i++) {
+        all[i] = all[n + i] = c[i];
+        for (size_t j = 0; j < c[i].np; j++)
+            if (c[i].nuisance[j])
+                all[n + i].x[j] = c[i].prior_mean[j];
+        if (c[i].evaluate_only)
+            all[n + i].status = SMC_EINVAL; /* not run: their nuisances come from the refit */
+    }
+    run_all(d, all, NULL, 2 * n, 0);
+    for (size_t i = 0; i < n; i++) {
+        smc_diag_candidate *a = &all[i], *b = &all[n + i];
+        int use_b = b->status == SMC_OK && (a->status != SMC_OK ||
+                                             b->rss + smc_diag_prior_cost(d, b) < a->rss + smc_diag_prior_cost(d, a));
+        c[i] = use_b ? *b : *a;
+        if (b->status == SMC_OK || use_b) {
+            c[i].model_runs = a->model_runs + b->model_runs;
+            c[i].wall_s = a->wall_s + b->wall_s;
+        }
+    }
+    free(all);
+    return SMC_OK;
+}
+
 /* Stage 1: the nuisance constants alone (nominal_refit); stage 2: every
  * other candidate with the nuisances starting where stage 1 left them. */
 static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *err)
@@ -570,7 +641,10 @@ static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *
     for (size_t i = 0; i < nt; i++)
         if (i != refit && (t[i].on_request ? d->o->only && wanted(d->o->only, t[i].name) : wanted(d->o->only, t[i].name)))
             init_single(d, &t[i], start, &c[(*n)++]);
-    run_all(d, c + 1, NULL, *n - 1, 0);
+    if ((rc = run_singles(d, c + 1, *n - 1, &c[0], err))) {
+        free(c);
+        return rc;
+    }
     *out = c;
     return SMC_OK;
 }
@@ -673,6 +747,7 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     for (size_t i = 0; i < d->ntrain + d->nhold; i++)
         r->noutliers += replace_spikes(d->runs[i], d->y_nom[i], noise);
     nominal_gap(d, 0, d->ntrain, &r->before);
+    holdout_nominal(d);
     r->noise_mm = d->noise_mm = pooled_noise(d, 0, d->ntrain);
     d->rss_nom = r->before.rms_mm * r->before.rms_mm * (double)d->ntot;
     d->prior_w = prior_weight(&r->before);

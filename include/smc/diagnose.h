@@ -115,7 +115,9 @@ typedef struct smc_diag_candidate {
     double cond;
     int identifiable;
     double rss, aic, bic, delta_bic;           /* raw BIC (independent samples); delta against the nominal model */
-    double evidence;                           /* -2 ln(evidence), tempered to the effective sample size */
+    double evidence;                           /* -2 ln(evidence), tempered to the effective sample size,
+                                                  with the held-out runs' predictive term */
+    double rss_hold;                           /* held-out runs' RSS at x, parameters unchanged (0 without) */
     double delta_refit;                        /* evidence against nominal_refit (the nuisance constants alone) */
     double shrink_refit_pct;                   /* of nominal_refit's systematic gap */
     int effect_on_bound;                       /* an effect parameter (not a nuisance) ended on its bound */

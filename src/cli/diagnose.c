@@ -133,7 +133,7 @@ static void jparams(FILE *f, const smc_diag_candidate *c)
     fputs("]", f);
 }
 
-static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
+static void jcandidate(FILE *f, const smc_diag_candidate *c, size_t nhold, int last)
 {
     fputs("    {\"effect\": ", f);
     smc_json_string(f, c->name);
@@ -149,6 +149,7 @@ static void jcandidate(FILE *f, const smc_diag_candidate *c, int last)
     jfield(f, "evidence", c->status ? NAN : c->evidence);
     jfield(f, "delta_vs_nominal_refit", c->status ? NAN : c->delta_refit);
     jfield(f, "shrink_vs_nominal_refit_pct", c->status ? NAN : c->shrink_refit_pct);
+    jfield(f, "holdout_rms_mm", c->status || !nhold ? NAN : sqrt(c->rss_hold / (double)nhold));
     fprintf(f, ", \"polished\": %s, \"evaluated_only\": %s, \"pair_not_over_parts\": %s, \"effect_on_bound\": %s, "
                "\"discretisation\": ", c->polished ? "true" : "false", c->evaluate_only ? "true" : "false",
             c->not_over_parts ? "true" : "false", c->effect_on_bound ? "true" : "false");
@@ -227,7 +228,7 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
     jholdout(f, d, rf);
     fputs("  \"ranking\": [\n", f);
     for (size_t i = 0; i < d->ncand; i++)
-        jcandidate(f, &d->cand[i], i + 1 == d->ncand);
+        jcandidate(f, &d->cand[i], d->hold_before.n, i + 1 == d->ncand);
     fputs("  ],\n  \"wall_time_s\": ", f);
     smc_json_number(f, d->wall_s);
     fputs("\n}\n", f);
