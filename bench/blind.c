@@ -19,7 +19,9 @@
 #define MIN_SIGNATURE_MM 0.1 /* RMS change of the noise-free training run the hidden effect must make */
 #define BASE_CONFIG "configs/paper-self-accommodated.ini"
 
-/* Candidates with a signature in this design.  imperfect_bond and
+/* Candidates with a signature in this design (the draws are kept as they were:
+ * a regression test; the diagnosis now fits imperfect_bond as a series
+ * compliance, which has one).  The shear-lag imperfect_bond and
  * thermal_expansion have none: the wire lies on the mid-plane, so neither a
  * slipping interface nor a thermal mismatch bends the strip (0.010 mm RMS
  * for thermal expansion after 20 draws; README).  The design already has

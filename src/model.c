@@ -305,6 +305,23 @@ void smc_model_id(const smc_model *m, double *id)
             id[smc_beam_sec(&m->beam, e) + 1 + j] = 1.0;
 }
 
+int smc_model_atol_scale(const smc_model *m, double *scale)
+{
+    double q = fmax(m->p.effects.visco_modulus_MPa, 1.0);
+    int unit = 1;
+    for (size_t k = 0; k < m->n; k++)
+        scale[k] = 1.0;
+    if (m->sec->smp_states < 2)
+        return unit;
+    for (int e = 0; e < m->beam.ne; e++)
+        for (size_t i = m->sec->n_sma; i < m->sec->n; i++)
+            if (m->sec->fib[i].material == SMC_MAT_SMP) {
+                scale[smc_beam_sec(&m->beam, e) + 1 + m->sec->fib[i].state + 1] = q;
+                unit = q == 1.0;
+            }
+    return unit;
+}
+
 /* Everything fibre evaluations need, gathered once per call: each slot's
  * temperature, rate and SMP temperature functions; the drive current. */
 typedef struct {

@@ -299,13 +299,34 @@ static int select_modes(ws *w, double t, int *entered, smc_error *err)
  * their step-to-step history went unchecked and, where the SMP softens fast
  * (zeta 0.4 -> 0.2 within 2 s, cycle 4 of a 5-cycle run), outputs interpolated
  * from it jumped by several mm. */
+/* Scalar tolerances, or a vector where an unknown is not strain-sized
+ * (smc_model_atol_scale: a viscoelastic overstress in MPa, whose 1e-8 MPa
+ * absolute tolerance cost 8,215 error-test failures in 10,146 steps of a
+ * 3-cycle run, against 874 in 2,125 with it scaled to a strain's). */
+static int set_tolerances(ws *w, const smc_params *p)
+{
+    N_Vector atol = N_VClone(w->y);
+    if (!atol)
+        return -1;
+    double *a = N_VGetArrayPointer(atol);
+    int unit = smc_model_atol_scale(w->m, a), bad;
+    if (unit)
+        bad = IDASStolerances(w->ida, p->solver.rtol, p->solver.atol);
+    else {
+        N_VScale(p->solver.atol, atol, atol);
+        bad = IDASVtolerances(w->ida, p->solver.rtol, atol);
+    }
+    N_VDestroy(atol);
+    return bad;
+}
+
 static int ida_setup(ws *w, const smc_params *p, smc_error *err)
 {
     w->ida = IDACreate(w->ctx);
     if (!w->ida)
         return smc_error_set(err, SMC_ENOMEM, "IDACreate failed");
     int bad = IDASetErrHandlerFn(w->ida, err_fn, w) || IDAInit(w->ida, res_fn, 0.0, w->y, w->yp) ||
-              IDASStolerances(w->ida, p->solver.rtol, p->solver.atol) || IDASetUserData(w->ida, w) ||
+              set_tolerances(w, p) || IDASetUserData(w->ida, w) ||
               IDASetLinearSolver(w->ida, w->LS[KLU_IDA], w->A[KLU_IDA]) || IDASetJacFn(w->ida, jac_fn) ||
               IDASetId(w->ida, w->id) ||
               IDASetMaxNumSteps(w->ida, p->solver.max_steps);

@@ -622,6 +622,40 @@ Test(effects, viscoelastic_step_relaxation_is_exponential)
     cr_expect(o1 > 0.8 && o1 < 1.2 && o2 > 0.8 && o2 < 1.2);
 }
 
+/* The overstress's absolute tolerance is a strain's (solver.atol times the
+ * branch modulus): a 3-cycle viscoelastic run of the coarse self-accommodated
+ * strip (400 MPa, tau 5 s, 30 s + 30 s) takes fewer than twice the elastic
+ * run's steps (measured 2,125 against 1,875; 10,146 with 1e-8 MPa), and its
+ * hot and settled deflections stay within 1e-3 mm of a run at rtol 1e-9. */
+Test(effects, viscoelastic_overstress_tolerance_is_a_strains, .timeout = 60)
+{
+    smc_params p = load("configs/paper-self-accommodated.ini");
+    p.section.sma_cells = 8;
+    p.section.smp_thickness_cells = 12;
+    p.output.samples_per_cycle = 120;
+    p.protocol.heat_time_s = p.protocol.cool_time_s = 30;
+    p.protocol.cycles = 3;
+    smc_solver_stats el, ve, fine;
+    smc_metrics a = run_metrics_stats(&p, &el);
+    p.effects.viscoelastic = 1;
+    p.effects.visco_modulus_MPa = 400;
+    p.effects.visco_tau_s = 5;
+    smc_metrics b = run_metrics_stats(&p, &ve);
+    smc_params q = p;
+    q.solver.rtol = 1e-9;
+    q.solver.atol = 1e-11;
+    smc_metrics c = run_metrics_stats(&q, &fine);
+    cr_log_info("steps: elastic %ld, viscoelastic %ld (%ld error-test failures), at rtol 1e-9 %ld; max %.6f / %.6f mm, "
+                "settled %.6f / %.6f mm", el.steps, ve.steps, ve.err_fails, fine.steps, b.max_deflection_mm,
+                c.max_deflection_mm, b.settled_deflection_mm, c.settled_deflection_mm);
+    cr_expect(ve.steps < 2 * el.steps);
+    cr_expect(fabs(b.max_deflection_mm - c.max_deflection_mm) < 1e-3);
+    cr_expect(fabs(b.settled_deflection_mm - c.settled_deflection_mm) < 1e-3);
+    smc_metrics_release(&a);
+    smc_metrics_release(&b);
+    smc_metrics_release(&c);
+}
+
 /* WLF shift: a_T(T_g) = 1 and a_T(T_g + 10 K) = 10^(-C1 10/(C2 + 10)) (1e-12). */
 Test(effects, wlf_shift_factor_at_two_temperatures)
 {

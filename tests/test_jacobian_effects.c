@@ -104,15 +104,23 @@ Test(jacobian, free_strip_on_the_ground)
     cr_expect(check(&p, "ground contact") < 1e-5);
 }
 
+/* p isothermal, then with heat transfer (3 cells across the width, current-driven). */
+static void check_with_heat_transfer(smc_params p, const char *name)
+{
+    char both[96];
+    cr_expect(check(&p, name) < 1e-5);
+    p.thermal.model = SMC_THERMAL_CONDUCTION;
+    p.section.smp_width_cells = 3;
+    p.protocol.kind = SMC_PROTOCOL_CURRENT;
+    snprintf(both, sizeof both, "%s + heat transfer", name);
+    cr_expect(check(&p, both) < 1e-5);
+}
+
 Test(jacobian, imperfect_bond_with_heat_transfer)
 {
     smc_params p = small();
     p.effects.imperfect_bond = 1;
-    cr_expect(check(&p, "imperfect bond") < 1e-5);
-    p.thermal.model = SMC_THERMAL_CONDUCTION;
-    p.section.smp_width_cells = 3;
-    p.protocol.kind = SMC_PROTOCOL_CURRENT;
-    cr_expect(check(&p, "imperfect bond + heat transfer") < 1e-5);
+    check_with_heat_transfer(p, "imperfect bond");
 }
 
 Test(jacobian, series_bond_with_heat_transfer)
@@ -121,9 +129,5 @@ Test(jacobian, series_bond_with_heat_transfer)
     p.effects.imperfect_bond = 1;
     p.effects.bond_model = SMC_BOND_SERIES;
     p.effects.bond_strain_ratio = 0.6;
-    cr_expect(check(&p, "series bond") < 1e-5);
-    p.thermal.model = SMC_THERMAL_CONDUCTION;
-    p.section.smp_width_cells = 3;
-    p.protocol.kind = SMC_PROTOCOL_CURRENT;
-    cr_expect(check(&p, "series bond + heat transfer") < 1e-5);
+    check_with_heat_transfer(p, "series bond");
 }

@@ -89,6 +89,10 @@ double smc_model_temperature(const smc_model *m, double t, double *T_dot);
 void smc_model_initial_state(smc_model *m, double *y);
 /** 1 for differential components, 0 for algebraic. */
 void smc_model_id(const smc_model *m, double *id);
+/** Scale of each unknown's absolute tolerance (times solver.atol): 1, except
+ *  a viscoelastic branch's overstress (MPa), scaled by the branch modulus so
+ *  that its tolerance is a strain's.  Returns 1 when every scale is 1. */
+int smc_model_atol_scale(const smc_model *m, double *scale);
 
 /** Residual; returns SMC_ENUMERIC if any component is not finite. */
 int smc_model_residual(smc_model *m, double t, const double *y, const double *yp, double *F);

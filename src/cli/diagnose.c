@@ -332,11 +332,12 @@ static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
             smc_diag_feature_name(d->before.dominant_feature));
     md_phases(f, d, w);
     md_features(f, d, w);
-    fprintf(f, "\n## Which\n\nEvery candidate is fitted together with the nuisance constants (T_g, the SMA reverse and "
-               "forward band shifts, Gaussian priors), so a mismatch of the nominal constants is shared by all of them; "
+    fprintf(f, "\n## Which\n\nEvery candidate is fitted together with the nuisance constants (T_g, the shifts and widths of the "
+               "SMA reverse and forward bands, Gaussian priors), so a mismatch of the nominal constants is shared by all of them; "
                "nominal_refit is the nuisances alone and names no added effect.  Evidence is -2 ln of a Gaussian "
                "likelihood tempered to %.0f effective samples (lag-1 autocorrelation %.3f of the best fit's residual), "
-               "with an Occam term per parameter and the priors; Δ columns are against nominal_refit.\n",
+               "with an Occam term per parameter, the priors and the held-out runs' predictive term; Δ columns are "
+               "against nominal_refit.\n",
             d->n_eff, d->rho_eff);
     md_ranking(f, d);
     fputs("\n## Held out\n\n", f);
