@@ -76,11 +76,12 @@ $(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
-bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_gradient
+bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_gradient $(BUILD)/bench_sens_cost
 	$(BUILD)/bench_cycle configs/paper.ini
 	$(BUILD)/bench_gradient
 	sh scripts/bench-ir.sh $(BUILD)/bench_gradient
 	$(BUILD)/bench_diagnose
+	$(BUILD)/bench_sens_cost $(wildcard ../shared/data/blind-dev/nominal.ini)
 
 # API reference from the headers' doc comments (doxygen is optional).
 docs:

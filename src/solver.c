@@ -302,7 +302,7 @@ static int select_modes(ws *w, double t, int *entered, smc_error *err)
 /* Scalar tolerances, or a vector where an unknown is not strain-sized
  * (smc_model_atol_scale: a viscoelastic overstress in MPa, whose 1e-8 MPa
  * absolute tolerance cost 8,215 error-test failures in 10,146 steps of a
- * 3-cycle run, against 874 in 2,125 with it scaled to a strain's). */
+ * 3-cycle run, against 166 in 1,982 with it scaled to a strain's). */
 static int set_tolerances(ws *w, const smc_params *p)
 {
     N_Vector atol = N_VClone(w->y);

@@ -625,8 +625,9 @@ Test(effects, viscoelastic_step_relaxation_is_exponential)
 /* The overstress's absolute tolerance is a strain's (solver.atol times the
  * branch modulus): a 3-cycle viscoelastic run of the coarse self-accommodated
  * strip (400 MPa, tau 5 s, 30 s + 30 s) takes fewer than twice the elastic
- * run's steps (measured 2,125 against 1,875; 10,146 with 1e-8 MPa), and its
- * hot and settled deflections stay within 1e-3 mm of a run at rtol 1e-9. */
+ * run's steps (measured 1,982 against 1,875; 10,146 with 1e-8 MPa), and its
+ * hot and settled deflections stay within 1e-3 mm of a run at rtol 1e-9
+ * (measured 8e-6 and 1.1e-4 mm). */
 Test(effects, viscoelastic_overstress_tolerance_is_a_strains, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
