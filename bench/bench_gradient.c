@@ -16,20 +16,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include <gsl/gsl_errno.h>
 
+#include "timer.h"
 #include "smc/api.h"
 
 #define PAIRS 9
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int cmp(const void *a, const void *b)
 {
@@ -50,13 +43,13 @@ static int time_pairs(smc_actuator *a, size_t nm, const char *const *keys, size_
 {
     double ratio[PAIRS], run = 1e30, g[64];
     for (int r = 0; r < PAIRS; r++) {
-        double t0 = now_s();
+        double t0 = bench_now_s();
         if (smc_actuator_run(a, e))
             return -1;
-        double t1 = now_s();
+        double t1 = bench_now_s();
         if (smc_actuator_gradients(a, metrics, nm, keys, nk, 0, threads, g, e))
             return -1;
-        double t2 = now_s();
+        double t2 = bench_now_s();
         ratio[r] = (t2 - t1) / (t1 - t0);
         run = t1 - t0 < run ? t1 - t0 : run;
     }

@@ -3,25 +3,18 @@
  * design (the diagnosis benchmark's coarse self-accommodated strip, and a
  * second config given on the command line, e.g. the development set's
  * nominal.ini), one 3-cycle run with k = 0..5 sensitivities (T_g, A_s, A_f,
- * M_s, M_f, the print prestrain), 5 repetitions each; the wall time per run
+ * M_s, M_f), 5 repetitions each; the wall time per run
  * and its ratio to the plain run. */
 #include <stddef.h>
 #include <stdio.h>
-#include <time.h>
 
+#include "timer.h"
 #include "smc/config.h"
 #include "smc/model.h"
 #include "smc/protocol.h"
 #include "smc/solver.h"
 
 #include <gsl/gsl_errno.h>
-
-static double now_s(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 static const size_t keys[5] = {offsetof(smc_params, smp.Tg_C), offsetof(smc_params, sma.As_C),
                                offsetof(smc_params, sma.Af_C), offsetof(smc_params, sma.Ms_C),
@@ -30,7 +23,7 @@ static const size_t keys[5] = {offsetof(smc_params, smp.Tg_C), offsetof(smc_para
 /* Mean wall time of one run with k sensitivities (ms); < 0 on failure. */
 static double run_ms(const smc_params *p, size_t k, int reps, long *steps, smc_error *e)
 {
-    double t0 = now_s();
+    double t0 = bench_now_s();
     for (int r = 0; r < reps; r++) {
         smc_model *m = NULL;
         smc_protocol *pr = NULL;
@@ -49,7 +42,7 @@ static double run_ms(const smc_params *p, size_t k, int reps, long *steps, smc_e
         if (rc)
             return -1;
     }
-    return (now_s() - t0) / reps * 1e3;
+    return (bench_now_s() - t0) / reps * 1e3;
 }
 
 static int design(const char *config, const char *sets, smc_error *e)

@@ -5,10 +5,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 
 #include <gsl/gsl_rng.h>
 
+#include "timer.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
 #include "smc/measured.h"
@@ -39,13 +39,6 @@ static const char *const drives[2] = {"protocol.heat_time_s=30 protocol.cool_tim
 const char *blind_label(int i)
 {
     return i >= 0 && i < BLIND_NLABEL ? labels[i] : (i == BLIND_NLABEL ? "unexplained" : "other");
-}
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static double uni(gsl_rng *r, double a, double b) { return a + (b - a) * gsl_rng_uniform(r); }
@@ -227,7 +220,7 @@ static int one_case(const blind_opts *o, const smc_params *nom, int c, blind_res
 
 int blind_run(const blind_opts *o, blind_result *res)
 {
-    double t0 = now_s();
+    double t0 = bench_now_s();
     memset(res, 0, sizeof *res);
     smc_params nom;
     smc_error e = {0, ""};
@@ -244,7 +237,7 @@ int blind_run(const blind_opts *o, blind_result *res)
         res->median_hold_shrink_pct = NAN;
     }
     free(shrink);
-    res->wall_s = now_s() - t0;
+    res->wall_s = bench_now_s() - t0;
     return rc;
 }
 

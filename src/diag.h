@@ -42,8 +42,6 @@ typedef struct diag_ctx {
     int **phase;               /* [run] nominal phases */
     double **T;                /* [run] nominal drive (wire) temperature */
     double noise_mm, rss_nom;
-    size_t nhold_samples;      /* samples of the held-out runs */
-    double rss_nom_hold;       /* the nominal model's RSS on them */
     double prior_w;            /* weight of a prior row: one prior sd costs prior_w^2 of RSS */
     double *J_nuis;            /* [ntot x nnuis] nominal model's d deflection / d nuisance at nominal_refit */
     size_t nnuis;

@@ -41,11 +41,11 @@ static void effective_samples(smc_diagnosis *r, const diag_ctx *d)
  * p(train, held out) = p(train) p(held out | train), so a candidate that
  * only the training run cannot tell from another is told by how it
  * predicts a run at another drive. */
-static double holdout_term(const smc_diagnosis *r, const diag_ctx *d, double rss_hold)
+static double holdout_term(const smc_diagnosis *r, double rss_hold)
 {
-    if (!d->nhold_samples || !(rss_hold > 0))
+    if (!r->hold_before.n || !(rss_hold > 0))
         return 0;
-    double nh = (double)d->nhold_samples, neff = fmax(2.0, nh * (1 - r->rho_eff) / (1 + r->rho_eff));
+    double nh = (double)r->hold_before.n, neff = fmax(2.0, nh * (1 - r->rho_eff) / (1 + r->rho_eff));
     return neff * log(rss_hold / nh);
 }
 
@@ -54,7 +54,7 @@ static double holdout_term(const smc_diagnosis *r, const diag_ctx *d, double rss
  * nuisances' Gaussian priors and the held-out runs' predictive term. */
 static double evidence(const smc_diagnosis *r, const diag_ctx *d, const smc_diag_candidate *c)
 {
-    double n = (double)d->ntot, e = r->n_eff * log(c->rss / n) + holdout_term(r, d, c->rss_hold);
+    double n = (double)d->ntot, e = r->n_eff * log(c->rss / n) + holdout_term(r, c->rss_hold);
     for (size_t j = 0; j < c->np; j++) {
         e += log(r->n_eff);
         if (c->nuisance[j]) {
@@ -118,7 +118,8 @@ static int by_evidence(const void *a, const void *b)
 static void score_all(smc_diagnosis *r, const diag_ctx *d)
 {
     effective_samples(r, d);
-    double n = (double)d->ntot, e_nom = r->n_eff * log(d->rss_nom / n) + holdout_term(r, d, d->rss_nom_hold);
+    double rss_nom_hold = r->hold_before.rms_mm * r->hold_before.rms_mm * (double)r->hold_before.n;
+    double n = (double)d->ntot, e_nom = r->n_eff * log(d->rss_nom / n) + holdout_term(r, rss_nom_hold);
     const smc_diag_candidate *refit = find(r, "nominal_refit");
     double rms_refit = refit && refit->status == SMC_OK ? refit->after.rms_mm : r->before.rms_mm;
     for (size_t i = 0; i < r->ncand; i++) {

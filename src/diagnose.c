@@ -99,8 +99,6 @@ static double get_number(const smc_params *p, const char *key)
     return pi ? smc_param_get_number(p, pi) : NAN;
 }
 
-/* A fitted parameter into p: a registry key, or a band shift added to the
- * base values of both of its keys. */
 int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err)
 {
     const nuisance_info *nu = find_nuisance(key);
@@ -379,21 +377,6 @@ static void nominal_gap(const diag_ctx *d, size_t r0, size_t nr, smc_diag_gap *g
     smc_diag_gap_finish(g);
 }
 
-/* The held-out runs' samples and the nominal model's RSS on them. */
-static void holdout_nominal(diag_ctx *d)
-{
-    d->nhold_samples = 0;
-    d->rss_nom_hold = 0;
-    for (size_t i = d->ntrain; i < d->ntrain + d->nhold; i++) {
-        const smc_measured *r = d->runs[i];
-        for (size_t k = 0; k < r->n; k++) {
-            double e = d->y_nom[i][k] - r->deflection_mm[k];
-            d->rss_nom_hold += e * e;
-        }
-        d->nhold_samples += r->n;
-    }
-}
-
 /* Pooled noise of runs [r0, r0 + nr), from the second differences of data
  * less the nominal model: the model takes out the signal's own curvature
  * (fast transformations at the sampling interval would inflate it), the gap
@@ -480,10 +463,17 @@ static int nuisance_jacobian(diag_ctx *d, const smc_diag_candidate *refit, smc_e
  * or multimodal in it: on a T_g 23 degC above the nominal the nominal value
  * is a local minimum (RMS 0.78 mm there, 0.33 mm at the truth's T_g).  So
  * the refit starts from the nominal values and from the best points of a
- * scan of T_g over its box (SMA shifts at 0); starts and scan run in
+ * scan of T_g over its box (SMA bands at nominal); starts and scan run in
  * parallel, the lowest objective (data RSS + priors) wins, the earlier
  * start on a tie: the result does not depend on the thread count. */
 #define TG_SCAN 7
+
+/* A fitted candidate's objective (data RSS + prior rows); INFINITY when it
+ * failed, so that it loses every comparison. */
+static double fitted_cost(const diag_ctx *d, const smc_diag_candidate *cd)
+{
+    return cd->status == SMC_OK ? cd->rss + smc_diag_prior_cost(d, cd) : INFINITY;
+}
 
 typedef struct {
     const diag_ctx *d;
@@ -494,7 +484,7 @@ typedef struct {
 static void scan_job(size_t i, void *user)
 {
     scan_jobs *j = user;
-    j->cost[i] = smc_diag_objective(j->d, &j->c[i]);
+    j->cost[i] = j->c[i].status == SMC_OK ? smc_diag_objective(j->d, &j->c[i]) : NAN;
 }
 
 static size_t key_index(const smc_diag_candidate *cd, const char *key)
@@ -519,6 +509,8 @@ static size_t refit_starts(const diag_ctx *d, const smc_diag_candidate *c0, smc_
     for (size_t i = 0; i < TG_SCAN; i++) {
         s[i] = *c0;
         s[i].x[g] = c0->lo[g] + (c0->hi[g] - c0->lo[g]) * (double)i / (TG_SCAN - 1);
+        if (fabs(s[i].x[g] - c0->x[g]) <= 1e-9)
+            s[i].status = SMC_EINVAL; /* c0's own T_g: the first start already, not scanned */
     }
     scan_jobs j = {d, s, cost};
     smc_pool_run(TG_SCAN, d->o->threads, scan_job, &j);
@@ -527,7 +519,7 @@ static size_t refit_starts(const diag_ctx *d, const smc_diag_candidate *c0, smc_
     while (ns < nstart) {
         size_t b = TG_SCAN;
         for (size_t i = 0; i < TG_SCAN; i++)
-            if (isfinite(cost[i]) && fabs(s[i].x[g] - c0->x[g]) > 1e-9 && (b == TG_SCAN || cost[i] < cost[b]))
+            if (isfinite(cost[i]) && (b == TG_SCAN || cost[i] < cost[b]))
                 b = i;
         if (b == TG_SCAN)
             break;
@@ -553,11 +545,9 @@ static void refit_multistart(const diag_ctx *d, smc_diag_candidate *c0)
     size_t ns = refit_starts(d, c0, s, s + TG_SCAN, nstart, &runs);
     smc_diag_candidate *st = s + TG_SCAN;
     run_all(d, st, NULL, ns, 0);
-    double cost[TG_SCAN];
     for (size_t i = 0; i < ns; i++) {
         runs += st[i].model_runs;
-        cost[i] = st[i].status == SMC_OK ? st[i].rss + smc_diag_prior_cost(d, &st[i]) : NAN;
-        if (i > 0 && isfinite(cost[i]) && !(cost[best] <= cost[i]))
+        if (fitted_cost(d, &st[i]) < fitted_cost(d, &st[best]))
             best = i;
     }
     *c0 = st[best];
@@ -604,10 +594,8 @@ static int run_singles(const diag_ctx *d, smc_diag_candidate *c, size_t n, const
     run_all(d, all, NULL, 2 * n, 0);
     for (size_t i = 0; i < n; i++) {
         smc_diag_candidate *a = &all[i], *b = &all[n + i];
-        int use_b = b->status == SMC_OK && (a->status != SMC_OK ||
-                                             b->rss + smc_diag_prior_cost(d, b) < a->rss + smc_diag_prior_cost(d, a));
-        c[i] = use_b ? *b : *a;
-        if (b->status == SMC_OK || use_b) {
+        c[i] = fitted_cost(d, b) < fitted_cost(d, a) ? *b : *a;
+        if (b->status == SMC_OK) {
             c[i].model_runs = a->model_runs + b->model_runs;
             c[i].wall_s = a->wall_s + b->wall_s;
         }
@@ -712,7 +700,6 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
     smc_diag_gap_finish(&r->hold_after);
     free(y);
     if (d->nhold) {
-        nominal_gap(d, d->ntrain, d->nhold, &r->hold_before);
         r->hold_noise_mm = pooled_noise(d, d->ntrain, d->nhold);
         r->hold_shrink_pct = w ? smc_diag_shrink_pct(r->hold_before.rms_mm, r->hold_after.rms_mm, r->hold_noise_mm) : NAN;
         r->hold_not_transferred = w && r->hold_shrink_pct < 0.5 * w->shrink_pct;
@@ -747,7 +734,8 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     for (size_t i = 0; i < d->ntrain + d->nhold; i++)
         r->noutliers += replace_spikes(d->runs[i], d->y_nom[i], noise);
     nominal_gap(d, 0, d->ntrain, &r->before);
-    holdout_nominal(d);
+    if (d->nhold) /* the ranking's held-out term needs it */
+        nominal_gap(d, d->ntrain, d->nhold, &r->hold_before);
     r->noise_mm = d->noise_mm = pooled_noise(d, 0, d->ntrain);
     d->rss_nom = r->before.rms_mm * r->before.rms_mm * (double)d->ntot;
     d->prior_w = prior_weight(&r->before);

@@ -307,19 +307,15 @@ void smc_model_id(const smc_model *m, double *id)
 
 int smc_model_atol_scale(const smc_model *m, double *scale)
 {
-    double q = fmax(m->p.effects.visco_modulus_MPa, 1.0);
-    int unit = 1;
+    double q = fmax(m->p.effects.visco_modulus_MPa, 1.0); /* MPa per strain */
     for (size_t k = 0; k < m->n; k++)
         scale[k] = 1.0;
-    if (m->sec->smp_states < 2)
-        return unit;
-    for (int e = 0; e < m->beam.ne; e++)
+    if (m->sec->smp_states < 2 || q == 1.0)
+        return 1;
+    for (int e = 0; e < m->beam.ne; e++) /* an SMP fibre's states: eps_in, then the overstress */
         for (size_t i = m->sec->n_sma; i < m->sec->n; i++)
-            if (m->sec->fib[i].material == SMC_MAT_SMP) {
-                scale[smc_beam_sec(&m->beam, e) + 1 + m->sec->fib[i].state + 1] = q;
-                unit = q == 1.0;
-            }
-    return unit;
+            scale[smc_beam_sec(&m->beam, e) + 1 + m->sec->fib[i].state + 1] = q;
+    return 0;
 }
 
 /* Everything fibre evaluations need, gathered once per call: each slot's

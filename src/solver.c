@@ -295,10 +295,6 @@ static int select_modes(ws *w, double t, int *entered, smc_error *err)
     return project_rates(w, t, err);
 }
 
-/* The algebraic unknowns stay in IDA's error test: with IDASetSuppressAlg
- * their step-to-step history went unchecked and, where the SMP softens fast
- * (zeta 0.4 -> 0.2 within 2 s, cycle 4 of a 5-cycle run), outputs interpolated
- * from it jumped by several mm. */
 /* Scalar tolerances, or a vector where an unknown is not strain-sized
  * (smc_model_atol_scale: a viscoelastic overstress in MPa, whose 1e-8 MPa
  * absolute tolerance cost 8,215 error-test failures in 10,146 steps of a
@@ -320,6 +316,10 @@ static int set_tolerances(ws *w, const smc_params *p)
     return bad;
 }
 
+/* The algebraic unknowns stay in IDA's error test: with IDASetSuppressAlg
+ * their step-to-step history went unchecked and, where the SMP softens fast
+ * (zeta 0.4 -> 0.2 within 2 s, cycle 4 of a 5-cycle run), outputs interpolated
+ * from it jumped by several mm. */
 static int ida_setup(ws *w, const smc_params *p, smc_error *err)
 {
     w->ida = IDACreate(w->ctx);

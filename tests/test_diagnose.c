@@ -253,8 +253,10 @@ Test(diagnose, heat_transfer_explains_the_isothermal_gap, .timeout = 300)
 }
 
 /* The first four blind cases (self-weight, viscoelasticity, print prestrain,
- * measurement; `make blind` runs 24): at least three named, and a median
- * held-out shrink of 70 % for those. */
+ * measurement; `make blind-same` runs 24): all four named (the weak
+ * viscoelastic one, 0.21 mm, only through the held-out run's predictive
+ * term: a T_g shift fits its training run as well), and a median held-out
+ * shrink of 90 % (measured 99.9 %).  smc's own data: a consistency check. */
 Test(diagnose, small_blind_set, .timeout = 300)
 {
     char dir[FX_DIR];
@@ -263,8 +265,8 @@ Test(diagnose, small_blind_set, .timeout = 300)
     blind_result r;
     cr_assert_eq(blind_run(&o, &r), 0);
     blind_print(&r, stderr);
-    cr_expect(r.correct >= 3, "%d of 4 named", r.correct);
-    cr_expect(r.median_hold_shrink_pct >= 70);
+    cr_expect(r.correct == 4, "%d of 4 named", r.correct);
+    cr_expect(r.median_hold_shrink_pct >= 90);
     fx_rmtree(dir);
 }
 
@@ -421,15 +423,15 @@ Test(diagnose, dev_set_no_effect_run_claims_no_effect, .timeout = 600)
 }
 
 /* case_02: a camera lag of 3 s with a -0.4 mm offset (1.78 mm RMS): the
- * measurement candidate is named, alone, against the candidates that came
- * closest to it in the full run (`make blind`: wire_offset, thermal
- * expansion, strip thickness, print prestrain; the others are 60-500
- * evidence units further), to keep `make test` short. */
+ * measurement candidate is named, alone, against the four candidates that
+ * came closest to it in the full run (`make blind` at 8e809a3: imperfect
+ * bond, wire offset, thermal expansion, strip thickness; the others are
+ * 545 or more evidence units behind it), to keep `make test` short. */
 Test(diagnose, dev_set_strong_effect_is_named_alone, .timeout = 600)
 {
     smc_measured *r;
     smc_diagnosis *d =
-        diagnose_dev_case("case_02", "nominal_refit,measurement,wire_offset,thermal_expansion,strip_thickness,print_prestrain", &r);
+        diagnose_dev_case("case_02", "nominal_refit,measurement,imperfect_bond,wire_offset,thermal_expansion,strip_thickness", &r);
     const char *name = d->best >= 0 ? d->cand[d->best].name : "";
     cr_expect(!strcmp(name, "measurement"), "winner %s (%s)", name, smc_diag_verdict_name(d->verdict));
     cr_expect(d->verdict == SMC_DIAG_EXPLAINED || d->verdict == SMC_DIAG_PARTLY);

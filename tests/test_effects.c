@@ -624,10 +624,11 @@ Test(effects, viscoelastic_step_relaxation_is_exponential)
 
 /* The overstress's absolute tolerance is a strain's (solver.atol times the
  * branch modulus): a 3-cycle viscoelastic run of the coarse self-accommodated
- * strip (400 MPa, tau 5 s, 30 s + 30 s) takes fewer than twice the elastic
- * run's steps (measured 1,982 against 1,875; 10,146 with 1e-8 MPa), and its
- * hot and settled deflections stay within 1e-3 mm of a run at rtol 1e-9
- * (measured 8e-6 and 1.1e-4 mm). */
+ * strip (400 MPa, tau 5 s, 30 s + 30 s) takes fewer than 1.2 times the
+ * elastic run's steps and 1.5 times its error-test failures (measured 1,982
+ * against 1,875 and 166 against 151; 10,146 and 8,215 with 1e-8 MPa), and its
+ * hot and settled deflections stay within 1e-4 and 5e-4 mm of a run at rtol
+ * 1e-9 (measured 8e-6 and 1.1e-4 mm). */
 Test(effects, viscoelastic_overstress_tolerance_is_a_strains, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -649,9 +650,10 @@ Test(effects, viscoelastic_overstress_tolerance_is_a_strains, .timeout = 60)
     cr_log_info("steps: elastic %ld, viscoelastic %ld (%ld error-test failures), at rtol 1e-9 %ld; max %.6f / %.6f mm, "
                 "settled %.6f / %.6f mm", el.steps, ve.steps, ve.err_fails, fine.steps, b.max_deflection_mm,
                 c.max_deflection_mm, b.settled_deflection_mm, c.settled_deflection_mm);
-    cr_expect(ve.steps < 2 * el.steps);
-    cr_expect(fabs(b.max_deflection_mm - c.max_deflection_mm) < 1e-3);
-    cr_expect(fabs(b.settled_deflection_mm - c.settled_deflection_mm) < 1e-3);
+    cr_expect(ve.steps < 1.2 * el.steps);
+    cr_expect(ve.err_fails < 1.5 * el.err_fails);
+    cr_expect(fabs(b.max_deflection_mm - c.max_deflection_mm) < 1e-4);
+    cr_expect(fabs(b.settled_deflection_mm - c.settled_deflection_mm) < 5e-4);
     smc_metrics_release(&a);
     smc_metrics_release(&b);
     smc_metrics_release(&c);
