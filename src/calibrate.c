@@ -178,7 +178,8 @@ static int cal_run(smc_calibration *c, cal_ctx *k, const smc_cal_opts *o, smc_er
     place_values(c, NULL);
     k->p = c->params;
     k->c = c;
-    smc_fit_opts fo = {o->starts, o->seed, o->max_iter, 0, o->log, k->adjust, k->keep, 0, 0};
+    smc_fit_opts fo = {.starts = o->starts, .seed = o->seed, .max_iter = o->max_iter, .log = o->log,
+                       .adjust_start = k->adjust, .keep = k->keep};
     int rc = smc_fit_run(fp, c->npar, k->n, cal_residuals, k, &fo, &c->fit, err);
     if (rc != SMC_OK)
         return rc;

@@ -16,6 +16,12 @@
 typedef struct smc_diag_eval_out {
     double *y, *T, *xi, *zeta;
     int *phase;
+    /* optional forward sensitivities (IDAS) of y to nsens parameters given
+     * by offsetof(smc_params, ...): dy[k * nsens + j]; they are of the
+     * solver's deflection_mm, so p must have the measurement effect off */
+    const size_t *sens_off;
+    size_t nsens;
+    double *dy;
 } smc_diag_eval_out;
 
 /* The protocol that drives p against run r (see smc/diagnose.h). */
@@ -52,6 +58,10 @@ typedef struct diag_ctx {
  * SMA band's shift or width) added to p's values of both of its keys, so p
  * must start from the run's base values (diagnose.c). */
 SMC_INTERNAL int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err);
+/* The registry fields a fitted parameter moves, offsetof(smc_params, ...),
+ * and by how much per unit of it (a pseudo-key two, a registry key one):
+ * their number, 0 for an unknown key. */
+SMC_INTERNAL size_t smc_diag_param_fields(const char *key, size_t off[2], double coef[2]);
 /* Fit (or, without parameters, evaluate) one candidate on the training runs:
  * its own parameters with the nuisances held, or (polish) all of them
  * together from cd->x; the outcome in cd (status, msg, x, rss, after, ...). */
@@ -64,6 +74,17 @@ SMC_INTERNAL double smc_diag_prior_cost(const diag_ctx *d, const smc_diag_candid
 /* The candidate at its fitted x on runs [0, nr): observed deflection into y
  * (all runs' samples in order). */
 SMC_INTERNAL int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err);
+/* The Jacobian of the fit's residual rows (data, then priors) at cd->x in
+ * J[row * np + j], for the columns the forward sensitivities give (have[j]
+ * set: the free model parameters of kind SMC_SENS_LIVE, when one
+ * sensitivity run costs less than the differences it replaces, central ones
+ * if central; see smc_diag_sens_pays); the fit takes the others by
+ * differences.  hold[j] (NULL: none) leaves column j out. */
+SMC_INTERNAL int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *cd, const int *hold, int central,
+                                   double *J, int *have, smc_error *err);
+/* Is one sensitivity run for k live keys cheaper than the differences it
+ * would replace (forward: k runs; central: 2 k)? */
+SMC_INTERNAL int smc_diag_sens_pays(size_t k, int central);
 /* Evidence, ranking (winner first), verdict, confidence and downgrades. */
 SMC_INTERNAL void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d);
 /* Largest change of the data's per-cycle maximum deflection over the cycles

@@ -39,12 +39,18 @@ static size_t run_samples(const fit_ctx *c)
     return n;
 }
 
-/* The measurement effect on a deflection series at the data's times. */
-static void apply_measurement(const smc_params *p, const smc_measured *r, double *y, double *tmp)
+/* The measurement effect on a deflection series at the data's times; a
+ * derivative (offset 0) goes through its linear part. */
+static void measure_series(const smc_params *p, const smc_measured *r, double offset_mm, double *y, double *tmp)
 {
     smc_lag_filter(r->t_s, y, r->n, p->effects.measurement_lag_s, tmp);
     for (size_t k = 0; k < r->n; k++)
-        y[k] = p->effects.measurement_scale * tmp[k] + p->effects.measurement_offset_mm;
+        y[k] = p->effects.measurement_scale * tmp[k] + offset_mm;
+}
+
+static void apply_measurement(const smc_params *p, const smc_measured *r, double *y, double *tmp)
+{
+    measure_series(p, r, p->effects.measurement_offset_mm, y, tmp);
 }
 
 static int same_model_params(const fit_ctx *c, const double *x)
@@ -57,6 +63,18 @@ static int same_model_params(const fit_ctx *c, const double *x)
     return 1;
 }
 
+/* p for run i of c at x: its base values with the fitted parameters set. */
+static int params_at(fit_ctx *c, size_t i, const double *x, smc_params *p)
+{
+    *p = c->base[i];
+    for (size_t j = 0; j < c->np; j++) {
+        int rc = smc_diag_set_param(p, c->keys[j], x[j], &c->err);
+        if (rc)
+            return rc;
+    }
+    return SMC_OK;
+}
+
 /* Model deflection (observed) of every run at parameters x into c->y. */
 static int fit_eval(fit_ctx *c, const double *x)
 {
@@ -64,15 +82,13 @@ static int fit_eval(fit_ctx *c, const double *x)
     size_t off = 0;
     for (size_t i = 0; i < c->nr; i++) {
         const smc_measured *r = c->d->runs[c->r0 + i];
-        smc_params p = c->base[i];
-        for (size_t j = 0; j < c->np; j++) {
-            int rc = smc_diag_set_param(&p, c->keys[j], x[j], &c->err);
-            if (rc)
-                return rc;
-        }
+        smc_params p;
+        int rc = params_at(c, i, x, &p);
+        if (rc)
+            return rc;
         if (!reuse) {
             smc_diag_eval_out o = {.y = c->cache + off};
-            int rc = smc_diag_eval(&p, r, &o, &c->err);
+            rc = smc_diag_eval(&p, r, &o, &c->err);
             c->runs++;
             if (rc)
                 return rc;
@@ -105,6 +121,124 @@ static int fit_residual(const double *x, double *res, void *user)
         if (c->sd[j] > 0)
             res[off++] = c->d->prior_w * (x[j] - c->mean[j]) / c->sd[j];
     return SMC_OK;
+}
+
+/* ---- the fit's Jacobian from forward sensitivities ---------------------- */
+
+/* The model columns a sensitivity run gives: parameters whose fields are all
+ * of kind SMC_SENS_LIVE (a twin costs two models per key) and not
+ * post-processing.  The fields to carry go into off[*noff], and column j
+ * takes coef[j][i] of field slot[j][i]. */
+typedef struct {
+    int use[SMC_DIAG_MAX_PAR];
+    size_t nf[SMC_DIAG_MAX_PAR], slot[SMC_DIAG_MAX_PAR][2];
+    double coef[SMC_DIAG_MAX_PAR][2];
+    size_t off[2 * SMC_DIAG_MAX_PAR], noff;
+    int ncol;
+} sens_cols;
+
+static size_t field_slot(sens_cols *s, size_t off)
+{
+    for (size_t i = 0; i < s->noff; i++)
+        if (s->off[i] == off)
+            return i;
+    s->off[s->noff] = off;
+    return s->noff++;
+}
+
+static void choose_sens_columns(const fit_ctx *c, const int *want, sens_cols *s)
+{
+    memset(s, 0, sizeof *s);
+    for (size_t j = 0; j < c->np; j++) {
+        size_t off[2], nf = want[j] && !c->post[j] ? smc_diag_param_fields(c->keys[j], off, s->coef[j]) : 0;
+        int live = nf > 0;
+        for (size_t i = 0; i < nf; i++)
+            live &= smc_model_param_sens_kind(off[i]) == SMC_SENS_LIVE;
+        if (!live)
+            continue;
+        s->use[j] = 1;
+        s->nf[j] = nf;
+        for (size_t i = 0; i < nf; i++)
+            s->slot[j][i] = field_slot(s, off[i]);
+        s->ncol++;
+    }
+}
+
+/* Run i's rows of the chosen columns, from rows0 on: its sensitivity run
+ * (the measurement chain, linear, applied to each column after it). */
+static int sens_run_rows(fit_ctx *c, const sens_cols *s, size_t i, const double *x, size_t row0, double *J,
+                         double *work)
+{
+    const smc_measured *r = c->d->runs[c->r0 + i];
+    size_t n = r->n, ns = s->noff;
+    double *y = work, *dy = y + n, *col = dy + n * ns, *tmp = col + n;
+    smc_params p;
+    int rc = params_at(c, i, x, &p);
+    if (rc)
+        return rc;
+    smc_params q = p;
+    q.effects.measurement = 0; /* the sensitivities are of the solver's (then measured) deflection */
+    smc_diag_eval_out o = {.y = y, .sens_off = s->off, .nsens = ns, .dy = dy};
+    rc = smc_diag_eval(&q, r, &o, &c->err);
+    c->runs++;
+    for (size_t j = 0; !rc && j < c->np; j++) {
+        if (!s->use[j])
+            continue;
+        for (size_t k = 0; k < n; k++) {
+            col[k] = 0;
+            for (size_t f = 0; f < s->nf[j]; f++)
+                col[k] += s->coef[j][f] * dy[k * ns + s->slot[j][f]];
+        }
+        if (c->measure)
+            measure_series(&p, r, 0.0, col, tmp);
+        for (size_t k = 0; k < n; k++)
+            J[(row0 + k) * c->np + j] = col[k];
+    }
+    return rc;
+}
+
+/* A sensitivity run for k live keys costs about 1.5 + 0.6 k plain runs on
+ * a drive that follows the data's temperature column (measured on a
+ * blind-same training run, 241 samples: k = 1 / 2 / 3 / 5 -> 2.4 / 2.5 /
+ * 4.1 / 4.5; make bench's bench_sens_cost on a config drive: 1.9 to 2.6 /
+ * 2.3 / 2.5 to 3.8 / 3.5 to 4.2).  Against central differences (2 k: the
+ * covariance at the solution) that pays from k = 2.  Against the
+ * iterations' forward differences (k) it would from k = 4, by 10 % of a
+ * Jacobian at k = 5, and there it did not: nominal_refit and
+ * stress_free_temps on a blind-same case took 1.1-1.8 s either way (3
+ * repeats) along a different path, so the iterations keep differences. */
+int smc_diag_sens_pays(size_t k, int central)
+{
+    return central && 1.5 + 0.6 * (double)k < 2.0 * (double)k;
+}
+
+/* smc_fit_jac_fn: the chosen columns of every run, then the prior rows. */
+static int fit_jacobian(const double *x, const int *want, int central, double *J, int *have, void *user)
+{
+    fit_ctx *c = user;
+    sens_cols s;
+    choose_sens_columns(c, want, &s);
+    if (!s.ncol || !smc_diag_sens_pays((size_t)s.ncol, central))
+        return SMC_OK;
+    size_t nmax = 0, row = 0;
+    for (size_t i = 0; i < c->nr; i++)
+        nmax = c->d->runs[c->r0 + i]->n > nmax ? c->d->runs[c->r0 + i]->n : nmax;
+    double *work = malloc(nmax * (s.noff + 3) * sizeof *work);
+    int rc = work ? SMC_OK : smc_error_set(&c->err, SMC_ENOMEM, "diagnosis: out of memory");
+    for (size_t i = 0; !rc && i < c->nr; row += c->d->runs[c->r0 + i]->n, i++)
+        rc = sens_run_rows(c, &s, i, x, row, J, work);
+    free(work);
+    for (size_t a = 0; !rc && a < c->np; a++) {
+        if (!(c->sd[a] > 0))
+            continue;
+        for (size_t j = 0; j < c->np; j++)
+            if (s.use[j])
+                J[row * c->np + j] = j == a ? c->d->prior_w / c->sd[a] : 0.0;
+        row++;
+    }
+    for (size_t j = 0; !rc && j < c->np; j++)
+        have[j] = s.use[j];
+    return rc;
 }
 
 static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate *cd, size_t r0, size_t nr)
@@ -228,7 +362,8 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
                                  .fixed = hold[j], .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50,
                                  .spread = spread};
     smc_fit_opts fo = {.starts = starts, .xtol = 1e-4, .seed = c->d->o->seed, .max_iter = max_iter,
-                      .fd_step = 1e-3}; /* above the integrator's noise (rtol 1e-6) */
+                      .fd_step = 1e-3, /* above the integrator's noise (rtol 1e-6) */
+                      .jacobian = fit_jacobian};
     smc_fit_result res;
     memset(&res, 0, sizeof res);
     int rc = smc_fit_run(par, cd->np, c->d->ntot + c->nprior, fit_residual, c, &fo, &res, &c->err);
@@ -425,6 +560,22 @@ int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr,
         smc_error_set(err, rc, "diagnosis: %s on all runs: %s", cd->name, c.err.msg);
     else
         memcpy(y, c.y, run_samples(&c) * sizeof *y);
+    fit_ctx_free(&c);
+    return rc;
+}
+
+int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *cd, const int *hold, int central, double *J,
+                      int *have, smc_error *err)
+{
+    fit_ctx c;
+    int want[SMC_DIAG_MAX_PAR];
+    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
+    for (size_t j = 0; j < cd->np; j++)
+        want[j] = !(hold && hold[j]), have[j] = 0;
+    if (!rc)
+        rc = fit_jacobian(cd->x, want, central, J, have, &c);
+    if (rc)
+        smc_error_set(err, rc, "diagnosis: %s: %s", cd->name, c.err.msg);
     fit_ctx_free(&c);
     return rc;
 }

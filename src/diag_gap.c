@@ -131,18 +131,35 @@ int smc_diag_drive(const smc_params *p, const smc_measured *r, smc_protocol **ou
     return smc_protocol_alloc(p, out, err);
 }
 
-/* Linear interpolation of a trajectory column at time t (k: search hint). */
-static double interp(const smc_trajectory *tr, size_t off, double t, size_t *k)
+/* The trajectory's segment [k, k + 1] holding time t (k: search hint, moved
+ * on) and the weight of its end, in [0, 1]. */
+static double segment_at(const smc_trajectory *tr, double t, size_t *k)
 {
     while (*k + 2 < tr->n && tr->s[*k + 1].t_s <= t)
         (*k)++;
     const smc_sample *a = &tr->s[*k], *b = &tr->s[*k + 1 < tr->n ? *k + 1 : *k];
-    double va = *(const double *)((const char *)a + off), vb = *(const double *)((const char *)b + off);
     if (b->t_s <= a->t_s)
-        return va;
+        return 0;
     double w = (t - a->t_s) / (b->t_s - a->t_s);
-    w = w < 0 ? 0 : (w > 1 ? 1 : w);
+    return w < 0 ? 0 : (w > 1 ? 1 : w);
+}
+
+/* Linear interpolation of a trajectory column at time t (k: search hint). */
+static double interp(const smc_trajectory *tr, size_t off, double t, size_t *k)
+{
+    double w = segment_at(tr, t, k);
+    const smc_sample *a = &tr->s[*k], *b = &tr->s[*k + 1 < tr->n ? *k + 1 : *k];
+    double va = *(const double *)((const char *)a + off), vb = *(const double *)((const char *)b + off);
     return va + w * (vb - va);
+}
+
+/* The deflection's sensitivities at time t, interpolated as the deflection. */
+static void interp_sens(const smc_trajectory *tr, double t, size_t *k, double *dy)
+{
+    double w = segment_at(tr, t, k);
+    size_t a = *k, b = *k + 1 < tr->n ? *k + 1 : *k, ns = tr->nsens;
+    for (size_t j = 0; j < ns; j++)
+        dy[j] = (1 - w) * tr->ddefl_dp[a * ns + j] + w * tr->ddefl_dp[b * ns + j];
 }
 
 /* Phase of sample k from the model's wire temperature, martensite and
@@ -174,13 +191,17 @@ int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out 
     if (!rc)
         rc = smc_model_alloc(p, &m, err);
     size_t ns = r->n < 200 ? 200 : r->n;
-    smc_solve_opts so = {.samples = ns};
+    smc_solve_opts so = {.samples = ns, .sens_offsets = o->sens_off, .nsens = o->nsens};
     if (!rc)
         rc = smc_solve(m, pr, &so, &tr, err);
     for (size_t k = 0, h = 0; !rc && k < r->n; k++) {
         double t = r->t_s[k];
         size_t h0 = h;
         o->y[k] = interp(tr, offsetof(smc_sample, true_deflection_mm), t, &h);
+        if (o->nsens) {
+            h = h0;
+            interp_sens(tr, t, &h, o->dy + k * o->nsens);
+        }
         if (o->T) {
             h = h0;
             o->T[k] = interp(tr, offsetof(smc_sample, heat.T_wire_C), t, &h);

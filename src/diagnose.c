@@ -109,6 +109,22 @@ int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err)
     return rc ? rc : set_number(p, nu->key_b, get_number(p, nu->key_b) + nu->cb * v, err);
 }
 
+size_t smc_diag_param_fields(const char *key, size_t off[2], double coef[2])
+{
+    const nuisance_info *nu = find_nuisance(key);
+    const char *k[2] = {nu && nu->key_b ? nu->key_a : key, nu && nu->key_b ? nu->key_b : NULL};
+    double c[2] = {nu && nu->key_b ? nu->ca : 1.0, nu && nu->key_b ? nu->cb : 0.0};
+    size_t n = 0;
+    for (size_t i = 0; i < 2 && k[i]; i++) {
+        const smc_param_info *pi = smc_param_find(k[i], NULL);
+        if (!pi)
+            return 0;
+        off[n] = pi->offset;
+        coef[n++] = c[i];
+    }
+    return n;
+}
+
 /* ---- candidate set ---- */
 
 /* Switch settings of an effect: its switch and its requirements ("" for a
@@ -356,7 +372,7 @@ static int nominal_runs(diag_ctx *d, size_t nruns, smc_error *err)
             free(xi);
             return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
         }
-        smc_diag_eval_out o = {d->y_nom[i], d->T[i], xi, xi + r->n, d->phase[i]};
+        smc_diag_eval_out o = {.y = d->y_nom[i], .T = d->T[i], .xi = xi, .zeta = xi + r->n, .phase = d->phase[i]};
         rc = smc_diag_eval(&p, r, &o, err);
         free(xi);
         if (rc) {

@@ -140,6 +140,9 @@ typedef struct fit_ctx {
     int have_last;
     double h_fwd, h_ctr;   /* difference steps in z */
     double xtol;           /* step-size convergence test */
+    smc_fit_jac_fn jac;    /* the caller's Jacobian (NULL: differences only) */
+    double *Jx;            /* its n x np values in x */
+    int *want, *have;      /* np: columns asked for, columns it filled */
 } fit_ctx;
 
 static void z_to_full(fit_ctx *c, const double *z)
@@ -202,27 +205,64 @@ static void jac_column(fit_ctx *c, const gsl_vector *z, size_t k, int central, g
         gsl_matrix_set(J, i, k, (c->fp[i] - c->fm[i]) / (central ? 2.0 * h : h));
 }
 
-/* Forward differences: the iterations only need a descent model. */
-static int gsl_df(const gsl_vector *z, void *vc, gsl_matrix *J)
+/* The columns of J (in z) that the caller's Jacobian gives at z, by the
+ * chain rule J_z = J_x dx/dz; c->have[j] marks them (none without one, or
+ * when it refuses the point or gives a non-finite value). */
+static void user_columns(fit_ctx *c, const gsl_vector *z, int central, gsl_matrix *J)
 {
-    fit_ctx *c = vc;
-    double *f0 = malloc(c->n * sizeof *f0);
-    if (!f0)
-        return GSL_ENOMEM;
-    f_at(c, z, f0);
+    memset(c->have, 0, c->np * sizeof *c->have);
+    if (!c->jac)
+        return;
+    z_to_full(c, z->data);
+    for (size_t j = 0; j < c->np; j++)
+        c->want[j] = !c->par[j].fixed;
+    if (c->jac(c->x, c->want, central, c->Jx, c->have, c->user) != SMC_OK) {
+        memset(c->have, 0, c->np * sizeof *c->have);
+        return;
+    }
     for (size_t k = 0; k < c->nfree; k++) {
-        memcpy(c->fm, f0, c->n * sizeof *f0);
-        jac_column(c, z, k, 0, J);
+        size_t j = c->idx[k];
+        double d = dx_dz(&c->par[j], gsl_vector_get(z, k));
+        for (size_t i = 0; c->have[j] && i < c->n; i++)
+            c->have[j] = isfinite(c->Jx[i * c->np + j]);
+        for (size_t i = 0; c->have[j] && i < c->n; i++)
+            gsl_matrix_set(J, i, k, c->Jx[i * c->np + j] * d);
+    }
+}
+
+/* The columns the caller's Jacobian left by differences: forward in the
+ * iterations (they only need a descent model), central at the solution
+ * (the covariance). */
+static int difference_columns(fit_ctx *c, const gsl_vector *z, int central, gsl_matrix *J)
+{
+    double *f0 = NULL;
+    for (size_t k = 0; k < c->nfree; k++) {
+        if (c->have[c->idx[k]])
+            continue;
+        if (!central && !f0) {
+            if (!(f0 = malloc(c->n * sizeof *f0)))
+                return GSL_ENOMEM;
+            f_at(c, z, f0);
+        }
+        if (!central)
+            memcpy(c->fm, f0, c->n * sizeof *f0);
+        jac_column(c, z, k, central, J);
     }
     free(f0);
     return GSL_SUCCESS;
 }
 
-/* Central differences at the solution, for the covariance. */
+static int gsl_df(const gsl_vector *z, void *vc, gsl_matrix *J)
+{
+    fit_ctx *c = vc;
+    user_columns(c, z, 0, J);
+    return difference_columns(c, z, 0, J);
+}
+
 static void central_jacobian(fit_ctx *c, const gsl_vector *z, gsl_matrix *J)
 {
-    for (size_t k = 0; k < c->nfree; k++)
-        jac_column(c, z, k, 1, J);
+    user_columns(c, z, 1, J);
+    difference_columns(c, z, 1, J);
 }
 
 /* ---- one solver run -------------------------------------------------------- */
@@ -615,7 +655,8 @@ static void finish(fit_ctx *c, const fit_work *k, smc_fit_result *res)
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
 {
-    fit_ctx c = {par, np, n, 0, NULL, NULL, fn, user, 0, opts->adjust_start, NULL, NULL, NULL, NULL, NULL, 0, 0, 0, 0};
+    fit_ctx c = {.par = par, .np = np, .n = n, .fn = fn, .user = user, .adjust = opts->adjust_start,
+                 .jac = opts->jacobian};
     c.h_fwd = opts->fd_step > 0 ? opts->fd_step : FD_STEP_FWD;
     c.h_ctr = fmax(c.h_fwd, FD_STEP_CTR);
     c.xtol = opts->xtol > 0 ? opts->xtol : 1e-9;
@@ -634,7 +675,11 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
     c.fm = malloc(n * sizeof *c.fm);
     c.zlast = malloc(c.nfree * sizeof *c.zlast);
     c.flast = malloc(n * sizeof *c.flast);
-    if (!c.idx || !c.x || !c.zt || !c.fp || !c.fm || !c.zlast || !c.flast || work_alloc(&k, &c, opts->seed)) {
+    c.Jx = c.jac ? malloc(n * np * sizeof *c.Jx) : NULL;
+    c.want = malloc(np * sizeof *c.want);
+    c.have = calloc(np, sizeof *c.have);
+    if (!c.idx || !c.x || !c.zt || !c.fp || !c.fm || !c.zlast || !c.flast || (c.jac && !c.Jx) || !c.want || !c.have ||
+        work_alloc(&k, &c, opts->seed)) {
         rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
         goto done;
     }
@@ -672,6 +717,9 @@ done:
     free(c.fm);
     free(c.zlast);
     free(c.flast);
+    free(c.Jx);
+    free(c.want);
+    free(c.have);
     return rc;
 }
 

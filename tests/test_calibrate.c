@@ -100,6 +100,69 @@ Test(calibrate, fit_recovers_exponential_within_standard_errors_and_flags_no_eff
     smc_fit_result_free(&r);
 }
 
+/* The caller's Jacobian (smc_fit_opts.jacobian) for some columns, the rest
+ * by differences: the same fit as differences alone (values to 1e-6 of
+ * their standard error, standard errors to 1e-4 relative: the analytic
+ * columns are exact, the differences' are good to about 1e-6), with fewer
+ * residual calls; one that refuses every point falls back to differences
+ * (the very same fit). */
+typedef struct expo_counted {
+    expo e;
+    int calls, refuse;
+} expo_counted;
+
+static int expo_counted_residuals(const double *x, double *r, void *user)
+{
+    expo_counted *c = user;
+    c->calls++;
+    return expo_residuals(x, r, &c->e);
+}
+
+/* d r / d A and d r / d k only (c left to differences). */
+static int expo_jacobian(const double *x, const int *want, int central, double *J, int *have, void *user)
+{
+    (void)central;
+    const expo_counted *c = user;
+    if (c->refuse)
+        return SMC_ESOLVER;
+    for (int i = 0; i < 40; i++) {
+        double g = exp(-x[1] * c->e.t[i]);
+        J[i * 4 + 0] = g;
+        J[i * 4 + 1] = -x[0] * c->e.t[i] * g;
+    }
+    have[0] = want[0];
+    have[1] = want[1];
+    return SMC_OK;
+}
+
+Test(calibrate, fit_takes_the_callers_jacobian_columns_and_differences_for_the_rest)
+{
+    smc_fit_param par[4] = {{"A", 1.0, 0.1, 10, 0, 1, 0, 0}, {"k", 0.3, 0.01, 5, 0, 0, 0, 0},
+                            {"c", 0.0, -INFINITY, INFINITY, 0, 0, 0, 0}, {"fixed", 1.0, 0, 2, 1, 0, 0, 0}};
+    smc_fit_result r[3];
+    int calls[3];
+    smc_error err = {0, ""};
+    for (int m = 0; m < 3; m++) {
+        expo_counted c = {.refuse = m == 2};
+        make_expo(&c.e, 2.0, 0.7, 0.5, 0.01);
+        smc_fit_opts o = {.starts = 1, .seed = 1, .jacobian = m ? expo_jacobian : NULL};
+        cr_assert_eq(smc_fit_run(par, 4, 40, expo_counted_residuals, &c, &o, &r[m], &err), SMC_OK, "%s", err.msg);
+        calls[m] = c.calls;
+    }
+    for (int j = 0; j < 3; j++) {
+        cr_log_info("%s: differences %.9g +- %.6g, with the Jacobian %.9g +- %.6g", par[j].name, r[0].x[j], r[0].se[j],
+                    r[1].x[j], r[1].se[j]);
+        cr_expect(fabs(r[1].x[j] - r[0].x[j]) < 1e-6 * r[0].se[j], "%s", par[j].name);
+        cr_expect(fabs(r[1].se[j] / r[0].se[j] - 1) < 1e-4, "%s", par[j].name);
+        cr_expect_eq(r[2].x[j], r[0].x[j], "a refusing Jacobian: differences, the same fit");
+    }
+    cr_log_info("residual calls: differences %d, with the Jacobian %d, refusing %d", calls[0], calls[1], calls[2]);
+    cr_expect_lt(calls[1], calls[0]);
+    cr_expect_eq(calls[2], calls[0]);
+    for (int m = 0; m < 3; m++)
+        smc_fit_result_free(&r[m]);
+}
+
 Test(calibrate, fit_reports_a_parameter_pushed_onto_its_bound)
 {
     expo e;

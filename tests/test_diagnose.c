@@ -146,7 +146,7 @@ Test(diagnose, phases_follow_the_model_state, .timeout = 60)
     double *y = malloc(4 * r->n * sizeof *y);
     int *ph = malloc(r->n * sizeof *ph), count[SMC_DIAG_NPHASE] = {0};
     double Tlo[SMC_DIAG_NPHASE], Thi[SMC_DIAG_NPHASE];
-    smc_diag_eval_out o = {y, y + r->n, y + 2 * r->n, y + 3 * r->n, ph};
+    smc_diag_eval_out o = {.y = y, .T = y + r->n, .xi = y + 2 * r->n, .zeta = y + 3 * r->n, .phase = ph};
     smc_error e = {0, ""};
     cr_assert_eq(smc_diag_eval(&p, r, &o, &e), SMC_OK, "%s", e.msg);
     for (int k = 0; k < SMC_DIAG_NPHASE; k++)
@@ -438,4 +438,83 @@ Test(diagnose, dev_set_strong_effect_is_named_alone, .timeout = 600)
     cr_expect_eq(d->best, 0, "ranking[0] is the winner");
     smc_diagnosis_free(d);
     smc_measured_free(r);
+}
+
+/* The fit's Jacobian from the IDAS forward sensitivities (smc_diag_jacobian)
+ * against central differences of the model (smc_diag_predict, step 0.05
+ * degC; rtol 1e-9, where steps of 0.01 to 0.5 degC agree to 1e-4 of a
+ * column): the five nuisances of the blind design at T_g = tg, plainly or
+ * through the measurement chain (a lag and a scale are linear, so the
+ * columns go through them), plus the prior rows.  The columns' error has an
+ * absolute floor of about 1e-4 to 1e-3 mm/degC (column norms over the
+ * run's samples; the same at rtol 1e-7 to 1e-10, so not the integrator's):
+ * measured at T_g 47 / 70 degC, the SMA columns (0.2 to 4 mm/degC) within
+ * 5.6e-5 to 7.1e-4 relative, the T_g column 5.3e-4 mm/degC off a column of
+ * 0.0096 at 47 and 6.3e-4 relative of 1.51 at 70.  Bound: 1e-3 of
+ * max(column, 1 mm/degC). */
+static void check_sens_jacobian(const char *sets, double tg)
+{
+    smc_params nom = nominal("configs/paper-self-accommodated.ini", coarse);
+    apply(&nom, drive);
+    apply(&nom, "solver.rtol=1e-9 solver.atol=1e-11");
+    char dir[FX_DIR];
+    fx_mkdtemp(dir);
+    smc_measured *run = measured(&nom, drive, NULL, dir, "run.csv");
+    smc_diag_opts o = {.threads = 1};
+    diag_ctx d = {.nominal = &nom, .runs = &run, .ntrain = 1, .ntot = run->n, .prior_w = 0.3, .o = &o};
+    smc_diag_candidate cd = {.name = "nominal_refit", .np = 5};
+    snprintf(cd.sets, sizeof cd.sets, "%s", sets);
+    const char *keys[5] = {"smp.Tg_C", "sma.reverse_shift_C", "sma.forward_shift_C", "sma.reverse_width_C",
+                           "sma.forward_width_C"};
+    const double x[5] = {tg, 2.0, -3.0, 1.5, -1.0};
+    for (size_t j = 0; j < 5; j++) {
+        snprintf(cd.key[j], sizeof cd.key[j], "%s", keys[j]);
+        cd.x[j] = x[j], cd.lo[j] = -100, cd.hi[j] = 100, cd.nuisance[j] = 1, cd.prior_sd[j] = 5;
+    }
+    cd.prior_mean[0] = nom.smp.Tg_C;
+    size_t n = run->n, rows = n + 5;
+    double *J = calloc(rows * 5, sizeof *J), *yp = malloc(n * sizeof *yp), *ym = malloc(n * sizeof *ym);
+    int have[5];
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_diag_jacobian(&d, &cd, NULL, 0, J, have, &e), SMC_OK, "%s", e.msg);
+    for (size_t j = 0; j < 5; j++)
+        cr_expect_not(have[j], "the iterations keep forward differences (smc_diag_sens_pays)");
+    cr_expect(smc_diag_sens_pays(2, 1) && !smc_diag_sens_pays(1, 1), "central: from 2 keys");
+    cr_assert_eq(smc_diag_jacobian(&d, &cd, NULL, 1, J, have, &e), SMC_OK, "%s", e.msg);
+    for (size_t j = 0; j < 5; j++) {
+        cr_assert(have[j], "column %s not from the sensitivities", keys[j]);
+        smc_diag_candidate t = cd;
+        t.x[j] = x[j] + 0.05;
+        cr_assert_eq(smc_diag_predict(&d, &t, 1, yp, &e), SMC_OK, "%s", e.msg);
+        t.x[j] = x[j] - 0.05;
+        cr_assert_eq(smc_diag_predict(&d, &t, 1, ym, &e), SMC_OK, "%s", e.msg);
+        double num = 0, den = 0;
+        for (size_t k = 0; k < n; k++) {
+            double fd = (yp[k] - ym[k]) / 0.1;
+            num += (J[k * 5 + j] - fd) * (J[k * 5 + j] - fd);
+            den += fd * fd;
+        }
+        cr_log_info("T_g %.0f, %s: |J_sens - J_fd| = %.2e mm/degC of |J_fd| = %.3g (%.1e relative)", tg, keys[j],
+                    sqrt(num), sqrt(den), sqrt(num / den));
+        cr_expect_gt(den, 0, "%s moves nothing", keys[j]);
+        cr_expect_lt(sqrt(num), 1e-3 * fmax(sqrt(den), 1.0), "%s", keys[j]);
+        for (size_t a = 0; a < 5; a++)
+            cr_expect_float_eq(J[(n + a) * 5 + j], a == j ? 0.3 / 5 : 0.0, 1e-15, "prior row %zu", a);
+    }
+    free(J);
+    free(yp);
+    free(ym);
+    smc_measured_free(run);
+    fx_rmtree(dir);
+}
+
+Test(diagnose, fit_jacobian_from_sensitivities_matches_differences, .timeout = 120)
+{
+    check_sens_jacobian("", 47.0);
+    check_sens_jacobian("", 70.0);
+}
+
+Test(diagnose, fit_jacobian_from_sensitivities_through_the_measurement_chain, .timeout = 120)
+{
+    check_sens_jacobian("effects.measurement=on effects.measurement_lag_s=2 effects.measurement_scale=0.9", 47.0);
 }

@@ -5,8 +5,9 @@
  * units.  Bounded parameters are fitted through a smooth unbounded variable z:
  *   both bounds  x = lo + (hi - lo) (1 + tanh z) / 2   (log_scale: the same on ln x)
  *   lower only   x = lo + exp z,   upper only  x = hi - exp z,   none  x = z
- * so the trust-region solver (Levenberg-Marquardt; Jacobian by central
- * differences with an absolute step in z) never leaves the box.  Errors are reported in x: the Jacobian of
+ * so the trust-region solver (Levenberg-Marquardt; Jacobian from the caller's
+ * smc_fit_jac_fn where it has a column, else by differences with an absolute
+ * step in z) never leaves the box.  Errors are reported in x: the Jacobian of
  * the solver, J_z, is mapped by the chain rule J_x = J_z diag(dz/dx), and
  * Cov(x) = s^2 (J_x^T J_x)^-1 with s^2 = RSS / (n - free) (pseudo-inverse of
  * the column-scaled matrix; directions below SMC_FIT_RCOND are treated as
@@ -27,6 +28,15 @@
 
 /** Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
 typedef int (*smc_fit_fn)(const double *x, double *r, void *user);
+
+/** Optional Jacobian of the residuals in x: J[i * np + j] = d r_i / d x_j
+ *  for the columns j with want[j] set that it can (or, by its cost, wants
+ *  to) give, each marked in have[j] (zeroed by the caller); the solver
+ *  takes the others by differences, all of them if it returns non-zero.
+ *  central: the alternative is central differences (2 residual calls per
+ *  column, at the solution for the covariance) rather than forward ones
+ *  (1 call, in the iterations). */
+typedef int (*smc_fit_jac_fn)(const double *x, const int *want, int central, double *J, int *have, void *user);
 
 typedef struct smc_fit_param {
     const char *name; /* for messages, e.g. "smp.u_per_C" */
@@ -57,6 +67,7 @@ typedef struct smc_fit_opts {
     double fd_step;      /* forward-difference step in z (0: 1e-7, for residuals exact to round-off;
                             residuals from an adaptive time integrator need about 1e-3) */
     double xtol;         /* converged when steps in z fall below this relative size (0: 1e-9) */
+    smc_fit_jac_fn jacobian; /* optional (NULL: every column by differences), also for the covariance */
 } smc_fit_opts;
 
 /** Per-parameter diagnostics (bit flags). */
