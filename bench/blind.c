@@ -165,6 +165,42 @@ static int named_column(const char *name, int label)
     return first >= 0 ? first : (refit >= 0 ? refit : BLIND_NLABEL + 1);
 }
 
+/* The development set's scoring rules (../shared/tools/score-blind.py) on
+ * one answer: a claim is a verdict other than "unexplained" or "no
+ * significant gap" naming something; nominal_refit names no added effect.
+ * A strong effect (signature >= 1 mm) is right when named, a weak one also
+ * when no added effect is claimed, the nominal constants' case (label 5)
+ * when none is; a spurious partner is a right answer naming another added
+ * effect; a wrong claim a miss that claims an added effect, or a spurious
+ * partner; confidently wrong a wrong claim with the verdict "explained". */
+typedef struct {
+    int right, spurious, wrong, confident;
+} rules_score;
+
+static rules_score score_by_rules(const char *name, int verdict, int label, double sig)
+{
+    char buf[96], *save = NULL;
+    int added = 0, hit = 0;
+    snprintf(buf, sizeof buf, "%s", name);
+    for (char *t = strtok_r(buf, "+", &save); t; t = strtok_r(NULL, "+", &save)) {
+        if (!strcmp(t, "nominal_refit") || !strcmp(t, "unexplained"))
+            continue;
+        added++;
+        hit += label < 5 && !strcmp(t, labels[label]);
+    }
+    int claims = verdict != SMC_DIAG_UNEXPLAINED && verdict != SMC_DIAG_NO_GAP && added > 0;
+    rules_score r = {0, 0, 0, 0};
+    if (label == 5)
+        r.right = !claims;
+    else if (claims && hit)
+        r.right = 1, r.spurious = added > hit;
+    else
+        r.right = sig < 1.0 && !claims;
+    r.wrong = (claims && !r.right) || r.spurious;
+    r.confident = r.wrong && verdict == SMC_DIAG_EXPLAINED;
+    return r;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -200,16 +236,22 @@ static int one_case(const blind_opts *o, const smc_params *nom, int c, blind_res
              smc_diagnose(nom, &m[0], 1, &m[1], 1, &dop, &d, &e);
     const char *name = !rc && d->best >= 0 ? d->cand[d->best].name : "unexplained";
     int col = rc ? BLIND_NLABEL + 1 : named_column(name, label);
+    rules_score rs = rc ? (rules_score){0, 0, 0, 0} : score_by_rules(name, d->verdict, label, sig);
     res->cases++;
     res->failed += rc != 0;
     res->confusion[label][col]++;
+    res->rules_right += rs.right;
+    res->spurious += rs.spurious;
+    res->wrong_claims += rs.wrong;
+    res->confidently_wrong += rs.confident;
     if (col == label) {
         res->correct++;
         shrink[(*nshrink)++] = d->hold_shrink_pct;
     }
     if (o->log)
-        fprintf(o->log, "case %02d  hidden %-18s named %-34s %s  signature %.3f mm  train shrink %5.1f %%  held-out %5.1f %%  "
-                "%4.0f s  [%s]%s%s\n", c, labels[label], name, col == label ? "ok   " : "WRONG", sig,
+        fprintf(o->log, "case %02d  hidden %-18s named %-34s %s %-12s  signature %.3f mm  train shrink %5.1f %%  "
+                "held-out %5.1f %%  %4.0f s  [%s]%s%s\n", c, labels[label], name, col == label ? "ok   " : "WRONG",
+                rs.right ? (rs.spurious ? "rules: OK+" : "rules: OK") : (rs.wrong ? "rules: CLAIM" : "rules: MISS"), sig,
                 rc ? NAN : (d->best >= 0 ? d->cand[d->best].shrink_pct : NAN), rc ? NAN : d->hold_shrink_pct,
                 rc ? NAN : d->wall_s, hidden, rc ? "  error: " : "", rc ? e.msg : "");
     smc_diagnosis_free(d);
@@ -256,4 +298,7 @@ void blind_print(const blind_result *r, FILE *f)
     fprintf(f, "\nidentified %d of %d (%.1f %%), %d failed; median held-out shrink of the identified %.1f %%; %.0f s\n",
             r->correct, r->cases, 100.0 * r->correct / (r->cases ? r->cases : 1), r->failed, r->median_hold_shrink_pct,
             r->wall_s);
+    fprintf(f, "by the development set's rules (score-blind.py): %d of %d right (%.1f %%, %d with a spurious partner), "
+            "%d wrong claims, %d confidently wrong\n", r->rules_right, r->cases,
+            100.0 * r->rules_right / (r->cases ? r->cases : 1), r->spurious, r->wrong_claims, r->confidently_wrong);
 }

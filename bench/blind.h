@@ -23,6 +23,10 @@ typedef struct blind_opts {
 
 typedef struct blind_result {
     int cases, correct, failed;
+    /* the development set's rules (../shared/tools/score-blind.py): a weak
+     * effect (signature < 1 mm) is also right when nothing is claimed, the
+     * nominal constants' case when no added effect is */
+    int rules_right, spurious, wrong_claims, confidently_wrong;
     /* rows: hidden label; columns: named effect (labels, then "unexplained", then other) */
     int confusion[BLIND_NLABEL][BLIND_NLABEL + 2];
     double median_hold_shrink_pct; /* over correctly named cases */
