@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "commands.h"
@@ -274,20 +275,59 @@ static void remove_stale_plots(const char *dir, const char *name)
     closedir(d);
 }
 
+/* Run cmd (gnuplot: its stderr comes through the pipe, its stdout goes to
+ * /dev/null) keeping the last line it wrote in msg (gnuplot's error comes
+ * last); returns its wait status, -1 if it could not be started. */
+static int run_gnuplot(const char *cmd, char *msg, size_t len)
+{
+    char line[512];
+    FILE *p = popen(cmd, "r");
+    msg[0] = '\0';
+    if (!p)
+        return -1;
+    while (fgets(line, sizeof line, p)) {
+        line[strcspn(line, "\r\n")] = '\0';
+        if (line[strspn(line, " \t^")])
+            snprintf(msg, len, "%s", line);
+    }
+    return pclose(p);
+}
+
 void smc_cli_plot(const char *cmd_name, const char *dir, const char *name, const char *vars)
 {
-    char pd[SMC_PATH_LEN], cmd[4 * SMC_PATH_LEN], tmp[SMC_PATH_LEN + 96], png[SMC_PATH_LEN + 64];
+    char pd[SMC_PATH_LEN], gp[SMC_PATH_LEN + 64], cmd[4 * SMC_PATH_LEN + 4096], tmp[SMC_PATH_LEN + 96],
+        png[SMC_PATH_LEN + 64], msg[512];
     plots_dir(pd, sizeof pd);
-    if (strpbrk(dir, "'\"\\$`") || strpbrk(pd, "'\"\\$`")) { /* the paths go through a shell */
-        fprintf(stderr, "smc %s: warning: no %s.png: the output path has quote or shell characters\n", cmd_name, name);
+    snprintf(gp, sizeof gp, "%s/%s.gp", pd, name);
+    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp.%ld", dir, name, (long)getpid());
+    snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    /* the paths and the variables go through a shell, in quotes */
+    if (strpbrk(dir, "'\"\\$`") || strpbrk(gp, "'\"\\$`") || strpbrk(vars, "\"\\$`")) {
+        fprintf(stderr, "smc %s: warning: no %s: quote or shell characters in the output path or plot variables\n",
+                cmd_name, png);
+        return;
+    }
+    if (access(gp, R_OK)) {
+        fprintf(stderr, "smc %s: warning: no %s: plot script %s not found (SMC_PLOTS_DIR sets the plots directory)\n",
+                cmd_name, png, gp);
+        return;
+    }
+    int n = snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s' 2>&1 >/dev/null", dir, tmp, vars, gp);
+    if (n < 0 || (size_t)n >= sizeof cmd) {
+        fprintf(stderr, "smc %s: warning: no %s: the gnuplot command is too long\n", cmd_name, png);
         return;
     }
     remove_stale_plots(dir, name);
-    snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp.%ld", dir, name, (long)getpid());
-    snprintf(png, sizeof png, "%s/%s.png", dir, name);
-    snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s/%s.gp' 2>/dev/null", dir, tmp, vars, pd, name);
-    if (system(cmd) != 0 || rename(tmp, png) != 0) {
-        unlink(tmp);
-        fprintf(stderr, "smc %s: warning: could not render %s (is gnuplot installed? plots dir %s)\n", cmd_name, png, pd);
-    }
+    int st = run_gnuplot(cmd, msg, sizeof msg);
+    if (st == 0 && rename(tmp, png) == 0)
+        return;
+    int e = errno;
+    unlink(tmp);
+    fprintf(stderr, "smc %s: warning: no %s: ", cmd_name, png);
+    if (st == 0)
+        fprintf(stderr, "%s\n", strerror(e));
+    else if (st != -1 && WIFEXITED(st) && WEXITSTATUS(st) == 127) /* the shell's "command not found" */
+        fputs("gnuplot is not installed (Debian: apt-get install gnuplot-nox)\n", stderr);
+    else
+        fprintf(stderr, "plot script %s failed: %s\n", gp, msg[0] ? msg : "gnuplot gave no message");
 }

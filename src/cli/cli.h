@@ -71,8 +71,9 @@ void smc_cli_log(void *user, int level, const char *msg);
 smc_logger smc_cli_logger(const char *cmd, int level);
 
 /* Render DIR/NAME.png from plots/NAME.gp (gnuplot, with dir and out set and
- * the extra assignments vars, e.g. "xcol='a'"), atomically; a missing gnuplot
- * is a warning. */
+ * the extra assignments vars, e.g. "xcols='a'"), atomically.  A failure is a
+ * warning naming its cause: gnuplot missing, or the script and gnuplot's
+ * error message. */
 void smc_cli_plot(const char *cmd, const char *dir, const char *name, const char *vars);
 
 #endif
