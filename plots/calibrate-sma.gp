@@ -2,7 +2,7 @@
 # SMA law (lines); reads dir/calibration.csv of smc calibrate sma (one data
 # set per block), nsets = number of blocks, stresses = their stresses in MPa
 # ("100 200"); writes out.
-set terminal pngcairo size 900,560 font ",11"
+set terminal pngcairo noenhanced size 900,560 font ",11"
 set output out
 set datafile separator ","
 set key top right

@@ -1,11 +1,11 @@
 # Storage modulus vs temperature: DMA data and the fitted SMP law for both
 # mixtures (reads dir/calibration.csv of smc calibrate smp, writes out).
-set terminal pngcairo size 900,560 font ",11"
+set terminal pngcairo noenhanced size 900,560 font ",11"
 set output out
 set datafile separator ","
 set key top right
 set logscale y
-set format y "10^{%L}"
+set format y "%g"
 set xlabel "temperature (°C)"
 set ylabel "storage modulus E' (MPa)"
 set grid

@@ -1,5 +1,5 @@
 # Data vs nominal vs corrected model per run (reads dir/series.csv, one gnuplot index per run).
-set terminal pngcairo size 1000,560 font ",11"
+set terminal pngcairo noenhanced size 1000,560 font ",11"
 set output out
 set datafile separator ","
 set key top right
