@@ -1,15 +1,15 @@
-# Beam shapes y(x) at the sampled times (reads dir/shapes.csv, writes out).
-set terminal pngcairo size 900,520 font ",11"
+# Beam shapes y(x) at the sampled times of the first and the last cycle (and of
+# cycle, if set; see shape_blocks.gpi); reads dir/shapes.csv, writes out.
+set terminal pngcairo noenhanced size 900,520 font ",11"
 set output out
 set datafile separator ","
 set key outside right
-set xlabel "x (mm)"
-set ylabel "y (mm)"
+set xlabel "x_mm"
+set ylabel "y_mm"
 set size ratio -1
 set grid
 f = dir."/shapes.csv"
-stats f using 1 nooutput
-n = STATS_blocks
-array T[n]
-do for [k=1:n] { stats f index (k-1) using 1 nooutput; T[k] = STATS_min }
-plot for [k=1:n] f index (k-1) using 3:4 with lines lw 2 title sprintf("t = %.1f s", T[k])
+here = "./"
+do for [i=1:strlen(ARG0)] { if (ARG0[i:i] eq "/") { here = ARG0[1:i] } }
+load here."shape_blocks.gpi"
+plot for [b in sel] f index (b + 0) using 3:4 with lines lw 2 dt dash(b + 1) lc colour(b + 1) title title_of(b + 1)

@@ -15,8 +15,10 @@
 #include "smc/solver.h"
 
 #define MAX_SHAPES 64
+#define SHAPE_CYCLES ((MAX_SHAPES - 1) / 3) /* cycles "auto" samples: 3 times each */
 
-/* "auto": start, mid-heating, end of heating and end of each cycle. */
+/* "auto": start, mid-heating, end of heating and end of each cycle (of
+ * SHAPE_CYCLES cycles at most, the first and the last among them). */
 static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, size_t *n)
 {
     *n = 0;
@@ -33,8 +35,11 @@ static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, s
         }
         return SMC_EXIT_OK;
     }
+    /* more cycles than fit: SHAPE_CYCLES of them spread evenly from the first to the last */
+    int nc = pr->cycles < SHAPE_CYCLES ? pr->cycles : SHAPE_CYCLES;
     t[(*n)++] = pr->t[0];
-    for (int c = 0; c < pr->cycles && *n + 3 <= MAX_SHAPES; c++) {
+    for (int j = 0; j < nc; j++) {
+        int c = nc == pr->cycles ? j : (int)lround((double)j * (pr->cycles - 1) / (nc - 1));
         double t0 = pr->cycle_start[c], th = pr->cycle_heat_end[c];
         double t1 = c + 1 < pr->cycles ? pr->cycle_start[c + 1] : smc_protocol_t_end(pr);
         t[(*n)++] = 0.5 * (t0 + th);
@@ -42,6 +47,39 @@ static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, s
         t[(*n)++] = t1;
     }
     return SMC_EXIT_OK;
+}
+
+/* Cycle (from 1) of time t: a cycle's end belongs to it, the start to cycle 1. */
+static int cycle_at(const smc_protocol *pr, double t)
+{
+    int c = 1;
+    while (c < pr->cycles && t > pr->cycle_start[c] + 1e-9 * (1 + fabs(t)))
+        c++;
+    return c;
+}
+
+/* The plots; shapes.gp and thermal_map.gp get cycle_of, the cycle of each
+ * shape time (they draw the first and the last cycle), the thermal map also
+ * the SMP cell grid. */
+static void plot(const char *out, const smc_params *p, const smc_protocol *pr, const smc_trajectory *tr,
+                 int cycle_plot)
+{
+    char vars[MAX_SHAPES * 8 + 256] = "cycle_of='";
+    size_t n = strlen(vars);
+    for (size_t k = 0; k < tr->nshape && k < MAX_SHAPES; k++)
+        n += (size_t)snprintf(vars + n, sizeof vars - n, "%s%d", k ? " " : "", cycle_at(pr, tr->shape_t[k]));
+    snprintf(vars + n, sizeof vars - n, "'");
+    smc_cli_plot("run", out, "deflection", "");
+    smc_cli_plot("run", out, "shapes", vars);
+    if (cycle_plot)
+        smc_cli_plot("run", out, "cycles", "");
+    if (p->thermal.model == SMC_THERMAL_CONDUCTION) {
+        n = strlen(vars);
+        snprintf(vars + n, sizeof vars - n, "; ny=%d; nz=%d; width_mm=%.9g; thickness_mm=%.9g",
+                 p->section.smp_width_cells, p->section.smp_thickness_cells, p->geometry.width_mm,
+                 p->geometry.thickness_mm);
+        smc_cli_plot("run", out, "thermal_map", vars);
+    }
 }
 
 static void progress(void *user, double t, double te)
@@ -88,12 +126,7 @@ static int simulate(const char *config, const smc_params *p, const char *out, in
     if (!ex && rc)
         ex = smc_cli_fail("run", &err, smc_cli_exit_code(rc));
     if (!ex) {
-        smc_cli_plot("run", out, "deflection", "");
-        smc_cli_plot("run", out, "shapes", "");
-        if (cycle_plot)
-            smc_cli_plot("run", out, "cycles", "");
-        if (p->thermal.model == SMC_THERMAL_CONDUCTION)
-            smc_cli_plot("run", out, "thermal_map", "");
+        plot(out, p, pr, tr, cycle_plot);
         printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt.max_deflection_mm,
                mt.settled_deflection_mm);
         if (cycle_plot && mt.periodic_from_cycle)
