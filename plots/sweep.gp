@@ -1,13 +1,98 @@
-# Max and settled deflection vs one swept input (reads dir/sweep.csv, column xcol;
-# writes out): with sma.wire_count swept, against the SMA volume ratio (Fig. 12 analogue).
-set terminal pngcairo size 900,520 font ",11"
-set output out
+# The metrics of a sweep, one panel each: max_deflection_mm,
+# settled_deflection_mm and stroke_mm (reads dir/sweep.csv, writes out).
+# Points whose status is not "ok" are left out and counted in the title.
+# smc sweep sets (src/cli/sweep.c):
+#   layout   "curves": the metrics against one axis, one curve per combination
+#                      of the other axes (ngroups of them, titles G[1..ngroups]);
+#            "map": two axes as a heat map, a cell per point;
+#            "scatter": each metric against each plotted axis, points only
+#   xcols    the column of each plotted axis, in order (words)
+#   texts    1 for an axis of text values (enum or on/off): plotted at its
+#            value index, the values as tick labels; 0 for a number
+#   strides, counts   the value index of a point on axis a is
+#            (point / stride) % count; curve g runs from point start(g) in
+#            steps of the stride
 set datafile separator ","
 set datafile columnheaders
-set key top left
-set xlabel xcol
-set ylabel "deflection (mm)"
+f = dir."/sweep.csv"
+if (!exists("layout")) layout = "curves"
+if (!exists("texts")) texts = "0"
+if (!exists("strides")) strides = "1"
+if (!exists("counts")) counts = "1000000"
+if (!exists("ngroups")) ngroups = 1
+if (!exists("G")) { array G[ngroups]; do for [g=1:ngroups] { G[g] = "" } }
+metrics = "max_deflection_mm settled_deflection_mm stroke_mm"
+nx = layout eq "scatter" ? words(xcols) : 1
+tall = layout eq "scatter"
+W = tall ? 330 * nx + 120 : 1350
+keyrows = ngroups > 1 ? (ngroups + 1) / 2 : 0  # the key of the curves: two columns below the panels
+H = tall ? 900 : 480 + 20 * keyrows
+# margins in pixels: left, right, bottom (room for the key of the curves), top
+pad(l, r, b, t) = sprintf("margins %g, %g, %g, %g", l * 1.0 / W, 1 - r * 1.0 / W, b * 1.0 / H, 1 - t * 1.0 / H)
+set terminal pngcairo noenhanced size W, H font ",10"
+set output out
+
+stats f using (strcol("status") eq "ok" ? 0 : 1) nooutput
+npoints = STATS_records
+nok = npoints - STATS_sum
+head = sprintf("sweep.csv: %d points", npoints).(STATS_sum > 0 ? sprintf(", %d not ok (not drawn)", STATS_sum) : "")
+
+col(a) = word(xcols, a)
+text(a) = word(texts, a) eq "1"
+count(a) = int(word(counts, a))
+idx(a) = (int(column("point")) / int(word(strides, a))) % count(a)
+ok(m) = strcol("status") eq "ok" ? column(m) : NaN
+# curve g: xn points from start(g) in steps of xs (a scatter panel: all points)
+curves = layout eq "curves"
+xs = curves ? int(word(strides, 1)) : 1
+xn = curves ? count(1) : npoints
+start(g) = (g / xs) * xn * xs + g % xs
+# about ten tick labels per axis of text values
+lab(a) = idx(a) % ceil(count(a) / 10.0) == 0 ? strcol(col(a)) : ""
+# using-spec of axis a: the value index and its label for text, else the value
+# (sorted along a curve)
+sorted = curves ? " smooth unique" : ""
+xuse(a) = text(a) ? sprintf("(idx(%d)):(ok(m)):xtic(lab(%d))", a, a) : sprintf("(column('%s')):(ok(m))%s", col(a), sorted)
+style = layout eq "scatter" ? "points pt 7 ps 0.6" : "linespoints lw 2 pt 7 ps 0.8"
 set grid
-set yrange [0:*]
-plot dir."/sweep.csv" using (column(xcol)):(column("max_deflection_mm")) with linespoints lw 2 pt 7 title "max deflection", \
-     "" using (column(xcol)):(column("settled_deflection_mm")) with linespoints lw 2 pt 5 title "settled deflection"
+set ylabel "mm"
+set format y "%.4g"
+set format cb "%.4g"
+
+draw = nok > 0 ? layout : "nothing"
+if (draw eq "nothing") {
+    unset border
+    unset tics
+    unset ylabel
+    set label "no point is ok: see the status and error columns of sweep.csv" at graph 0.5, 0.5 center
+    set title head
+    plot [0:1] [0:1] NaN notitle
+}
+if (draw eq "map") {
+    eval "set multiplot layout 1, 3 title head ".pad(80, 90, 60, 60).sprintf(" spacing %g", 170.0 / W)
+    set xlabel col(1)
+    set ylabel col(2)
+    unset grid
+    do for [m in metrics] {
+        set title m
+        plot f using (idx(1)):(idx(2)):(ok(m)):xtic(lab(1)):ytic(lab(2)) with image notitle
+    }
+    unset multiplot
+}
+if (draw eq "curves" || draw eq "scatter") {
+    eval sprintf("set multiplot layout %d, %d title head ", tall ? 3 : 1, tall ? nx : 3).pad(80, 30, 60 + 20 * keyrows, 60).sprintf(" spacing %g, %g", 90.0 / W, 90.0 / H)
+    set autoscale fix
+    set offsets graph 0.08, graph 0.08, graph 0.05, graph 0.05
+    set key at screen 0.5, 0.01 center bottom vertical maxrows (keyrows > 0 ? keyrows : 1) box
+    do for [m in metrics] {
+        do for [a=1:nx] {
+            set title m
+            set xlabel col(a)
+            if (text(a) && count(a) > 4) { set xtics rotate by -30 } else { set xtics norotate }
+            if (m ne word(metrics, 1) || a > 1 || ngroups == 1) { unset key }
+            eval sprintf("plot for [g=0:ngroups-1] f every xs::start(g)::start(g) + (xn - 1) * xs using %s with %s title G[g+1]", xuse(a), style)
+            set xtics autofreq
+        }
+    }
+    unset multiplot
+}

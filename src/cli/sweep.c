@@ -1,6 +1,7 @@
 /* smc sweep SWEEP.ini [--out DIR] [--threads N]: a resumable, threaded
  * parameter sweep (see smc/sweep.h); sweep.csv, sweep.json and sweep.png. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -36,17 +37,159 @@ static int write_summary(const char *dir, const smc_sweep *s, const smc_sweep_st
     return smc_cli_out_close("sweep", &o, 1);
 }
 
-/* sweep.png: max and settled deflection vs the first axis (vs the SMA volume
- * ratio when the wire count is swept: the paper's Figure 12). */
+/* ---- sweep.png (plots/sweep.gp) ------------------------------------------- */
+
+#define MAX_CURVES 8       /* curves per panel: more would need a key larger than the plot */
+#define MAX_SCATTER_AXES 4 /* scatter: panels per metric */
+#define LABEL_LEN 80       /* a curve's title: two fit side by side in the key */
+
+/* printf onto the end of buf; 0 if it did not fit. */
+static int append(char *buf, size_t len, const char *fmt, ...)
+{
+    size_t n = strlen(buf);
+    va_list ap;
+    va_start(ap, fmt);
+    int w = vsnprintf(buf + n, len - n, fmt, ap);
+    va_end(ap);
+    return w >= 0 && (size_t)w < len - n;
+}
+
+/* The value index of point i on axis k is (i / stride) % count (factorial:
+ * the last axis varies fastest; zip and lhs: the point itself). */
+static void axis_index(const smc_sweep *s, size_t k, size_t *stride, size_t *count)
+{
+    *stride = 1;
+    *count = s->npoints;
+    if (s->mode != SMC_SWEEP_FACTORIAL)
+        return;
+    for (size_t j = k + 1; j < s->naxes; j++)
+        *stride *= s->axes[j].n;
+    *count = s->axes[k].n;
+}
+
+/* What sweep.gp draws (see plots/sweep.gp): the layout, the axes it plots
+ * and the curves per panel. */
+typedef struct {
+    const char *layout;
+    size_t ax[MAX_SCATTER_AXES], nax, groups;
+} plot_plan;
+
+/* Curves against the axis with the most values (one per combination of the
+ * others) when there are at most MAX_CURVES; else a map of two axes, or each
+ * metric against each axis (also for lhs, whose points have no order). */
+static plot_plan plan(const smc_sweep *s)
+{
+    plot_plan pl = {"scatter", {0, 1, 2, 3}, s->naxes < MAX_SCATTER_AXES ? s->naxes : MAX_SCATTER_AXES, 1};
+    size_t kx = 0;
+    if (s->mode == SMC_SWEEP_LHS)
+        return pl;
+    for (size_t k = 1; s->mode == SMC_SWEEP_FACTORIAL && k < s->naxes; k++)
+        if (s->axes[k].n > s->axes[kx].n)
+            kx = k;
+    size_t groups = s->mode == SMC_SWEEP_FACTORIAL ? s->npoints / s->axes[kx].n : 1;
+    if (groups <= MAX_CURVES) {
+        pl.layout = "curves";
+        pl.ax[0] = kx;
+        pl.nax = 1;
+        pl.groups = groups;
+    } else if (s->naxes == 2) {
+        pl.layout = "map";
+        pl.nax = 2;
+    }
+    return pl;
+}
+
+static int is_text(const smc_param_info *info)
+{
+    return info->type == SMC_PT_ENUM || info->type == SMC_PT_BOOL;
+}
+
+/* Axis k's column: sma.wire_count is drawn against the SMA volume ratio
+ * (the paper's Figure 12) except on a map, whose cells are the axes' values. */
+static void axis_column(const smc_sweep *s, size_t k, int map, char *buf, size_t len)
+{
+    const smc_param_info *info = s->axes[k].info;
+    if (!map && !strcmp(info->section, "sma") && !strcmp(info->key, "wire_count"))
+        snprintf(buf, len, "sma_volume_ratio");
+    else
+        snprintf(buf, len, "%s.%s", info->section, info->key);
+}
+
+/* xcols, texts, strides and counts of the plotted axes. */
+static int axis_vars(const smc_sweep *s, const plot_plan *pl, char *vars, size_t len)
+{
+    static const char *const names[] = {"xcols", "texts", "strides", "counts"};
+    int ok = 1, map = !strcmp(pl->layout, "map");
+    for (int v = 0; v < 4; v++) {
+        ok &= append(vars, len, "%s='", names[v]);
+        for (size_t j = 0; j < pl->nax; j++) {
+            char col[SMC_PATH_LEN];
+            size_t k = pl->ax[j], stride, count;
+            axis_column(s, k, map, col, sizeof col);
+            axis_index(s, k, &stride, &count);
+            size_t text = is_text(s->axes[k].info) && strcmp(col, "sma_volume_ratio");
+            if (v == 0)
+                ok &= append(vars, len, "%s%s", j ? " " : "", col);
+            else
+                ok &= append(vars, len, "%s%zu", j ? " " : "", v == 1 ? text : v == 2 ? stride : count);
+        }
+        ok &= append(vars, len, "'; ");
+    }
+    return ok;
+}
+
+/* The title of a curve: the values of the other axes (those with more than
+ * one value) at its point i. */
+static void curve_title(const smc_sweep *s, size_t kx, size_t i, char *title, size_t len)
+{
+    smc_params p;
+    double in[SMC_SWEEP_MAX_AXES];
+    title[0] = '\0';
+    smc_sweep_point(s, i, &p, in, NULL);
+    for (size_t k = 0; k < s->naxes; k++) {
+        const smc_param_info *info = s->axes[k].info;
+        char val[64];
+        if (k == kx || s->axes[k].n < 2)
+            continue;
+        if (info->type == SMC_PT_DOUBLE)
+            snprintf(val, sizeof val, "%.6g", in[k]);
+        else
+            smc_param_get_text(&p, info, val, sizeof val);
+        if (!append(title, len, "%s%s.%s = %s", title[0] ? ", " : "", info->section, info->key, val)) {
+            memcpy(title + len - 4, "...", 4); /* cut short */
+            return;
+        }
+    }
+}
+
+/* G[g]: the title of curve g, whose first point is
+ * (g / stride) * count * stride + g % stride (sweep.gp's start()). */
+static int curve_titles(const smc_sweep *s, const plot_plan *pl, char *vars, size_t len)
+{
+    size_t stride, count;
+    axis_index(s, pl->ax[0], &stride, &count);
+    int ok = append(vars, len, "array G[%zu]; ", pl->groups);
+    for (size_t g = 0; g < pl->groups; g++) {
+        char title[LABEL_LEN];
+        curve_title(s, pl->ax[0], (g / stride) * count * stride + g % stride, title, sizeof title);
+        ok &= append(vars, len, "G[%zu]='%s'; ", g + 1, title);
+    }
+    return ok;
+}
+
+/* sweep.png: the sweep's metrics against its axes, laid out by plots/sweep.gp. */
 static void plot(const char *dir, const smc_sweep *s)
 {
-    char vars[160];
-    int wire = !strcmp(s->axes[0].info->section, "sma") && !strcmp(s->axes[0].info->key, "wire_count");
-    if (wire)
-        snprintf(vars, sizeof vars, "xcol='sma_volume_ratio'");
+    char vars[4096] = "";
+    plot_plan pl = plan(s);
+    int ok = append(vars, sizeof vars, "layout='%s'; ngroups=%zu; ", pl.layout, pl.groups) &&
+             axis_vars(s, &pl, vars, sizeof vars);
+    if (ok && !strcmp(pl.layout, "curves"))
+        ok = curve_titles(s, &pl, vars, sizeof vars);
+    if (ok)
+        smc_cli_plot("sweep", dir, "sweep", vars);
     else
-        snprintf(vars, sizeof vars, "xcol='%s.%s'", s->axes[0].info->section, s->axes[0].info->key);
-    smc_cli_plot("sweep", dir, "sweep", vars);
+        fprintf(stderr, "smc sweep: warning: no %s/sweep.png: the plot variables are too long\n", dir);
 }
 
 int smc_cmd_sweep(int argc, char **argv)
