@@ -99,6 +99,31 @@ static inline char *fx_slurp(const char *path)
     return s;
 }
 
+/* A complete PNG: its signature, and its IEND chunk at the end (anything
+ * shorter is a torn file); width and height (may be NULL) from its IHDR. */
+static inline int fx_png_complete_size(const char *path, unsigned *width, unsigned *height)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+    unsigned char head[24], tail[12];
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    int ok = fread(head, 1, 24, f) == 24 && !memcmp(head, sig, 8) && !memcmp(head + 12, "IHDR", 4) &&
+             fseek(f, -12, SEEK_END) == 0 && fread(tail, 1, 12, f) == 12 && !memcmp(tail, iend, 12);
+    fclose(f);
+    if (ok && width)
+        *width = (unsigned)head[16] << 24 | (unsigned)head[17] << 16 | (unsigned)head[18] << 8 | head[19];
+    if (ok && height)
+        *height = (unsigned)head[20] << 24 | (unsigned)head[21] << 16 | (unsigned)head[22] << 8 | head[23];
+    return ok;
+}
+
+static inline int fx_png_complete(const char *path)
+{
+    return fx_png_complete_size(path, NULL, NULL);
+}
+
 /* Run $SMC_BIN (default build/smc) with args (NULL-terminated, without
  * argv[0]); stdout and stderr go to dir/stdout.txt and dir/stderr.txt.
  * Returns the exit status, or -1 if the program did not exit normally. */

@@ -641,21 +641,6 @@ static char *mask_after(char *text, const char *const *keys)
 static const char *const wall_keys[] = {"\"wall_time_s\": ", "\"wall_s\": ", "Wall time ", "\"computed\": ",
                                         "\"resumed\": ", NULL};
 
-/* A PNG ends with its IEND chunk; anything shorter is a torn file. */
-static int png_complete(const char *path)
-{
-    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    static const unsigned char iend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
-    unsigned char head[8], tail[12];
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return 0;
-    int ok = fread(head, 1, 8, f) == 8 && !memcmp(head, sig, 8) && fseek(f, -12, SEEK_END) == 0 &&
-             fread(tail, 1, 12, f) == 12 && !memcmp(tail, iend, 12);
-    fclose(f);
-    return ok;
-}
-
 /* Each output file of out is absent or equal to the one in ref (text files,
  * wall times masked; PNGs complete); other entries are only temporaries. */
 static void check_outputs(const char *out, const char *ref, const char *const *names, int iter, int *present)
@@ -667,7 +652,7 @@ static void check_outputs(const char *out, const char *ref, const char *const *n
             continue;
         (*present)++;
         if (strstr(names[k], ".png")) {
-            cr_expect(png_complete(p), "kill %d: %s is not a complete PNG", iter, p);
+            cr_expect(fx_png_complete(p), "kill %d: %s is not a complete PNG", iter, p);
             continue;
         }
         char *a = mask_after(slurp_at(out, names[k]), wall_keys), *b = mask_after(slurp_at(ref, names[k]), wall_keys);
