@@ -54,10 +54,19 @@ lab(a) = idx(a) % ceil(count(a) / 10.0) == 0 ? strcol(col(a)) : ""
 sorted = curves ? " smooth unique" : ""
 xuse(a) = text(a) ? sprintf("(idx(%d)):(ok(m)):xtic(lab(%d))", a, a) : sprintf("(column('%s')):(ok(m))%s", col(a), sorted)
 style = layout eq "scatter" ? "points pt 7 ps 0.6" : "linespoints lw 2 pt 7 ps 0.8"
+# rng: the value range of metric m (eval limits), at least minspan wide so
+# that solver noise on a constant metric (1e-5 mm) does not fill a panel
+minspan = 0.01
+min(a, b) = a < b ? a : b
+max(a, b) = a > b ? a : b
+limits = "set autoscale; stats f using (ok(m)) nooutput; "\
+         ."lo = min(STATS_min, 0.5 * (STATS_min + STATS_max - minspan)); "\
+         ."hi = max(STATS_max, 0.5 * (STATS_min + STATS_max + minspan)); "\
+         ."rng = sprintf('[%.9g:%.9g]', lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo))"
 set grid
 set ylabel "mm"
-set format y "%.4g"
-set format cb "%.4g"
+set format y "%.6g"
+set format cb "%.6g"
 
 draw = nok > 0 ? layout : "nothing"
 if (draw eq "nothing") {
@@ -75,16 +84,20 @@ if (draw eq "map") {
     unset grid
     do for [m in metrics] {
         set title m
+        eval limits
+        eval "set cbrange ".rng
         plot f using (idx(1)):(idx(2)):(ok(m)):xtic(lab(1)):ytic(lab(2)) with image notitle
     }
     unset multiplot
 }
 if (draw eq "curves" || draw eq "scatter") {
     eval sprintf("set multiplot layout %d, %d title head ", tall ? 3 : 1, tall ? nx : 3).pad(80, 30, 60 + 20 * keyrows, 60).sprintf(" spacing %g, %g", 90.0 / W, 90.0 / H)
-    set autoscale fix
-    set offsets graph 0.08, graph 0.08, graph 0.05, graph 0.05
+    set offsets graph 0.08, graph 0.08, 0, 0
     set key at screen 0.5, 0.01 center bottom vertical maxrows (keyrows > 0 ? keyrows : 1) box
     do for [m in metrics] {
+        eval limits
+        set autoscale xfix
+        eval "set yrange ".rng
         do for [a=1:nx] {
             set title m
             set xlabel col(a)
