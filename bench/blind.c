@@ -165,14 +165,16 @@ static int named_column(const char *name, int label)
     return first >= 0 ? first : (refit >= 0 ? refit : BLIND_NLABEL + 1);
 }
 
-/* The development set's scoring rules (../shared/tools/score-blind.py) on
- * one answer: a claim is a verdict other than "unexplained" or "no
- * significant gap" naming something; nominal_refit names no added effect.
- * A strong effect (signature >= 1 mm) is right when named, a weak one also
- * when no added effect is claimed, the nominal constants' case (label 5)
- * when none is; a spurious partner is a right answer naming another added
- * effect; a wrong claim a miss that claims an added effect, or a spurious
- * partner; confidently wrong a wrong claim with the verdict "explained". */
+/* The development set's scoring rules, as ../shared/tools/score-blind.py
+ * codes them, on one answer: a claim is a verdict other than "unexplained"
+ * or "no significant gap" with a name (nominal_refit counts as a name
+ * here, but not as an added effect).  A strong effect (signature >= 1 mm)
+ * is right when named; a weak one also when nothing is claimed (so a
+ * refit-only answer with a claim verdict is a miss); the nominal constants'
+ * case (label 5, scored as the set's "none") when no added effect is
+ * claimed.  A spurious partner is a right answer naming another added
+ * effect; a wrong claim a miss that claims, or a spurious partner;
+ * confidently wrong a wrong claim with the verdict "explained". */
 typedef struct {
     int right, spurious, wrong, confident;
 } rules_score;
@@ -180,18 +182,18 @@ typedef struct {
 static rules_score score_by_rules(const char *name, int verdict, int label, double sig)
 {
     char buf[96], *save = NULL;
-    int added = 0, hit = 0;
+    int added = 0, hit = 0, named = strcmp(name, "unexplained") != 0;
     snprintf(buf, sizeof buf, "%s", name);
-    for (char *t = strtok_r(buf, "+", &save); t; t = strtok_r(NULL, "+", &save)) {
-        if (!strcmp(t, "nominal_refit") || !strcmp(t, "unexplained"))
+    for (char *t = strtok_r(buf, "+", &save); named && t; t = strtok_r(NULL, "+", &save)) {
+        if (!strcmp(t, "nominal_refit"))
             continue;
         added++;
         hit += label < 5 && !strcmp(t, labels[label]);
     }
-    int claims = verdict != SMC_DIAG_UNEXPLAINED && verdict != SMC_DIAG_NO_GAP && added > 0;
+    int claims = verdict != SMC_DIAG_UNEXPLAINED && verdict != SMC_DIAG_NO_GAP && named;
     rules_score r = {0, 0, 0, 0};
     if (label == 5)
-        r.right = !claims;
+        r.right = !(claims && added);
     else if (claims && hit)
         r.right = 1, r.spurious = added > hit;
     else
@@ -249,8 +251,9 @@ static int one_case(const blind_opts *o, const smc_params *nom, int c, blind_res
         shrink[(*nshrink)++] = d->hold_shrink_pct;
     }
     if (o->log)
-        fprintf(o->log, "case %02d  hidden %-18s named %-34s %s %-12s  signature %.3f mm  train shrink %5.1f %%  "
+        fprintf(o->log, "case %02d  hidden %-18s named %-34s %s %-16s %-12s  signature %.3f mm  train shrink %5.1f %%  "
                 "held-out %5.1f %%  %4.0f s  [%s]%s%s\n", c, labels[label], name, col == label ? "ok   " : "WRONG",
+                rc ? "-" : smc_diag_verdict_name(d->verdict),
                 rs.right ? (rs.spurious ? "rules: OK+" : "rules: OK") : (rs.wrong ? "rules: CLAIM" : "rules: MISS"), sig,
                 rc ? NAN : (d->best >= 0 ? d->cand[d->best].shrink_pct : NAN), rc ? NAN : d->hold_shrink_pct,
                 rc ? NAN : d->wall_s, hidden, rc ? "  error: " : "", rc ? e.msg : "");
