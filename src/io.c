@@ -408,12 +408,37 @@ void smc_json_string(FILE *f, const char *s)
 {
     fputc('"', f);
     for (; s && *s; s++) {
-        if (*s == '"' || *s == '\\')
-            fputc('\\', f);
-        if ((unsigned char)*s >= 0x20)
-            fputc(*s, f);
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\')
+            fprintf(f, "\\%c", c);
+        else if (c == '\n' || c == '\t')
+            fprintf(f, "\\%c", c == '\n' ? 'n' : 't');
+        else if (c < 0x20)
+            fprintf(f, "\\u%04x", c);
+        else
+            fputc(c, f);
     }
     fputc('"', f);
+}
+
+void smc_json_string_array(FILE *f, const char *const *v, size_t n)
+{
+    fputc('[', f);
+    for (size_t i = 0; i < n; i++) {
+        fputs(i ? ", " : "", f);
+        smc_json_string(f, v[i]);
+    }
+    fputc(']', f);
+}
+
+void smc_json_trace(FILE *f, const smc_trace *t)
+{
+    fputs(",\n  \"command_line\": ", f);
+    smc_json_string_array(f, t->argv, t->argc);
+    fputs(",\n  \"overrides\": ", f);
+    smc_json_string_array(f, t->sets, t->nsets);
+    fputs(",\n  \"working_directory\": ", f);
+    smc_json_string(f, t->cwd);
 }
 
 void smc_json_number(FILE *f, double v)

@@ -61,8 +61,25 @@ const char *smc_table_col_name(const smc_table *t, size_t i);
 char *smc_trim(char *s);
 
 /** A JSON string literal of s (quotes and backslashes escaped, control
- * characters dropped). */
+ * characters as \n, \t or \u00XX; NULL is ""). */
 void smc_json_string(FILE *f, const char *s);
+/** A JSON array of the n strings v (smc_json_string each), on one line. */
+void smc_json_string_array(FILE *f, const char *const *v, size_t n);
+
+/** How a result was made, as its JSON files record it: the command line
+ * (program name first), the --set overrides in order, and the working
+ * directory relative paths of the command line start from. */
+typedef struct smc_trace {
+    const char *const *argv;
+    size_t argc;
+    const char *const *sets;
+    size_t nsets;
+    const char *cwd;
+} smc_trace;
+/** The members "command_line" and "overrides" (string arrays) and
+ * "working_directory" of a JSON object: a comma ending the member before
+ * them, then each on its own line, indented by two spaces. */
+void smc_json_trace(FILE *f, const smc_trace *t);
 /** A number with 10 significant digits, or null when it is not finite. */
 void smc_json_number(FILE *f, double v);
 
