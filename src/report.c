@@ -93,6 +93,7 @@ static void write_summary(FILE *f, const report_src *src)
     const smc_params *p = info->params;
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
     smc_json_string(f, info->config_path);
+    smc_json_trace(f, &info->trace);
     fputs(",\n  \"max_deflection_mm\": ", f);
     json_num9(f, mt->max_deflection_mm);
     fputs(",\n  \"settled_deflection_mm\": ", f);

@@ -6,6 +6,7 @@
 #define SMC_REPORT_H
 
 #include "smc/common.h"
+#include "smc/io.h"
 #include "smc/metrics.h"
 #include "smc/params.h"
 #include "smc/solver.h"
@@ -13,6 +14,7 @@
 typedef struct smc_report_info {
     const char *config_path; /* recorded in summary.json */
     const smc_params *params;
+    smc_trace trace;         /* recorded in summary.json (smc_json_trace) */
 } smc_report_info;
 
 /** Write the result files of a run into dir (created if missing), plus

@@ -123,6 +123,13 @@ int smc_cli_parse(int argc, char **argv, unsigned common, const smc_cli_opt *opt
     int only_pos = 0;
     memset(a, 0, sizeof *a);
     a->cmd = argv[0];
+    if (argc >= SMC_CLI_MAX_LINE)
+        return smc_cli_usage(a->cmd, "more than %d arguments", SMC_CLI_MAX_LINE - 2);
+    a->line[a->nline++] = "smc";
+    for (int i = 0; i < argc; i++)
+        a->line[a->nline++] = argv[i];
+    if (!getcwd(a->cwd, sizeof a->cwd))
+        a->cwd[0] = '\0';
     for (int i = 1; i < argc; i++) {
         int rc = SMC_EXIT_OK;
         if (!only_pos && !strcmp(argv[i], "--"))
@@ -165,6 +172,88 @@ int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p)
         rc = smc_error_set(&err, e.code, "%s with --set: %s", config, e.msg);
     }
     return rc == SMC_OK ? SMC_EXIT_OK : smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc));
+}
+
+smc_trace smc_cli_trace(const smc_cli_args *a)
+{
+    smc_trace t = {a->line, (size_t)a->nline, a->sets, (size_t)a->nsets, a->cwd};
+    return t;
+}
+
+/* ---- config.ini -------------------------------------------------------- */
+
+/* "; " + s on one comment line (a control character would end it: '?'). */
+static void comment(FILE *f, const char *s)
+{
+    fputs("; ", f);
+    for (; *s; s++)
+        fputc((unsigned char)*s < 0x20 ? '?' : *s, f);
+    fputc('\n', f);
+}
+
+static void config_header(FILE *f, const smc_cli_args *a, const char *config, const char *note)
+{
+    char line[SMC_PATH_LEN + 128];
+    snprintf(line, sizeof line, "written by smc %s (smc %s): the parameter set it ran, every registry key", a->cmd,
+             SMC_VERSION);
+    comment(f, line);
+    snprintf(line, sizeof line, "from %s%s", config, a->nsets ? ", then these --set overrides:" : ", no --set overrides");
+    comment(f, line);
+    for (int i = 0; i < a->nsets; i++) {
+        snprintf(line, sizeof line, "  --set %s", a->sets[i]);
+        comment(f, line);
+    }
+    if (note)
+        comment(f, note);
+    fputc('\n', f);
+}
+
+int smc_cli_config_text(const smc_cli_args *a, const char *config, const char *note,
+                        const smc_params *p, char **text)
+{
+    smc_error err = {0, ""};
+    size_t len;
+    FILE *f = open_memstream(text, &len);
+    if (!f) {
+        smc_error_set(&err, SMC_ENOMEM, "out of memory for config.ini");
+        return smc_cli_fail(a->cmd, &err, SMC_EXIT_RUNTIME);
+    }
+    config_header(f, a, config, note);
+    int rc = smc_config_write(p, f, &err);
+    if (fclose(f) && !rc)
+        rc = smc_error_set(&err, SMC_ENOMEM, "out of memory for config.ini");
+    if (!rc)
+        return SMC_EXIT_OK;
+    free(*text);
+    *text = NULL;
+    return smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc));
+}
+
+int smc_cli_config_open(const char *cmd, const char *dir, const char *text, smc_cli_out *o)
+{
+    char path[SMC_PATH_LEN + 32];
+    snprintf(path, sizeof path, "%s/config.ini", dir);
+    smc_error err = {0, ""};
+    int ex = smc_cli_out_open(cmd, path, o);
+    if (ex)
+        return ex;
+    fputs(text, o->fp);
+    if (smc_atomic_sync(o->af, &err) == SMC_OK)
+        return SMC_EXIT_OK;
+    smc_atomic_abort(o->af);
+    return smc_cli_fail(cmd, &err, SMC_EXIT_IO);
+}
+
+int smc_cli_config_save(const smc_cli_args *a, const char *config, const char *note, const char *dir,
+                        const smc_params *p)
+{
+    char *text = NULL;
+    smc_cli_out o;
+    int ex = smc_cli_config_text(a, config, note, p, &text);
+    if (!ex && !(ex = smc_cli_config_open(a->cmd, dir, text, &o)))
+        ex = smc_cli_out_close(a->cmd, &o, 1);
+    free(text);
+    return ex;
 }
 
 /* ---- outputs ----------------------------------------------------------- */

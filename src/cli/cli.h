@@ -12,6 +12,7 @@
 
 #define SMC_CLI_MAX_POS 8
 #define SMC_CLI_MAX_SETS 256
+#define SMC_CLI_MAX_LINE 1024 /* words of a command line */
 
 /* Which of the common options a command accepts. */
 enum { SMC_CLI_SET = 1, SMC_CLI_OUT = 2 };
@@ -30,6 +31,9 @@ typedef struct smc_cli_args {
     const char *sets[SMC_CLI_MAX_SETS]; /* --set assignments, in order */
     int nsets;
     const char *out;                    /* --out, NULL if not given */
+    const char *line[SMC_CLI_MAX_LINE]; /* the command line: "smc", the command, its arguments */
+    int nline;
+    char cwd[SMC_PATH_LEN];             /* the working directory ("" if unknown) */
 } smc_cli_args;
 
 /* Parse argv[1..argc-1] (argv[0] is the command).  Options take "--opt v" or
@@ -49,6 +53,9 @@ int smc_cli_exit_code(int status);
 /* Load config, apply every --set of a, validate the result. */
 int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p);
 
+/* How the outputs of a were made, for their JSON files (points into a). */
+smc_trace smc_cli_trace(const smc_cli_args *a);
+
 /* Parse option opt's text as a finite number in [lo, hi]. */
 int smc_cli_number(const char *cmd, const char *opt, const char *text, double lo, double hi,
                    double *v);
@@ -65,6 +72,48 @@ int smc_cli_out_open(const char *cmd, const char *path, smc_cli_out *o);
 
 /* ok: commit (or flush stdout); otherwise discard.  Returns the exit code. */
 int smc_cli_out_close(const char *cmd, smc_cli_out *o, int ok);
+
+/* ---- config.ini: the effective configuration of an output folder ---- */
+
+/* The text of config.ini (malloc'd into *text): comment lines naming the
+ * command, config (the file p came from) with a's --set overrides and note
+ * (may be NULL), then every registry key of p, so that it loads alone to p.
+ * Made before a long run so that a set INI cannot carry fails first. */
+int smc_cli_config_text(const smc_cli_args *a, const char *config, const char *note,
+                        const smc_params *p, char **text);
+
+/* DIR/config.ini holding text, written and synced but not committed (o):
+ * smc_cli_out_close commits it after the folder's other outputs, or
+ * discards it. */
+int smc_cli_config_open(const char *cmd, const char *dir, const char *text, smc_cli_out *o);
+
+/* smc_cli_config_text and smc_cli_config_open, committed at once: for a
+ * command whose other outputs are written already. */
+int smc_cli_config_save(const smc_cli_args *a, const char *config, const char *note, const char *dir,
+                        const smc_params *p);
+
+/* ---- progress on stderr (src/cli/progress.c) ---- */
+
+/* On a terminal one line rewritten in place (\r) at most every 0.2 s; off a
+ * terminal (logs, nohup) a plain line every period_s: $SMC_PROGRESS_PERIOD_S,
+ * default 10 s, 0 for none. */
+typedef struct smc_cli_progress {
+    const char *cmd;
+    int tty;
+    double period_s;
+    double start_s, last_s; /* monotonic clock: start, last line */
+    int open;               /* a terminal line not yet ended */
+} smc_cli_progress;
+
+/* Start the clock; a bad $SMC_PROGRESS_PERIOD_S is a usage error. */
+int smc_cli_progress_init(smc_cli_progress *pg, const char *cmd);
+
+/* "smc CMD: WHAT, PCT %, elapsed E s, ETA R s" when due; frac done in
+ * [0, 1]; eta_s < 0: estimated from frac and the elapsed time. */
+void smc_cli_progress_show(smc_cli_progress *pg, double frac, double eta_s, const char *what);
+
+/* End a terminal line left open (before an error message or the results). */
+void smc_cli_progress_end(smc_cli_progress *pg);
 
 /* smc_logger writing "smc CMD: warning: msg" to stderr (user: the command name). */
 void smc_cli_log(void *user, int level, const char *msg);

@@ -4,7 +4,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "cli.h"
 #include "commands.h"
@@ -23,8 +22,9 @@ static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, s
 {
     *n = 0;
     if (strcmp(p->output.shape_times_s, "auto")) {
-        char buf[SMC_PATH_LEN], *save = NULL;
-        snprintf(buf, sizeof buf, "%s", p->output.shape_times_s);
+        char buf[sizeof p->output.shape_times_s], *save = NULL;
+        memcpy(buf, p->output.shape_times_s, sizeof buf);
+        buf[sizeof buf - 1] = '\0';
         for (char *tok = strtok_r(buf, ", ", &save); tok; tok = strtok_r(NULL, ", ", &save)) {
             char *end;
             double v = strtod(tok, &end);
@@ -82,65 +82,147 @@ static void plot(const char *out, const smc_params *p, const smc_protocol *pr, c
     }
 }
 
+/* Progress of a run: the cycle and the simulated time. */
+typedef struct {
+    smc_cli_progress pg;
+    const smc_protocol *pr;
+} run_progress;
+
 static void progress(void *user, double t, double te)
 {
-    int *last = user;
-    int pct = te > 0 ? (int)(100.0 * t / te) : 100;
-    if (pct / 5 != *last / 5 || pct == 100) {
-        fprintf(stderr, "\rsmc run: t = %.1f / %.1f s (%d %%)%s", t, te, pct, pct >= 100 ? "\n" : "");
-        *last = pct;
-    }
+    run_progress *rp = user;
+    char what[96];
+    snprintf(what, sizeof what, "cycle %d/%d, t = %.1f / %.1f s", cycle_at(rp->pr, t), rp->pr->cycles, t, te);
+    smc_cli_progress_show(&rp->pg, te > 0 ? t / te : 1, -1, what);
 }
 
-static int simulate(const char *config, const smc_params *p, const char *out, int verbose,
-                    int cycle_plot)
+/* One smc run or smc cycles: the command line, the effective parameters and
+ * the output folder. */
+typedef struct {
+    const smc_cli_args *a;
+    const smc_params *p;
+    const char *out;
+    int verbose, cycle_plot;
+} run_job;
+
+/* Solve p over pr (shape times st) into *tr; a progress line unless verbose. */
+static int solve(const run_job *j, const smc_protocol *pr, const double *st, size_t ns, smc_trajectory **tr,
+                 smc_error *err)
+{
+    smc_model *m = NULL;
+    run_progress rp = {.pr = pr};
+    int ex = j->verbose ? SMC_EXIT_OK : smc_cli_progress_init(&rp.pg, j->a->cmd);
+    if (ex)
+        return ex;
+    int rc = smc_model_alloc(j->p, &m, err);
+    if (rc == SMC_OK) {
+        smc_logger lg = smc_cli_logger(j->a->cmd, SMC_LOG_DEBUG);
+        smc_solve_opts o = {.samples = (size_t)j->p->output.samples_per_cycle * (size_t)pr->cycles,
+                            .shape_times = st, .nshape_times = ns, .log = j->verbose ? &lg : NULL,
+                            .progress = j->verbose ? NULL : progress, .progress_user = &rp};
+        rc = smc_solve(m, pr, &o, tr, err);
+    }
+    if (!j->verbose)
+        smc_cli_progress_end(&rp.pg);
+    smc_model_free(m);
+    return rc ? smc_cli_fail(j->a->cmd, err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+}
+
+/* config.ini (text ini) and the report's files, committed together. */
+static int write_outputs(const run_job *j, const smc_trajectory *tr, const smc_metrics *mt, const char *ini)
 {
     smc_error err = {0, ""};
-    smc_model *m = NULL;
+    smc_cli_out o;
+    int ex = smc_cli_config_open(j->a->cmd, j->out, ini, &o);
+    if (ex)
+        return ex;
+    smc_report_info info = {j->a->pos[0], j->p, smc_cli_trace(j->a)};
+    int rc = smc_report_write(j->out, tr, mt, &info, &err);
+    ex = smc_cli_out_close(j->a->cmd, &o, rc == SMC_OK);
+    return rc ? smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc)) : ex;
+}
+
+static void print_results(const run_job *j, const smc_trajectory *tr, const smc_metrics *mt)
+{
+    printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt->max_deflection_mm,
+           mt->settled_deflection_mm);
+    if (j->cycle_plot && mt->periodic_from_cycle)
+        printf("periodic_from_cycle = %d\nlimit_stroke_mm = %.4f\n", mt->periodic_from_cycle, mt->limit_stroke_mm);
+    else if (j->cycle_plot && mt->cycles < 2)
+        printf("periodic_from_cycle = none (one cycle: no later stroke to compare)\n");
+    else if (j->cycle_plot)
+        printf("periodic_from_cycle = none (stroke still changes by >= %g mm after %d cycles)\n",
+               j->p->cycles.periodic_tol_mm, mt->cycles);
+    printf("wall_time_s = %.4f\nout = %s\n", tr->stats.wall_s, j->out);
+}
+
+/* Simulate, write the outputs with config.ini, plot, print the results. */
+static int simulate(const run_job *j, const char *ini)
+{
+    smc_error err = {0, ""};
     smc_protocol *pr = NULL;
     smc_trajectory *tr = NULL;
     smc_metrics mt = {0};
     double st[MAX_SHAPES];
     size_t ns;
-    /* An output folder that cannot be made fails now, not after the run. */
-    int last = -1, rc = smc_mkdir_p(out, &err);
+    int rc = smc_protocol_alloc(j->p, &pr, &err);
     if (rc)
-        return smc_cli_fail("run", &err, SMC_EXIT_IO);
-    rc = smc_protocol_alloc(p, &pr, &err);
-    if (rc)
-        return smc_cli_fail("run", &err, smc_cli_exit_code(rc));
-    int ex = shape_times(p, pr, st, &ns);
-    if (!ex && (rc = smc_model_alloc(p, &m, &err)) == SMC_OK) {
-        smc_logger lg = smc_cli_logger("run", SMC_LOG_DEBUG);
-        smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)pr->cycles,
-                            .shape_times = st, .nshape_times = ns, .log = verbose ? &lg : NULL,
-                            .progress = isatty(2) && !verbose ? progress : NULL, .progress_user = &last};
-        rc = smc_solve(m, pr, &o, &tr, &err);
-    }
-    if (!ex && !rc)
-        rc = smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, &mt, &err);
-    if (!ex && !rc) {
-        smc_report_info info = {config, p};
-        rc = smc_report_write(out, tr, &mt, &info, &err);
-    }
-    if (!ex && rc)
-        ex = smc_cli_fail("run", &err, smc_cli_exit_code(rc));
+        return smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc));
+    int ex = shape_times(j->p, pr, st, &ns);
+    if (!ex)
+        ex = solve(j, pr, st, ns, &tr, &err);
+    if (!ex && (rc = smc_metrics_compute(tr, pr, j->p->cycles.periodic_tol_mm, &mt, &err)))
+        ex = smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc));
+    if (!ex)
+        ex = write_outputs(j, tr, &mt, ini);
     if (!ex) {
-        plot(out, p, pr, tr, cycle_plot);
-        printf("max_deflection_mm = %.4f\nsettled_deflection_mm = %.4f\n", mt.max_deflection_mm,
-               mt.settled_deflection_mm);
-        if (cycle_plot && mt.periodic_from_cycle)
-            printf("periodic_from_cycle = %d\nlimit_stroke_mm = %.4f\n", mt.periodic_from_cycle, mt.limit_stroke_mm);
-        else if (cycle_plot)
-            printf("periodic_from_cycle = none (stroke still changes by >= %g mm after %d cycles)\n",
-                   p->cycles.periodic_tol_mm, mt.cycles);
-        printf("wall_time_s = %.4f\nout = %s\n", tr->stats.wall_s, out);
+        plot(j->out, j->p, pr, tr, j->cycle_plot);
+        print_results(j, tr, &mt);
     }
     smc_metrics_release(&mt);
     smc_trajectory_free(tr);
-    smc_model_free(m);
     smc_protocol_free(pr);
     return ex;
+}
+
+static const char *const RERUN_NOTE = "smc run config.ini --out DIR reproduces these results (timeseries.csv "
+                                      "byte for byte)";
+
+/* An output folder that cannot be made, or a set config.ini cannot carry,
+ * fails now, not after the run. */
+static int run_job_start(const run_job *j)
+{
+    smc_error err = {0, ""};
+    char *ini = NULL;
+    if (smc_mkdir_p(j->out, &err))
+        return smc_cli_fail(j->a->cmd, &err, SMC_EXIT_IO);
+    int ex = smc_cli_config_text(j->a, j->a->pos[0], RERUN_NOTE, j->p, &ini);
+    if (!ex)
+        ex = simulate(j, ini);
+    free(ini);
+    return ex;
+}
+
+/* smc cycles: --cycles N, else protocol.cycles of the config, except that a
+ * config of one cycle (every config of the paper) runs STUDY_CYCLES. */
+#define STUDY_CYCLES 5
+
+static int study_cycles(const smc_cli_args *a, const char *ncyc, smc_params *p)
+{
+    double n = p->protocol.cycles > 1 ? p->protocol.cycles : STUDY_CYCLES;
+    int ex = ncyc ? smc_cli_number(a->cmd, "--cycles", ncyc, 1, 100000, &n) : SMC_EXIT_OK;
+    if (ex)
+        return ex;
+    if (n != floor(n))
+        return smc_cli_usage(a->cmd, "--cycles %s is not a whole number", ncyc);
+    if (!ncyc && p->protocol.cycles == 1) {
+        char msg[SMC_PATH_LEN + 128];
+        snprintf(msg, sizeof msg, "%s has protocol.cycles = 1: running %d cycles (--cycles N to choose)",
+                 a->pos[0], STUDY_CYCLES);
+        smc_cli_log((void *)a->cmd, SMC_LOG_INFO, msg);
+    }
+    p->protocol.cycles = (int)n;
+    return SMC_EXIT_OK;
 }
 
 /* smc run and smc cycles: the same simulation; cycles sets the cycle count
@@ -156,17 +238,10 @@ static int run_or_cycles(int argc, char **argv, int cycles)
     if (a.npos != 1)
         return smc_cli_usage(a.cmd, "expected one CONFIG file, got %d arguments", a.npos);
     smc_params p;
-    if ((rc = smc_cli_load(&a, a.pos[0], &p)))
+    if ((rc = smc_cli_load(&a, a.pos[0], &p)) || (cycles && (rc = study_cycles(&a, ncyc, &p))))
         return rc;
-    if (cycles) {
-        double n = 5;
-        if (ncyc && (rc = smc_cli_number(a.cmd, "--cycles", ncyc, 1, 100000, &n)))
-            return rc;
-        if (n != floor(n))
-            return smc_cli_usage(a.cmd, "--cycles %s is not a whole number", ncyc);
-        p.protocol.cycles = (int)n;
-    }
-    return simulate(a.pos[0], &p, a.out ? a.out : (cycles ? "out/cycles" : "out/run"), verbose != NULL, cycles);
+    run_job j = {&a, &p, a.out ? a.out : (cycles ? "out/cycles" : "out/run"), verbose != NULL, cycles};
+    return run_job_start(&j);
 }
 
 int smc_cmd_run(int argc, char **argv)

@@ -13,28 +13,50 @@
 
 static void progress(void *user, size_t done, size_t failed, size_t total, double eta)
 {
-    (void)user;
-    fprintf(stderr, "\rsmc sweep: %zu/%zu points, %zu failed, ETA %.0f s   %s", done, total, failed, eta,
-            done == total ? "\n" : "");
+    char what[96];
+    snprintf(what, sizeof what, "%zu/%zu points, %zu failed", done, total, failed);
+    smc_cli_progress_show(user, total ? (double)done / (double)total : 1, eta, what);
 }
 
-static int write_summary(const char *dir, const smc_sweep *s, const smc_sweep_stats *st, int threads)
+/* The base's note in config.ini. */
+static const char *const BASE_NOTE = "the base of every point: smc run config.ini --set KEY=VALUE with a point's "
+                                     "inputs (sweep.csv) runs that point";
+
+static void write_json(FILE *f, const smc_cli_args *a, const smc_sweep *s, const smc_sweep_stats *st, int threads)
 {
-    char path[SMC_PATH_LEN + 32];
-    smc_cli_out o;
-    snprintf(path, sizeof path, "%s/sweep.json", dir);
-    int ex = smc_cli_out_open("sweep", path, &o);
+    /* paths as JSON strings: a quote or backslash in a path must not break the file */
+    smc_trace tr = smc_cli_trace(a);
+    fputs("{\n  \"sweep\": ", f);
+    smc_json_string(f, s->path);
+    fputs(",\n  \"base\": ", f);
+    smc_json_string(f, s->base_path);
+    smc_json_trace(f, &tr);
+    fprintf(f, ",\n  \"points\": %zu,\n  \"computed\": %zu,\n"
+               "  \"resumed\": %zu,\n  \"failed\": %zu,\n  \"threads\": %d,\n  \"wall_time_s\": %.3f\n}\n",
+            st->points, st->computed, st->resumed, st->failed, threads, st->wall_s);
+}
+
+/* sweep.json and config.ini (the base parameter set), committed together. */
+static int write_summary(const smc_cli_args *a, const char *dir, const smc_sweep *s, const smc_sweep_stats *st,
+                         int threads)
+{
+    char path[SMC_PATH_LEN + 32], *ini = NULL;
+    smc_cli_out o, c;
+    int ex = smc_cli_config_text(a, s->base_path, BASE_NOTE, &s->base, &ini);
+    if (!ex)
+        ex = smc_cli_config_open("sweep", dir, ini, &c);
+    free(ini);
     if (ex)
         return ex;
-    /* paths as JSON strings: a quote or backslash in a path must not break the file */
-    fputs("{\n  \"sweep\": ", o.fp);
-    smc_json_string(o.fp, s->path);
-    fputs(",\n  \"base\": ", o.fp);
-    smc_json_string(o.fp, s->base_path);
-    fprintf(o.fp, ",\n  \"points\": %zu,\n  \"computed\": %zu,\n"
-                  "  \"resumed\": %zu,\n  \"failed\": %zu,\n  \"threads\": %d,\n  \"wall_time_s\": %.3f\n}\n",
-            st->points, st->computed, st->resumed, st->failed, threads, st->wall_s);
-    return smc_cli_out_close("sweep", &o, 1);
+    snprintf(path, sizeof path, "%s/sweep.json", dir);
+    if ((ex = smc_cli_out_open("sweep", path, &o))) {
+        smc_cli_out_close("sweep", &c, 0);
+        return ex;
+    }
+    write_json(o.fp, a, s, st, threads);
+    ex = smc_cli_out_close("sweep", &o, 1);
+    int ex_ini = smc_cli_out_close("sweep", &c, !ex);
+    return ex ? ex : ex_ini;
 }
 
 /* ---- sweep.png (plots/sweep.gp) ------------------------------------------- */
@@ -211,14 +233,20 @@ int smc_cmd_sweep(int argc, char **argv)
     if (rc)
         return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
     const char *dir = a.out ? a.out : "out/sweep";
-    smc_sweep_run_opts o = {(int)nth, isatty(2) ? progress : NULL, NULL};
+    smc_cli_progress pg;
+    smc_sweep_run_opts o = {(int)nth, progress, &pg};
     smc_sweep_stats st;
+    if ((ex = smc_cli_progress_init(&pg, "sweep"))) {
+        smc_sweep_free(s);
+        return ex;
+    }
     rc = smc_sweep_run(s, dir, &o, &st, &err);
+    smc_cli_progress_end(&pg);
     if (rc) {
         smc_sweep_free(s);
         return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
     }
-    ex = write_summary(dir, s, &st, (int)nth);
+    ex = write_summary(&a, dir, s, &st, (int)nth);
     if (!ex)
         plot(dir, s);
     printf("points = %zu (computed %zu, resumed %zu, failed %zu)\nwall_time_s = %.3f\nout = %s/sweep.csv\n",
