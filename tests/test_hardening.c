@@ -641,6 +641,17 @@ static char *mask_after(char *text, const char *const *keys)
 static const char *const wall_keys[] = {"\"wall_time_s\": ", "\"wall_s\": ", "Wall time ", "\"computed\": ",
                                         "\"resumed\": ", NULL};
 
+/* text without the rest of the line after each `key` (the command line,
+ * which names the output folder: out or ref). */
+static char *mask_line(char *text, const char *key)
+{
+    for (char *s = text ? strstr(text, key) : NULL; s; s = strstr(s + 1, key)) {
+        char *v = s + strlen(key);
+        memmove(v, v + strcspn(v, "\n"), strlen(v + strcspn(v, "\n")) + 1);
+    }
+    return text;
+}
+
 /* Each output file of out is absent or equal to the one in ref (text files,
  * wall times masked; PNGs complete); other entries are only temporaries. */
 static void check_outputs(const char *out, const char *ref, const char *const *names, int iter, int *present)
@@ -655,7 +666,8 @@ static void check_outputs(const char *out, const char *ref, const char *const *n
             cr_expect(fx_png_complete(p), "kill %d: %s is not a complete PNG", iter, p);
             continue;
         }
-        char *a = mask_after(slurp_at(out, names[k]), wall_keys), *b = mask_after(slurp_at(ref, names[k]), wall_keys);
+        char *a = mask_line(mask_after(slurp_at(out, names[k]), wall_keys), "\"command_line\": "),
+             *b = mask_line(mask_after(slurp_at(ref, names[k]), wall_keys), "\"command_line\": ");
         cr_expect(a && b && !strcmp(a, b), "kill %d: %s differs from the uninterrupted run's", iter, p);
         free(a);
         free(b);
@@ -732,8 +744,8 @@ static void final_run(const char *const *args, const char *out, const char *ref,
 
 Test(killed, run_outputs_are_absent_or_complete, .timeout = 120)
 {
-    static const char *const names[] = {"timeseries.csv", "shapes.csv", "cycles.csv", "thermal_map.csv",
-                                        "summary.json",   "deflection.png", "shapes.png", NULL};
+    static const char *const names[] = {"timeseries.csv", "shapes.csv",     "cycles.csv", "thermal_map.csv",
+                                        "summary.json",   "deflection.png", "shapes.png", "config.ini", NULL};
     char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH], ref[FX_PATH];
     double t_ref;
     fx_mkdtemp(dir);
@@ -751,8 +763,8 @@ Test(killed, run_outputs_are_absent_or_complete, .timeout = 120)
  * points from one killed run to the next. */
 Test(killed, sweep_resumes_to_the_uninterrupted_sweep_csv, .timeout = 120)
 {
-    static const char *const names[] = {"sweep.csv", "sweep.json", "sweep.png", "sweep.journal", NULL};
-    static const char *const compared[] = {"sweep.csv", "sweep.json", "sweep.png", NULL};
+    static const char *const names[] = {"sweep.csv", "sweep.json", "sweep.png", "sweep.journal", "config.ini", NULL};
+    static const char *const compared[] = {"sweep.csv", "sweep.json", "sweep.png", "config.ini", NULL};
     char dir[FX_DIR], cfg[FX_PATH], sw[FX_PATH], out[FX_PATH], ref[FX_PATH];
     double t_ref;
     fx_mkdtemp(dir);
