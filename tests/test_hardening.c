@@ -787,7 +787,7 @@ Test(killed, sweep_resumes_to_the_uninterrupted_sweep_csv, .timeout = 120)
 Test(killed, diagnose_outputs_are_absent_or_complete, .timeout = 120)
 {
     static const char *const names[] = {"series.csv", "phases.csv", "report.md", "diagnosis.json", "diagnosis.png",
-                                        "diagnosis_phases.png", NULL};
+                                        "diagnosis_phases.png", "config.ini", NULL};
     char dir[FX_DIR], cfg[FX_PATH], data[FX_PATH], out[FX_PATH], ref[FX_PATH];
     double t_ref;
     fx_mkdtemp(dir);

@@ -446,7 +446,8 @@ static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_d
         rc = smc_diagnose(&p, tr, (size_t)rf->ntrain, ho, (size_t)rf->nhold, o, &d, &err);
     if (rc)
         ex = smc_cli_fail("diagnose", &err, smc_cli_exit_code(rc));
-    else if (!(ex = write_all(dir, d, rf)))
+    else if (!(ex = write_all(dir, d, rf)) &&
+             !(ex = smc_cli_config_save(a, a->pos[0], "the nominal model; each run's '# set' lines apply on top", dir, &p)))
         print_summary(d);
     smc_diagnosis_free(d);
     free_runs(tr, rf->ntrain);
