@@ -1,5 +1,6 @@
-/* How outputs record how they were made (config.ini, the command line and the
- * overrides in summary.json and sweep.json), smc cycles' cycle count from the
+/* How outputs record how they were made (config.ini in the folders of run,
+ * cycles, sweep and diagnose; the command line and the overrides in
+ * summary.json and sweep.json), smc cycles' cycle count from the
  * config, and the progress lines on and off a terminal.  Coarse settings keep
  * each run well under a second. */
 #define _XOPEN_SOURCE 700 /* posix_openpt, grantpt, unlockpt, ptsname */
@@ -262,6 +263,28 @@ Test(trace, sweep_records_the_command_line_and_writes_the_base_as_config_ini, .t
     cr_assert_eq(smc_config_load(ini, &q, &e), SMC_OK, "%s", e.msg);
     expect_same_params(&p, &q);
     free(js);
+}
+
+/* smc diagnose's folder holds its nominal model (config and --set) as config.ini. */
+Test(trace, diagnose_writes_the_nominal_model_as_config_ini, .timeout = 60)
+{
+    char cfg[FX_PATH], data[FX_PATH], out[FX_PATH];
+    write_config("c.ini", COARSE "[protocol]\nheat_time_s = 5\ncool_time_s = 5\n", cfg);
+    snprintf(data, sizeof data, "%s/data.csv", dir);
+    snprintf(out, sizeof out, "%s/dg", dir);
+    const char *mk[] = {"synth", cfg, "--set", "effects.measurement=on", "--noise-mm", "0.05", "--out", data, NULL};
+    free(smc_ok(mk));
+    const char *a[] = {"diagnose", cfg, data, "--only", "measurement", "--threads", "1", "--quiet",
+                       "--set", "smp.Tg_C=45", "--out", out, NULL};
+    free(smc_ok(a));
+    smc_params p, q;
+    smc_error e = {0, ""};
+    char ini[FX_PATH + 16];
+    snprintf(ini, sizeof ini, "%s/config.ini", out);
+    cr_assert_eq(smc_config_load(cfg, &p, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_config_apply_set(&p, "smp.Tg_C=45", &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_config_load(ini, &q, &e), SMC_OK, "%s", e.msg);
+    expect_same_params(&p, &q);
 }
 
 /* ---- progress lines ---------------------------------------------------------- */
