@@ -241,16 +241,25 @@ Test(trace, cycles_of_a_one_cycle_config_runs_five_with_a_note, .timeout = 60)
 
 /* ---- smc sweep ---------------------------------------------------------------- */
 
+/* smc sweep of smp.Tg_C = values over the coarse base cfg (DIR/c.ini; sweep
+ * file sw) into out, on one thread; its stderr (caller frees). */
+static char *sweep_tg(const char *values, char cfg[FX_PATH], char sw[FX_PATH], char out[FX_PATH])
+{
+    char text[256];
+    write_config("c.ini", COARSE SHORT, cfg);
+    snprintf(text, sizeof text, "[sweep]\nbase = c.ini\nsmp.Tg_C = %s\n", values);
+    write_config("s.ini", text, sw);
+    snprintf(out, FX_PATH, "%s/sw", dir);
+    const char *a[] = {"sweep", sw, "--out", out, "--threads", "1", NULL};
+    return smc_ok(a);
+}
+
 /* sweep.json records the command line (a sweep takes no --set: no
  * overrides); config.ini is the base every point starts from. */
 Test(trace, sweep_records_the_command_line_and_writes_the_base_as_config_ini, .timeout = 60)
 {
     char cfg[FX_PATH], sw[FX_PATH], out[FX_PATH];
-    write_config("coarse.ini", COARSE SHORT, cfg);
-    write_config("s.ini", "[sweep]\nbase = coarse.ini\nsmp.Tg_C = 40, 44\n", sw);
-    snprintf(out, sizeof out, "%s/sw", dir);
-    const char *a[] = {"sweep", sw, "--out", out, "--threads", "1", NULL};
-    free(smc_ok(a));
+    free(sweep_tg("40, 44", cfg, sw, out));
     char *js = slurp_at(out, "sweep.json"), want[3 * FX_PATH];
     snprintf(want, sizeof want, "\"command_line\": [\"smc\", \"sweep\", \"%s\", \"--out\", \"%s\", \"--threads\", \"1\"],\n"
              "  \"overrides\": [],\n  \"working_directory\": \"", sw, out);
@@ -335,12 +344,8 @@ Test(progress, off_a_terminal_a_plain_line_per_period, .timeout = 60)
 Test(progress, sweep_off_a_terminal_counts_points, .timeout = 60)
 {
     char cfg[FX_PATH], sw[FX_PATH], out[FX_PATH];
-    write_config("c.ini", COARSE SHORT, cfg);
-    write_config("s.ini", "[sweep]\nbase = c.ini\nsmp.Tg_C = 40, 42, 44\n", sw);
-    snprintf(out, sizeof out, "%s/sw", dir);
-    const char *a[] = {"sweep", sw, "--out", out, "--threads", "1", NULL};
     setenv("SMC_PROGRESS_PERIOD_S", "0.001", 1);
-    char *err = smc_ok(a);
+    char *err = sweep_tg("40, 42, 44", cfg, sw, out);
     cr_expect(strstr(err, "smc sweep: 3/3 points, 0 failed, 100 %, elapsed ") && !strchr(err, '\r'), "%s", err);
     free(err);
 }

@@ -24,12 +24,18 @@ static const command commands[] = {
      "  timeseries.csv   time_s,temperature_C,deflection_mm,curvature_mid_per_mm,\n"
      "                   sma_xi_mean,smp_zeta_g_mean\n"
      "  shapes.csv       time_s,s_mm,x_mm,y_mm (one block per output.shape_times_s)\n"
-     "  summary.json     max/settled deflection, per-cycle arrays, solver statistics\n"
+     "  summary.json     max/settled deflection, per-cycle arrays, solver statistics,\n"
+     "                   command_line, overrides (the --set list), working_directory\n"
+     "  config.ini       the parameter set of the run: CONFIG with every --set\n"
+     "                   applied, every registry key; smc run DIR/config.ini --out DIR2\n"
+     "                   reproduces the run (timeseries.csv byte for byte)\n"
      "  deflection.png, shapes.png (the first and the last cycle) and, with\n"
      "                   thermal.model = conduction, thermal_map.png (gnuplot,\n"
      "                   plots/*.gp; a plot that fails is a warning naming the\n"
      "                   cause, the other files stand)\n"
-     "A progress line goes to stderr when it is a terminal.  --verbose logs every\n"
+     "Progress goes to stderr: on a terminal one line (cycle, simulated time, ETA)\n"
+     "updated in place; otherwise (a log, nohup) a plain line every 10 s\n"
+     "(SMC_PROGRESS_PERIOD_S sets the period in s, 0: none).  --verbose logs every\n"
      "solver event (mode switches, restarts) to stderr instead.\n"
      "Exit status: 0 ok, 1 solver or model failure, 2 bad config or arguments,\n"
      "3 file i/o.\n"},
@@ -37,12 +43,17 @@ static const command commands[] = {
      "usage: smc cycles CONFIG [--cycles N] [--set section.key=value ...] [--out DIR] [--verbose]\n"
      "\n"
      "Run N heating/cooling cycles of CONFIG's protocol in one continuous\n"
-     "simulation (state carried over; default N = 5) and write into DIR (default\n"
-     "out/cycles) everything smc run writes plus cycles.csv\n"
+     "simulation (state carried over) and write into DIR (default out/cycles)\n"
+     "everything smc run writes plus cycles.csv\n"
      "(cycle,max_deflection_mm,settled_deflection_mm,stroke_mm) and cycles.png.\n"
+     "N is --cycles N, else protocol.cycles of CONFIG (after --set), except that a\n"
+     "config of one cycle (as every configs/paper*.ini) runs 5: one cycle is no\n"
+     "stability study (a note on stderr says so; --cycles 1 runs one).\n"
+     "config.ini records N as protocol.cycles: smc run DIR/config.ini, or smc\n"
+     "cycles DIR/config.ini (with --cycles 1 if N was 1), runs the study again.\n"
      "summary.json gives periodic_from_cycle: the first cycle from which every later\n"
      "stroke changes by less than cycles.periodic_tol_mm (0: not settled within N),\n"
-     "and limit_stroke_mm, the stroke of the last cycle.\n"},
+     "and limit_stroke_mm, the stroke of the last cycle.  Progress as for smc run.\n"},
     {"sweep", smc_cmd_sweep, "parameter sweep over a base config (threads, resumable)",
      "usage: smc sweep SWEEP.ini [--out DIR] [--threads N]\n"
      "\n"
@@ -56,8 +67,13 @@ static const command commands[] = {
      "Finished points are journaled in DIR/sweep.journal as they complete, so an\n"
      "interrupted sweep (Ctrl-C, kill -9) resumes with the same command and\n"
      "computes only the missing points.  --threads N (default: number of CPUs)\n"
-     "gives the same sweep.csv as --threads 1.  Progress (points done, failures,\n"
-     "ETA) goes to stderr when it is a terminal.\n"},
+     "gives the same sweep.csv as --threads 1.  DIR/sweep.json records the paths,\n"
+     "the point counts, command_line and working_directory; DIR/config.ini is the\n"
+     "base parameter set (every registry key): smc run DIR/config.ini --set KEY=V\n"
+     "with a point's inputs from sweep.csv runs that point.  Progress (points done,\n"
+     "failures, ETA) goes to stderr: on a terminal one line updated in place,\n"
+     "otherwise a plain line at most every 10 s as points finish\n"
+     "(SMC_PROGRESS_PERIOD_S sets the period in s, 0: none).\n"},
     {"effects", smc_cmd_effects, "list the switchable physical effects, their parameters and sources",
      "usage: smc effects\n"
      "\n"
@@ -101,7 +117,7 @@ static const command commands[] = {
      "parameters unchanged and that prediction counts in the evidence.  Writes into DIR (default out/diagnose), each file\n"
      "atomically and only on success: diagnosis.json, report.md, series.csv\n"
      "(data, nominal, corrected per run), phases.csv, diagnosis.png,\n"
-     "diagnosis_phases.png.  --only restricts the candidates; --threads (default:\n"
+     "diagnosis_phases.png, config.ini (CONFIG with the --set overrides).  --only restricts the candidates; --threads (default:\n"
      "CPUs) runs candidates in parallel; a progress line per candidate goes to\n"
      "stderr unless --quiet.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
