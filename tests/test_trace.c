@@ -365,7 +365,8 @@ Test(progress, bad_period_is_a_usage_error_without_output)
 }
 
 /* smc args with stderr on a pseudo-terminal (stdout to dir/stdout.txt);
- * what it wrote there into buf.  Returns the exit status. */
+ * what it wrote there into buf.  Returns the exit status, -2 when the
+ * system has no pseudo-terminals. */
 static int run_on_pty(const char *const *args, char *buf, size_t len)
 {
     const char *bin = getenv("SMC_BIN") ? getenv("SMC_BIN") : "build/smc";
@@ -373,7 +374,9 @@ static int run_on_pty(const char *const *args, char *buf, size_t len)
     for (int i = 0; args[i] && i < 14; i++)
         argv[i + 1] = args[i];
     int m = posix_openpt(O_RDWR | O_NOCTTY), st;
-    cr_assert(m >= 0 && grantpt(m) == 0 && unlockpt(m) == 0);
+    if (m < 0)
+        return -2; /* no pseudo-terminals here (no /dev/pts) */
+    cr_assert(grantpt(m) == 0 && unlockpt(m) == 0);
     char out[FX_PATH];
     snprintf(out, sizeof out, "%s/stdout.txt", dir);
     fflush(NULL);
@@ -405,7 +408,10 @@ Test(progress, on_a_terminal_one_line_rewritten_with_an_eta, .timeout = 60)
     write_config("c.ini", COARSE SHORT, cfg);
     snprintf(out, sizeof out, "%s/out", dir);
     const char *a[] = {"cycles", cfg, "--cycles", "20", "--out", out, NULL};
-    cr_assert_eq(run_on_pty(a, buf, sizeof buf), 0, "%s", buf);
+    int rc = run_on_pty(a, buf, sizeof buf);
+    if (rc == -2)
+        cr_skip_test("no pseudo-terminal (posix_openpt failed)");
+    cr_assert_eq(rc, 0, "%s", buf);
     cr_expect(strstr(buf, "\rsmc cycles: cycle 1/20, t = ") && strstr(buf, ", ETA "), "%s", buf);
     cr_expect(strstr(buf, "\rsmc cycles: cycle 20/20, t = 800.0 / 800.0 s, 100 %"), "%s", buf);
     cr_expect(strstr(buf, "ETA 0.0 s   \r\n"), "the last line is not ended: %s", buf); /* the pty's \n -> \r\n */
