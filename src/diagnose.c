@@ -32,7 +32,9 @@ static const smc_diag_candidate_info table[] = {
      * a centred wire (no axial wire force in bending; on the development
      * set's bond case it left the refit's RMS unchanged at every stiffness) */
     {"imperfect_bond", "effects.bond_model=series", {{"effects.bond_strain_ratio", 0.1, 1, 0, 0}}, 1, 0, 0, 0},
-    {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0}}, 2, 1, 0, 0},
+    /* the convection, the conduction and the heat input (scales.) */
+    {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0},
+                           {"thermal.resistivity_scale", 0.5, 2, 0, 0}}, 3, 1, 0, 0},
     {"wire_offset", "", {{"sma.wire_offset_z_mm", -0.7, 0.7, 0, 0}}, 1, 0, 0, 0},
     {"strip_thickness", "", {{"geometry.thickness_mm", -0.3, 0.3, 0, 1}}, 1, 0, 0, 0},
     {"stress_free_temps", "", {{0}}, 0, 0, 0, 0},
@@ -99,9 +101,46 @@ static double get_number(const smc_params *p, const char *key)
     return pi ? smc_param_get_number(p, pi) : NAN;
 }
 
+/* Pseudo-keys that scale registry keys together: the heat a current puts
+ * into the wire, I^2 rho / A, is uncertain by more than its nominal
+ * resistivities say (76-100 uOhm cm between the phases, the wire's real
+ * section: a round 0.31 mm wire has 21 % less area than the square the
+ * mechanics use, so 27 % more heat per length; contact resistance). */
+typedef struct {
+    const char *key, *scaled[2];
+} scale_info;
+
+static const scale_info scales[] = {
+    {"thermal.resistivity_scale", {"thermal.resistivity_M_uohm_cm", "thermal.resistivity_A_uohm_cm"}},
+};
+
+static const scale_info *find_scale(const char *key)
+{
+    for (size_t i = 0; i < sizeof scales / sizeof scales[0]; i++)
+        if (!strcmp(scales[i].key, key))
+            return &scales[i];
+    return NULL;
+}
+
+/* A fitted parameter's value in p (a scale pseudo-key is 1 at p's values,
+ * a band pseudo-key 0). */
+static double diag_param_value(const smc_params *p, const char *key)
+{
+    const nuisance_info *nu = find_nuisance(key);
+    return find_scale(key) ? 1.0 : (nu && nu->key_b ? 0.0 : get_number(p, key));
+}
+
 int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err)
 {
     const nuisance_info *nu = find_nuisance(key);
+    const scale_info *sc = find_scale(key);
+    for (size_t i = 0; sc && i < 2; i++) { /* multiplies p's values */
+        int rc = set_number(p, sc->scaled[i], get_number(p, sc->scaled[i]) * v, err);
+        if (rc)
+            return rc;
+    }
+    if (sc)
+        return SMC_OK;
     if (!nu || !nu->key_b)
         return set_number(p, key, v, err);
     /* added to p's values, so that a band's shift and width compose */
@@ -245,7 +284,7 @@ static int init_single(const diag_ctx *d, const smc_diag_candidate_info *ci, con
         append(cd->sets, sizeof cd->sets, ci->extra_sets);
     for (size_t j = 0; j < ci->np; j++) {
         const smc_diag_param_info *pi = &ci->par[j];
-        double v = get_number(d->nominal, pi->key), lo = pi->relative ? v + pi->lo : pi->lo,
+        double v = diag_param_value(d->nominal, pi->key), lo = pi->relative ? v + pi->lo : pi->lo,
                hi = pi->relative ? v + pi->hi : pi->hi;
         if (!strcmp(pi->key, "sma.wire_offset_z_mm"))
             lo = fmax(lo, -wire_offset_limit(d->nominal)), hi = fmin(hi, wire_offset_limit(d->nominal));
