@@ -22,6 +22,9 @@ typedef struct smc_diag_eval_out {
     const size_t *sens_off;
     size_t nsens;
     double *dy;
+    /* optional: the solver's per-sample callback (smc_solve_opts.progress) */
+    void (*progress)(void *user, double t_s, double t_end_s);
+    void *progress_user;
 } smc_diag_eval_out;
 
 /* The protocol that drives p against run r (see smc/diagnose.h). */
@@ -51,6 +54,7 @@ typedef struct diag_ctx {
     double prior_w;            /* weight of a prior row: one prior sd costs prior_w^2 of RSS */
     double *J_nuis;            /* [ntot x nnuis] nominal model's d deflection / d nuisance at nominal_refit */
     size_t nnuis;
+    double rms_refit;          /* nominal_refit's RMS once it is fitted (0 before), for the progress lines */
     const smc_diag_opts *o;
 } diag_ctx;
 
@@ -87,6 +91,14 @@ SMC_INTERNAL int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *
 SMC_INTERNAL int smc_diag_sens_pays(size_t k, int central);
 /* Evidence, ranking (winner first), verdict, confidence and downgrades. */
 SMC_INTERNAL void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d);
+/* The candidate of r named name (NULL: none). */
+SMC_INTERNAL const smc_diag_candidate *smc_diag_find(const smc_diagnosis *r, const char *name);
+/* Does a fit leave a gap beyond the noise on n samples?  Its RSS above the
+ * white-noise expectation n noise^2 by more than three standard deviations
+ * of a chi-square (sqrt(2 n)); also when the noise is not positive. */
+SMC_INTERNAL int smc_diag_gap_beyond_noise(double rss, double n, double noise);
+/* The ranking on lg at info level, a line per candidate with its help (diag_help.c). */
+SMC_INTERNAL void smc_diag_log_ranking(const smc_diagnosis *r, const smc_logger *lg);
 /* Largest change of the data's per-cycle maximum deflection over the cycles
  * after the first that model y follows by less than half (mm); the data's
  * stroke into *stroke_mm. */

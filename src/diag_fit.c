@@ -29,6 +29,9 @@ typedef struct {
     double *y;                 /* observed model deflection, all runs */
     long runs;
     smc_error err;
+    /* progress lines while it runs (progress_tick) */
+    const char *name;
+    double t0, t_next, period, best_rss;
 } fit_ctx;
 
 static size_t run_samples(const fit_ctx *c)
@@ -75,6 +78,23 @@ static int params_at(fit_ctx *c, size_t i, const double *x, smc_params *p)
     return SMC_OK;
 }
 
+/* smc_solve_opts.progress: a line on the log once the period has passed
+ * since the last (or since the start), so that a long candidate, even one
+ * long model run, is not silent. */
+static void progress_tick(void *user, double t_s, double t_end_s)
+{
+    fit_ctx *c = user;
+    double now = smc_now_s();
+    if (!(c->period > 0) || now < c->t_next)
+        return;
+    c->t_next = now + c->period;
+    char best[64] = "";
+    if (isfinite(c->best_rss))
+        snprintf(best, sizeof best, ", best RMS so far %.4f mm", sqrt(c->best_rss / (double)run_samples(c)));
+    smc_log(c->d->o->log, SMC_LOG_INFO, "  %s%s: running for %.0f s, model run %ld at t = %.0f of %.0f s%s", c->name,
+            c->r0 >= c->d->ntrain ? " (held-out runs)" : "", now - c->t0, c->runs + 1, t_s, t_end_s, best);
+}
+
 /* Model deflection (observed) of every run at parameters x into c->y. */
 static int fit_eval(fit_ctx *c, const double *x)
 {
@@ -87,7 +107,7 @@ static int fit_eval(fit_ctx *c, const double *x)
         if (rc)
             return rc;
         if (!reuse) {
-            smc_diag_eval_out o = {.y = c->cache + off};
+            smc_diag_eval_out o = {.y = c->cache + off, .progress = progress_tick, .progress_user = c};
             rc = smc_diag_eval(&p, r, &o, &c->err);
             c->runs++;
             if (rc)
@@ -111,12 +131,16 @@ static int fit_residual(const double *x, double *res, void *user)
     if (rc)
         return rc;
     size_t off = 0;
+    double rss = 0;
     for (size_t i = 0; i < c->nr; i++) {
         const smc_measured *r = c->d->runs[c->r0 + i];
-        for (size_t k = 0; k < r->n; k++)
+        for (size_t k = 0; k < r->n; k++) {
             res[off + k] = c->y[off + k] - r->deflection_mm[k];
+            rss += res[off + k] * res[off + k];
+        }
         off += r->n;
     }
+    c->best_rss = isfinite(c->best_rss) ? fmin(c->best_rss, rss) : rss;
     for (size_t j = 0; j < c->np; j++)
         if (c->sd[j] > 0)
             res[off++] = c->d->prior_w * (x[j] - c->mean[j]) / c->sd[j];
@@ -178,7 +202,8 @@ static int sens_run_rows(fit_ctx *c, const sens_cols *s, size_t i, const double 
         return rc;
     smc_params q = p;
     q.effects.measurement = 0; /* the sensitivities are of the solver's (then measured) deflection */
-    smc_diag_eval_out o = {.y = y, .sens_off = s->off, .nsens = ns, .dy = dy};
+    smc_diag_eval_out o = {.y = y, .sens_off = s->off, .nsens = ns, .dy = dy, .progress = progress_tick,
+                           .progress_user = c};
     rc = smc_diag_eval(&q, r, &o, &c->err);
     c->runs++;
     for (size_t j = 0; !rc && j < c->np; j++) {
@@ -248,6 +273,11 @@ static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate 
     c->r0 = r0;
     c->nr = nr;
     c->np = cd->np;
+    c->name = cd->name;
+    c->t0 = smc_now_s();
+    c->period = d->o->progress_s == 0 ? 10.0 : d->o->progress_s;
+    c->t_next = c->t0 + c->period;
+    c->best_rss = NAN;
     for (size_t j = 0; j < cd->np; j++) {
         c->keys[j] = cd->key[j];
         c->post[j] = !strncmp(cd->key[j], "effects.measurement", 19);
@@ -503,6 +533,25 @@ static int holdout_rss(const diag_ctx *d, smc_diag_candidate *cd, smc_error *err
     return rc;
 }
 
+/* The candidate's line on the log: what was done, its RMS, and "no help"
+ * when it fits worse than nominal_refit already did (the ranking says the
+ * rest, smc_diag_candidate_help). */
+static void log_candidate(const diag_ctx *d, const smc_diag_candidate *cd, int polish, long runs, double t0)
+{
+    double dt = smc_now_s() - t0;
+    if (cd->status) {
+        smc_log(d->o->log, SMC_LOG_INFO, "%-34s failed (%ld runs, %.1f s): %s", cd->name, runs, dt, cd->msg);
+        return;
+    }
+    const char *what = cd->no_signature ? "no signature (no help)," : cd->evaluate_only ? "evaluated (not fitted),"
+                       : polish ? "polished," : "fitted,";
+    char note[96] = "";
+    if (!cd->no_signature && d->rms_refit > 0 && cd->after.rms_mm > d->rms_refit && strcmp(cd->name, "nominal_refit"))
+        snprintf(note, sizeof note, "; no help: fits worse than the nominal refit (%.4f mm)", d->rms_refit);
+    smc_log(d->o->log, SMC_LOG_INFO, "%-34s %s rms %.4f mm (%ld runs, %.1f s)%s", cd->name, what, cd->after.rms_mm,
+            runs, dt, note);
+}
+
 void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polish)
 {
     double t0 = smc_now_s();
@@ -531,9 +580,7 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
         snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);
     cd->model_runs += c.runs;
     cd->wall_s += smc_now_s() - t0;
-    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: %-34s %s rms %.4f mm (%ld runs, %.1f s)", cd->name,
-            rc ? "failed:" : (cd->no_signature ? "no signature," : cd->evaluate_only ? "evaluated," : polish ? "polished," : "fitted,"),
-            rc ? NAN : cd->after.rms_mm, c.runs, smc_now_s() - t0);
+    log_candidate(d, cd, polish, c.runs, t0);
     fit_ctx_free(&c);
 }
 

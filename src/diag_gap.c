@@ -191,7 +191,8 @@ int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out 
     if (!rc)
         rc = smc_model_alloc(p, &m, err);
     size_t ns = r->n < 200 ? 200 : r->n;
-    smc_solve_opts so = {.samples = ns, .sens_offsets = o->sens_off, .nsens = o->nsens};
+    smc_solve_opts so = {.samples = ns, .sens_offsets = o->sens_off, .nsens = o->nsens, .progress = o->progress,
+                         .progress_user = o->progress_user};
     if (!rc)
         rc = smc_solve(m, pr, &so, &tr, err);
     for (size_t k = 0, h = 0; !rc && k < r->n; k++) {

@@ -79,7 +79,7 @@ static int shares_effect(const char *x, const char *y)
     return 0;
 }
 
-static const smc_diag_candidate *find(const smc_diagnosis *r, const char *name)
+const smc_diag_candidate *smc_diag_find(const smc_diagnosis *r, const char *name)
 {
     for (size_t i = 0; i < r->ncand; i++)
         if (!strcmp(r->cand[i].name, name))
@@ -100,7 +100,7 @@ static void mark_pairs(smc_diagnosis *r, const diag_ctx *d)
         if (!(plus = strchr(a, '+')))
             continue;
         *plus = '\0';
-        const smc_diag_candidate *pa = find(r, a), *pb = find(r, plus + 1);
+        const smc_diag_candidate *pa = smc_diag_find(r, a), *pb = smc_diag_find(r, plus + 1);
         double parts = fmin(pa && usable(pa) ? pa->evidence : INFINITY, pb && usable(pb) ? pb->evidence : INFINITY);
         c->not_over_parts = !(c->evidence < parts - BIC_SIGNIFICANT) || c->after.rms_mm > NOISE_FACTOR * d->noise_mm;
     }
@@ -120,7 +120,7 @@ static void score_all(smc_diagnosis *r, const diag_ctx *d)
     effective_samples(r, d);
     double rss_nom_hold = r->hold_before.rms_mm * r->hold_before.rms_mm * (double)r->hold_before.n;
     double n = (double)d->ntot, e_nom = r->n_eff * log(d->rss_nom / n) + holdout_term(r, rss_nom_hold);
-    const smc_diag_candidate *refit = find(r, "nominal_refit");
+    const smc_diag_candidate *refit = smc_diag_find(r, "nominal_refit");
     double rms_refit = refit && refit->status == SMC_OK ? refit->after.rms_mm : r->before.rms_mm;
     for (size_t i = 0; i < r->ncand; i++) {
         smc_diag_candidate *c = &r->cand[i];
@@ -178,14 +178,17 @@ static void winner_first(smc_diagnosis *r)
     r->best = 0;
 }
 
-/* Does nominal_refit leave a gap beyond the noise on the training runs?
- * Its RSS above the white-noise expectation n sigma^2 by more than three
- * standard deviations of a chi-square (sqrt(2 n)). */
+int smc_diag_gap_beyond_noise(double rss, double n, double noise)
+{
+    double s2 = noise * noise;
+    return !(s2 > 0) || rss / s2 - n > 3 * sqrt(2 * n);
+}
+
+/* Does nominal_refit leave a gap beyond the noise on the training runs? */
 static int refit_gap_significant(const smc_diagnosis *r, const diag_ctx *d)
 {
-    const smc_diag_candidate *refit = find(r, "nominal_refit");
-    double n = (double)d->ntot, s2 = d->noise_mm * d->noise_mm;
-    return !refit || !usable(refit) || !(s2 > 0) || refit->rss / s2 - n > 3 * sqrt(2 * n);
+    const smc_diag_candidate *refit = smc_diag_find(r, "nominal_refit");
+    return !refit || !usable(refit) || smc_diag_gap_beyond_noise(refit->rss, (double)d->ntot, d->noise_mm);
 }
 
 /* The share guard is against an effect that absorbs model-form error: where

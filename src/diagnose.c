@@ -634,6 +634,7 @@ static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *
         return rc;
     init_single(d, &t[refit], NULL, &c[0]);
     refit_multistart(d, &c[0]);
+    d->rms_refit = c[0].status == SMC_OK ? c[0].after.rms_mm : 0;
     double start[NNUIS];
     for (size_t i = 0; i < NNUIS; i++)
         start[i] = c[0].status == SMC_OK ? c[0].x[i] : c[0].prior_mean[i];
@@ -755,7 +756,7 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     r->noise_mm = d->noise_mm = pooled_noise(d, 0, d->ntrain);
     d->rss_nom = r->before.rms_mm * r->before.rms_mm * (double)d->ntot;
     d->prior_w = prior_weight(&r->before);
-    smc_log(d->o->log, SMC_LOG_INFO, "diagnose: nominal gap %.4f mm RMS over %zu samples (noise %.4f mm, %zu spikes replaced), dominant phase %s",
+    smc_log(d->o->log, SMC_LOG_INFO, "nominal gap %.4f mm RMS over %zu samples (noise %.4f mm, %zu spikes replaced), dominant phase %s",
             r->before.rms_mm, d->ntot, d->noise_mm, r->noutliers, smc_diag_phase_name(r->before.dominant_phase));
     if ((rc = singles(d, &r->cand, &r->ncand, err)))
         return rc;
@@ -785,6 +786,7 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
             r->verdict = SMC_DIAG_PARTLY;
         r->confidence = "low";
     }
+    smc_diag_log_ranking(r, d->o->log);
     return SMC_OK;
 }
 

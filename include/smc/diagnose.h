@@ -185,7 +185,8 @@ typedef struct smc_diag_opts {
     unsigned long seed;
     int no_pairs;            /* 1: single candidates only */
     const char *only;        /* comma-separated candidate names to try (NULL: all) */
-    const smc_logger *log;   /* progress lines at info level */
+    const smc_logger *log;   /* progress lines at info level (one per candidate, the ranking at the end) */
+    double progress_s;       /* while a candidate runs, a line on log at least this often (0: 10 s; < 0: none) */
 } smc_diag_opts;
 
 /** A candidate the diagnosis can switch on: an effect of smc/effects.h (or
@@ -217,6 +218,30 @@ int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain,
                  size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err);
 /** Free a diagnosis from smc_diagnose with its candidates and series (NULL is a no-op). */
 void smc_diagnosis_free(smc_diagnosis *d);
+
+/** What a candidate of a diagnosis does for the gap (smc_diag_candidate_help). */
+enum smc_diag_help {
+    SMC_DIAG_HELP_WINNER = 0, /* the answer (d->best) */
+    SMC_DIAG_HELP_YES,        /* beats nominal_refit by 10 evidence units, yet is not the answer */
+    SMC_DIAG_HELP_BASELINE,   /* nominal_refit beating the nominal model, not the answer */
+    SMC_DIAG_HELP_NONE,       /* no help: the text says why */
+    SMC_DIAG_HELP_FAILED      /* could not be evaluated (its msg) */
+};
+
+/** Candidate i of d in words into why (len > 0): "winner", "helps (...)",
+ * "baseline (...)", "no help: fits worse than the nominal refit (...)",
+ * "no help: no signature ...", "failed: ...", followed by what qualifies it
+ * ("; evaluated only ...", "; effect parameter KEY on its bound",
+ * "; identifiable: no (KEY: FLAGS)").  Returns its enum smc_diag_help. */
+int smc_diag_candidate_help(const smc_diagnosis *d, size_t i, char *why, size_t len);
+
+/** The parameters behind a fitted candidate's identifiable == 0 into buf
+ * (len > 0): "KEY: FLAGS, ..." for each free parameter with fit flags
+ * (smc_fit_flags_text; effects_only: only its effect parameters, not the
+ * nuisances), or, with none flagged and not effects_only, the condition
+ * number and the most correlated pair; "" when identifiable or never fitted.
+ * Returns the number of parameters named. */
+size_t smc_diag_not_identifiable(const smc_diag_candidate *c, int effects_only, char *buf, size_t len);
 
 /** Shrink of the systematic gap, 100 (1 - g_after / g_before) with
  * g = sqrt(max(rms^2 - noise^2, 0)): noise no model can remove is left out

@@ -1,6 +1,7 @@
 /* smc diagnose CONFIG DATA.csv [DATA2.csv ...] [--holdout DATAk.csv ...] [--out DIR]:
  * the sim-to-real gap diagnosis of smc/diagnose.h and its result files
  * (diagnosis.json, report.md, series.csv, phases.csv, two plots). */
+#include <ctype.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -133,10 +134,18 @@ static void jparams(FILE *f, const smc_diag_candidate *c)
     fputs("]", f);
 }
 
-static void jcandidate(FILE *f, const smc_diag_candidate *c, size_t nhold, int last)
+static void jcandidate(FILE *f, const smc_diagnosis *d, size_t i, size_t nhold, int last)
 {
+    const smc_diag_candidate *c = &d->cand[i];
+    char text[1024];
     fputs("    {\"effect\": ", f);
     smc_json_string(f, c->name);
+    smc_diag_candidate_help(d, i, text, sizeof text);
+    fputs(", \"help\": ", f);
+    smc_json_string(f, text);
+    smc_diag_not_identifiable(c, 0, text, sizeof text);
+    fputs(", \"not_identifiable\": ", f);
+    smc_json_string(f, text);
     fputs(", \"sets\": ", f);
     smc_json_string(f, c->sets);
     fprintf(f, ", \"status\": \"%s\", \"message\": ", c->status ? "failed" : "ok");
@@ -228,7 +237,7 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
     jholdout(f, d, rf);
     fputs("  \"ranking\": [\n", f);
     for (size_t i = 0; i < d->ncand; i++)
-        jcandidate(f, &d->cand[i], d->hold_before.n, i + 1 == d->ncand);
+        jcandidate(f, d, i, d->hold_before.n, i + 1 == d->ncand);
     fputs("  ],\n  \"wall_time_s\": ", f);
     smc_json_number(f, d->wall_s);
     fputs("\n}\n", f);
@@ -237,7 +246,15 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
 
 /* ---- report.md ---- */
 
-#define BIC_SIGNIFICANT_REPORT 10.0 /* as the diagnosis: a candidate helps when its evidence is 10 below nominal_refit */
+/* A table cell's text: "|" escaped (fit flags say "se > |value|"). */
+static void md_cell(FILE *f, const char *text)
+{
+    for (const char *t = text; *t; t++) {
+        if (*t == '|')
+            fputc('\\', f);
+        fputc(*t, f);
+    }
+}
 
 static void md_phases(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
 {
@@ -268,29 +285,98 @@ static void md_features(FILE *f, const smc_diagnosis *d, const smc_diag_candidat
     }
 }
 
+/* A fitted parameter: value ± standard error, or why it has none. */
+static void md_param(FILE *f, const smc_diag_candidate *c, size_t j)
+{
+    fprintf(f, "%s%s%s = %.4g", j ? "; " : "", c->nuisance[j] ? "*" : "", c->key[j], c->x[j]);
+    if (isfinite(c->se[j])) {
+        fprintf(f, " ± %.2g", c->se[j]);
+        return;
+    }
+    char flags[160];
+    smc_fit_flags_text(c->flags[j], flags, sizeof flags);
+    fputs(" (", f);
+    md_cell(f, flags[0] ? flags : "not fitted");
+    fputc(')', f);
+}
+
 static void md_ranking(FILE *f, const smc_diagnosis *d)
 {
-    fputs("\n| rank | candidate | RMS after (mm) | shrink | Δ evidence | fitted parameters (± standard error; * nuisance) | note |\n"
-          "|---|---|---|---|---|---|---|\n", f);
+    fputs("\n| rank | candidate | RMS after (mm) | shrink | Δ evidence | fitted parameters (± standard error; * nuisance) | "
+          "does it help? |\n|---|---|---|---|---|---|---|\n", f);
     for (size_t i = 0; i < d->ncand; i++) {
         const smc_diag_candidate *c = &d->cand[i];
-        if (c->status) {
-            fprintf(f, "| - | %s | - | - | - | - | %s |\n", c->name, c->msg);
-            continue;
-        }
-        fprintf(f, "| %zu | %s | %.4f | %.1f %% | %.1f | ", i + 1, c->name, c->after.rms_mm, c->shrink_pct, c->delta_refit);
-        for (size_t j = 0; j < c->np; j++)
-            fprintf(f, "%s%s%s = %.4g ± %.2g", j ? "; " : "", c->nuisance[j] ? "*" : "", c->key[j], c->x[j], c->se[j]);
-        fprintf(f, " | %s%s%s%s%s%s%s |\n", c->no_signature ? "no signature in these runs" : "",
-                c->delta_refit >= -BIC_SIGNIFICANT_REPORT && !c->no_signature && strcmp(c->name, "nominal_refit") ? "no help beyond nominal_refit" : "",
-                c->effect_on_bound ? "; effect parameter on its bound" : "",
-                c->not_over_parts ? "; pair not accepted (above the noise, or no better than its parts)" : "",
-                c->evaluate_only ? "; evaluated at the nominal densities, nuisances re-balanced" : "",
-                c->discretisation[0] ? "; on " : "", c->discretisation);
+        char why[1024];
+        smc_diag_candidate_help(d, i, why, sizeof why);
+        if (c->status)
+            fprintf(f, "| - | %s | - | - | - | - | ", c->name);
+        else
+            fprintf(f, "| %zu | %s | %.4f | %.1f %% | %.1f | ", i + 1, c->name, c->after.rms_mm, c->shrink_pct,
+                    c->delta_refit);
+        for (size_t j = 0; !c->status && j < c->np; j++)
+            md_param(f, c, j);
+        fputs(c->status ? "" : " | ", f);
+        md_cell(f, why);
+        fputs(" |\n", f);
     }
 }
 
-/* The answer in two sentences: what and how sure, against which rival. */
+/* |z| of a nuisance's move from its prior mean, in prior sd. */
+static double prior_z(const smc_diag_candidate *c, size_t j)
+{
+    return fabs(c->x[j] - c->prior_mean[j]) / c->prior_sd[j];
+}
+
+/* " with KEY = V, ...": the winner's effect parameters, or for nominal_refit
+ * the nuisance constants it moved by more than one prior sd (else the one it
+ * moved most). */
+static void md_values(FILE *f, const smc_diag_candidate *c)
+{
+    size_t n = 0, most = c->np;
+    for (size_t j = 0; j < c->np; j++) {
+        if (!c->nuisance[j])
+            fprintf(f, "%s%s = %.4g", n++ ? ", " : " with ", c->key[j], c->x[j]);
+        else if (most == c->np || prior_z(c, j) > prior_z(c, most))
+            most = j;
+    }
+    if (n || strcmp(c->name, "nominal_refit"))
+        return;
+    for (size_t j = 0; j < c->np; j++)
+        if (c->nuisance[j] && (prior_z(c, j) > 1 || (j == most && prior_z(c, most) <= 1)))
+            fprintf(f, "%s%s = %.4g instead of %.4g", n++ ? ", " : " with ", c->key[j], c->x[j], c->prior_mean[j]);
+}
+
+/* The best-ranked added effect that was evaluated with a signature (NULL: none). */
+static const smc_diag_candidate *closest_effect(const smc_diagnosis *d, size_t *at)
+{
+    for (size_t i = 0; i < d->ncand; i++)
+        if (!d->cand[i].status && !d->cand[i].no_signature && strcmp(d->cand[i].name, "nominal_refit")) {
+            *at = i;
+            return &d->cand[i];
+        }
+    return NULL;
+}
+
+/* No winner: the gap, and the closest effect with why it is not the answer. */
+static void md_unexplained(FILE *f, const smc_diagnosis *d)
+{
+    fprintf(f, "**Unexplained**: the nominal model misses the data by %.3f mm RMS (noise %.3f mm), mostly in %s, and no "
+               "candidate explains it. ", d->before.rms_mm, d->noise_mm, smc_diag_phase_name(d->before.dominant_phase));
+    size_t at = 0;
+    const smc_diag_candidate *c = closest_effect(d, &at);
+    char why[1024] = "";
+    if (c) {
+        smc_diag_candidate_help(d, at, why, sizeof why);
+        fprintf(f, "The closest added effect is %s at %.3f mm (%.*s); ", c->name, c->after.rms_mm,
+                (int)strcspn(why, ";"), why);
+    }
+    fprintf(f, "%s%s.\n\n", d->downgrade[0] ? (c ? "unexplained because " : "Unexplained because ")
+                                            : (c ? "the cause" : "The cause"),
+            d->downgrade[0] ? d->downgrade : " may lie outside the candidate list, or several effects act at once");
+}
+
+/* The answer in two sentences: the gap and what explains it (with its
+ * fitted values), then how sure, against which rival, and what weakens it. */
 static void md_answer(FILE *f, const smc_diagnosis *d, const smc_diag_candidate *w)
 {
     if (d->verdict == SMC_DIAG_NO_GAP) {
@@ -299,32 +385,85 @@ static void md_answer(FILE *f, const smc_diagnosis *d, const smc_diag_candidate 
         return;
     }
     if (!w) {
-        fprintf(f, "**Unexplained**: the nominal model misses the data by %.3f mm RMS (noise %.3f mm), mostly in %s, and no "
-                   "candidate explains that beyond refitting the nominal constants. ", d->before.rms_mm, d->noise_mm,
-                smc_diag_phase_name(d->before.dominant_phase));
-        fprintf(f, "%s%s\n\n", d->downgrade[0] ? "Why: " : "The cause is outside the candidate list (or several act at once).",
-                d->downgrade);
+        md_unexplained(f, d);
         return;
     }
+    const char *v = smc_diag_verdict_name(d->verdict);
+    int refit = !strcmp(w->name, "nominal_refit");
+    fprintf(f, "**%c%s by %s**%s: the nominal model misses the data by %.3f mm RMS, mostly in %s; %s", toupper(v[0]),
+            v + 1, w->name, refit ? " (the nominal constants refitted, no added effect)" : "", d->before.rms_mm,
+            smc_diag_phase_name(d->before.dominant_phase), w->name);
+    md_values(f, w);
+    fprintf(f, " brings that to %.3f mm (noise %.3f mm, %.0f %% of the systematic gap removed). ", w->after.rms_mm,
+            d->noise_mm, w->shrink_pct);
     const smc_diag_candidate *rv = d->rival >= 0 ? &d->cand[d->rival] : NULL;
-    fprintf(f, "**%s by %s**: the gap of %.3f mm RMS falls to %.3f mm (noise %.3f mm, %.0f %% of the systematic gap removed). ",
-            smc_diag_verdict_name(d->verdict), w->name, d->before.rms_mm, w->after.rms_mm, d->noise_mm, w->shrink_pct);
     if (rv)
-        fprintf(f, "Confidence %s: the best different explanation, %s, is %.1f evidence units worse (%.3f mm)%s%s.\n\n",
-                d->confidence, rv->name, d->margin_bic, rv->after.rms_mm, d->downgrade[0] ? "; " : "", d->downgrade);
+        fprintf(f, "Confidence %s: the best different explanation, %s, is %.1f evidence units worse (%.3f mm after)",
+                d->confidence, rv->name, d->margin_bic, rv->after.rms_mm);
     else
-        fprintf(f, "Confidence %s: no other candidate helps%s%s.\n\n", d->confidence, d->downgrade[0] ? "; " : "",
-                d->downgrade);
+        fprintf(f, "Confidence %s: no other candidate helps", d->confidence);
+    char ni[512];
+    smc_diag_not_identifiable(w, 1, ni, sizeof ni);
+    fprintf(f, "%s%s%s%s.\n\n", d->downgrade[0] ? "; downgraded because " : "", d->downgrade,
+            ni[0] ? "; not identifiable from these runs: " : "", ni);
 }
 
-static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
+/* "training run 1" or "held-out run 1" for series i. */
+static void run_label(const smc_diagnosis *d, size_t i, char *buf, size_t len)
+{
+    snprintf(buf, len, "%s run %zu", i < d->ntrain ? "training" : "held-out", i < d->ntrain ? i + 1 : i + 1 - d->ntrain);
+}
+
+/* RMS of a - b over n samples (NAN when either is NAN throughout). */
+static double rms_of(const double *a, const double *b, size_t n)
+{
+    double s = 0;
+    for (size_t k = 0; k < n; k++)
+        s += (a[k] - b[k]) * (a[k] - b[k]);
+    return n ? sqrt(s / (double)n) : NAN;
+}
+
+/* Every run, labelled as training or held out, with its own gap. */
+static void md_runs(FILE *f, const smc_diagnosis *d)
+{
+    fputs("\n| run | file | samples | RMS nominal (mm) | RMS corrected (mm) |\n|---|---|---|---|---|\n", f);
+    for (size_t i = 0; i < d->ntrain + d->nhold; i++) {
+        const smc_diag_series *s = &d->series[i];
+        char label[64];
+        run_label(d, i, label, sizeof label);
+        fprintf(f, "| %s | ", label);
+        md_cell(f, s->path);
+        double after = rms_of(s->corrected_mm, s->data_mm, s->n);
+        fprintf(f, " | %zu | %.4f | ", s->n, rms_of(s->nominal_mm, s->data_mm, s->n));
+        if (isfinite(after))
+            fprintf(f, "%.4f |\n", after);
+        else
+            fputs("- |\n", f);
+    }
+}
+
+static void md_held_out(FILE *f, const smc_diagnosis *d)
+{
+    fputs("\n## Runs and the held-out check\n\n", f);
+    if (!d->nhold)
+        fputs("No held-out runs (--holdout).\n", f);
+    else
+        fprintf(f, "The held-out runs predicted with the parameters fitted on the training runs, unchanged: RMS gap "
+                   "%.4f → %.4f mm (shrink %.1f %%)%s.\n",
+                d->hold_before.rms_mm, d->hold_after.rms_mm, d->hold_shrink_pct,
+                d->hold_not_transferred ? " — **the gain does not transfer**" : "");
+    md_runs(f, d);
+    fputs("\nseries.csv numbers the runs in this order (its held_out column is 1 for the held-out ones).\n", f);
+}
+
+static int write_report(FILE *f, const smc_diagnosis *d)
 {
     const smc_diag_candidate *w = winner(d);
     fputs("# Sim-to-real gap diagnosis\n\n", f);
     md_answer(f, d, w);
-    fprintf(f, "Training runs: %d, held-out runs: %d, %zu samples; noise estimated from the data %.4f mm; %zu spike%s "
-               "replaced by the mean of its neighbours.\n\n",
-            rf->ntrain, rf->nhold, d->before.n, d->noise_mm, d->noutliers, d->noutliers == 1 ? "" : "s");
+    fprintf(f, "Training runs: %zu, held-out runs: %zu (each labelled under \"Runs\" below), %zu samples; noise estimated "
+               "from the data %.4f mm; %zu spike%s replaced by the mean of its neighbours.\n\n",
+            d->ntrain, d->nhold, d->before.n, d->noise_mm, d->noutliers, d->noutliers == 1 ? "" : "s");
     fprintf(f, "## Where\n\nNominal gap: RMS %.4f mm, bias %+.4f mm.  Dominant phase: **%s** (%.1f %% of the squared "
                "error); dominant feature: **%s**.\n\n",
             d->before.rms_mm, d->before.bias_mm, smc_diag_phase_name(d->before.dominant_phase),
@@ -337,16 +476,12 @@ static int write_report(FILE *f, const smc_diagnosis *d, const run_files *rf)
                "nominal_refit is the nuisances alone and names no added effect.  Evidence is -2 ln of a Gaussian "
                "likelihood tempered to %.0f effective samples (lag-1 autocorrelation %.3f of the best fit's residual), "
                "with an Occam term per parameter, the priors and the held-out runs' predictive term; Δ columns are "
-               "against nominal_refit.\n",
+               "against nominal_refit.  A candidate helps when its evidence is 10 below nominal_refit's; \"does it "
+               "help?\" says why not otherwise, and names the parameters behind a fit that is not identifiable (their "
+               "fit flags).\n",
             d->n_eff, d->rho_eff);
     md_ranking(f, d);
-    fputs("\n## Held out\n\n", f);
-    if (!d->nhold)
-        fputs("No held-out runs (--holdout).\n", f);
-    else
-        fprintf(f, "Parameters fitted on the training runs, unchanged: RMS gap %.4f → %.4f mm (shrink %.1f %%)%s.\n",
-                d->hold_before.rms_mm, d->hold_after.rms_mm, d->hold_shrink_pct,
-                d->hold_not_transferred ? " — **the gain does not transfer**" : "");
+    md_held_out(f, d);
     fprintf(f, "\nPlots: diagnosis.png (data, nominal, corrected), diagnosis_phases.png (RMS by phase).  Wall time %.1f s.\n",
             d->wall_s);
     return ferror(f) ? SMC_EIO : SMC_OK;
@@ -381,7 +516,7 @@ static int write_phases(FILE *f, const smc_diagnosis *d)
 typedef int (*writer)(FILE *f, const smc_diagnosis *d, const run_files *rf);
 
 static int w_json(FILE *f, const smc_diagnosis *d, const run_files *rf) { return write_json(f, d, rf); }
-static int w_report(FILE *f, const smc_diagnosis *d, const run_files *rf) { return write_report(f, d, rf); }
+static int w_report(FILE *f, const smc_diagnosis *d, const run_files *rf) { (void)rf; return write_report(f, d); }
 static int w_series(FILE *f, const smc_diagnosis *d, const run_files *rf) { (void)rf; return write_series(f, d); }
 static int w_phases(FILE *f, const smc_diagnosis *d, const run_files *rf) { (void)rf; return write_phases(f, d); }
 
@@ -398,7 +533,9 @@ static int write_all(const char *dir, const smc_diagnosis *d, const run_files *r
         if (ex || (ex = smc_cli_out_close("diagnose", &o, fns[i](o.fp, d, rf) == SMC_OK)))
             return ex;
     }
-    smc_cli_plot("diagnose", dir, "diagnosis", "");
+    char vars[64];
+    snprintf(vars, sizeof vars, "ntrain=%zu", d->ntrain); /* the legend labels the held-out runs */
+    smc_cli_plot("diagnose", dir, "diagnosis", vars);
     smc_cli_plot("diagnose", dir, "diagnosis_phases", "");
     return SMC_EXIT_OK;
 }
@@ -454,6 +591,16 @@ static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_d
     return ex;
 }
 
+/* smc_log_fn with one prefix: "smc diagnose: MESSAGE" for the progress
+ * lines (info), "smc diagnose: warning: MESSAGE" (smc_cli_log) for worse. */
+static void diag_log(void *user, int level, const char *msg)
+{
+    if (level >= SMC_LOG_INFO)
+        fprintf(stderr, "smc diagnose: %s\n", msg);
+    else
+        smc_cli_log(user, level, msg);
+}
+
 int smc_cmd_diagnose(int argc, char **argv)
 {
     char *rest[256];
@@ -462,24 +609,27 @@ int smc_cmd_diagnose(int argc, char **argv)
     if (argc > 256)
         return smc_cli_usage("diagnose", "too many arguments");
     int ex = split_holdout(argc, argv, rest, &nrest, &rf);
-    const char *threads_t = NULL, *starts_t = NULL, *seed_t = NULL, *only = NULL, *nopairs = NULL, *quiet = NULL;
-    const smc_cli_opt opts[] = {{"--threads", 1, &threads_t}, {"--starts", 1, &starts_t}, {"--seed", 1, &seed_t},
-                                {"--only", 1, &only},         {"--no-pairs", 0, &nopairs}, {"--quiet", 0, &quiet}};
+    const char *threads_t = NULL, *starts_t = NULL, *seed_t = NULL, *only = NULL, *nopairs = NULL, *quiet = NULL,
+               *progress_t = NULL;
+    const smc_cli_opt opts[] = {{"--threads", 1, &threads_t}, {"--starts", 1, &starts_t},   {"--seed", 1, &seed_t},
+                                {"--only", 1, &only},         {"--no-pairs", 0, &nopairs},  {"--quiet", 0, &quiet},
+                                {"--progress-s", 1, &progress_t}};
     smc_cli_args a;
-    if (ex || (ex = smc_cli_parse(nrest, rest, SMC_CLI_SET | SMC_CLI_OUT, opts, 6, &a)))
+    if (ex || (ex = smc_cli_parse(nrest, rest, SMC_CLI_SET | SMC_CLI_OUT, opts, 7, &a)))
         return ex;
     if (a.npos < 2)
         return smc_cli_usage("diagnose", "expected CONFIG and at least one DATA.csv, got %d arguments", a.npos);
     for (int i = 1; i < a.npos; i++)
         rf.train[rf.ntrain++] = a.pos[i];
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
-    double threads = ncpu > 0 ? (double)ncpu : 1, starts = 3, seed = 1;
+    double threads = ncpu > 0 ? (double)ncpu : 1, starts = 3, seed = 1, progress = 10;
     if ((threads_t && (ex = smc_cli_number("diagnose", "--threads", threads_t, 1, 64, &threads))) ||
         (starts_t && (ex = smc_cli_number("diagnose", "--starts", starts_t, 1, 100, &starts))) ||
-        (seed_t && (ex = smc_cli_number("diagnose", "--seed", seed_t, 0, 4294967295.0, &seed))))
+        (seed_t && (ex = smc_cli_number("diagnose", "--seed", seed_t, 0, 4294967295.0, &seed))) ||
+        (progress_t && (ex = smc_cli_number("diagnose", "--progress-s", progress_t, 0.1, 3600, &progress))))
         return ex;
-    smc_logger lg = smc_cli_logger("diagnose", quiet ? SMC_LOG_WARN : SMC_LOG_INFO);
+    smc_logger lg = {diag_log, (void *)"diagnose", quiet ? SMC_LOG_WARN : SMC_LOG_INFO};
     smc_diag_opts o = {.starts = (int)starts, .threads = (int)threads, .seed = (unsigned long)seed,
-                       .no_pairs = nopairs != NULL, .only = only, .log = &lg};
+                       .no_pairs = nopairs != NULL, .only = only, .log = &lg, .progress_s = progress};
     return run_diagnosis(&a, &rf, &o);
 }
