@@ -16,6 +16,7 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
+#include "smc/fit.h"
 #include "smc/model.h"
 #include "smc/solver.h"
 
@@ -517,4 +518,193 @@ Test(diagnose, fit_jacobian_from_sensitivities_matches_differences, .timeout = 1
 Test(diagnose, fit_jacobian_from_sensitivities_through_the_measurement_chain, .timeout = 120)
 {
     check_sens_jacobian("effects.measurement=on effects.measurement_lag_s=2 effects.measurement_scale=0.9", 47.0);
+}
+
+/* ---- the report in words ---- */
+
+/* A candidate for the words' test: fitted, its RMS, Δ against nominal_refit. */
+static smc_diag_candidate word_cand(const char *name, double rms, double delta_refit)
+{
+    smc_diag_candidate c = {.status = SMC_OK, .np = 2, .identifiable = 1, .cond = 10, .delta_refit = delta_refit,
+                            .shrink_refit_pct = 90, .delta_bic = -200};
+    snprintf(c.name, sizeof c.name, "%s", name);
+    snprintf(c.key[0], sizeof c.key[0], "effects.%s_a", name);
+    snprintf(c.key[1], sizeof c.key[1], "smp.Tg_C");
+    c.nuisance[1] = 1;
+    c.prior_sd[1] = 15;
+    c.prior_mean[1] = 44.6;
+    c.x[0] = 1;
+    c.x[1] = 45;
+    c.se[0] = c.se[1] = 0.1;
+    c.corr[0] = c.corr[3] = 1;
+    c.corr[1] = c.corr[2] = 0.5;
+    c.after.rms_mm = rms;
+    return c;
+}
+
+/* What each candidate is said to do, from a hand-made ranking (no model
+ * runs): the winner, nominal_refit as the baseline, and "no help" with its
+ * reason for one that fits worse than nominal_refit (its parameter on its
+ * bound named), one evaluated only, one without a signature, one not 10
+ * better; "helps too little" for one under half of the refit's gap; a failed
+ * one with its message; and the parameters behind identifiable: no. */
+Test(diagnose, candidate_help_says_why_and_names_parameters)
+{
+    smc_diag_candidate c[8] = {word_cand("measurement", 0.19, -900), word_cand("nominal_refit", 0.90, 0),
+                               word_cand("viscoelastic", 1.20, 40), word_cand("self_weight", 6.0, 1800),
+                               word_cand("imperfect_bond", 0.90, 0), word_cand("thermal_expansion", 0.85, -3),
+                               word_cand("print_prestrain", 0.60, -50), word_cand("heat_transfer", 0, 0)};
+    c[0].identifiable = 0;
+    c[0].flags[0] = SMC_FIT_UNDETERMINED;
+    c[1].rss = 241 * 0.81;
+    c[2].effect_on_bound = 1;
+    c[2].flags[0] = SMC_FIT_AT_BOUND;
+    c[2].identifiable = 0;
+    c[3].evaluate_only = 1;
+    c[3].identifiable = 0;
+    c[3].cond = 0;
+    c[4].no_signature = 1;
+    c[6].shrink_refit_pct = 20;
+    c[7].status = SMC_EINVAL;
+    snprintf(c[7].msg, sizeof c[7].msg, "needs a current_A column");
+    smc_diagnosis d = {.ncand = 8, .cand = c, .best = 0, .noise_mm = 0.19, .before = {.n = 241}};
+    struct { int kind; const char *words[3]; } want[8] = {
+        {SMC_DIAG_HELP_WINNER, {"winner", "identifiable: no (effects.measurement_a: not identifiable)"}},
+        {SMC_DIAG_HELP_BASELINE, {"baseline: the nuisance constants alone"}},
+        {SMC_DIAG_HELP_NONE, {"no help: fits worse than the nominal refit (1.2000 mm against 0.9000 mm)",
+                              "effect parameter effects.viscoelastic_a on its bound", "identifiable: no (effects.viscoelastic_a: at bound)"}},
+        {SMC_DIAG_HELP_NONE, {"no help: fits worse than the nominal refit", "evaluated only"}},
+        {SMC_DIAG_HELP_NONE, {"no help: no signature"}},
+        {SMC_DIAG_HELP_NONE, {"no help: not 10 evidence units better than the nominal refit (Δ -3.0)"}},
+        {SMC_DIAG_HELP_YES, {"helps too little: 20 % of the gap the nominal refit leaves removed (50 % needed)"}},
+        {SMC_DIAG_HELP_FAILED, {"failed: needs a current_A column"}},
+    };
+    for (size_t i = 0; i < 8; i++) {
+        char why[1024];
+        int kind = smc_diag_candidate_help(&d, i, why, sizeof why);
+        cr_log_info("%-18s %d: %s", c[i].name, kind, why);
+        cr_expect_eq(kind, want[i].kind, "%s: kind %d", c[i].name, kind);
+        for (size_t k = 0; k < 3 && want[i].words[k]; k++)
+            cr_expect(strstr(why, want[i].words[k]), "%s: \"%s\" in \"%s\"", c[i].name, want[i].words[k], why);
+        cr_expect(i == 3 || !strstr(why, "evaluated only"), "%s: %s", c[i].name, why);
+    }
+    /* an ill-conditioned fit without a flagged parameter: the condition number and the pair */
+    smc_diag_candidate ill = word_cand("wire_offset", 0.5, -20);
+    ill.identifiable = 0;
+    ill.cond = 3e12;
+    ill.corr[1] = ill.corr[2] = -0.9999;
+    char buf[512];
+    cr_expect_eq(smc_diag_not_identifiable(&ill, 0, buf, sizeof buf), 0);
+    cr_expect(strstr(buf, "condition number 3e+12") && strstr(buf, "effects.wire_offset_a and smp.Tg_C (-1.000)"), "%s", buf);
+    smc_diag_not_identifiable(&ill, 1, buf, sizeof buf);
+    cr_expect_str_empty(buf, "effects only: no flagged effect parameter");
+    ill.flags[1] = SMC_FIT_SE_LARGE;
+    cr_expect_eq(smc_diag_not_identifiable(&ill, 0, buf, sizeof buf), 1);
+    cr_expect_str_eq(buf, "smp.Tg_C: se > |value|");
+    cr_expect_eq(smc_diag_not_identifiable(&ill, 1, buf, sizeof buf), 0, "a nuisance is left out: %s", buf);
+}
+
+/* Sentences of a line: full stops followed by a space or the end. */
+static int sentences(const char *line)
+{
+    int n = 0;
+    for (const char *s = line; *s && *s != '\n'; s++)
+        n += *s == '.' && (s[1] == ' ' || s[1] == '\n' || s[1] == '\0');
+    return n;
+}
+
+/* The line of text that starts at s (NULL: "") into buf, without its newline. */
+static char *line_of(const char *s, char *buf, size_t len)
+{
+    snprintf(buf, len, "%.*s", s ? (int)strcspn(s, "\n") : 0, s ? s : "");
+    return buf;
+}
+
+/* Line k (from 1) of text into buf ("" past its end). */
+static char *line_at(const char *text, int k, char *buf, size_t len)
+{
+    const char *s = text;
+    for (int i = 1; i < k && s; i++)
+        s = strchr(s, '\n') ? strchr(s, '\n') + 1 : NULL;
+    return line_of(s, buf, len);
+}
+
+/* Every stderr line of smc diagnose carries one prefix, "smc diagnose: ". */
+static void expect_one_prefix(const char *err)
+{
+    int lines = 0;
+    for (const char *s = err; *s; s = strchr(s, '\n') ? strchr(s, '\n') + 1 : s + strlen(s), lines++) {
+        int len = (int)strcspn(s, "\n");
+        cr_expect(!strncmp(s, "smc diagnose: ", 14), "prefix of: %.*s", len, s);
+        cr_expect(!strstr(s, "info:") || strstr(s, "info:") - s > len, "a second prefix in: %.*s", len, s);
+    }
+    cr_expect_gt(lines, 5, "progress on stderr (%d lines)", lines);
+}
+
+/* The command's report on a camera offset, with a held-out run and a
+ * candidate that fits worse than nominal_refit (stress_free_temps, 1.04 mm
+ * against 0.92): the answer in the first lines in two sentences; "no help"
+ * with the reason in report.md and on stderr; the parameter behind
+ * identifiable: no named; the runs labelled training and held-out; one
+ * prefix on stderr; progress lines inside a candidate (--progress-s 0.5,
+ * nominal_refit's starts take 3-6 s each).  About 20 s. */
+Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeout = 120)
+{
+    char dir[FX_DIR], train[FX_PATH], hold[FX_PATH], out[FX_PATH + 8], path[FX_PATH + 32];
+    fx_mkdtemp(dir);
+    snprintf(train, sizeof train, "%s/train.csv", dir);
+    snprintf(hold, sizeof hold, "%s/hold.csv", dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    for (int k = 0; k < 2; k++) {
+        const char *synth[] = {"synth", "configs/paper.ini", "--set", "effects.measurement=on", "--set",
+                               "effects.measurement_offset_mm=1", "--noise-mm", "0.2", "--seed", k ? "5" : "17",
+                               "--out", k ? hold : train, NULL};
+        cr_assert_eq(fx_run_smc(dir, synth), 0);
+    }
+    const char *diag[] = {"diagnose", "configs/paper.ini", train, "--holdout", hold, "--only",
+                          "measurement,nominal_refit,stress_free_temps", "--threads", "1", "--progress-s", "0.5",
+                          "--out", out, NULL};
+    cr_assert_eq(fx_run_smc(dir, diag), 0);
+    snprintf(path, sizeof path, "%s/report.md", out);
+    char *md = fx_slurp(path);
+    snprintf(path, sizeof path, "%s/stderr.txt", dir);
+    char *err = fx_slurp(path);
+    cr_assert(md && err);
+    char answer[2048], line[2048];
+    line_at(md, 3, answer, sizeof answer);
+    cr_expect(!strncmp(md, "# Sim-to-real gap diagnosis\n\n**Explained by measurement**: ", 58), "opens with the answer: %.200s", md);
+    cr_expect_eq(sentences(answer), 2, "two sentences: %s", answer);
+    cr_expect(strstr(answer, "mm RMS, mostly in ") && strstr(answer, "effects.measurement_offset_mm = ") &&
+                  strstr(answer, "Confidence ") && strstr(answer, "evidence units worse"),
+              "gap, what explains it, how sure, against which rival: %s", answer);
+    line_of(strstr(md, "| stress_free_temps |"), line, sizeof line);
+    cr_expect(strstr(line, "no help: fits worse than the nominal refit ("), "stress_free_temps: no help, why: %s", line);
+    line_of(strstr(md, "identifiable: no ("), line, sizeof line);
+    cr_expect(line[0] && strchr("abcdefghijklmnopqrstuvwxyz", line[18]) && strchr(line + 18, ':') &&
+                  strchr(line + 18, ':') < strchr(line + 18, ')'),
+              "a not-identifiable parameter named: %s", line);
+    char lab[FX_PATH + 64];
+    snprintf(lab, sizeof lab, "| held-out run 1 | %s |", hold);
+    cr_expect(strstr(md, lab), "held-out run labelled: %s", lab);
+    snprintf(lab, sizeof lab, "| training run 1 | %s |", train);
+    cr_expect(strstr(md, lab), "training run labelled: %s", lab);
+    cr_expect(!strstr(md, "run 2"), "no run 2 in report.md");
+    expect_one_prefix(err);
+    line_of(strstr(err, "smc diagnose: stress_free_temps "), line, sizeof line);
+    cr_expect(strstr(line, " fitted, rms ") && strstr(line, "; no help: fits worse than the nominal refit ("),
+              "stderr: stress_free_temps no help: %s", line);
+    cr_expect(strstr(err, "smc diagnose:   nominal_refit: running for "), "a progress line inside a candidate");
+    const char *ranking = strstr(err, "smc diagnose: ranking (");
+    line_of(ranking ? strstr(ranking, " stress_free_temps ") : NULL, line, sizeof line);
+    cr_expect(strstr(line, "no help: fits worse than the nominal refit ("), "the ranking on stderr: %s", line);
+    free(md);
+    free(err);
+    snprintf(path, sizeof path, "%s/diagnosis.json", out);
+    char *j = fx_slurp(path);
+    cr_assert(j);
+    cr_expect(strstr(j, "\"help\": \"winner") && strstr(j, "\"help\": \"no help: fits worse than the nominal refit") &&
+                  strstr(j, "\"not_identifiable\": \"") && strstr(j, "\"best_effect\": \"measurement\""),
+              "diagnosis.json: help and not_identifiable beside the old fields");
+    free(j);
+    fx_rmtree(dir);
 }

@@ -346,29 +346,17 @@ static void md_values(FILE *f, const smc_diag_candidate *c)
             fprintf(f, "%s%s = %.4g instead of %.4g", n++ ? ", " : " with ", c->key[j], c->x[j], c->prior_mean[j]);
 }
 
-/* The best-ranked added effect that was evaluated with a signature (NULL: none). */
-static const smc_diag_candidate *closest_effect(const smc_diagnosis *d, size_t *at)
-{
-    for (size_t i = 0; i < d->ncand; i++)
-        if (!d->cand[i].status && !d->cand[i].no_signature && strcmp(d->cand[i].name, "nominal_refit")) {
-            *at = i;
-            return &d->cand[i];
-        }
-    return NULL;
-}
-
-/* No winner: the gap, and the closest effect with why it is not the answer. */
+/* No winner: the gap, and the best-ranked candidate with why it is not the answer. */
 static void md_unexplained(FILE *f, const smc_diagnosis *d)
 {
     fprintf(f, "**Unexplained**: the nominal model misses the data by %.3f mm RMS (noise %.3f mm), mostly in %s, and no "
                "candidate explains it. ", d->before.rms_mm, d->noise_mm, smc_diag_phase_name(d->before.dominant_phase));
-    size_t at = 0;
-    const smc_diag_candidate *c = closest_effect(d, &at);
-    char why[1024] = "";
+    const smc_diag_candidate *c = d->ncand && !d->cand[0].status ? &d->cand[0] : NULL;
     if (c) {
-        smc_diag_candidate_help(d, at, why, sizeof why);
-        fprintf(f, "The closest added effect is %s at %.3f mm (%.*s); ", c->name, c->after.rms_mm,
-                (int)strcspn(why, ";"), why);
+        char why[1024];
+        smc_diag_candidate_help(d, 0, why, sizeof why);
+        fprintf(f, "The closest candidate, %s, leaves %.3f mm (%.0f %% of the systematic gap removed; %.*s); ", c->name,
+                c->after.rms_mm, c->shrink_pct, (int)strcspn(why, ";"), why);
     }
     fprintf(f, "%s%s.\n\n", d->downgrade[0] ? (c ? "unexplained because " : "Unexplained because ")
                                             : (c ? "the cause" : "The cause"),
@@ -404,8 +392,8 @@ static void md_answer(FILE *f, const smc_diagnosis *d, const smc_diag_candidate 
         fprintf(f, "Confidence %s: no other candidate helps", d->confidence);
     char ni[512];
     smc_diag_not_identifiable(w, 1, ni, sizeof ni);
-    fprintf(f, "%s%s%s%s.\n\n", d->downgrade[0] ? "; downgraded because " : "", d->downgrade,
-            ni[0] ? "; not identifiable from these runs: " : "", ni);
+    fprintf(f, "%s%s%s%s%s.\n\n", d->downgrade[0] ? "; downgraded because " : "", d->downgrade,
+            ni[0] ? "; identifiable: no (" : "", ni, ni[0] ? ")" : "");
 }
 
 /* "training run 1" or "held-out run 1" for series i. */

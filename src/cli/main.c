@@ -80,7 +80,7 @@ static const command commands[] = {
     {"diagnose", smc_cmd_diagnose, "sim-to-real gap: where model and data part, which effect explains it",
      "usage: smc diagnose CONFIG DATA.csv [DATA2.csv ...] [--holdout DATAk.csv ...] [--out DIR]\n"
      "                    [--set section.key=value ...] [--threads N] [--starts N] [--seed N]\n"
-     "                    [--only NAME[,NAME]] [--no-pairs] [--quiet]\n"
+     "                    [--only NAME[,NAME]] [--no-pairs] [--quiet] [--progress-s S]\n"
      "\n"
      "Run the nominal model of CONFIG against measured runs (measured-data CSV:\n"
      "time_s,deflection_mm and optional current_A, temperature_C; '# set key = value'\n"
@@ -101,9 +101,13 @@ static const command commands[] = {
      "parameters unchanged and that prediction counts in the evidence.  Writes into DIR (default out/diagnose), each file\n"
      "atomically and only on success: diagnosis.json, report.md, series.csv\n"
      "(data, nominal, corrected per run), phases.csv, diagnosis.png,\n"
-     "diagnosis_phases.png.  --only restricts the candidates; --threads (default:\n"
-     "CPUs) runs candidates in parallel; a progress line per candidate goes to\n"
-     "stderr unless --quiet.\n"},
+     "diagnosis_phases.png.  report.md opens with the answer in two sentences and\n"
+     "says of every candidate whether it helps and, if not, why (fits worse than\n"
+     "nominal_refit, no signature, ...), naming the parameters behind a fit that\n"
+     "is not identifiable.  --only restricts the candidates; --threads (default:\n"
+     "CPUs) runs candidates in parallel; unless --quiet, stderr gets a line per\n"
+     "candidate, a line at least every --progress-s seconds (default 10) while one\n"
+     "runs, and the ranking with what each candidate does for the gap.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv] [--compare MEASURED.csv]\n"
