@@ -91,12 +91,14 @@ SMC_INTERNAL int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *
 SMC_INTERNAL int smc_diag_sens_pays(size_t k, int central);
 /* Evidence, ranking (winner first), verdict, confidence and downgrades. */
 SMC_INTERNAL void smc_diag_rank(smc_diagnosis *r, const diag_ctx *d);
-/* The candidate of r named name (NULL: none). */
-SMC_INTERNAL const smc_diag_candidate *smc_diag_find(const smc_diagnosis *r, const char *name);
 /* Does a fit leave a gap beyond the noise on n samples?  Its RSS above the
  * white-noise expectation n noise^2 by more than three standard deviations
  * of a chi-square (sqrt(2 n)); also when the noise is not positive. */
 SMC_INTERNAL int smc_diag_gap_beyond_noise(double rss, double n, double noise);
+/* Does a candidate's RMS exceed nominal_refit's by more than FITS_WORSE_REL
+ * of it (an equal fit, to the solver's noise, is not "worse")? */
+#define FITS_WORSE_REL 1e-3
+SMC_INTERNAL int smc_diag_fits_worse(double rms, double rms_refit);
 /* The ranking on lg at info level, a line per candidate with its help (diag_help.c). */
 SMC_INTERNAL void smc_diag_log_ranking(const smc_diagnosis *r, const smc_logger *lg);
 /* Largest change of the data's per-cycle maximum deflection over the cycles

@@ -546,7 +546,8 @@ static void log_candidate(const diag_ctx *d, const smc_diag_candidate *cd, int p
     const char *what = cd->no_signature ? "no signature (no help)," : cd->evaluate_only ? "evaluated (not fitted),"
                        : polish ? "polished," : "fitted,";
     char note[96] = "";
-    if (!cd->no_signature && d->rms_refit > 0 && cd->after.rms_mm > d->rms_refit && strcmp(cd->name, "nominal_refit"))
+    if (!cd->no_signature && d->rms_refit > 0 && smc_diag_fits_worse(cd->after.rms_mm, d->rms_refit) &&
+        strcmp(cd->name, "nominal_refit"))
         snprintf(note, sizeof note, "; no help: fits worse than the nominal refit (%.4f mm)", d->rms_refit);
     smc_log(d->o->log, SMC_LOG_INFO, "%-34s %s rms %.4f mm (%ld runs, %.1f s)%s", cd->name, what, cd->after.rms_mm,
             runs, dt, note);

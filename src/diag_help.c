@@ -61,6 +61,11 @@ size_t smc_diag_not_identifiable(const smc_diag_candidate *c, int effects_only, 
     return n;
 }
 
+int smc_diag_fits_worse(double rms, double rms_refit)
+{
+    return rms > rms_refit * (1 + FITS_WORSE_REL);
+}
+
 static int is_refit(const smc_diag_candidate *c)
 {
     return !strcmp(c->name, "nominal_refit");
@@ -85,7 +90,7 @@ static int effect_help(const smc_diagnosis *d, const smc_diag_candidate *c, char
 {
     const smc_diag_candidate *refit = smc_diag_find(d, "nominal_refit");
     int have_refit = refit && refit->status == SMC_OK;
-    if (have_refit && c->after.rms_mm > refit->after.rms_mm) {
+    if (have_refit && smc_diag_fits_worse(c->after.rms_mm, refit->after.rms_mm)) {
         snprintf(why, len, "no help: fits worse than the nominal refit (%.4f mm against %.4f mm)", c->after.rms_mm,
                  refit->after.rms_mm);
         return SMC_DIAG_HELP_NONE;
@@ -102,8 +107,8 @@ static int effect_help(const smc_diagnosis *d, const smc_diag_candidate *c, char
     }
     if (have_refit && c->shrink_refit_pct < MIN_SHRINK_PCT &&
         smc_diag_gap_beyond_noise(refit->rss, (double)d->before.n, d->noise_mm))
-        snprintf(why, len, "helps too little: %.0f %% of the gap the nominal refit leaves removed (%.0f %% needed), "
-                 "Δ %+.1f", c->shrink_refit_pct, MIN_SHRINK_PCT, c->delta_refit);
+        snprintf(why, len, "helps too little: removes %.0f %% of the gap the nominal refit leaves, %.0f %% needed",
+                 c->shrink_refit_pct, MIN_SHRINK_PCT);
     else
         snprintf(why, len, "helps: %.1f evidence units better than the nominal refit, %.0f %% of the gap it leaves "
                  "removed", -c->delta_refit, c->shrink_refit_pct);

@@ -546,14 +546,16 @@ static smc_diag_candidate word_cand(const char *name, double rms, double delta_r
  * runs): the winner, nominal_refit as the baseline, and "no help" with its
  * reason for one that fits worse than nominal_refit (its parameter on its
  * bound named), one evaluated only, one without a signature, one not 10
- * better; "helps too little" for one under half of the refit's gap; a failed
- * one with its message; and the parameters behind identifiable: no. */
+ * better, one that fits as well to 1e-5 (not "worse"); "helps too little"
+ * for one under half of the refit's gap; a failed one with its message; and
+ * the parameters behind identifiable: no. */
 Test(diagnose, candidate_help_says_why_and_names_parameters)
 {
-    smc_diag_candidate c[8] = {word_cand("measurement", 0.19, -900), word_cand("nominal_refit", 0.90, 0),
+    smc_diag_candidate c[9] = {word_cand("measurement", 0.19, -900), word_cand("nominal_refit", 0.90, 0),
                                word_cand("viscoelastic", 1.20, 40), word_cand("self_weight", 6.0, 1800),
                                word_cand("imperfect_bond", 0.90, 0), word_cand("thermal_expansion", 0.85, -3),
-                               word_cand("print_prestrain", 0.60, -50), word_cand("heat_transfer", 0, 0)};
+                               word_cand("print_prestrain", 0.60, -50), word_cand("heat_transfer", 0, 0),
+                               word_cand("wire_offset", 0.90 * (1 + 1e-5), 13.2)};
     c[0].identifiable = 0;
     c[0].flags[0] = SMC_FIT_UNDETERMINED;
     c[1].rss = 241 * 0.81;
@@ -567,8 +569,8 @@ Test(diagnose, candidate_help_says_why_and_names_parameters)
     c[6].shrink_refit_pct = 20;
     c[7].status = SMC_EINVAL;
     snprintf(c[7].msg, sizeof c[7].msg, "needs a current_A column");
-    smc_diagnosis d = {.ncand = 8, .cand = c, .best = 0, .noise_mm = 0.19, .before = {.n = 241}};
-    struct { int kind; const char *words[3]; } want[8] = {
+    smc_diagnosis d = {.ncand = 9, .cand = c, .best = 0, .noise_mm = 0.19, .before = {.n = 241}};
+    struct { int kind; const char *words[3]; } want[9] = {
         {SMC_DIAG_HELP_WINNER, {"winner", "identifiable: no (effects.measurement_a: not identifiable)"}},
         {SMC_DIAG_HELP_BASELINE, {"baseline: the nuisance constants alone"}},
         {SMC_DIAG_HELP_NONE, {"no help: fits worse than the nominal refit (1.2000 mm against 0.9000 mm)",
@@ -576,10 +578,11 @@ Test(diagnose, candidate_help_says_why_and_names_parameters)
         {SMC_DIAG_HELP_NONE, {"no help: fits worse than the nominal refit", "evaluated only"}},
         {SMC_DIAG_HELP_NONE, {"no help: no signature"}},
         {SMC_DIAG_HELP_NONE, {"no help: not 10 evidence units better than the nominal refit (Δ -3.0)"}},
-        {SMC_DIAG_HELP_YES, {"helps too little: 20 % of the gap the nominal refit leaves removed (50 % needed)"}},
+        {SMC_DIAG_HELP_YES, {"helps too little: removes 20 % of the gap the nominal refit leaves, 50 % needed"}},
         {SMC_DIAG_HELP_FAILED, {"failed: needs a current_A column"}},
+        {SMC_DIAG_HELP_NONE, {"no help: not 10 evidence units better than the nominal refit (Δ +13.2)"}}, /* equal fit */
     };
-    for (size_t i = 0; i < 8; i++) {
+    for (size_t i = 0; i < 9; i++) {
         char why[1024];
         int kind = smc_diag_candidate_help(&d, i, why, sizeof why);
         cr_log_info("%-18s %d: %s", c[i].name, kind, why);

@@ -219,6 +219,9 @@ int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain,
 /** Free a diagnosis from smc_diagnose with its candidates and series (NULL is a no-op). */
 void smc_diagnosis_free(smc_diagnosis *d);
 
+/** The candidate of d named name ("nominal_refit", "a+b", ...; NULL: none). */
+const smc_diag_candidate *smc_diag_find(const smc_diagnosis *d, const char *name);
+
 /** What a candidate of a diagnosis does for the gap (smc_diag_candidate_help). */
 enum smc_diag_help {
     SMC_DIAG_HELP_WINNER = 0, /* the answer (d->best) */

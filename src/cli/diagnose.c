@@ -351,12 +351,17 @@ static void md_unexplained(FILE *f, const smc_diagnosis *d)
 {
     fprintf(f, "**Unexplained**: the nominal model misses the data by %.3f mm RMS (noise %.3f mm), mostly in %s, and no "
                "candidate explains it. ", d->before.rms_mm, d->noise_mm, smc_diag_phase_name(d->before.dominant_phase));
-    const smc_diag_candidate *c = d->ncand && !d->cand[0].status ? &d->cand[0] : NULL;
+    const smc_diag_candidate *c = d->ncand && !d->cand[0].status ? &d->cand[0] : NULL,
+                             *refit = smc_diag_find(d, "nominal_refit");
     if (c) {
         char why[1024];
         smc_diag_candidate_help(d, 0, why, sizeof why);
-        fprintf(f, "The closest candidate, %s, leaves %.3f mm (%.0f %% of the systematic gap removed; %.*s); ", c->name,
-                c->after.rms_mm, c->shrink_pct, (int)strcspn(why, ";"), why);
+        fprintf(f, "The closest candidate, %s, leaves %.3f mm ", c->name, c->after.rms_mm);
+        if (c == refit || !refit || refit->status)
+            fprintf(f, "(%.0f %% of the systematic gap removed; ", c->shrink_pct);
+        else
+            fprintf(f, "against nominal_refit's %.3f mm (", refit->after.rms_mm);
+        fprintf(f, "%.*s); ", (int)strcspn(why, ";"), why);
     }
     fprintf(f, "%s%s.\n\n", d->downgrade[0] ? (c ? "unexplained because " : "Unexplained because ")
                                             : (c ? "the cause" : "The cause"),
