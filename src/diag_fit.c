@@ -99,6 +99,8 @@ static void progress_tick(void *user, double t_s, double t_end_s)
 static int fit_eval(fit_ctx *c, const double *x)
 {
     int reuse = same_model_params(c, x);
+    if (!reuse)
+        c->cached = 0; /* the cache is overwritten run by run: a failed run leaves it stale */
     size_t off = 0;
     for (size_t i = 0; i < c->nr; i++) {
         const smc_measured *r = c->d->runs[c->r0 + i];
@@ -345,14 +347,22 @@ static void gap_of(const fit_ctx *c, smc_diag_gap *g)
 
 /* Does the candidate's own effect move the model at all?  Its start and the
  * two corners of its effect parameters' box (nuisances at their start)
- * against the nominal model, anywhere on the training runs. */
+ * against the nominal model, anywhere on the training runs.  A corner the
+ * model cannot run (a heat input twice the nominal's with the least
+ * convection overheats the wire: IDA fails) is a corner the effect moves;
+ * only the start must run. */
 static int screen(fit_ctx *c, const smc_diag_candidate *cd, int *rc)
 {
     double x[SMC_DIAG_MAX_PAR], move = 0, tol = fmax(0.01, 0.25 * c->d->noise_mm);
     for (int corner = 0; corner < 3 && !*rc; corner++) {
         for (size_t j = 0; j < cd->np; j++)
             x[j] = cd->nuisance[j] ? cd->prior_mean[j] : (corner == 0 ? cd->x[j] : corner == 1 ? cd->lo[j] : cd->hi[j]);
-        if ((*rc = fit_eval(c, x)))
+        if ((*rc = fit_eval(c, x)) && corner > 0) {
+            *rc = SMC_OK;
+            move = INFINITY;
+            continue;
+        }
+        if (*rc)
             return 0;
         size_t off = 0;
         for (size_t i = 0; i < c->nr; i++) {
