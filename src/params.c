@@ -141,7 +141,7 @@ static const smc_param_info table[] = {
     D("effects", "bond_stiffness_N_per_mm2", effects.bond_stiffness_N_per_mm2, "N/mm^2", "10", 1e-3, 1e9, "interface shear force per length of wire per mm of slip, per wire (imperfect_bond)"),
     E("effects", "bond_model", effects.bond_model, "shear_lag", "shear_lag|series", "imperfect_bond as shear_lag: the wires slip along the strip against the interface shear stiffness; series: a compliant interface in series with each wire fibre, carrying its force (no slip unknowns)"),
     D("effects", "bond_strain_ratio", effects.bond_strain_ratio, "-", "0.8", 0.01, 1, "elastic strain of an austenitic wire over the matrix's at its height (imperfect_bond with bond_model = series): an interface compliance (1/ratio - 1)/E_A in series with the wire in every phase; 1: perfect bond"),
-    S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, then mid-heating, end of heating and end of each cycle; past 21 cycles, 21 of them spread evenly from the first to the last)"),
+    S("output", "shape_times_s", output.shape_times_s, "auto", "times of the beam shapes in shapes.csv: comma list, or auto (start, then mid-heating, end of heating and end of each cycle; past 21 cycles, the first, the last, the one before it and 18 spread evenly between)"),
 };
 
 const smc_param_info *smc_param_table(size_t *n)

@@ -1,9 +1,12 @@
 /* The plots (issue 23): every script draws names as plain text, sweep.png is
  * drawn for text axes, lhs, grids and failed points, the cycle plots keep to
- * the first and the last cycle with one colour scale, and a failing script is
- * reported as such.  Each smc run here is a tiny design (2 beam elements,
- * 4 SMA cells, 10 s cycles) taking well under a second. */
+ * the first and the last cycle (3 shape times each at 50 cycles) with one
+ * colour scale, and a failing script is reported as such.  Each smc run here
+ * is a tiny design (2 beam elements, 4 SMA cells, 10 s cycles) taking well
+ * under a second, but the 50 cycles (about 2.5 s). */
 #include <criterion/criterion.h>
+#include <criterion/logging.h>
+#include <time.h>
 
 #include "fixtures.h"
 
@@ -133,7 +136,7 @@ Test(plots, two_axis_grid_sweeps, .timeout = 60)
 }
 
 /* 8 cycles with heat conduction: cycles.png, shapes.png and thermal_map.png,
- * the map of the first and the last cycle (7 panels in 4 rows). */
+ * the map of the first and the last cycle (3 panels each: 2 rows of 3). */
 Test(plots, cycles_plots_with_heat_conduction, .timeout = 60)
 {
     char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH];
@@ -148,12 +151,13 @@ Test(plots, cycles_plots_with_heat_conduction, .timeout = 60)
     expect_png(out, "cycles.png", NULL, NULL);
     expect_png(out, "shapes.png", NULL, NULL);
     expect_png(out, "thermal_map.png", &w, &h);
-    cr_expect_eq(h, 60 + 200 * 4, "thermal_map.png: %u high, not 4 rows of panels", h);
+    cr_expect_eq(h, 60 + 200 * 2, "thermal_map.png: %u high, not 2 rows of panels", h);
     fx_rmtree(dir);
 }
 
-/* 30 cycles: output.shape_times_s = auto keeps the last cycle (21 cycles
- * spread from the first to the last, 64 shapes), so the plots can show it. */
+/* 30 cycles: output.shape_times_s = auto keeps the last cycle (the first,
+ * the last, the one before it and 18 between: 21 cycles, 64 shapes), so the
+ * plots can show it. */
 Test(plots, many_cycles_keep_the_last_cycle_shapes, .timeout = 60)
 {
     char dir[FX_DIR], cfg[FX_PATH], out[FX_PATH], p[FX_PATH + 32];
@@ -174,6 +178,77 @@ Test(plots, many_cycles_keep_the_last_cycle_shapes, .timeout = 60)
     cr_expect_eq(blocks, 64);
     cr_expect(!strncmp(last, "300,", 4), "last shape at %.20s, not at the end of cycle 30 (300 s)", last);
     free(s);
+    fx_rmtree(dir);
+}
+
+/* gnuplot, for the smc runs of this test, through dir/bin/gnuplot: the real
+ * one with drawn_log = dir/drawn.txt, where shapes.gp and thermal_map.gp
+ * record each curve and panel they draw (plots/shape_blocks.gpi). */
+static void log_what_gnuplot_draws(const char *dir)
+{
+    char real[FX_PATH] = "", bin[FX_DIR + 8], text[3 * FX_PATH], path[FX_PATH];
+    FILE *f = popen("command -v gnuplot", "r");
+    cr_assert(f && fgets(real, sizeof real, f), "no gnuplot on PATH");
+    pclose(f);
+    real[strcspn(real, "\n")] = '\0';
+    snprintf(bin, sizeof bin, "%s/bin", dir);
+    cr_assert_eq(mkdir(bin, 0755), 0);
+    snprintf(text, sizeof text, "#!/bin/sh\nexec '%s' -e \"drawn_log='%s/drawn.txt'\" \"$@\"\n", real, dir);
+    cr_assert_eq(fx_write(bin, "gnuplot", text, path), 0);
+    cr_assert_eq(chmod(path, 0755), 0);
+    snprintf(text, sizeof text, "%s:%s", bin, getenv("PATH") ? getenv("PATH") : "/usr/bin:/bin");
+    setenv("PATH", text, 1);
+}
+
+/* Lines of text that start with prefix. */
+static int count_lines(const char *text, const char *prefix)
+{
+    int n = 0;
+    for (const char *l = text; l && *l; l = strchr(l, '\n') ? strchr(l, '\n') + 1 : "")
+        n += !strncmp(l, prefix, strlen(prefix));
+    return n;
+}
+
+/* 50 Joule-heated cycles (coarse sections, 40 samples a cycle): shapes.png
+ * draws 6 curves, 3 of the first and 3 of the last cycle at the same places
+ * (heating starts, end of heating, end of cooling), and thermal_map.png the
+ * same 6 panels in 2 rows. */
+Test(plots, fifty_cycles_draw_six_shapes_of_the_first_and_the_last_cycle, .timeout = 120)
+{
+    char dir[FX_DIR], out[FX_PATH], p[FX_PATH + 32], want[128];
+    unsigned w, h;
+    struct timespec t0, t1;
+    need_gnuplot();
+    fx_mkdtemp(dir);
+    log_what_gnuplot_draws(dir);
+    snprintf(out, sizeof out, "%s/out", dir);
+    const char *args[] = {"cycles", "configs/paper-experiment.ini", "--cycles", "50",
+                          "--set", "section.sma_cells=4", "--set", "section.smp_width_cells=4",
+                          "--set", "section.smp_thickness_cells=4", "--set", "output.samples_per_cycle=40",
+                          "--set", "protocol.heat_time_s=10", "--set", "protocol.cool_time_s=120",
+                          "--out", out, NULL};
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    cr_log_info("50 cycles: %.2f s wall", (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec));
+    expect_no_warning(dir);
+    expect_png(out, "shapes.png", NULL, NULL);
+    expect_png(out, "thermal_map.png", &w, &h);
+    cr_expect_eq(h, 60 + 200 * 2, "thermal_map.png: %u high, not 2 rows of panels", h);
+    snprintf(p, sizeof p, "%s/drawn.txt", dir);
+    char *log = fx_slurp(p);
+    cr_assert(log, "the plot scripts recorded nothing in %s", p);
+    cr_expect_eq(count_lines(log, "shapes.gp: curve "), 6, "shapes.png: not 6 curves:\n%s", log);
+    cr_expect_eq(count_lines(log, "thermal_map.gp: panel "), 6, "thermal_map.png: not 6 panels:\n%s", log);
+    static const char *const places[] = {"heating starts, t = ", "end of heating, t = ", "end of cooling, t = "};
+    for (int c = 1; c <= 50; c += 49)
+        for (int k = 0; k < 3; k++) {
+            snprintf(want, sizeof want, "shapes.gp: curve cycle %d, %s", c, places[k]);
+            cr_expect_eq(count_lines(log, want), 1, "shapes.png: no '%s':\n%s", want, log);
+            snprintf(want, sizeof want, "thermal_map.gp: panel cycle %d, %s", c, places[k]);
+            cr_expect_eq(count_lines(log, want), 1, "thermal_map.png: no '%s':\n%s", want, log);
+        }
+    free(log);
     fx_rmtree(dir);
 }
 

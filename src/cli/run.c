@@ -16,12 +16,18 @@
 #define MAX_SHAPES 64
 #define SHAPE_CYCLES ((MAX_SHAPES - 1) / 3) /* cycles "auto" samples: 3 times each */
 
+static int shape_times_auto(const smc_params *p)
+{
+    return !strcmp(p->output.shape_times_s, "auto");
+}
+
 /* "auto": start, mid-heating, end of heating and end of each cycle (of
- * SHAPE_CYCLES cycles at most, the first and the last among them). */
+ * SHAPE_CYCLES cycles at most: the first, the last and the one before it, so
+ * that the start of the last cycle is a shape time too). */
 static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, size_t *n)
 {
     *n = 0;
-    if (strcmp(p->output.shape_times_s, "auto")) {
+    if (!shape_times_auto(p)) {
         char buf[sizeof p->output.shape_times_s], *save = NULL;
         memcpy(buf, p->output.shape_times_s, sizeof buf);
         buf[sizeof buf - 1] = '\0';
@@ -35,11 +41,12 @@ static int shape_times(const smc_params *p, const smc_protocol *pr, double *t, s
         }
         return SMC_EXIT_OK;
     }
-    /* more cycles than fit: SHAPE_CYCLES of them spread evenly from the first to the last */
+    /* more cycles than fit: SHAPE_CYCLES - 1 of them spread evenly from the
+     * first to the last but one, and the last */
     int nc = pr->cycles < SHAPE_CYCLES ? pr->cycles : SHAPE_CYCLES;
     t[(*n)++] = pr->t[0];
     for (int j = 0; j < nc; j++) {
-        int c = nc == pr->cycles ? j : (int)lround((double)j * (pr->cycles - 1) / (nc - 1));
+        int c = nc == pr->cycles ? j : j == nc - 1 ? pr->cycles - 1 : (int)lround((double)j * (pr->cycles - 2) / (nc - 2));
         double t0 = pr->cycle_start[c], th = pr->cycle_heat_end[c];
         double t1 = c + 1 < pr->cycles ? pr->cycle_start[c + 1] : smc_protocol_t_end(pr);
         t[(*n)++] = 0.5 * (t0 + th);
@@ -58,23 +65,39 @@ static int cycle_at(const smc_protocol *pr, double t)
     return c;
 }
 
+/* Where time t lies in its cycle c (from 1): 1 heating starts, 2 heating
+ * ends, 3 cooling ends (the cycle's end), 0 elsewhere. */
+static int place_at(const smc_protocol *pr, int c, double t)
+{
+    double t1 = c < pr->cycles ? pr->cycle_start[c] : smc_protocol_t_end(pr), tol = 1e-9 * (1 + fabs(t));
+    return fabs(t - pr->cycle_start[c - 1]) <= tol    ? 1
+           : fabs(t - pr->cycle_heat_end[c - 1]) <= tol ? 2
+           : fabs(t - t1) <= tol                        ? 3
+                                                        : 0;
+}
+
 /* The plots; shapes.gp and thermal_map.gp get cycle_of, the cycle of each
- * shape time (they draw the first and the last cycle), the thermal map also
- * the SMP cell grid. */
+ * shape time, and for output.shape_times_s = auto place_of, where it lies in
+ * its cycle (see plots/shape_blocks.gpi: they draw the first and the last
+ * cycle); the thermal map also the SMP cell grid. */
 static void plot(const char *out, const smc_params *p, const smc_protocol *pr, const smc_trajectory *tr,
                  int cycle_plot)
 {
-    char vars[MAX_SHAPES * 8 + 256] = "cycle_of='";
-    size_t n = strlen(vars);
-    for (size_t k = 0; k < tr->nshape && k < MAX_SHAPES; k++)
-        n += (size_t)snprintf(vars + n, sizeof vars - n, "%s%d", k ? " " : "", cycle_at(pr, tr->shape_t[k]));
-    snprintf(vars + n, sizeof vars - n, "'");
+    char vars[MAX_SHAPES * 16 + 256] = "", cyc[MAX_SHAPES * 12], place[MAX_SHAPES * 3];
+    size_t nc = 0, np = 0;
+    for (size_t k = 0; k < tr->nshape && k < MAX_SHAPES; k++) {
+        int c = cycle_at(pr, tr->shape_t[k]);
+        nc += (size_t)snprintf(cyc + nc, sizeof cyc - nc, "%s%d", k ? " " : "", c);
+        np += (size_t)snprintf(place + np, sizeof place - np, "%s%d", k ? " " : "", place_at(pr, c, tr->shape_t[k]));
+    }
+    cyc[nc] = place[np] = '\0';
+    snprintf(vars, sizeof vars, "cycle_of='%s'; place_of='%s'", cyc, shape_times_auto(p) ? place : "");
     smc_cli_plot("run", out, "deflection", "");
     smc_cli_plot("run", out, "shapes", vars);
     if (cycle_plot)
         smc_cli_plot("run", out, "cycles", "");
     if (p->thermal.model == SMC_THERMAL_CONDUCTION) {
-        n = strlen(vars);
+        size_t n = strlen(vars);
         snprintf(vars + n, sizeof vars - n, "; ny=%d; nz=%d; width_mm=%.9g; thickness_mm=%.9g",
                  p->section.smp_width_cells, p->section.smp_thickness_cells, p->geometry.width_mm,
                  p->geometry.thickness_mm);
