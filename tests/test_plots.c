@@ -135,6 +135,28 @@ Test(plots, two_axis_grid_sweeps, .timeout = 60)
     fx_rmtree(dir);
 }
 
+/* A setting all points share (an axis of one value) is not plotted: three
+ * axes of 3 values (9 combinations against the first: a scatter) draw as
+ * many panels with it as without, and 9 x 9 with it is still a map. */
+Test(plots, axes_of_one_value_are_not_plotted, .timeout = 60)
+{
+    static const char *const three = "geometry.thickness_mm = 1.6, 2.0, 2.4\nsma.wire_count = 1:3\nsmp.Tg_C = 38, 47, 56\n",
+                             *const map = "smp.Tg_C = 38:1:46\nsma.H = 0.04:0.002:0.056\n";
+    char dir[FX_DIR], text[256];
+    unsigned w[4], h[4];
+    need_gnuplot();
+    for (int k = 0; k < 4; k++) {
+        snprintf(text, sizeof text, "%s%s", k < 2 ? three : map, k % 2 ? "output.samples_per_cycle = 20\n" : "");
+        fx_mkdtemp(dir);
+        sweep(dir, text, &w[k], &h[k]);
+        fx_rmtree(dir);
+    }
+    cr_expect(w[1] == w[0] && h[1] == h[0], "scatter: %u x %u with an axis of one value, %u x %u without", w[1], h[1],
+              w[0], h[0]);
+    cr_expect(w[3] == w[2] && h[3] == h[2] && w[3] > h[3], "map: %u x %u with an axis of one value, %u x %u without",
+              w[3], h[3], w[2], h[2]);
+}
+
 /* 8 cycles with heat conduction: cycles.png, shapes.png and thermal_map.png,
  * the map of the first and the last cycle (3 panels each: 2 rows of 3). */
 Test(plots, cycles_plots_with_heat_conduction, .timeout = 60)

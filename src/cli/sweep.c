@@ -98,11 +98,21 @@ typedef struct {
 
 /* Curves against the axis with the most values (one per combination of the
  * others) when there are at most MAX_CURVES; else a map of two axes, or each
- * metric against each axis (also for lhs, whose points have no order). */
+ * metric against each axis (also for lhs, whose points have no order).  A
+ * map and a scatter plot only the axes with more than one value (a setting
+ * all points share, such as a coarse section, is an axis of one). */
 static plot_plan plan(const smc_sweep *s)
 {
-    plot_plan pl = {"scatter", {0, 1, 2, 3}, s->naxes < MAX_SCATTER_AXES ? s->naxes : MAX_SCATTER_AXES, 1};
-    size_t kx = 0;
+    plot_plan pl = {"scatter", {0}, 0, 1};
+    size_t kx = 0, varying = 0;
+    for (size_t k = 0; k < s->naxes; k++)
+        if (s->mode == SMC_SWEEP_LHS || s->axes[k].n > 1) {
+            if (pl.nax < MAX_SCATTER_AXES)
+                pl.ax[pl.nax++] = k;
+            varying++;
+        }
+    if (!pl.nax)
+        pl.nax = 1; /* one point: axis 0 */
     if (s->mode == SMC_SWEEP_LHS)
         return pl;
     for (size_t k = 1; s->mode == SMC_SWEEP_FACTORIAL && k < s->naxes; k++)
@@ -114,9 +124,8 @@ static plot_plan plan(const smc_sweep *s)
         pl.ax[0] = kx;
         pl.nax = 1;
         pl.groups = groups;
-    } else if (s->naxes == 2) {
+    } else if (varying == 2) {
         pl.layout = "map";
-        pl.nax = 2;
     }
     return pl;
 }
