@@ -6,11 +6,14 @@
  *    subcommand that `smc help` lists and `smc help SUB` accepts, with only
  *    options that `smc help SUB` names;
  *  - every relative link (and #anchor) points to an existing file (heading);
- *  - every test named as `suite/name` in docs/verification.md exists.
+ *  - every test named as `suite/name` in docs/verification.md exists;
+ *  - every command line of the workflow guides runs (scripts/docs-examples.sh
+ *    --check), and the figures of docs/img/ are small.
  * Run from the repository root (make test does); $SMC_BIN is the program. */
 #include <criterion/criterion.h>
 #include <criterion/logging.h>
 #include <ctype.h>
+#include <time.h>
 
 #include "fixtures.h"
 
@@ -291,6 +294,63 @@ Test(docs, command_lines_use_real_subcommands_and_options, .timeout = 60)
     cr_expect_geq(total, 20, "only %d smc command lines found", total);
     names_free(&subs);
     fx_rmtree(dir);
+}
+
+/* Every command line of the workflow guides runs: scripts/docs-examples.sh
+ * --check runs them as printed, in order, in a temporary folder, checks that
+ * the figures the guides show were written, and names each line that fails
+ * (which lines it skips, and why, is in its header).  At least 20 must run. */
+Test(docs, guide_commands_run, .timeout = 300)
+{
+    char dir[FX_DIR], log[FX_PATH], cmd[2 * FX_PATH];
+    struct timespec t0, t1;
+    if (system("command -v gnuplot >/dev/null 2>&1"))
+        cr_skip_test("gnuplot is not installed: the guides' figures cannot be drawn");
+    fx_mkdtemp(dir);
+    snprintf(log, sizeof log, "%s/log.txt", dir);
+    snprintf(cmd, sizeof cmd, "sh scripts/docs-examples.sh --check >'%s' 2>&1", log);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    int st = system(cmd);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    char *text = fx_slurp(log);
+    cr_assert(text, "scripts/docs-examples.sh --check wrote nothing");
+    int run = -1, skipped = -1, failed = -1, missing = -1;
+    const char *sum = NULL;
+    for (const char *q = strstr(text, "docs-examples: "); q; q = strstr(q + 1, "docs-examples: "))
+        if (sscanf(q, "docs-examples: %d lines run, %d skipped, %d failed; %d figures missing", &run, &skipped,
+                   &failed, &missing) == 4)
+            sum = q;
+    cr_expect(st != -1 && WIFEXITED(st) && WEXITSTATUS(st) == 0, "scripts/docs-examples.sh --check failed:\n%s", text);
+    cr_assert(sum, "no summary line:\n%s", text);
+    cr_expect_eq(failed, 0, "%d guide command lines failed:\n%s", failed, text);
+    cr_expect_eq(missing, 0, "%d figures the guides show were not written:\n%s", missing, text);
+    cr_expect_geq(run, 20, "only %d guide command lines ran:\n%s", run, text);
+    cr_log_info("%.*s (%.1f s wall)", (int)strcspn(sum, "\n"), sum,
+                (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec));
+    free(text);
+    fx_rmtree(dir);
+}
+
+/* The figures of docs/img/ stay small enough to commit: under 100 kB each. */
+Test(docs, figures_are_small)
+{
+    DIR *d = opendir("docs/img");
+    struct dirent *e;
+    struct stat sb;
+    int n = 0;
+    cr_assert(d, "docs/img/ is missing");
+    while ((e = readdir(d))) {
+        char p[FX_PATH];
+        size_t l = strlen(e->d_name);
+        if (l < 5 || strcmp(e->d_name + l - 4, ".png"))
+            continue;
+        snprintf(p, sizeof p, "docs/img/%s", e->d_name);
+        cr_assert_eq(stat(p, &sb), 0, "%s", p);
+        cr_expect_lt(sb.st_size, 100000, "%s: %lld bytes", p, (long long)sb.st_size);
+        n++;
+    }
+    closedir(d);
+    cr_expect_geq(n, 19, "only %d figures in docs/img/", n);
 }
 
 /* Strip `code spans` (replaced by spaces) so that brackets in code are not
