@@ -24,7 +24,7 @@
  * compliance, which has one).  The shear-lag imperfect_bond and
  * thermal_expansion have none: the wire lies on the mid-plane, so neither a
  * slipping interface nor a thermal mismatch bends the strip (0.010 mm RMS
- * for thermal expansion after 20 draws; README).  The design already has
+ * for thermal expansion after 20 draws; docs/diagnosis.md).  The design already has
  * H_cur(sigma), and the runs are temperature-driven, so heat transfer is
  * tested on its own (tests/test_diagnose.c). */
 static const char *const labels[BLIND_NLABEL] = {"self_weight", "viscoelastic", "print_prestrain", "measurement",

@@ -5,7 +5,7 @@
  *    recovered within 3 reported standard errors;
  *  - the shared MM4520 DMA data (log10 RMS of Reuss and Voigt) and the shared
  *    Flexinol 100/200 MPa isobaric cycles (fit, cross-prediction) -- the
- *    numbers are logged (criterion --verbose) and quoted in README;
+ *    numbers are logged (criterion --verbose) and quoted in docs/calibration.md;
  *  - DSC tangent construction on peaks of known inflection points;
  *  - bad instrument files stop with FILE:LINE and the column, exit 2, and
  *    write nothing. */
@@ -334,7 +334,7 @@ Test(calibrate, sma_fit_recovers_synthetic_law_at_two_stresses_within_standard_e
     a->Ms_C = 70, a->Mf_C = 55, a->As_C = 65, a->Af_C = 85, a->CM_MPa_per_C = 8, a->CA_MPa_per_C = 9;
     /* exponents >= 1: a sharp band onset.  Below 1 the onset is soft (dxi/dT -> 0
      * at M_s) and the data fix it only to the noise level: M_s and n1 then trade
-     * off along a curved valley a local standard error cannot show (README). */
+     * off along a curved valley a local standard error cannot show (docs/calibration.md). */
     a->H_sat = 0.045, a->k_t_per_MPa = 0.02, a->n1 = 1.2, a->n2 = 2.0, a->n3 = 1.5, a->n4 = 3.0;
     char p1[FX_PATH], p2[FX_PATH];
     write_isobaric(a, 50, 2e-4, 1, "iso50.csv", p1);

@@ -18,7 +18,7 @@
 #include "smc/smp.h"
 #include "smc/solver.h"
 
-/* Figures the README quotes, each asserted to 10x its measured error (the
+/* Figures docs/verification.md quotes, each asserted to 10x its measured error (the
  * difference to SMC_TEST_RTOL=1e-9; see the tests). */
 #define MINOR_MAX_MM 7.157658     /* 4.0e-5 mm */
 #define MINOR_SETTLED_MM 6.502868 /* 1.15e-4 mm */
@@ -540,7 +540,7 @@ static double deflection_at(const smc_params *p0, const double *times, double *o
  * softens, i.e. during the first heating, at 55 degC (above T_g, below A_s).
  * The difference with and without prestrain at that phase changes from cycle
  * 1 to cycle 2 by the recovered prestrain's curl, and not from cycle 2 to 3
- * (below 1 % of that change).  The README's figures, 0.270 mm of curl in
+ * (below 1 % of that change).  The figures in docs/verification.md, 0.270 mm of curl in
  * cycle 1 and a 0.232 mm offset in cycles 2 and 3, asserted to 10x their
  * measured error (PRESTRAIN_* above; they were not asserted). */
 Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
@@ -671,7 +671,7 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
 
 /* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
  * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
- * VISCO_SETTLED_6_MM with it (README 14.61 / 15.11 mm), measured error
+ * VISCO_SETTLED_6_MM with it (docs/verification.md 14.61 / 15.11 mm), measured error
  * 1.25e-4 / 3.0e-5 mm, asserted to 1.3e-3 mm (it was only a difference above
  * 0.1 mm).  Independent reference: section_cycle with a Maxwell branch in each
  * SMP fibre updated by its exact exponential over each step (strain linear in
@@ -736,7 +736,7 @@ Test(effects, flat_strip_on_the_ground_stays_flat, .timeout = 60)
 }
 
 /* The paper cycle resting on the ground (free ends, gravity, contact) against
- * the pin-roller model: max GROUND_MAX_MM, settled GROUND_SETTLED_MM (README
+ * the pin-roller model: max GROUND_MAX_MM, settled GROUND_SETTLED_MM (docs/verification.md
  * 17.08 / 12.44 mm; pin-roller without gravity 17.86 / 14.44), measured error
  * 4.0e-5 / 4.8e-4 mm, asserted to 5e-3 mm (it was only "lower"). */
 Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
@@ -903,7 +903,7 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
 /* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
  * recovers only part of its martensite, the strip bends part way and the
  * cycle completes and settles: max MINOR_MAX_MM, settled MINOR_SETTLED_MM
- * (README 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
+ * (docs/verification.md 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
  * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm).
  * Against the independent section reference (section_cycle: return maps,
  * N = M = 0, dT 0.005 degC, converged to 2e-6 mm in dT): 4.0e-5 / 1.16e-4 mm
