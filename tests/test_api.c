@@ -103,7 +103,7 @@ Test(api, config_text_equals_the_file)
 }
 
 /* The paper's cycle through the API: the hot equilibrium 17.864 mm of the
- * discrete section (docs/embedding.md), series of the right length, unknown names
+ * discrete section (docs/paper-actuator.md), series of the right length, unknown names
  * rejected. */
 Test(api, a_run_gives_series_and_metrics, .timeout = 60)
 {
