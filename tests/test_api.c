@@ -162,7 +162,7 @@ Test(api, eight_threads_equal_serial_runs, .timeout = 120)
 
 /* The hot equilibrium of the paper's strip is closed form in the discrete
  * section: kappa = kappa_0 EI_A / (EI_A + EI_r), w = (1 - cos(kappa L/2))/kappa
- * (docs/embedding.md).  Its derivative along E_r (rubbery SMP modulus) and along the
+ * (docs/verification.md).  Its derivative along E_r (rubbery SMP modulus) and along the
  * austenite modulus E_A, by central differences of that formula, against
  * the API's gradient of the simulated max deflection: 1e-3 relative. */
 static double hot_equilibrium(const smc_params *p)
