@@ -32,7 +32,7 @@ static const smc_diag_candidate_info table[] = {
      * a centred wire (no axial wire force in bending; on the development
      * set's bond case it left the refit's RMS unchanged at every stiffness) */
     {"imperfect_bond", "effects.bond_model=series", {{"effects.bond_strain_ratio", 0.1, 1, 0, 0}}, 1, 0, 0, 0},
-    /* the convection, the conduction and the heat input (scales.) */
+    /* the convection, the conduction and the heat input (pseudo_keys[]) */
     {"heat_transfer", "", {{"thermal.h_top_W_per_m2K", 2, 60, 1, 0}, {"thermal.k_smp_W_per_mK", 0.05, 1, 1, 0},
                            {"thermal.resistivity_scale", 0.5, 2, 0, 0}}, 3, 1, 0, 0},
     {"wire_offset", "", {{"sma.wire_offset_z_mm", -0.7, 0.7, 0, 0}}, 1, 0, 0, 0},
@@ -50,26 +50,45 @@ static const smc_diag_candidate_info table[] = {
  * nominal widths are 17.5 and 20.8 degC); the kinetics law itself is never
  * a fitted choice. */
 typedef struct {
-    const char *key;       /* registry key, or a pseudo-key moving key_a and key_b */
-    const char *key_a, *key_b;
-    double ca, cb;         /* a pseudo-key's value v moves key_a by ca v, key_b by cb v */
+    const char *key;       /* registry key or pseudo-key (pseudo_keys[]) */
     double half_range, sd; /* bounds nominal +- half_range; prior sd (degC) */
 } nuisance_info;
 
 static const nuisance_info nuisances[] = {
-    {"smp.Tg_C", "smp.Tg_C", NULL, 0, 0, 30, 15},
-    {"sma.reverse_shift_C", "sma.As_C", "sma.Af_C", 1, 1, 15, 6},
-    {"sma.forward_shift_C", "sma.Ms_C", "sma.Mf_C", 1, 1, 15, 6},
-    {"sma.reverse_width_C", "sma.As_C", "sma.Af_C", -0.5, 0.5, 10, 5},
-    {"sma.forward_width_C", "sma.Mf_C", "sma.Ms_C", -0.5, 0.5, 10, 5},
+    {"smp.Tg_C", 30, 15},
+    {"sma.reverse_shift_C", 15, 6},
+    {"sma.forward_shift_C", 15, 6},
+    {"sma.reverse_width_C", 10, 5},
+    {"sma.forward_width_C", 10, 5},
 };
 #define NNUIS (sizeof nuisances / sizeof nuisances[0])
 
-static const nuisance_info *find_nuisance(const char *key)
+/* Fitted parameters that move two registry keys together, from p's values:
+ * by ca v and cb v (an SMA band's shift and width, which then compose), or
+ * multiplying both by v (the heat a current puts into the wire, I^2 rho /
+ * A, uncertain by more than its nominal resistivities say: 76-100 uOhm cm
+ * between the phases; a round 0.31 mm wire has 21 % less area than the
+ * square the mechanics use, so 27 % more heat per length; contact
+ * resistance). */
+typedef struct {
+    const char *key, *key_a, *key_b;
+    double ca, cb;
+    int multiply;
+} pseudo_key;
+
+static const pseudo_key pseudo_keys[] = {
+    {"sma.reverse_shift_C", "sma.As_C", "sma.Af_C", 1, 1, 0},
+    {"sma.forward_shift_C", "sma.Ms_C", "sma.Mf_C", 1, 1, 0},
+    {"sma.reverse_width_C", "sma.As_C", "sma.Af_C", -0.5, 0.5, 0},
+    {"sma.forward_width_C", "sma.Mf_C", "sma.Ms_C", -0.5, 0.5, 0},
+    {"thermal.resistivity_scale", "thermal.resistivity_M_uohm_cm", "thermal.resistivity_A_uohm_cm", 1, 1, 1},
+};
+
+static const pseudo_key *find_pseudo(const char *key)
 {
-    for (size_t i = 0; i < NNUIS; i++)
-        if (!strcmp(nuisances[i].key, key))
-            return &nuisances[i];
+    for (size_t i = 0; i < sizeof pseudo_keys / sizeof pseudo_keys[0]; i++)
+        if (!strcmp(pseudo_keys[i].key, key))
+            return &pseudo_keys[i];
     return NULL;
 }
 
@@ -101,58 +120,36 @@ static double get_number(const smc_params *p, const char *key)
     return pi ? smc_param_get_number(p, pi) : NAN;
 }
 
-/* Pseudo-keys that scale registry keys together: the heat a current puts
- * into the wire, I^2 rho / A, is uncertain by more than its nominal
- * resistivities say (76-100 uOhm cm between the phases, the wire's real
- * section: a round 0.31 mm wire has 21 % less area than the square the
- * mechanics use, so 27 % more heat per length; contact resistance). */
-typedef struct {
-    const char *key, *scaled[2];
-} scale_info;
-
-static const scale_info scales[] = {
-    {"thermal.resistivity_scale", {"thermal.resistivity_M_uohm_cm", "thermal.resistivity_A_uohm_cm"}},
-};
-
-static const scale_info *find_scale(const char *key)
-{
-    for (size_t i = 0; i < sizeof scales / sizeof scales[0]; i++)
-        if (!strcmp(scales[i].key, key))
-            return &scales[i];
-    return NULL;
-}
-
-/* A fitted parameter's value in p (a scale pseudo-key is 1 at p's values,
- * a band pseudo-key 0). */
+/* A fitted parameter's value in p (a pseudo-key's: 0 added, or 1 times). */
 static double diag_param_value(const smc_params *p, const char *key)
 {
-    const nuisance_info *nu = find_nuisance(key);
-    return find_scale(key) ? 1.0 : (nu && nu->key_b ? 0.0 : get_number(p, key));
+    const pseudo_key *pk = find_pseudo(key);
+    return pk ? (pk->multiply ? 1.0 : 0.0) : get_number(p, key);
 }
 
 int smc_diag_set_param(smc_params *p, const char *key, double v, smc_error *err)
 {
-    const nuisance_info *nu = find_nuisance(key);
-    const scale_info *sc = find_scale(key);
-    for (size_t i = 0; sc && i < 2; i++) { /* multiplies p's values */
-        int rc = set_number(p, sc->scaled[i], get_number(p, sc->scaled[i]) * v, err);
+    const pseudo_key *pk = find_pseudo(key);
+    if (!pk)
+        return set_number(p, key, v, err);
+    const char *k[2] = {pk->key_a, pk->key_b};
+    const double c[2] = {pk->ca, pk->cb};
+    for (size_t i = 0; i < 2; i++) {
+        double old = get_number(p, k[i]);
+        int rc = set_number(p, k[i], pk->multiply ? old * c[i] * v : old + c[i] * v, err);
         if (rc)
             return rc;
     }
-    if (sc)
-        return SMC_OK;
-    if (!nu || !nu->key_b)
-        return set_number(p, key, v, err);
-    /* added to p's values, so that a band's shift and width compose */
-    int rc = set_number(p, nu->key_a, get_number(p, nu->key_a) + nu->ca * v, err);
-    return rc ? rc : set_number(p, nu->key_b, get_number(p, nu->key_b) + nu->cb * v, err);
+    return SMC_OK;
 }
 
 size_t smc_diag_param_fields(const char *key, size_t off[2], double coef[2])
 {
-    const nuisance_info *nu = find_nuisance(key);
-    const char *k[2] = {nu && nu->key_b ? nu->key_a : key, nu && nu->key_b ? nu->key_b : NULL};
-    double c[2] = {nu && nu->key_b ? nu->ca : 1.0, nu && nu->key_b ? nu->cb : 0.0};
+    const pseudo_key *pk = find_pseudo(key);
+    if (pk && pk->multiply) /* not linear in the fields' offsets: no fixed coefficients */
+        return 0;
+    const char *k[2] = {pk ? pk->key_a : key, pk ? pk->key_b : NULL};
+    const double c[2] = {pk ? pk->ca : 1.0, pk ? pk->cb : 0.0};
     size_t n = 0;
     for (size_t i = 0; i < 2 && k[i]; i++) {
         const smc_param_info *pi = smc_param_find(k[i], NULL);
@@ -263,7 +260,7 @@ static void add_nuisances(const diag_ctx *d, smc_diag_candidate *cd, const doubl
 {
     for (size_t i = 0; i < NNUIS; i++) {
         const nuisance_info *nu = &nuisances[i];
-        double v = nu->key_b ? 0 : get_number(d->nominal, nu->key);
+        double v = diag_param_value(d->nominal, nu->key);
         add_param(cd, nu->key, v - nu->half_range, v + nu->half_range, start ? start[i] : v);
         cd->nuisance[cd->np - 1] = 1;
         cd->prior_mean[cd->np - 1] = v;

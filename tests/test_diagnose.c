@@ -711,3 +711,32 @@ Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeou
     free(j);
     fx_rmtree(dir);
 }
+
+/* The fitted pseudo-keys move their registry keys from the run's values: a
+ * band's shift and width compose (shift 2 then width 4: A_s + 2 - 2, A_f +
+ * 2 + 2), the heat input multiplies both resistivities, and their values at
+ * the nominal are 0 and 1 (no change); exact, these are sums and products. */
+Test(diagnose, pseudo_keys_compose_on_the_runs_values)
+{
+    smc_params p = nominal("configs/paper.ini", "");
+    const smc_params q = p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_diag_set_param(&p, "sma.reverse_shift_C", 2.0, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_diag_set_param(&p, "sma.reverse_width_C", 4.0, &e), SMC_OK, "%s", e.msg);
+    cr_expect_float_eq(p.sma.As_C, q.sma.As_C, 1e-12);
+    cr_expect_float_eq(p.sma.Af_C, q.sma.Af_C + 4.0, 1e-12);
+    cr_expect_eq(p.sma.Ms_C, q.sma.Ms_C, "the forward band stays");
+    cr_assert_eq(smc_diag_set_param(&p, "thermal.resistivity_scale", 1.25, &e), SMC_OK, "%s", e.msg);
+    cr_expect_float_eq(p.thermal.resistivity_M_uohm_cm, 1.25 * q.thermal.resistivity_M_uohm_cm, 1e-12);
+    cr_expect_float_eq(p.thermal.resistivity_A_uohm_cm, 1.25 * q.thermal.resistivity_A_uohm_cm, 1e-12);
+    size_t off[2];
+    double coef[2];
+    cr_expect_eq(smc_diag_param_fields("sma.forward_width_C", off, coef), 2);
+    cr_expect(coef[0] == -0.5 && coef[1] == 0.5);
+    cr_expect_eq(smc_diag_param_fields("thermal.resistivity_scale", off, coef), 0, "a product has no fixed coefficient");
+    cr_expect_eq(smc_diag_param_fields("smp.Tg_C", off, coef), 1);
+    smc_params r = q;
+    cr_assert_eq(smc_diag_set_param(&r, "thermal.resistivity_scale", 1.0, &e), SMC_OK);
+    cr_assert_eq(smc_diag_set_param(&r, "sma.forward_shift_C", 0.0, &e), SMC_OK);
+    cr_expect(r.thermal.resistivity_A_uohm_cm == q.thermal.resistivity_A_uohm_cm && r.sma.Mf_C == q.sma.Mf_C);
+}
