@@ -103,7 +103,7 @@ static int bench_sweep(const char *cfg)
     for (int k = 0; k < 2; k++) {
         char out[300], cmd[400];
         snprintf(out, sizeof out, "%s/out%d", dir, k + 1);
-        smc_sweep_run_opts o = {k + 1, NULL, NULL};
+        smc_sweep_run_opts o = {.threads = k + 1};
         smc_sweep_stats st;
         if (smc_sweep_run(s, out, &o, &st, &e)) {
             fprintf(stderr, "bench: %s\n", e.msg);

@@ -66,6 +66,25 @@ static int split_range(char *spec, double part[3], int *bad)
     return n;
 }
 
+/* The values of a list "v1, v2, ..." (where: the axis, for messages). */
+static int parse_list(smc_sweep_axis *ax, char *spec, smc_params *scratch, const char *where, smc_error *err)
+{
+    char *save = NULL;
+    for (char *tok = strtok_r(spec, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        double v;
+        smc_error e;
+        if (!*smc_trim(tok))
+            return smc_error_set(err, SMC_EPARSE, "%s: empty list entry", where);
+        if (axis_value(scratch, ax->info, smc_trim(tok), &v, &e))
+            return smc_error_set(err, e.code, "%s: %s", where, e.msg);
+        if (push_value(ax, v))
+            return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+    }
+    if (ax->n == 0)
+        return smc_error_set(err, SMC_EINVAL, "%s: empty list", where);
+    return SMC_OK;
+}
+
 /* Fill an axis from its specification text (scratch: a parameter set for
  * parsing the values, made once per axis). */
 static int parse_axis_with(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_params *scratch,
@@ -81,9 +100,11 @@ static int parse_axis_with(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in
         if (bad || n < 2 || n > 3)
             return smc_error_set(err, SMC_EPARSE, "%s: a range is a:b or a:step:b with numbers", where);
         double a = part[0], step = n == 3 ? part[1] : 1.0, b = n == 3 ? part[2] : part[1];
+        if (s->mode == SMC_SWEEP_LHS && n == 2 && b == a) /* a:a: a constant */
+            return parse_list(ax, smc_trim(spec), scratch, where, err);
         if (s->mode == SMC_SWEEP_LHS) {
             if (n != 2 || !(b > a))
-                return smc_error_set(err, SMC_EINVAL, "%s: lhs needs a range lo:hi with hi > lo", where);
+                return smc_error_set(err, SMC_EINVAL, "%s: lhs needs a range lo:hi with hi > lo, or one value", where);
             ax->lo = a;
             ax->hi = b;
             for (int end = 0; end < 2; end++) { /* both ends inside the key's range */
@@ -117,22 +138,10 @@ static int parse_axis_with(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in
         }
         return SMC_OK;
     }
-    if (s->mode == SMC_SWEEP_LHS)
-        return smc_error_set(err, SMC_EINVAL, "%s: lhs needs a range lo:hi", where);
-    char *save = NULL;
-    for (char *tok = strtok_r(spec, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
-        double v;
-        smc_error e;
-        if (!*smc_trim(tok))
-            return smc_error_set(err, SMC_EPARSE, "%s: empty list entry", where);
-        if (axis_value(scratch, ax->info, smc_trim(tok), &v, &e))
-            return smc_error_set(err, e.code, "%s: %s", where, e.msg);
-        if (push_value(ax, v))
-            return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
-    }
-    if (ax->n == 0)
-        return smc_error_set(err, SMC_EINVAL, "%s: empty list", where);
-    return SMC_OK;
+    int rc = parse_list(ax, spec, scratch, where, err);
+    if (!rc && s->mode == SMC_SWEEP_LHS && ax->n > 1)
+        return smc_error_set(err, SMC_EINVAL, "%s: lhs needs a range lo:hi, or one value (a constant)", where);
+    return rc;
 }
 
 static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_error *err)
@@ -257,12 +266,18 @@ static int count_points(smc_sweep *s, smc_error *err)
         return smc_error_set(err, SMC_EINVAL, "%s: no axis to sweep", s->path);
     if (s->mode == SMC_SWEEP_LHS)
         return s->npoints ? SMC_OK : smc_error_set(err, SMC_EINVAL, "%s: mode = lhs needs samples = N", s->path);
-    double n = s->mode == SMC_SWEEP_ZIP ? (double)s->axes[0].n : 1;
+    size_t longest = 0; /* zip: the axes of more than one value, all this long */
+    for (size_t k = 0; k < s->naxes; k++)
+        if (s->axes[k].n > s->axes[longest].n)
+            longest = k;
+    const smc_sweep_axis *zl = &s->axes[longest];
+    double n = s->mode == SMC_SWEEP_ZIP ? (double)zl->n : 1;
     for (size_t k = 0; k < s->naxes; k++) {
-        if (s->mode == SMC_SWEEP_ZIP && s->axes[k].n != s->axes[0].n)
-            return smc_error_set(err, SMC_EINVAL, "%s:%d: zip needs equal lengths: %s has %zu values, %s.%s %zu",
-                                 s->path, s->axes[k].line, s->axes[k].info->key, s->axes[k].n,
-                                 s->axes[0].info->section, s->axes[0].info->key, s->axes[0].n);
+        if (s->mode == SMC_SWEEP_ZIP && s->axes[k].n != zl->n && s->axes[k].n != 1)
+            return smc_error_set(err, SMC_EINVAL,
+                                 "%s:%d: zip needs equal lengths (or one value, a constant): %s has %zu values, "
+                                 "%s.%s %zu", s->path, s->axes[k].line, s->axes[k].info->key, s->axes[k].n,
+                                 zl->info->section, zl->info->key, zl->n);
         if (s->mode == SMC_SWEEP_FACTORIAL)
             n *= (double)s->axes[k].n;
     }
@@ -288,6 +303,12 @@ static int draw_lhs(smc_sweep *s)
     }
     gsl_rng_set(r, s->seed);
     for (size_t k = 0; k < d; k++) {
+        const smc_sweep_axis *ax = &s->axes[k];
+        if (ax->n == 1) { /* a constant draws nothing */
+            for (size_t i = 0; i < n; i++)
+                s->lhs[i * d + k] = ax->values[0];
+            continue;
+        }
         for (size_t i = 0; i < n; i++)
             perm[i] = i;
         for (size_t i = n; i > 1; i--) {
@@ -295,7 +316,6 @@ static int draw_lhs(smc_sweep *s)
             perm[i - 1] = perm[j];
             perm[j] = t;
         }
-        const smc_sweep_axis *ax = &s->axes[k];
         for (size_t i = 0; i < n; i++) {
             double v = ax->lo + (ax->hi - ax->lo) * (perm[i] + gsl_rng_uniform(r)) / n;
             s->lhs[i * d + k] = ax->info->type == SMC_PT_DOUBLE ? v : floor(v + 0.5);
@@ -330,20 +350,47 @@ static int read_file(smc_sweep *s, FILE *f, smc_error *err)
     return rc;
 }
 
-/* Every point must be a valid parameter set before any work starts. */
+/* A point whose parameter set does not validate runs as an invalid point;
+ * a sweep with no valid point at all is refused before any work. */
 static int check_points(const smc_sweep *s, smc_error *err)
 {
     smc_params p;
     double in[MAX_AXES];
-    for (size_t i = 0; i < s->npoints; i++) {
-        int rc = smc_sweep_point(s, i, &p, in, err);
-        if (rc)
-            return rc;
+    smc_error first = {0, ""};
+    for (size_t i = 0; i < s->npoints; i++)
+        if (!smc_sweep_point(s, i, &p, in, i ? NULL : &first))
+            return SMC_OK;
+    return smc_error_set(err, first.code, "every point of the sweep is invalid; the first: %s", first.msg);
+}
+
+/* The --set assignments on the base (not on a swept key), then validated. */
+static int apply_sets(smc_sweep *s, const char *const *sets, size_t nsets, smc_error *err)
+{
+    int rc = SMC_OK;
+    for (size_t i = 0; !rc && i < nsets; i++) {
+        char key[128];
+        snprintf(key, sizeof key, "%.*s", (int)strcspn(sets[i], "="), sets[i]);
+        const smc_param_info *info = smc_param_find(smc_trim(key), NULL);
+        for (size_t k = 0; info && k < s->naxes; k++)
+            if (s->axes[k].info == info)
+                return smc_error_set(err, SMC_EINVAL, "--set %s: %s is an axis of %s (line %d); a key is "
+                                     "either swept or set", sets[i], key, s->path, s->axes[k].line);
+        rc = smc_config_apply_set(&s->base, sets[i], err);
     }
-    return SMC_OK;
+    if (!rc && nsets && smc_config_finish(&s->base, err)) {
+        smc_error e = *err;
+        rc = smc_error_set(err, e.code, "%s with --set: %s", s->base_path, e.msg);
+    }
+    return rc;
 }
 
 int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err)
+{
+    return smc_sweep_load_sets(path, NULL, 0, out, err);
+}
+
+int smc_sweep_load_sets(const char *path, const char *const *sets, size_t nsets, smc_sweep **out,
+                        smc_error *err)
 {
     smc_sweep *s = calloc(1, sizeof *s);
     FILE *f = fopen(path, "r");
@@ -362,6 +409,8 @@ int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err)
     fclose(f);
     if (!rc)
         rc = smc_config_load(s->base_path, &s->base, err);
+    if (!rc)
+        rc = apply_sets(s, sets, nsets, err);
     if (!rc)
         s->periodic_tol_mm = s->base.cycles.periodic_tol_mm;
     if (!rc)
@@ -395,7 +444,7 @@ static double axis_at(const smc_sweep *s, size_t i, size_t k)
     if (s->mode == SMC_SWEEP_LHS)
         return s->lhs[i * s->naxes + k];
     if (s->mode == SMC_SWEEP_ZIP)
-        return s->axes[k].values[i];
+        return s->axes[k].values[s->axes[k].n == 1 ? 0 : i];
     size_t stride = 1; /* factorial: the last axis varies fastest */
     for (size_t j = k + 1; j < s->naxes; j++)
         stride *= s->axes[j].n;
@@ -487,12 +536,17 @@ void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r)
     smc_params p;
     double in[MAX_AXES];
     smc_error e;
-    if (smc_sweep_point(s, i, &p, in, &e)) {
+    if (smc_sweep_point(s, i, &p, in, NULL)) {
         memset(r, 0, sizeof *r);
-        r->status = e.code;
+        r->status = -smc_params_validate(&p, &e); /* invalid: the set cannot run; its values are the row's */
         snprintf(r->error, sizeof r->error, "%.250s", e.msg);
         r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
         return;
     }
     smc_point_evaluate(&p, s->periodic_tol_mm, r);
+}
+
+const char *smc_point_status_name(const smc_point_result *r)
+{
+    return r->status < 0 ? "invalid" : r->status ? "failed" : "ok";
 }

@@ -181,6 +181,15 @@ static void write_input(FILE *f, const smc_param_info *info, double v)
     }
 }
 
+void smc_sweep_csv_header(const smc_sweep *s, FILE *f)
+{
+    fputs("point", f);
+    for (size_t k = 0; k < s->naxes; k++)
+        fprintf(f, ",%s.%s", s->axes[k].info->section, s->axes[k].info->key);
+    fputs(",sma_volume_ratio,max_deflection_mm,settled_deflection_mm,stroke_mm,limit_stroke_mm,"
+          "periodic_from_cycle,status,error\n", f);
+}
+
 int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const char *dir,
                         smc_error *err)
 {
@@ -191,11 +200,7 @@ int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const c
     int rc = smc_atomic_open(path, &af, &f, err);
     if (rc)
         return rc;
-    fputs("point", f);
-    for (size_t k = 0; k < s->naxes; k++)
-        fprintf(f, ",%s.%s", s->axes[k].info->section, s->axes[k].info->key);
-    fputs(",sma_volume_ratio,max_deflection_mm,settled_deflection_mm,stroke_mm,limit_stroke_mm,"
-          "periodic_from_cycle,status,error\n", f);
+    smc_sweep_csv_header(s, f);
     for (size_t i = 0; i < s->npoints; i++) {
         smc_params p;
         double in[MAX_AXES];
@@ -208,7 +213,7 @@ int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const c
         clean_text(r->error, e, sizeof e);
         fprintf(f, ",%.10g,%.10g,%.10g,%.10g,%.10g,%d,%s,\"%s\"\n", smc_sma_volume_ratio(&p), r->max_mm,
                 r->settled_mm, r->stroke_mm, r->limit_stroke_mm, r->periodic_from_cycle,
-                r->status ? "failed" : "ok", e);
+                smc_point_status_name(r), e);
     }
     if (ferror(f)) {
         smc_atomic_abort(af);
@@ -236,8 +241,9 @@ typedef struct pool {
 static size_t take(pool *pl)
 {
     pthread_mutex_lock(&pl->mu);
-    while (pl->next < pl->s->npoints && (pl->done[pl->next] || pl->io_rc))
-        pl->next = pl->io_rc ? pl->s->npoints : pl->next + 1;
+    int stop = pl->io_rc || (pl->o->cancel && *pl->o->cancel);
+    while (pl->next < pl->s->npoints && (pl->done[pl->next] || stop))
+        pl->next = stop ? pl->s->npoints : pl->next + 1;
     size_t i = pl->next < pl->s->npoints ? pl->next++ : pl->s->npoints;
     pthread_mutex_unlock(&pl->mu);
     return i;
@@ -249,7 +255,7 @@ static void finish(pool *pl, size_t i, const smc_point_result *r)
     pl->res[i] = *r;
     pl->done[i] = 1;
     pl->computed++;
-    pl->failed += r->status != SMC_OK;
+    pl->failed += r->status != SMC_OK; /* for progress: failed or invalid */
     if (!pl->io_rc)
         pl->io_rc = smc_sweep_journal_append(pl->j, i, r, &pl->io_err);
     if (pl->o->progress) {
@@ -283,6 +289,10 @@ static int run_pool(pool *pl, int threads, smc_error *err)
         pthread_join(th[k], NULL);
     if (pl->io_rc)
         return smc_error_set(err, pl->io_rc, "%s", pl->io_err.msg);
+    size_t kept = pl->finished + pl->computed;
+    if (kept < pl->s->npoints && pl->o->cancel && *pl->o->cancel)
+        return smc_error_set(err, SMC_ECANCELED, "interrupted: %zu of %zu points journaled in %s; rerun the same "
+                             "command to resume", kept, pl->s->npoints, pl->j->path);
     return SMC_OK;
 }
 
@@ -316,8 +326,10 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
     st->points = s->npoints;
     st->computed = pl.computed;
     st->resumed = pl.finished;
-    for (size_t i = 0; i < s->npoints; i++)
-        st->failed += pl.done[i] && pl.res[i].status != SMC_OK;
+    for (size_t i = 0; i < s->npoints; i++) {
+        st->failed += pl.done[i] && pl.res[i].status > 0;
+        st->invalid += pl.done[i] && pl.res[i].status < 0;
+    }
     st->wall_s = now_s() - pl.t0;
     free(pl.res);
     free(pl.done);

@@ -834,7 +834,7 @@ Test(threads, sweep_with_failing_points_two_threads_equal_one, .timeout = 120)
     cr_assert_eq(smc_sweep_load(sw, &s, &e), SMC_OK, "%s", e.msg);
     for (int k = 0; k < 2; k++) {
         int calls = 0;
-        smc_sweep_run_opts opt = {k + 1, count_progress, &calls};
+        smc_sweep_run_opts opt = {.threads = k + 1, .progress = count_progress, .user = &calls};
         smc_sweep_stats st;
         snprintf(o[k], sizeof o[k], "%s/t%d", dir, k + 1);
         cr_assert_eq(smc_sweep_run(s, o[k], &opt, &st, &e), SMC_OK, "%s", e.msg);

@@ -36,6 +36,7 @@ int smc_cli_exit_code(int status)
     switch (status) {
     case SMC_OK: return SMC_EXIT_OK;
     case SMC_EIO: return SMC_EXIT_IO;
+    case SMC_ECANCELED: return SMC_EXIT_INTERRUPTED;
     case SMC_EINVAL:
     case SMC_ERANGE:
     case SMC_EPARSE:

@@ -5,10 +5,12 @@
 #ifndef SMC_CLI_CLI_H
 #define SMC_CLI_CLI_H
 
+#include <signal.h>
 #include <stdio.h>
 #include "smc/common.h"
 #include "smc/io.h"
 #include "smc/params.h"
+#include "smc/sweep.h"
 
 #define SMC_CLI_MAX_POS 8
 #define SMC_CLI_MAX_SETS 256
@@ -124,5 +126,26 @@ smc_logger smc_cli_logger(const char *cmd, int level);
  * warning naming its cause: gnuplot missing, or the script and gnuplot's
  * error message. */
 void smc_cli_plot(const char *cmd, const char *dir, const char *name, const char *vars);
+
+/* ---- SIGINT and SIGTERM (src/cli/interrupt.c) ---- */
+
+/* Catch SIGINT and SIGTERM with handler (sigaction, once: a second signal
+ * ends the program at once); NULL: set the flag smc_cli_interrupted()
+ * points to, for a library cancel flag. */
+int smc_cli_catch_interrupts(const char *cmd, void (*handler)(int));
+const volatile sig_atomic_t *smc_cli_interrupted(void);
+
+/* ---- ranking a sweep.csv (src/cli/best.c) ---- */
+
+/* The --best, --where and --top options of smc sweep and smc best. */
+#define SMC_CLI_BEST_OPTS(best, where, top) {"--best", 1, &(best)}, {"--where", 1, &(where)}, {"--top", 1, &(top)}
+
+/* Fill o from the option texts (top: NULL or a count). */
+int smc_cli_best_opts(const char *cmd, const char *best, const char *where, const char *top,
+                      smc_sweep_best_opts *o);
+
+/* The header and best rows of the sweep.csv at path on stdout, a count on
+ * stderr. */
+int smc_cli_best_print(const char *cmd, const char *path, const smc_sweep_best_opts *o);
 
 #endif

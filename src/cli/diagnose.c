@@ -3,6 +3,8 @@
  * (diagnosis.json, report.md, series.csv, phases.csv, two plots). */
 #include <ctype.h>
 #include <math.h>
+#include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -557,6 +559,30 @@ static int out_writable(const char *dir, smc_error *err)
     return rc;
 }
 
+/* SIGINT/SIGTERM while the diagnosis runs: it has no journal and writes
+ * nothing before the end, so there is nothing to keep; say so and end
+ * (write and _exit are async-signal-safe). */
+static void interrupted(int sig)
+{
+    static const char msg[] = "smc diagnose: interrupted: nothing kept (a diagnosis keeps no journal and writes "
+                              "its outputs only at the end); rerun the same command to start again\n";
+    (void)sig;
+    ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)w;
+    _exit(SMC_EXIT_INTERRUPTED);
+}
+
+/* From here on the outputs are committed: a signal waits (blocked) and the
+ * command finishes. */
+static void hold_interrupts(void)
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+}
+
 static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_diag_opts *o)
 {
     smc_params p;
@@ -572,11 +598,14 @@ static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_d
     smc_diagnosis *d = NULL;
     const char *dir = a->out ? a->out : "out/diagnose";
     int rc = out_writable(dir, &err);
+    if (!rc && (ex = smc_cli_catch_interrupts("diagnose", interrupted)))
+        rc = -1;
     if (!rc)
         rc = smc_diagnose(&p, tr, (size_t)rf->ntrain, ho, (size_t)rf->nhold, o, &d, &err);
-    if (rc)
+    hold_interrupts();
+    if (rc > 0)
         ex = smc_cli_fail("diagnose", &err, smc_cli_exit_code(rc));
-    else if (!(ex = write_all(dir, d, rf)) &&
+    else if (!rc && !(ex = write_all(dir, d, rf)) &&
              !(ex = smc_cli_config_save(a, a->pos[0], "the nominal model; each run's '# set' lines apply on top", dir, &p)))
         print_summary(d);
     smc_diagnosis_free(d);

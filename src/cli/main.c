@@ -56,25 +56,53 @@ static const command commands[] = {
      "stroke changes by less than cycles.periodic_tol_mm (0: not settled within N),\n"
      "and limit_stroke_mm, the stroke of the last cycle.  Progress as for smc run.\n"},
     {"sweep", smc_cmd_sweep, "parameter sweep over a base config (threads, resumable)",
-     "usage: smc sweep SWEEP.ini [--out DIR] [--threads N]\n"
+     "usage: smc sweep SWEEP.ini [--set section.key=value ...] [--out DIR] [--threads N]\n"
+     "                 [--best [-]COLUMN] [--where EXPR] [--top N]\n"
      "\n"
      "SWEEP.ini has one [sweep] section: base = CONFIG (relative to the sweep\n"
      "file), mode = factorial|zip|lhs, samples and seed (lhs), and one line per\n"
-     "axis: section.key = a:b | a:step:b | v1, v2, ...  Every point runs the base\n"
-     "protocol; DIR/sweep.csv (default out/sweep) has one row per point in a fixed\n"
-     "order: its inputs, sma_volume_ratio, max_deflection_mm,\n"
+     "axis: section.key = a:b | a:step:b | v1, v2, ...  An axis of one value is a\n"
+     "constant in every mode (zip repeats it, lhs draws nothing for it).  --set\n"
+     "applies to the base, so to every point (a swept key cannot be set); the\n"
+     "overrides are recorded in sweep.json and config.ini.  Every point runs the\n"
+     "base protocol; DIR/sweep.csv (default out/sweep) has one row per point in a\n"
+     "fixed order: its inputs, sma_volume_ratio, max_deflection_mm,\n"
      "settled_deflection_mm, stroke_mm, limit_stroke_mm, periodic_from_cycle,\n"
-     "status and error.  A failed point records its error and the sweep goes on.\n"
+     "status and error.  A point whose parameter set is inconsistent (a wire\n"
+     "thicker than the strip) is status invalid, one whose run fails is failed;\n"
+     "both carry the message in error and the sweep goes on (exit 0; only a\n"
+     "sweep with no valid point is refused).  --best, --where and --top print the\n"
+     "best rows of sweep.csv after the sweep, as smc best does.\n"
      "Finished points are journaled in DIR/sweep.journal as they complete, so an\n"
-     "interrupted sweep (Ctrl-C, kill -9) resumes with the same command and\n"
-     "computes only the missing points.  --threads N (default: number of CPUs)\n"
+     "interrupted sweep resumes with the same command and computes only the\n"
+     "missing points.  SIGINT (Ctrl-C) or SIGTERM starts no new point, lets the\n"
+     "running ones finish, prints \"interrupted: N of M points journaled ...;\n"
+     "rerun the same command to resume\", writes no sweep.csv and exits 130; a\n"
+     "second signal ends it at once (kill -9 also loses only the running points).\n"
+     "--threads N (default: number of CPUs)\n"
      "gives the same sweep.csv as --threads 1.  DIR/sweep.json records the paths,\n"
-     "the point counts, command_line and working_directory; DIR/config.ini is the\n"
+     "the point counts, command_line, overrides and working_directory; DIR/config.ini is the\n"
      "base parameter set (every registry key): smc run DIR/config.ini --set KEY=V\n"
      "with a point's inputs from sweep.csv runs that point.  Progress (points done,\n"
      "failures, ETA) goes to stderr: on a terminal one line updated in place,\n"
      "otherwise a plain line at most every 10 s as points finish\n"
-     "(SMC_PROGRESS_PERIOD_S sets the period in s, 0: none).\n"},
+     "(SMC_PROGRESS_PERIOD_S sets the period in s, 0: none).\n"
+     "Exit status: 0 ok (also with failed or invalid points), 1 runtime failure,\n"
+     "2 bad sweep file or arguments, 3 file i/o, 130 interrupted.\n"},
+    {"best", smc_cmd_best, "the best rows of a sweep.csv under a constraint",
+     "usage: smc best SWEEP.csv [--best [-]COLUMN] [--where EXPR] [--top N]\n"
+     "\n"
+     "Print the header of SWEEP.csv and its best rows, verbatim, to stdout; a line\n"
+     "on stderr counts the rows, those of status ok and those matching.  Only rows\n"
+     "of status ok are ranked.  --best COLUMN ranks by that column, largest first;\n"
+     "--best -COLUMN smallest first (without --best: point order).  --where keeps\n"
+     "the rows that pass every clause COLUMN OP NUMBER, joined by 'and', OP one of\n"
+     "< <= > >= == != (a cell that is not a number passes none), e.g.\n"
+     "  smc best out/sweep/sweep.csv --best stroke_mm --where 'settled_deflection_mm < 3'\n"
+     "COLUMN is a header name of the file; an unknown one is an error with the\n"
+     "nearest name.  --top N rows (default 5).  Ties keep point order.\n"
+     "Exit status: 0 ok (also when no row matches), 2 bad arguments, file or\n"
+     "expression, 3 file i/o.\n"},
     {"effects", smc_cmd_effects, "list the switchable physical effects, their parameters and sources",
      "usage: smc effects\n"
      "\n"
@@ -124,7 +152,10 @@ static const command commands[] = {
      "is not identifiable.  --only restricts the candidates; --threads (default:\n"
      "CPUs) runs candidates in parallel; unless --quiet, stderr gets a line per\n"
      "candidate, a line at least every --progress-s seconds (default 10) while one\n"
-     "runs, and the ranking with what each candidate does for the gap.\n"},
+     "runs, and the ranking with what each candidate does for the gap.\n"
+     "SIGINT or SIGTERM ends a diagnosis at once with exit status 130: it keeps\n"
+     "no journal and writes its outputs only at the end, so nothing is kept and\n"
+     "a rerun starts again (once the outputs are being written, it finishes).\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv] [--compare MEASURED.csv]\n"
@@ -212,7 +243,8 @@ static void general_help(FILE *f)
                "Shape-memory composite actuator simulator.\n\nCommands:\n");
     for (size_t i = 0; i < NCOMMANDS; i++)
         fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
-    fprintf(f, "\nExit status: 0 ok, 1 runtime failure, 2 bad usage/config/data, 3 i/o error.\n");
+    fprintf(f, "\nExit status: 0 ok, 1 runtime failure, 2 bad usage/config/data, 3 i/o error,\n"
+               "130 interrupted by SIGINT/SIGTERM (sweep, diagnose).\n");
 }
 
 /* The named command, or NULL after "unknown command ...; did you mean ...". */

@@ -32,8 +32,9 @@ static void write_json(FILE *f, const smc_cli_args *a, const smc_sweep *s, const
     smc_json_string(f, s->base_path);
     smc_json_trace(f, &tr);
     fprintf(f, ",\n  \"points\": %zu,\n  \"computed\": %zu,\n"
-               "  \"resumed\": %zu,\n  \"failed\": %zu,\n  \"threads\": %d,\n  \"wall_time_s\": %.3f\n}\n",
-            st->points, st->computed, st->resumed, st->failed, threads, st->wall_s);
+               "  \"resumed\": %zu,\n  \"failed\": %zu,\n  \"invalid\": %zu,\n  \"threads\": %d,\n"
+               "  \"wall_time_s\": %.3f\n}\n",
+            st->points, st->computed, st->resumed, st->failed, st->invalid, threads, st->wall_s);
 }
 
 /* sweep.json and config.ini (the base parameter set), committed together. */
@@ -106,7 +107,7 @@ static plot_plan plan(const smc_sweep *s)
     plot_plan pl = {"scatter", {0}, 0, 1};
     size_t kx = 0, varying = 0;
     for (size_t k = 0; k < s->naxes; k++)
-        if (s->mode == SMC_SWEEP_LHS || s->axes[k].n > 1) {
+        if ((s->mode == SMC_SWEEP_LHS && s->axes[k].n != 1) || s->axes[k].n > 1) { /* lhs: n = 1 a constant */
             if (pl.nax < MAX_SCATTER_AXES)
                 pl.ax[pl.nax++] = k;
             varying++;
@@ -115,7 +116,7 @@ static plot_plan plan(const smc_sweep *s)
         pl.nax = 1; /* one point: axis 0 */
     if (s->mode == SMC_SWEEP_LHS)
         return pl;
-    for (size_t k = 1; s->mode == SMC_SWEEP_FACTORIAL && k < s->naxes; k++)
+    for (size_t k = 1; k < s->naxes; k++) /* zip: an axis not constant */
         if (s->axes[k].n > s->axes[kx].n)
             kx = k;
     size_t groups = s->mode == SMC_SWEEP_FACTORIAL ? s->npoints / s->axes[kx].n : 1;
@@ -223,43 +224,72 @@ static void plot(const char *dir, const smc_sweep *s)
         fprintf(stderr, "smc sweep: warning: no %s/sweep.png: the plot variables are too long\n", dir);
 }
 
+/* The sweep file with a's --set overrides, and the --best/--where options
+ * checked against its columns (a typo found before the work, not after). */
+static int load(const smc_cli_args *a, const smc_sweep_best_opts *bo, smc_sweep **s)
+{
+    smc_error err = {0, ""};
+    int rc = smc_sweep_load_sets(a->pos[0], a->sets, (size_t)a->nsets, s, &err);
+    if (!rc && (bo->best || bo->where) && (rc = smc_sweep_best_check(*s, bo, &err))) {
+        smc_sweep_free(*s);
+        *s = NULL;
+    }
+    return rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+}
+
+/* Run s into dir with progress on stderr, stopping at SIGINT/SIGTERM. */
+static int run(const smc_sweep *s, const char *dir, int threads, smc_sweep_stats *st)
+{
+    smc_error err = {0, ""};
+    smc_cli_progress pg;
+    smc_sweep_run_opts o = {.threads = threads, .progress = progress, .user = &pg,
+                            .cancel = smc_cli_interrupted()};
+    int ex = smc_cli_progress_init(&pg, "sweep");
+    if (!ex)
+        ex = smc_cli_catch_interrupts("sweep", NULL);
+    if (ex)
+        return ex;
+    int rc = smc_sweep_run(s, dir, &o, st, &err);
+    smc_cli_progress_end(&pg);
+    return rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+}
+
 int smc_cmd_sweep(int argc, char **argv)
 {
     smc_cli_args a;
-    const char *th = NULL;
-    const smc_cli_opt opts[] = {{"--threads", 1, &th}};
-    int ex = smc_cli_parse(argc, argv, SMC_CLI_OUT, opts, 1, &a);
+    const char *th = NULL, *best = NULL, *where = NULL, *top = NULL;
+    const smc_cli_opt opts[] = {{"--threads", 1, &th}, SMC_CLI_BEST_OPTS(best, where, top)};
+    smc_sweep_best_opts bo;
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 4, &a);
     if (ex)
         return ex;
     if (a.npos != 1)
         return smc_cli_usage("sweep", "expected one SWEEP file, got %d arguments", a.npos);
     double nth = (double)sysconf(_SC_NPROCESSORS_ONLN);
-    if (th && (ex = smc_cli_number("sweep", "--threads", th, 1, 64, &nth)))
+    if ((th && (ex = smc_cli_number("sweep", "--threads", th, 1, 64, &nth))) ||
+        (ex = smc_cli_best_opts("sweep", best, where, top, &bo)))
         return ex;
-    smc_error err = {0, ""};
+    if (top && !best && !where)
+        return smc_cli_usage("sweep", "--top needs --best or --where");
     smc_sweep *s = NULL;
-    int rc = smc_sweep_load(a.pos[0], &s, &err);
-    if (rc)
-        return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
     const char *dir = a.out ? a.out : "out/sweep";
-    smc_cli_progress pg;
-    smc_sweep_run_opts o = {(int)nth, progress, &pg};
     smc_sweep_stats st;
-    if ((ex = smc_cli_progress_init(&pg, "sweep"))) {
+    if ((ex = load(&a, &bo, &s)) || (ex = run(s, dir, (int)nth, &st))) {
         smc_sweep_free(s);
         return ex;
-    }
-    rc = smc_sweep_run(s, dir, &o, &st, &err);
-    smc_cli_progress_end(&pg);
-    if (rc) {
-        smc_sweep_free(s);
-        return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
     }
     ex = write_summary(&a, dir, s, &st, (int)nth);
     if (!ex)
         plot(dir, s);
-    printf("points = %zu (computed %zu, resumed %zu, failed %zu)\nwall_time_s = %.3f\nout = %s/sweep.csv\n",
-           st.points, st.computed, st.resumed, st.failed, st.wall_s, dir);
+    printf("points = %zu (computed %zu, resumed %zu, failed %zu", st.points, st.computed, st.resumed, st.failed);
+    if (st.invalid)
+        printf(", invalid %zu", st.invalid);
+    printf(")\nwall_time_s = %.3f\nout = %s/sweep.csv\n", st.wall_s, dir);
+    if (!ex && (best || where)) {
+        char path[SMC_PATH_LEN + 32];
+        snprintf(path, sizeof path, "%s/sweep.csv", dir);
+        ex = smc_cli_best_print("sweep", path, &bo);
+    }
     smc_sweep_free(s);
     return ex;
 }
