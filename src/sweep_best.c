@@ -73,8 +73,15 @@ static int find_column(char *const *names, size_t n, const char *what, const cha
             return SMC_OK;
         }
     int k = smc_config_nearest(name, (const char *const *)names, n);
-    return smc_error_set(err, SMC_EKEY, "%s: unknown column '%s' in %s%s%s%s", what, name, path,
-                         k >= 0 ? "; did you mean '" : "", k >= 0 ? names[k] : "", k >= 0 ? "'?" : "");
+    if (k >= 0)
+        return smc_error_set(err, SMC_EKEY, "%s: unknown column '%s' in %s; did you mean '%s'?", what, name, path,
+                             names[k]);
+    char all[600] = "";
+    for (size_t j = 0, used = 0; j < n && used < sizeof all; j++) {
+        int w = snprintf(all + used, sizeof all - used, "%s%s", j ? ", " : "", names[j]);
+        used += w > 0 ? (size_t)w : 0;
+    }
+    return smc_error_set(err, SMC_EKEY, "%s: unknown column '%s' in %s; the columns: %s", what, name, path, all);
 }
 
 /* "COLUMN OP NUMBER" into c. */
@@ -131,7 +138,7 @@ static int make_query(const smc_sweep_best_opts *o, char *const *names, size_t n
     q->best = -1;
     q->top = o->top ? o->top : DEFAULT_TOP;
     if (o->best && *o->best) {
-        size_t col;
+        size_t col = 0;
         q->ascending = o->best[0] == '-';
         int rc = find_column(names, n, "best", o->best + q->ascending, path, &col, err);
         if (rc)
