@@ -4,8 +4,8 @@
  * that also holds base.ini (a small valid config) and bad.ini (a config that
  * does not validate), so "base = base.ini" resolves as it does for users.
  * smc_sweep_load parses the file, loads the base and checks every point;
- * it must fail cleanly (status and message) or give a sweep whose points all
- * validate.  A loaded sweep with at most 1000 points also writes sweep.csv
+ * it must fail cleanly (status and message) or give a sweep with at least
+ * one point that validates (the others run as invalid points).  A loaded sweep with at most 1000 points also writes sweep.csv
  * (all points failed, with an error text) and the file must have one row per
  * point. */
 #define _GNU_SOURCE
@@ -154,9 +154,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             abort();
         smc_params p;
         double in[SMC_SWEEP_MAX_AXES];
-        size_t last = s->npoints - 1;
-        if (smc_sweep_point(s, 0, &p, in, &err) || smc_sweep_point(s, last, &p, in, &err))
-            abort(); /* load promised every point validates */
+        size_t i = 0;
+        while (i < s->npoints && smc_sweep_point(s, i, &p, in, &err))
+            i++; /* an invalid point: the load checked it has a message */
+        if (i == s->npoints)
+            abort(); /* load promised a point that validates */
         if (!(smc_sma_volume_ratio(&p) >= 0))
             abort();
         if (s->npoints <= 1000)
