@@ -266,11 +266,10 @@ static int count_points(smc_sweep *s, smc_error *err)
         return smc_error_set(err, SMC_EINVAL, "%s: no axis to sweep", s->path);
     if (s->mode == SMC_SWEEP_LHS)
         return s->npoints ? SMC_OK : smc_error_set(err, SMC_EINVAL, "%s: mode = lhs needs samples = N", s->path);
-    size_t longest = 0; /* zip: the axes of more than one value, all this long */
-    for (size_t k = 0; k < s->naxes; k++)
-        if (s->axes[k].n > s->axes[longest].n)
-            longest = k;
-    const smc_sweep_axis *zl = &s->axes[longest];
+    size_t ref = 0; /* zip: the first axis of more than one value; the others that long, or constants */
+    while (ref + 1 < s->naxes && s->axes[ref].n == 1)
+        ref++;
+    const smc_sweep_axis *zl = &s->axes[ref];
     double n = s->mode == SMC_SWEEP_ZIP ? (double)zl->n : 1;
     for (size_t k = 0; k < s->naxes; k++) {
         if (s->mode == SMC_SWEEP_ZIP && s->axes[k].n != zl->n && s->axes[k].n != 1)

@@ -979,7 +979,9 @@ static const bad_input bad_inputs[] = {
     {B_SWEEP, "[sweep]\nbase = tiny.ini\nmode = lhs\nsmp.Tg_C = 38:46\n", NULL, 2, {"bad.ini:", "mode = lhs needs samples = N"}},
     {B_SWEEP, "[sweeps]\nbase = tiny.ini\n", NULL, 2, {"bad.ini:1:", "unknown section [sweeps]"}},
     {B_SWEEP, "[sweep]\nsmp.Tg_C = 38:46\n", NULL, 2, {"bad.ini:", "[sweep] needs base = CONFIG"}},
-    {B_SWEEP, "[sweep]\nbase = tiny.ini\nsma.Mf_C = 40:70\n", NULL, 2, {"bad.ini:3: point 17 (sma.Mf_C = 57)", "sma.Mf_C = 57 must be below sma.As_C"}},
+    /* some points invalid run as such (tests/test_sweep.c); all of them is an error */
+    {B_SWEEP, "[sweep]\nbase = tiny.ini\nsma.Mf_C = 57:70\n", NULL, 2,
+     {"every point of the sweep is invalid", "bad.ini:3: point 0 (sma.Mf_C = 57)", "sma.Mf_C = 57 must be below sma.As_C"}},
     {B_SWEEP, "[sweep]\nbase = tiny.ini\nsmp.Tg_C = 38, 40\nsmp.Tg_C = 41\n", NULL, 2, {"bad.ini:4:", "swept twice (first on line 3)"}},
     {B_SWEEP, "[sweep]\nbase = none.ini\nsmp.Tg_C = 38:46\n", NULL, 3, {"cannot open config", "none.ini"}},
     /* measured runs */
