@@ -834,7 +834,7 @@ Test(threads, sweep_with_failing_points_two_threads_equal_one, .timeout = 120)
     cr_assert_eq(smc_sweep_load(sw, &s, &e), SMC_OK, "%s", e.msg);
     for (int k = 0; k < 2; k++) {
         int calls = 0;
-        smc_sweep_run_opts opt = {k + 1, count_progress, &calls};
+        smc_sweep_run_opts opt = {.threads = k + 1, .progress = count_progress, .user = &calls};
         smc_sweep_stats st;
         snprintf(o[k], sizeof o[k], "%s/t%d", dir, k + 1);
         cr_assert_eq(smc_sweep_run(s, o[k], &opt, &st, &e), SMC_OK, "%s", e.msg);
@@ -979,7 +979,9 @@ static const bad_input bad_inputs[] = {
     {B_SWEEP, "[sweep]\nbase = tiny.ini\nmode = lhs\nsmp.Tg_C = 38:46\n", NULL, 2, {"bad.ini:", "mode = lhs needs samples = N"}},
     {B_SWEEP, "[sweeps]\nbase = tiny.ini\n", NULL, 2, {"bad.ini:1:", "unknown section [sweeps]"}},
     {B_SWEEP, "[sweep]\nsmp.Tg_C = 38:46\n", NULL, 2, {"bad.ini:", "[sweep] needs base = CONFIG"}},
-    {B_SWEEP, "[sweep]\nbase = tiny.ini\nsma.Mf_C = 40:70\n", NULL, 2, {"bad.ini:3: point 17 (sma.Mf_C = 57)", "sma.Mf_C = 57 must be below sma.As_C"}},
+    /* some points invalid run as such (tests/test_sweep.c); all of them is an error */
+    {B_SWEEP, "[sweep]\nbase = tiny.ini\nsma.Mf_C = 57:70\n", NULL, 2,
+     {"every point of the sweep is invalid", "bad.ini:3: point 0 (sma.Mf_C = 57)", "sma.Mf_C = 57 must be below sma.As_C"}},
     {B_SWEEP, "[sweep]\nbase = tiny.ini\nsmp.Tg_C = 38, 40\nsmp.Tg_C = 41\n", NULL, 2, {"bad.ini:4:", "swept twice (first on line 3)"}},
     {B_SWEEP, "[sweep]\nbase = none.ini\nsmp.Tg_C = 38:46\n", NULL, 3, {"cannot open config", "none.ini"}},
     /* measured runs */
