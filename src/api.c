@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "api_metric.h"
+#include "config_suggest.h"
 #include "smc/config.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
@@ -22,6 +23,7 @@ struct smc_actuator {
     smc_metrics mt;
     double wall_s;
     size_t kmax, klast_max; /* samples of the max deflection, overall and in the last cycle */
+    int stale;              /* a parameter changed since the run of tr: its results are refused */
 };
 
 static double now_s(void)
@@ -75,6 +77,26 @@ static void drop_result(smc_actuator *a)
     smc_trajectory_free(a->tr);
     smc_metrics_release(&a->mt);
     a->tr = NULL;
+    a->stale = 0;
+}
+
+void smc_actuator_adopt_result(smc_actuator *a, smc_actuator *from)
+{
+    smc_trajectory *tr = from->tr;
+    if (!tr)
+        return;
+    drop_result(a);
+    free(tr->ddefl_dp); /* the sensitivities of from's keys, not of a's request */
+    tr->ddefl_dp = NULL;
+    tr->nsens = 0;
+    a->tr = tr;
+    a->mt = from->mt;
+    a->wall_s = from->wall_s;
+    a->kmax = from->kmax;
+    a->klast_max = from->klast_max;
+    a->stale = from->stale;
+    from->tr = NULL;
+    memset(&from->mt, 0, sizeof from->mt);
 }
 
 void smc_actuator_free(smc_actuator *a)
@@ -96,9 +118,38 @@ void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg)
 static const smc_param_info *find(const char *key, smc_error *err)
 {
     const smc_param_info *pi = key ? smc_param_find(key, NULL) : NULL;
-    if (!pi)
-        smc_error_set(err, SMC_EKEY, "unknown parameter '%s' (section.key, see smc_param_name)", key ? key : "(null)");
-    return pi;
+    char hint[160] = "";
+    if (pi)
+        return pi;
+    if (key)
+        smc_config_suggest_name(key, hint, sizeof hint);
+    smc_error_set(err, SMC_EKEY, "unknown parameter '%s' (section.key, see smc_param_name)%s", key ? key : "(null)",
+                  hint);
+    return NULL;
+}
+
+/* Set key pi from its config text; a value that differs from the one the
+ * last run used makes that run's results stale (the same value keeps them). */
+static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text, smc_error *err)
+{
+    char before[SMC_PATH_LEN + 1], after[SMC_PATH_LEN + 1];
+    smc_param_get_text(&a->p, pi, before, sizeof before);
+    int rc = smc_param_set_text(&a->p, pi, text, err);
+    smc_param_get_text(&a->p, pi, after, sizeof after);
+    if (!rc && a->tr && strcmp(before, after))
+        a->stale = 1;
+    return rc;
+}
+
+/* SMC_OK when the last run's results stand for the current parameters. */
+static int check_result(const smc_actuator *a, const char *what, const char *name, smc_error *err)
+{
+    if (!a->tr)
+        return smc_error_set(err, SMC_EINVAL, "%s %s: no run yet (smc_actuator_run)", what, name);
+    if (a->stale)
+        return smc_error_set(err, SMC_ESTALE, "%s %s: the parameters changed since the last run "
+                             "(smc_actuator_set after smc_actuator_run): run again", what, name);
+    return SMC_OK;
 }
 
 /* The config text of a number for key pi: enumerations by name, booleans on/off. */
@@ -133,13 +184,13 @@ int smc_actuator_set(smc_actuator *a, const char *key, double value, smc_error *
     if (!pi)
         return SMC_EKEY;
     int rc = number_text(pi, key, value, buf, sizeof buf, err);
-    return rc ? rc : smc_param_set_text(&a->p, pi, buf, err);
+    return rc ? rc : set_text(a, pi, buf, err);
 }
 
 int smc_actuator_set_text(smc_actuator *a, const char *key, const char *text, smc_error *err)
 {
     const smc_param_info *pi = find(key, err);
-    return pi ? smc_param_set_text(&a->p, pi, text, err) : SMC_EKEY;
+    return pi ? set_text(a, pi, text, err) : SMC_EKEY;
 }
 
 int smc_actuator_get(const smc_actuator *a, const char *key, double *value, smc_error *err)
@@ -297,7 +348,10 @@ int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d,
     if (which < 0)
         return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
                              name ? name : "(NULL)");
-    if (!tr || !tr->nsens)
+    int rc = check_result(a, "metric", name, err);
+    if (rc)
+        return rc;
+    if (!tr->nsens)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
     size_t ns = tr->nsens, last = tr->n - 1;
     for (size_t i = 0; i < ns; i++) {
@@ -330,8 +384,9 @@ int smc_actuator_series(const smc_actuator *a, const char *column, double *out, 
 {
     if (!column)
         return smc_error_set(err, SMC_EKEY, "series: NULL column name");
-    if (!a->tr)
-        return smc_error_set(err, SMC_EINVAL, "series %s: no run yet (smc_actuator_run)", column);
+    int rc = check_result(a, "series", column, err);
+    if (rc)
+        return rc;
     if (n != a->tr->n)
         return smc_error_set(err, SMC_EINVAL, "series %s: the run has %zu samples, not %zu", column, a->tr->n, n);
     for (size_t c = 0; c < sizeof columns / sizeof columns[0]; c++)
@@ -347,8 +402,9 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
 {
     if (!name)
         return smc_error_set(err, SMC_EKEY, "metric: NULL name");
-    if (!a->tr)
-        return smc_error_set(err, SMC_EINVAL, "metric %s: no run yet (smc_actuator_run)", name);
+    int rc = check_result(a, "metric", name, err);
+    if (rc)
+        return rc;
     const smc_metrics *m = &a->mt;
     if (!strcmp(name, "max_deflection_mm"))
         *value = m->max_deflection_mm;

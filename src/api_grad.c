@@ -103,20 +103,29 @@ static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double r
     return SMC_OK;
 }
 
-/* Central differences of the keys: grad[m * stride + idx[k]]. */
+/* Central differences of the keys: grad[m * stride + idx[k]].  When base
+ * holds no run yet, the unperturbed run goes on it alongside the others. */
 static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const *keys, const size_t *idx, size_t nk,
-                       double rel_step, int threads, double *grad, size_t stride, smc_error *err)
+                       double rel_step, int threads, double *grad, size_t stride, smc_actuator *base, smc_error *err)
 {
+    size_t nj = 2 * nk + (smc_actuator_samples(base) == 0);
     grad_job *jobs = calloc(2 * nk + 1, sizeof *jobs);
     double *h = calloc(2 * nk + 1, sizeof *h), *vals = calloc(2 * nk * ml->n + 1, sizeof *vals);
     int rc = jobs && h && vals ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
+    double *centre = calloc(ml->n + 1, sizeof *centre);
+    if (!rc && !centre)
+        rc = smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
     for (size_t i = 0; !rc && i < 2 * nk; i++)
         jobs[i].value = vals + i * ml->n;
     if (!rc)
         rc = prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-3, jobs, h, err);
     if (!rc) {
+        jobs[2 * nk].a = base;
+        jobs[2 * nk].value = centre;
         grad_jobs g = {jobs, ml};
-        smc_pool_run(2 * nk, threads > 1 ? threads : 1, grad_one, &g);
+        smc_pool_run(nj, threads > 1 ? threads : 1, grad_one, &g);
+        if (nj > 2 * nk && jobs[2 * nk].rc)
+            rc = smc_error_set(err, jobs[2 * nk].rc, "gradient: the run at the point: %s", jobs[2 * nk].err.msg);
     }
     for (size_t k = 0; !rc && k < nk; k++) {
         const grad_job *lo = &jobs[2 * k], *hi = &jobs[2 * k + 1];
@@ -133,6 +142,7 @@ static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const
     free(jobs);
     free(h);
     free(vals);
+    free(centre);
     return rc;
 }
 
@@ -163,9 +173,10 @@ static void sens_one(size_t i, void *user)
 
 /* The keys' derivatives by sensitivities (sens[k] set), split into one group
  * per thread (each key adds about 0.3-0.6 of a run, so groups in parallel
- * cut the wall time), each a sensitivity run on a clone. */
+ * cut the wall time), each a sensitivity run on a clone; the first group's
+ * run goes to base. */
 static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *keys, const int *sens, size_t nk,
-                     int threads, double *grad, smc_error *err)
+                     int threads, double *grad, smc_actuator *base, smc_error *err)
 {
     size_t nl = 0, nt = (size_t)(threads > 1 ? threads : 1);
     for (size_t k = 0; k < nk; k++)
@@ -197,6 +208,8 @@ static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *
             for (size_t j = 0; j < g[i].ns; j++)
                 grad[m * nk + g[i].idx[j]] = g[i].d[m * g[i].ns + j];
     }
+    if (!rc)
+        smc_actuator_adopt_result(base, g[0].a); /* the run at the point, for smc_actuator_metric */
     for (size_t i = 0; g && i < ng; i++)
         smc_actuator_free(g[i].a);
     free(g);
@@ -247,10 +260,16 @@ int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size
     }
     for (size_t k = 0; !rc && how && k < nk; k++)
         how[k] = sens[k] ? SMC_GRAD_SENSITIVITY : SMC_GRAD_DIFFERENCES;
+    smc_actuator *base = NULL; /* the run at the point, handed to a on success */
     if (!rc)
-        rc = sens_part(a, &ml, keys, sens, nk, threads, grad, err);
-    if (!rc && nfd)
-        rc = fd_gradient(a, &ml, fd, fdi, nfd, rel_step, threads, grad, nk, err);
+        rc = smc_actuator_clone(a, &base, err);
+    if (!rc)
+        rc = sens_part(a, &ml, keys, sens, nk, threads, grad, base, err);
+    if (!rc && (nfd || !smc_actuator_samples(base)))
+        rc = fd_gradient(a, &ml, fd, fdi, nfd, rel_step, threads, grad, nk, base, err);
+    if (!rc)
+        smc_actuator_adopt_result(a, base);
+    smc_actuator_free(base);
     free(sens);
     free(fd);
     free(fdi);

@@ -22,7 +22,7 @@ const char *smc_status_name(int code)
 {
     static const char *const names[] = {"SMC_OK", "SMC_EINVAL", "SMC_ERANGE", "SMC_EPARSE",
                                         "SMC_EKEY", "SMC_ENOMEM", "SMC_EIO", "SMC_ESOLVER",
-                                        "SMC_ENUMERIC"};
+                                        "SMC_ENUMERIC", "SMC_ESTALE"};
     if (code < 0 || code >= (int)(sizeof names / sizeof names[0]))
         return "SMC_E?";
     return names[code];

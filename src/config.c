@@ -6,6 +6,8 @@
  * longer than inih's buffer, indented lines taken as continuations). */
 #include "smc/config.h"
 
+#include "config_suggest.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <ini.h>
@@ -132,6 +134,18 @@ static void suggest_key(const char *section, const char *key, char *buf, size_t 
     buf[0] = '\0';
     if (best && close_enough(best_d, full))
         snprintf(buf, len, "; did you mean '%s.%s'?", best->section, best->key);
+}
+
+void smc_config_suggest_name(const char *name, char *buf, size_t len)
+{
+    char section[NAME_LEN];
+    const char *dot = strchr(name, '.');
+    if (!dot) {
+        suggest_key("", name, buf, len);
+        return;
+    }
+    snprintf(section, sizeof section, "%.*s", (int)(dot - name < NAME_LEN - 1 ? dot - name : NAME_LEN - 1), name);
+    suggest_key(section, dot + 1, buf, len);
 }
 
 static void suggest_section(const char *section, char *buf, size_t len)

@@ -17,7 +17,8 @@ enum smc_status {
     SMC_ENOMEM = 5,   /* allocation failed */
     SMC_EIO = 6,      /* file could not be read or written */
     SMC_ESOLVER = 7,  /* the time integrator or a Newton solve failed */
-    SMC_ENUMERIC = 8  /* NaN/Inf produced by a model evaluation */
+    SMC_ENUMERIC = 8, /* NaN/Inf produced by a model evaluation */
+    SMC_ESTALE = 9    /* a result asked for after its parameters changed (smc_actuator_set since the run) */
 };
 
 #define SMC_ERROR_LEN 1024
