@@ -23,7 +23,8 @@ struct smc_actuator {
     smc_metrics mt;
     double wall_s;
     size_t kmax, klast_max; /* samples of the max deflection, overall and in the last cycle */
-    int stale;              /* a parameter changed since the run of tr: its results are refused */
+    smc_params run_p;       /* the parameters of the run of tr */
+    int stale;              /* p differs from run_p: tr's results are refused */
 };
 
 static double now_s(void)
@@ -72,6 +73,22 @@ int smc_actuator_clone(const smc_actuator *a, smc_actuator **out, smc_error *err
     return rc;
 }
 
+/* Do p and q hold the same value for every registry key (by config text,
+ * which for doubles is exact: %.17g)? */
+static int same_params(const smc_params *p, const smc_params *q)
+{
+    char tp[SMC_PATH_LEN + 1], tq[SMC_PATH_LEN + 1];
+    size_t n;
+    const smc_param_info *t = smc_param_table(&n);
+    for (size_t i = 0; i < n; i++) {
+        smc_param_get_text(p, &t[i], tp, sizeof tp);
+        smc_param_get_text(q, &t[i], tq, sizeof tq);
+        if (strcmp(tp, tq))
+            return 0;
+    }
+    return 1;
+}
+
 static void drop_result(smc_actuator *a)
 {
     smc_trajectory_free(a->tr);
@@ -94,7 +111,8 @@ void smc_actuator_adopt_result(smc_actuator *a, smc_actuator *from)
     a->wall_s = from->wall_s;
     a->kmax = from->kmax;
     a->klast_max = from->klast_max;
-    a->stale = from->stale;
+    a->run_p = from->run_p;
+    a->stale = !same_params(&a->p, &a->run_p);
     from->tr = NULL;
     memset(&from->mt, 0, sizeof from->mt);
 }
@@ -128,16 +146,13 @@ static const smc_param_info *find(const char *key, smc_error *err)
     return NULL;
 }
 
-/* Set key pi from its config text; a value that differs from the one the
- * last run used makes that run's results stale (the same value keeps them). */
+/* Set key pi from its config text; the last run's results are stale while
+ * the parameters differ from that run's (setting a value back revives them). */
 static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text, smc_error *err)
 {
-    char before[SMC_PATH_LEN + 1], after[SMC_PATH_LEN + 1];
-    smc_param_get_text(&a->p, pi, before, sizeof before);
     int rc = smc_param_set_text(&a->p, pi, text, err);
-    smc_param_get_text(&a->p, pi, after, sizeof after);
-    if (!rc && a->tr && strcmp(before, after))
-        a->stale = 1;
+    if (!rc && a->tr)
+        a->stale = !same_params(&a->p, &a->run_p);
     return rc;
 }
 
@@ -321,6 +336,7 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
     drop_result(a);
     a->tr = tr;
     a->mt = mt;
+    a->run_p = a->p;
     argmax_samples(a, pr);
     smc_protocol_free(pr);
     a->wall_s = now_s() - t0;

@@ -128,11 +128,156 @@ Test(api, a_run_gives_series_and_metrics, .timeout = 60)
     cr_expect_eq(smc_actuator_metric_sens(a, NULL, &v, &e), SMC_EINVAL);
     const char *keys[1] = {"smp.E_r_MPa"}, *no_metric[1] = {NULL};
     cr_expect_eq(smc_actuator_gradients(a, no_metric, 1, keys, 1, 0, 1, &v, &e), SMC_EINVAL, "%s", e.msg);
+    double mf;
+    cr_assert_eq(smc_actuator_get(a, "sma.Mf_C", &mf, &e), SMC_OK);
     cr_expect_eq(smc_actuator_set(a, "sma.Mf_C", 80, &e), SMC_OK); /* above M_s: inconsistent */
     cr_expect_eq(smc_actuator_run(a, &e), SMC_EINVAL);
     cr_expect(strstr(e.msg, "sma.Mf_C"), "%s", e.msg);
-    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK, "the last good result stays");
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_ESTALE, "the last good result is not "
+                 "the current parameters'");
+    cr_expect_eq(smc_actuator_set(a, "sma.Mf_C", mf, &e), SMC_OK, "%s", e.msg); /* back to the run's value */
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK, "the last good result stays: %s", e.msg);
     free(d);
+    smc_actuator_free(a);
+}
+
+/* The four metrics with derivatives and the deflection series of a's last run. */
+#define N_MSENS 4
+static const char *const msens[N_MSENS] = {"max_deflection_mm", "settled_deflection_mm", "stroke_mm",
+                                           "limit_stroke_mm"};
+
+static void result_of(const smc_actuator *a, double m[N_MSENS], double *defl, size_t n)
+{
+    smc_error e = {0, ""};
+    for (int i = 0; i < N_MSENS; i++)
+        cr_assert_eq(smc_actuator_metric(a, msens[i], &m[i], &e), SMC_OK, "%s: %s", msens[i], e.msg);
+    cr_assert_eq(smc_actuator_samples(a), n);
+    cr_assert_eq(smc_actuator_series(a, "deflection_mm", defl, n, &e), SMC_OK, "%s", e.msg);
+}
+
+/* Largest |difference| of the metrics and the series between a gradient
+ * call's result and the plain run's. */
+static double result_gap(const double *m0, const double *m, const double *d0, const double *d, size_t n)
+{
+    double gap = 0;
+    for (int i = 0; i < N_MSENS; i++)
+        gap = fmax(gap, fabs(m[i] - m0[i]));
+    for (size_t k = 0; k < n; k++)
+        gap = fmax(gap, fabs(d[k] - d0[k]));
+    return gap;
+}
+
+/* A gradient call leaves the run at the point as the actuator's result:
+ * metric and series then give the plain run's values (self-accommodated
+ * strip, default tolerances), for keys by sensitivities on one thread (one
+ * run carries them all) and on two (two sensitivity runs; the first one's
+ * result), for a key by differences alone (the unperturbed run beside the
+ * stepped ones: the plain run's code, bit-identical), and after a run at
+ * another thickness and a set back.  A sensitivity run's states are not the
+ * plain run's bit for bit (its corrector and event handling change IDA's
+ * steps): measured 6.5e-5 mm (1 thread) and 1.7e-4 mm (2 threads) over the
+ * four metrics and the deflection series, the integrator's event-location
+ * noise on the settled deflection (plain runs at rtol 1e-6 and 1e-8 differ
+ * by 9e-5 mm there); bound 5e-4 mm.  A stale result (the run at 2.5 mm) would
+ * be more than 1e-2 mm off.  The result carries no sensitivities (they were
+ * of the gradient's keys, not of a request). */
+Test(api, a_gradient_call_leaves_the_runs_result, .timeout = 120)
+{
+    smc_actuator *a, *b;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_run(a, &e), SMC_OK, "%s", e.msg);
+    size_t n = smc_actuator_samples(a);
+    double m0[N_MSENS], m[N_MSENS], *d0 = malloc(n * sizeof *d0), *d = malloc(n * sizeof *d), g[2 * N_MSENS], v;
+    result_of(a, m0, d0, n);
+    const char *sens_keys[2] = {"geometry.thickness_mm", "smp.E_r_MPa"}, *fd_key[1] = {"protocol.hold_hot_s"};
+    const struct { const char *const *keys; size_t nk; int threads; const char *what; } calls[3] = {
+        {sens_keys, 2, 1, "2 sensitivity keys, 1 thread"},
+        {sens_keys, 2, 2, "2 sensitivity keys, 2 threads"},
+        {fd_key, 1, 2, "1 key by differences"}};
+    for (int c = 0; c < 3; c++) {
+        cr_assert_eq(smc_actuator_clone(a, &b, &e), SMC_OK);
+        cr_assert_eq(smc_actuator_gradients(b, msens, N_MSENS, calls[c].keys, calls[c].nk, 0, calls[c].threads, g, &e),
+                     SMC_OK, "%s: %s", calls[c].what, e.msg);
+        result_of(b, m, d, n);
+        double gap = result_gap(m0, m, d0, d, n);
+        cr_log_info("gradient call (%s): its result against the plain run's: %.3g mm", calls[c].what, gap);
+        cr_expect(calls[c].keys == fd_key ? gap == 0 : gap <= 5e-4, "%s: %.3g mm", calls[c].what, gap);
+        cr_expect_eq(smc_actuator_metric_sens(b, "max_deflection_mm", g, &e), SMC_EINVAL, "no sensitivities kept");
+        smc_actuator_free(b);
+    }
+    /* after a run at another thickness, a set back and a gradient: the result is the new point's */
+    cr_assert_eq(smc_actuator_clone(a, &b, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_set(b, "geometry.thickness_mm", 2.5, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_run(b, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_metric(b, "max_deflection_mm", &v, &e), SMC_OK);
+    cr_expect(fabs(v - m0[0]) > 1e-2, "the thickness moves the max: %g against %g", v, m0[0]);
+    cr_assert_eq(smc_actuator_set(b, "geometry.thickness_mm", 2.0, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_gradients(b, msens, N_MSENS, sens_keys, 2, 0, 1, g, &e), SMC_OK, "%s", e.msg);
+    result_of(b, m, d, n);
+    cr_expect(result_gap(m0, m, d0, d, n) <= 5e-4, "the point's result: %.3g mm", result_gap(m0, m, d0, d, n));
+    smc_actuator_free(b);
+    free(d0);
+    free(d);
+    smc_actuator_free(a);
+}
+
+/* A set that changes a parameter after a run makes that run's results stale:
+ * metric, series and metric_sens return SMC_ESTALE (not the old value), with
+ * a message that the parameters changed since the last run; a set to the
+ * value the run had, or a set that fails, leaves the result standing, and a
+ * new run brings them back.  The stale value is checked to differ from the
+ * new run's (so an accessor that kept returning it would fail here). */
+Test(api, a_set_after_a_run_makes_its_results_stale, .timeout = 60)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    double v0, v, x0, s[1];
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_run(a, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_metric(a, "max_deflection_mm", &v0, &e), SMC_OK);
+    cr_assert_eq(smc_actuator_get(a, "geometry.thickness_mm", &x0, &e), SMC_OK);
+    cr_expect_eq(smc_actuator_set(a, "geometry.thickness_mm", x0, &e), SMC_OK);
+    cr_expect_eq(smc_actuator_set(a, "geometry.thickness_mm", -1, &e), SMC_ERANGE, "a refused set");
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK, "same value, failed set: %s", e.msg);
+    cr_expect_eq(smc_actuator_set(a, "geometry.thickness_mm", 1.5 * x0, &e), SMC_OK, "%s", e.msg);
+    v = NAN;
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_ESTALE, "stale metric %g", v);
+    cr_expect(strstr(e.msg, "parameters changed since the last run"), "%s", e.msg);
+    cr_expect(strstr(e.msg, "max_deflection_mm"), "%s", e.msg);
+    cr_expect(isnan(v), "no value written: %g", v);
+    cr_expect_eq(smc_actuator_series(a, "deflection_mm", s, smc_actuator_samples(a), &e), SMC_ESTALE);
+    cr_expect_eq(smc_actuator_metric_sens(a, "max_deflection_mm", s, &e), SMC_ESTALE);
+    cr_expect_eq(smc_actuator_set_text(a, "solver.rtol", "1e-7", &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_ESTALE, "set_text too");
+    cr_expect_str_eq(smc_status_name(SMC_ESTALE), "SMC_ESTALE");
+    cr_assert_eq(smc_actuator_run(a, &e), SMC_OK, "%s", e.msg);
+    cr_expect_eq(smc_actuator_metric(a, "max_deflection_mm", &v, &e), SMC_OK, "%s", e.msg);
+    cr_log_info("max deflection at %.2f mm: %.4f mm, stale value at %.2f mm: %.4f mm", 1.5 * x0, v, x0, v0);
+    cr_expect(fabs(v - v0) > 0.1, "the new run's max differs from the stale one: %g against %g", v, v0);
+    smc_actuator_free(a);
+}
+
+/* A key typo in set, set_text, get and get_text is SMC_EKEY with the
+ * registry key it is nearest to ("did you mean"), within a section, across
+ * a misspelt section and for a bare key; a word near nothing gets none. */
+Test(api, key_typos_get_a_did_you_mean)
+{
+    smc_actuator *a;
+    smc_error e = {0, ""};
+    double v;
+    char buf[64];
+    cr_assert_eq(smc_actuator_alloc(&a, &e), SMC_OK);
+    cr_expect_eq(smc_actuator_set(a, "geometry.thicknes_mm", 2, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "did you mean 'geometry.thickness_mm'?"), "%s", e.msg);
+    cr_expect_eq(smc_actuator_get(a, "sma.wire_cont", &v, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "did you mean 'sma.wire_count'?"), "%s", e.msg);
+    cr_expect_eq(smc_actuator_set_text(a, "smpp.Tg_C", "40", &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "did you mean 'smp.Tg_C'?"), "%s", e.msg);
+    cr_expect_eq(smc_actuator_get_text(a, "wire_count", buf, sizeof buf, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "did you mean 'sma.wire_count'?"), "%s", e.msg);
+    cr_expect_eq(smc_actuator_set(a, "xyzzy.plugh", 1, &e), SMC_EKEY);
+    cr_expect(strstr(e.msg, "unknown parameter 'xyzzy.plugh'") && !strstr(e.msg, "did you mean"), "%s", e.msg);
     smc_actuator_free(a);
 }
 
