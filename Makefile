@@ -122,13 +122,23 @@ check-mem: deps
 	        LDFLAGS="-fsanitize=address,undefined" test
 	$(MAKE) check-tsan
 
+# The installed smc links libsmc.a (no run-time search path needed); hosts
+# that link libsmc.so get PREFIX/lib as their rpath from smc.pc.  The plot
+# scripts, configs and examples go under PREFIX/share/smc, where the
+# installed smc finds its plots (relative to itself: PREFIX/bin/../share).
+SHARE := $(DESTDIR)$(PREFIX)/share/smc
 install: all
 	install -d $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include/smc $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -d $(SHARE)/plots $(SHARE)/configs $(SHARE)/examples
 	install -m 644 $(BUILD)/libsmc.a $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(BUILD)/libsmc.so $(DESTDIR)$(PREFIX)/lib/libsmc.so.0
 	ln -sf libsmc.so.0 $(DESTDIR)$(PREFIX)/lib/libsmc.so
 	install -m 644 include/smc/*.h $(DESTDIR)$(PREFIX)/include/smc/
 	install -m 755 $(BUILD)/smc $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 plots/*.gp plots/*.gpi $(SHARE)/plots/
+	install -m 755 plots/make-plots.sh $(SHARE)/plots/
+	install -m 644 configs/*.ini configs/README.md $(SHARE)/configs/
+	install -m 644 examples/*.c examples/*.py $(SHARE)/examples/
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' smc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/smc.pc
 
 clean:

@@ -99,6 +99,19 @@ static inline char *fx_slurp(const char *path)
     return s;
 }
 
+/* Run cmd (a whole command list) through sh with dir/out.txt taking its
+ * stdout and stderr, which come back in *out (malloc'd; NULL if unreadable); returns the exit status,
+ * -1 if it did not exit normally. */
+static inline int fx_shell(const char *dir, const char *cmd, char **out)
+{
+    char buf[4096], path[FX_PATH];
+    snprintf(path, sizeof path, "%s/out.txt", dir);
+    snprintf(buf, sizeof buf, "(%s) > %s 2>&1", cmd, path);
+    int st = system(buf);
+    *out = fx_slurp(path);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
 /* A complete PNG: its signature, and its IEND chunk at the end (anything
  * shorter is a torn file); width and height (may be NULL) from its IHDR. */
 static inline int fx_png_complete_size(const char *path, unsigned *width, unsigned *height)

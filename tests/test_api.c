@@ -759,17 +759,6 @@ Test(api, sensitivities_of_the_drive_through_heat_transfer, .timeout = 120)
     }
 }
 
-/* Output of a shell command (run from the repo root) into dir/out.txt; its exit status. */
-static int shell(const char *dir, const char *cmd, char **out)
-{
-    char buf[2048], path[FX_PATH];
-    snprintf(path, sizeof path, "%s/out.txt", dir);
-    snprintf(buf, sizeof buf, "%s > %s 2>&1", cmd, path);
-    int st = system(buf);
-    *out = fx_slurp(path);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
-
 /* The build tree make test runs from (make exports BUILD to the tests:
  * check-mem's is build-asan) and whether it is instrumented. */
 static const char *build_dir(void)
@@ -797,7 +786,7 @@ Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
              "cat include/smc/*.h | grep -v 'static inline' | grep -oE '\\bsmc_[A-Za-z0-9_]+\\(' | tr -d '(' | "
              "sort -u > %s/api.txt && wc -l < %s/api.txt && comm -3 %s/lib.txt %s/api.txt)",
              build_dir(), dir, dir, dir, dir, dir);
-    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    cr_assert_eq(fx_shell(dir, cmd, &out), 0, "%s", out ? out : "");
     long n = strtol(out, NULL, 10);
     const char *diff = strchr(out, '\n');
     cr_log_info("%ld public functions", n);
@@ -819,7 +808,7 @@ Test(api, the_optimiser_example_improves_the_stroke, .timeout = 180)
     char dir[FX_DIR], cmd[512], *out;
     fx_mkdtemp(dir);
     snprintf(cmd, sizeof cmd, "%s/optimise configs/paper-self-accommodated.ini 3 10", build_dir());
-    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    cr_assert_eq(fx_shell(dir, cmd, &out), 0, "%s", out ? out : "");
     double th, tg, stroke, settled, bound, start;
     const char *r = strstr(out, "result:"), *first = strstr(out, "start:");
     cr_assert(r && first, "%s", out);
@@ -846,30 +835,9 @@ Test(api, the_python_ctypes_example_runs, .timeout = 120)
                            "ASAN_OPTIONS=detect_leaks=0 "
                          : "",
              build_dir());
-    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
+    cr_assert_eq(fx_shell(dir, cmd, &out), 0, "%s", out ? out : "");
     cr_expect(strstr(out, "\n1,17.86"), "%s", out);
     cr_expect(strstr(out, "d max_deflection_mm / d smp.E_r_MPa = -1.41"), "%s", out);
-    free(out);
-    fx_rmtree(dir);
-}
-
-/* make install into a fresh prefix; the optimiser example builds against the
- * installed copy with pkg-config and runs one iteration on it (with the
- * build's CFLAGS and LDFLAGS from the environment: check-mem installs its
- * instrumented library and the example must link the sanitizers too). */
-Test(api, an_example_builds_against_the_installed_library, .timeout = 180)
-{
-    char dir[FX_DIR], cmd[1536], *out;
-    fx_mkdtemp(dir);
-    snprintf(cmd, sizeof cmd, "env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s install PREFIX=%s/usr", dir);
-    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
-    free(out);
-    snprintf(cmd, sizeof cmd,
-             "cd %s && cc -std=c11 $CFLAGS $OLDPWD/examples/optimise.c $LDFLAGS $(PKG_CONFIG_PATH=%s/usr/lib/pkgconfig pkg-config --cflags "
-             "--libs smc) -o optimise && cd $OLDPWD && LD_LIBRARY_PATH=%s/usr/lib %s/optimise configs/paper.ini 1 8",
-             dir, dir, dir, dir);
-    cr_assert_eq(shell(dir, cmd, &out), 0, "%s", out ? out : "");
-    cr_expect(strstr(out, "result:"), "%s", out);
     free(out);
     fx_rmtree(dir);
 }

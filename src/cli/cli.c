@@ -315,24 +315,50 @@ smc_logger smc_cli_logger(const char *cmd, int level)
 
 /* ---- plots ---------------------------------------------------------------- */
 
-/* The plots directory: $SMC_PLOTS_DIR, else next to the program (build/../plots
- * or PREFIX/share/smc/plots). */
-static void plots_dir(char *dir, size_t len)
+/* Where the plot scripts may be: $SMC_PLOTS_DIR alone, else relative to the
+ * program, so that a tree moved whole still finds them: a checkout's plots/
+ * beside build/ (ROOT/build/smc), then an installed PREFIX/share/smc/plots
+ * (PREFIX/bin/smc).  Returns the number of directories (1 or 2). */
+#define PLOT_DIRS 2
+static int plots_dirs(char dirs[PLOT_DIRS][SMC_PATH_LEN])
 {
     const char *env = getenv("SMC_PLOTS_DIR");
     if (env) {
-        snprintf(dir, len, "%s", env);
-        return;
+        snprintf(dirs[0], SMC_PATH_LEN, "%s", env);
+        return 1;
     }
-    char exe[SMC_PATH_LEN] = "";
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    exe[n > 0 ? n : 0] = '\0';
-    char *slash = strrchr(exe, '/');
-    if (slash)
-        *slash = '\0';
-    snprintf(dir, len, "%.400s/../plots", exe);
-    if (access(dir, R_OK))
-        snprintf(dir, len, "%.400s/../share/smc/plots", exe);
+    char root[SMC_PATH_LEN] = "";
+    ssize_t n = readlink("/proc/self/exe", root, sizeof root - 1);
+    root[n > 0 ? n : 0] = '\0';
+    for (int up = 0; up < 2; up++) { /* ROOT/bin/smc -> ROOT */
+        char *slash = strrchr(root, '/');
+        if (slash)
+            *slash = '\0';
+    }
+    snprintf(dirs[0], SMC_PATH_LEN, "%.400s/plots", root);
+    snprintf(dirs[1], SMC_PATH_LEN, "%.400s/share/smc/plots", root);
+    return 2;
+}
+
+/* The script NAME.gp into gp (SMC_OK), else a warning that the scripts are
+ * missing and where they were looked for. */
+static int find_script(const char *cmd_name, const char *png, const char *name, char *gp, size_t len)
+{
+    char dirs[PLOT_DIRS][SMC_PATH_LEN];
+    int nd = plots_dirs(dirs);
+    for (int i = 0; i < nd; i++) {
+        int n = snprintf(gp, len, "%s/%s.gp", dirs[i], name);
+        if (n > 0 && (size_t)n < len && !access(gp, R_OK))
+            return SMC_OK;
+    }
+    if (nd == 1)
+        fprintf(stderr, "smc %s: warning: no %s: plot script %s.gp not found in %s (the directory SMC_PLOTS_DIR "
+                "names)\n", cmd_name, png, name, dirs[0]);
+    else
+        fprintf(stderr, "smc %s: warning: no %s: plot script %s.gp not found in %s or %s (the plot scripts are "
+                "missing: make install copies them to PREFIX/share/smc/plots; SMC_PLOTS_DIR names another "
+                "directory)\n", cmd_name, png, name, dirs[0], dirs[1]);
+    return SMC_EIO;
 }
 
 /* Remove DIR/.NAME.png.tmp.PID files of processes that no longer exist (a
@@ -384,21 +410,16 @@ static int run_gnuplot(const char *cmd, char *msg, size_t len)
 
 void smc_cli_plot(const char *cmd_name, const char *dir, const char *name, const char *vars)
 {
-    char pd[SMC_PATH_LEN], gp[SMC_PATH_LEN + 64], cmd[4 * SMC_PATH_LEN + 4096], tmp[SMC_PATH_LEN + 96],
-        png[SMC_PATH_LEN + 64], msg[512];
-    plots_dir(pd, sizeof pd);
-    snprintf(gp, sizeof gp, "%s/%s.gp", pd, name);
+    char gp[SMC_PATH_LEN + 64], cmd[4 * SMC_PATH_LEN + 4096], tmp[SMC_PATH_LEN + 96], png[SMC_PATH_LEN + 64],
+        msg[512];
     snprintf(tmp, sizeof tmp, "%s/.%s.png.tmp.%ld", dir, name, (long)getpid());
     snprintf(png, sizeof png, "%s/%s.png", dir, name);
+    if (find_script(cmd_name, png, name, gp, sizeof gp))
+        return;
     /* the paths and the variables go through a shell, in quotes */
     if (strpbrk(dir, "'\"\\$`") || strpbrk(gp, "'\"\\$`") || strpbrk(vars, "\"\\$`")) {
         fprintf(stderr, "smc %s: warning: no %s: quote or shell characters in the output path or plot variables\n",
                 cmd_name, png);
-        return;
-    }
-    if (access(gp, R_OK)) {
-        fprintf(stderr, "smc %s: warning: no %s: plot script %s not found (SMC_PLOTS_DIR sets the plots directory)\n",
-                cmd_name, png, gp);
         return;
     }
     int n = snprintf(cmd, sizeof cmd, "gnuplot -e \"dir='%s'; out='%s'; %s\" '%s' 2>&1 >/dev/null", dir, tmp, vars, gp);
