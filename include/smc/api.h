@@ -2,7 +2,10 @@
  *
  * One smc_actuator holds a parameter set (every registry key of
  * configs/README.md), a caller-supplied logger, and the result of its last
- * run: the sampled series and the metrics.  Parameters are read and written
+ * run: the sampled series and the metrics.  That result stands only for the
+ * parameters it ran with: after a set that changes a value, metric, series
+ * and metric_sens return SMC_ESTALE until the next run (or until the value
+ * is set back).  A gradient call leaves the run at its point as the result.  Parameters are read and written
  * by their config key ("sma.wire_count", "geometry.thickness_mm").  Nothing
  * is global: actuators in different threads never interact (each run builds
  * its own model, protocol and solver workspace).  Every function returns an
@@ -49,9 +52,14 @@ void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg);
 
 /** Set a numeric parameter by key: doubles as given, integers must be
  *  integral, booleans 0/1, enumerations by index (see smc_param_choices).
- *  The set as a whole is checked for consistency at the next run.
- *  @return SMC_OK; SMC_EKEY (unknown key), SMC_ERANGE (outside the key's
- *          bounds, or not integral), SMC_EINVAL (a string key) */
+ *  The set as a whole is checked for consistency at the next run.  A value
+ *  other than the last run's makes that run's results stale (SMC_ESTALE
+ *  from smc_actuator_metric, _series, _metric_sens) until the next run; the
+ *  run's own value (set again, or set back) and a refused set keep them.
+ *  @return SMC_OK; SMC_EKEY (unknown key; the message names the nearest
+ *          registry key: "did you mean 'geometry.thickness_mm'?"),
+ *          SMC_ERANGE (outside the key's bounds, or not integral),
+ *          SMC_EINVAL (a string key) */
 int smc_actuator_set(smc_actuator *a, const char *key, double value, smc_error *err);
 
 /** Set any parameter from its config text ("round", "on", "1e-6").
@@ -59,7 +67,8 @@ int smc_actuator_set(smc_actuator *a, const char *key, double value, smc_error *
 int smc_actuator_set_text(smc_actuator *a, const char *key, const char *text, smc_error *err);
 
 /** Read a numeric parameter (integers, booleans and enumerations as numbers).
- *  @return SMC_OK, SMC_EKEY, or SMC_EINVAL for a string key */
+ *  @return SMC_OK, SMC_EKEY (with a did-you-mean, as smc_actuator_set), or
+ *          SMC_EINVAL for a string key */
 int smc_actuator_get(const smc_actuator *a, const char *key, double *value, smc_error *err);
 
 /** Read any parameter as config text into buf (len bytes).
@@ -93,7 +102,8 @@ const char *smc_param_choices(size_t i);
 const char *smc_param_doc(size_t i);
 
 /** Validate the parameter set and run its protocol (all cycles).  The
- *  previous result is replaced only on success.
+ *  previous result is replaced only on success (it stays stale when the
+ *  parameters changed since it ran).
  *  @return SMC_OK; SMC_EINVAL (inconsistent set), SMC_ESOLVER (with the
  *          simulated time reached), SMC_ENUMERIC, SMC_ENOMEM */
 int smc_actuator_run(smc_actuator *a, smc_error *err);
@@ -108,7 +118,10 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
 /** d metric / d parameter (ns values, in the order of the last
  *  smc_actuator_run_sens) for max_deflection_mm, settled_deflection_mm,
  *  stroke_mm and limit_stroke_mm: the sensitivity of the deflection at the
- *  sample that defines the metric (the max's sample held fixed: envelope). */
+ *  sample that defines the metric (the max's sample held fixed: envelope).
+ *  @return SMC_OK; SMC_EINVAL (no derivative for the metric, or the last
+ *          result has no sensitivities: a plain run's or a gradient call's),
+ *          SMC_ESTALE (parameters set since that run) */
 int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d, smc_error *err);
 
 /** Samples of the last run (0 before any run). */
@@ -118,13 +131,16 @@ size_t smc_actuator_samples(const smc_actuator *a);
  *  "temperature_C", "deflection_mm", "true_deflection_mm",
  *  "curvature_mid_per_mm", "sma_xi_mean", "smp_zeta_g_mean", "current_A",
  *  "wire_temperature_C".
- *  @return SMC_OK; SMC_EKEY (unknown column), SMC_EINVAL (no run, or n differs) */
+ *  @return SMC_OK; SMC_EKEY (unknown column), SMC_EINVAL (no run, or n
+ *          differs), SMC_ESTALE (parameters set since the run) */
 int smc_actuator_series(const smc_actuator *a, const char *column, double *out, size_t n, smc_error *err);
 
 /** A metric of the last run: "max_deflection_mm", "settled_deflection_mm",
  *  "stroke_mm" (max - settled), "limit_stroke_mm" (stroke of the last
  *  cycle), "periodic_from_cycle", "wall_time_s".
- *  @return SMC_OK; SMC_EKEY (unknown metric), SMC_EINVAL (no run) */
+ *  @return SMC_OK; SMC_EKEY (unknown metric), SMC_EINVAL (no run),
+ *          SMC_ESTALE (a set changed the parameters since the run: the
+ *          message says so; value is not written) */
 int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, smc_error *err);
 
 /** Derivatives of a metric with respect to nk continuous (double) keys into
@@ -164,6 +180,14 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
  *  After every event the algebraic part and the rates of the sensitivities
  *  are made consistent with the new modes.  Fibres that switch at the same
  *  event through the active-set step share the fired root's dtau.
+ *  On success the run at the point becomes a's result, replacing any
+ *  earlier one, so smc_actuator_metric and _series need no separate run:
+ *  the first sensitivity run's (its states agree with a plain run's to the
+ *  integrator's tolerance, a few 1e-5 to 1e-4 mm at the defaults, not bit
+ *  for bit), or, when every key goes by differences, a plain run made with
+ *  the stepped ones; wall_time_s is that run's, and it carries no
+ *  sensitivities (smc_actuator_metric_sens: SMC_EINVAL).  On failure a's
+ *  result is left as it was.
  *  @return SMC_OK; SMC_EKEY, SMC_EINVAL (not a double key, or a metric
  *          without derivative), or a run's error */
 int smc_actuator_gradient(smc_actuator *a, const char *metric, const char *const *keys, size_t nk,
