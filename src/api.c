@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "api_metric.h"
+#include "config_suggest.h"
 #include "smc/config.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
@@ -22,6 +23,8 @@ struct smc_actuator {
     smc_metrics mt;
     double wall_s;
     size_t kmax, klast_max; /* samples of the max deflection, overall and in the last cycle */
+    smc_params run_p;       /* the parameters of the run of tr */
+    int stale;              /* p differs from run_p: tr's results are refused */
 };
 
 static double now_s(void)
@@ -70,11 +73,48 @@ int smc_actuator_clone(const smc_actuator *a, smc_actuator **out, smc_error *err
     return rc;
 }
 
+/* Do p and q hold the same value for every registry key (by config text,
+ * which for doubles is exact: %.17g)? */
+static int same_params(const smc_params *p, const smc_params *q)
+{
+    char tp[SMC_PATH_LEN + 1], tq[SMC_PATH_LEN + 1];
+    size_t n;
+    const smc_param_info *t = smc_param_table(&n);
+    for (size_t i = 0; i < n; i++) {
+        smc_param_get_text(p, &t[i], tp, sizeof tp);
+        smc_param_get_text(q, &t[i], tq, sizeof tq);
+        if (strcmp(tp, tq))
+            return 0;
+    }
+    return 1;
+}
+
 static void drop_result(smc_actuator *a)
 {
     smc_trajectory_free(a->tr);
     smc_metrics_release(&a->mt);
     a->tr = NULL;
+    a->stale = 0;
+}
+
+void smc_actuator_adopt_result(smc_actuator *a, smc_actuator *from)
+{
+    smc_trajectory *tr = from->tr;
+    if (!tr)
+        return;
+    drop_result(a);
+    free(tr->ddefl_dp); /* the sensitivities of from's keys, not of a's request */
+    tr->ddefl_dp = NULL;
+    tr->nsens = 0;
+    a->tr = tr;
+    a->mt = from->mt;
+    a->wall_s = from->wall_s;
+    a->kmax = from->kmax;
+    a->klast_max = from->klast_max;
+    a->run_p = from->run_p;
+    a->stale = !same_params(&a->p, &a->run_p);
+    from->tr = NULL;
+    memset(&from->mt, 0, sizeof from->mt);
 }
 
 void smc_actuator_free(smc_actuator *a)
@@ -96,9 +136,35 @@ void smc_actuator_set_logger(smc_actuator *a, const smc_logger *lg)
 static const smc_param_info *find(const char *key, smc_error *err)
 {
     const smc_param_info *pi = key ? smc_param_find(key, NULL) : NULL;
-    if (!pi)
-        smc_error_set(err, SMC_EKEY, "unknown parameter '%s' (section.key, see smc_param_name)", key ? key : "(null)");
-    return pi;
+    char hint[160] = "";
+    if (pi)
+        return pi;
+    if (key)
+        smc_config_suggest_name(key, hint, sizeof hint);
+    smc_error_set(err, SMC_EKEY, "unknown parameter '%s' (section.key, see smc_param_name)%s", key ? key : "(null)",
+                  hint);
+    return NULL;
+}
+
+/* Set key pi from its config text; the last run's results are stale while
+ * the parameters differ from that run's (setting a value back revives them). */
+static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text, smc_error *err)
+{
+    int rc = smc_param_set_text(&a->p, pi, text, err);
+    if (!rc && a->tr)
+        a->stale = !same_params(&a->p, &a->run_p);
+    return rc;
+}
+
+/* SMC_OK when the last run's results stand for the current parameters. */
+static int check_result(const smc_actuator *a, const char *what, const char *name, smc_error *err)
+{
+    if (!a->tr)
+        return smc_error_set(err, SMC_EINVAL, "%s %s: no run yet (smc_actuator_run)", what, name);
+    if (a->stale)
+        return smc_error_set(err, SMC_ESTALE, "%s %s: the parameters changed since the last run "
+                             "(smc_actuator_set after smc_actuator_run): run again", what, name);
+    return SMC_OK;
 }
 
 /* The config text of a number for key pi: enumerations by name, booleans on/off. */
@@ -133,13 +199,13 @@ int smc_actuator_set(smc_actuator *a, const char *key, double value, smc_error *
     if (!pi)
         return SMC_EKEY;
     int rc = number_text(pi, key, value, buf, sizeof buf, err);
-    return rc ? rc : smc_param_set_text(&a->p, pi, buf, err);
+    return rc ? rc : set_text(a, pi, buf, err);
 }
 
 int smc_actuator_set_text(smc_actuator *a, const char *key, const char *text, smc_error *err)
 {
     const smc_param_info *pi = find(key, err);
-    return pi ? smc_param_set_text(&a->p, pi, text, err) : SMC_EKEY;
+    return pi ? set_text(a, pi, text, err) : SMC_EKEY;
 }
 
 int smc_actuator_get(const smc_actuator *a, const char *key, double *value, smc_error *err)
@@ -270,6 +336,7 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
     drop_result(a);
     a->tr = tr;
     a->mt = mt;
+    a->run_p = a->p;
     argmax_samples(a, pr);
     smc_protocol_free(pr);
     a->wall_s = now_s() - t0;
@@ -297,7 +364,10 @@ int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d,
     if (which < 0)
         return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
                              name ? name : "(NULL)");
-    if (!tr || !tr->nsens)
+    int rc = check_result(a, "metric", name, err);
+    if (rc)
+        return rc;
+    if (!tr->nsens)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
     size_t ns = tr->nsens, last = tr->n - 1;
     for (size_t i = 0; i < ns; i++) {
@@ -330,8 +400,9 @@ int smc_actuator_series(const smc_actuator *a, const char *column, double *out, 
 {
     if (!column)
         return smc_error_set(err, SMC_EKEY, "series: NULL column name");
-    if (!a->tr)
-        return smc_error_set(err, SMC_EINVAL, "series %s: no run yet (smc_actuator_run)", column);
+    int rc = check_result(a, "series", column, err);
+    if (rc)
+        return rc;
     if (n != a->tr->n)
         return smc_error_set(err, SMC_EINVAL, "series %s: the run has %zu samples, not %zu", column, a->tr->n, n);
     for (size_t c = 0; c < sizeof columns / sizeof columns[0]; c++)
@@ -347,8 +418,9 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
 {
     if (!name)
         return smc_error_set(err, SMC_EKEY, "metric: NULL name");
-    if (!a->tr)
-        return smc_error_set(err, SMC_EINVAL, "metric %s: no run yet (smc_actuator_run)", name);
+    int rc = check_result(a, "metric", name, err);
+    if (rc)
+        return rc;
     const smc_metrics *m = &a->mt;
     if (!strcmp(name, "max_deflection_mm"))
         *value = m->max_deflection_mm;

@@ -18,7 +18,8 @@ enum smc_status {
     SMC_EIO = 6,      /* file could not be read or written */
     SMC_ESOLVER = 7,  /* the time integrator or a Newton solve failed */
     SMC_ENUMERIC = 8, /* NaN/Inf produced by a model evaluation */
-    SMC_ECANCELED = 9 /* stopped by the caller's cancel flag (a signal) */
+    SMC_ECANCELED = 9, /* stopped by the caller's cancel flag (a signal) */
+    SMC_ESTALE = 10    /* a result asked for after its parameters changed (smc_actuator_set since the run) */
 };
 
 #define SMC_ERROR_LEN 1024
