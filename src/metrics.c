@@ -16,6 +16,64 @@ static int periodic_from(const double *stroke, int n, double tol)
     return c;
 }
 
+/* The per-cycle arrays of m (nc cycles), extremes at their neutral start. */
+static int alloc_cycles(smc_metrics *m, int nc)
+{
+    enum { NARR = 7 };
+    double *a = calloc(NARR * (size_t)nc, sizeof(double));
+    m->cycle_complete = calloc((size_t)nc, sizeof(int));
+    if (!a || !m->cycle_complete) {
+        free(a);
+        free(m->cycle_complete);
+        m->cycle_complete = NULL;
+        return SMC_ENOMEM;
+    }
+    double **arr[NARR] = {&m->cycle_max_mm, &m->cycle_settled_mm, &m->cycle_stroke_mm, &m->cycle_wire_T_min_C,
+                          &m->cycle_wire_T_max_C, &m->cycle_xi_min, &m->cycle_xi_max};
+    for (int j = 0; j < NARR; j++)
+        *arr[j] = a + j * nc;
+    for (int c = 0; c < nc; c++) {
+        m->cycle_max_mm[c] = m->cycle_wire_T_max_C[c] = -INFINITY;
+        m->cycle_wire_T_min_C[c] = m->cycle_xi_min[c] = INFINITY;
+        m->cycle_xi_max[c] = -INFINITY;
+    }
+    m->max_deflection_mm = m->wire_T_max_C = m->smp_T_max_C = -INFINITY;
+    return SMC_OK;
+}
+
+/* Sample s into cycle c of m. */
+static void add_sample(smc_metrics *m, int c, const smc_sample *s)
+{
+    double d = s->deflection_mm, T = s->heat.T_wire_C, xi = s->xi_mean;
+    m->cycle_max_mm[c] = fmax(m->cycle_max_mm[c], d);
+    m->cycle_settled_mm[c] = d;
+    m->max_deflection_mm = fmax(m->max_deflection_mm, d);
+    if (T > m->cycle_wire_T_max_C[c]) /* a new peak: the cooling is counted from here */
+        m->cycle_wire_T_max_C[c] = m->cycle_wire_T_min_C[c] = T;
+    else
+        m->cycle_wire_T_min_C[c] = fmin(m->cycle_wire_T_min_C[c], T);
+    m->wire_T_max_C = fmax(m->wire_T_max_C, T);
+    m->smp_T_max_C = fmax(m->smp_T_max_C, s->heat.T_smp_max_C);
+    if (xi < m->cycle_xi_min[c]) /* a new low: the recovery is counted from here */
+        m->cycle_xi_min[c] = m->cycle_xi_max[c] = xi;
+    else
+        m->cycle_xi_max[c] = fmax(m->cycle_xi_max[c], xi);
+}
+
+/* Strokes and the transformation verdict of every cycle. */
+static void close_cycles(smc_metrics *m)
+{
+    for (int c = 0; c < m->cycles; c++) {
+        m->cycle_stroke_mm[c] = m->cycle_max_mm[c] - m->cycle_settled_mm[c];
+        if (!isfinite(m->cycle_xi_min[c])) { /* no wire: xi is NAN */
+            m->cycle_xi_min[c] = m->cycle_xi_max[c] = NAN;
+            m->cycle_complete[c] = -1;
+        } else {
+            m->cycle_complete[c] = m->cycle_xi_min[c] <= SMC_XI_DONE_LO && m->cycle_xi_max[c] >= SMC_XI_DONE_HI;
+        }
+    }
+}
+
 int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double periodic_tol_mm,
                         smc_metrics *m, smc_error *err)
 {
@@ -24,27 +82,17 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
         return smc_error_set(err, SMC_EINVAL, "metrics: empty trajectory");
     int nc = pr->cycles;
     m->cycles = nc;
-    m->cycle_max_mm = calloc(3 * (size_t)nc, sizeof(double));
-    if (!m->cycle_max_mm)
+    if (alloc_cycles(m, nc))
         return smc_error_set(err, SMC_ENOMEM, "metrics: out of memory");
-    m->cycle_settled_mm = m->cycle_max_mm + nc;
-    m->cycle_stroke_mm = m->cycle_settled_mm + nc;
-    m->max_deflection_mm = -INFINITY;
-    for (int c = 0; c < nc; c++)
-        m->cycle_max_mm[c] = -INFINITY;
     int c = 0;
     double tol = 1e-9 * (1 + smc_protocol_t_end(pr));
     for (size_t k = 0; k < tr->n; k++) {
-        double t = tr->s[k].t_s, d = tr->s[k].deflection_mm;
         /* a sample on a cycle boundary closes the cycle before it */
-        while (c + 1 < nc && t > pr->cycle_start[c + 1] + tol)
+        while (c + 1 < nc && tr->s[k].t_s > pr->cycle_start[c + 1] + tol)
             c++;
-        m->cycle_max_mm[c] = fmax(m->cycle_max_mm[c], d);
-        m->cycle_settled_mm[c] = d;
-        m->max_deflection_mm = fmax(m->max_deflection_mm, d);
+        add_sample(m, c, &tr->s[k]);
     }
-    for (int j = 0; j < nc; j++)
-        m->cycle_stroke_mm[j] = m->cycle_max_mm[j] - m->cycle_settled_mm[j];
+    close_cycles(m);
     m->settled_deflection_mm = tr->s[tr->n - 1].deflection_mm;
     m->limit_stroke_mm = m->cycle_stroke_mm[nc - 1];
     m->periodic_from_cycle = periodic_from(m->cycle_stroke_mm, nc, periodic_tol_mm);
@@ -54,5 +102,6 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
 void smc_metrics_release(smc_metrics *m)
 {
     free(m->cycle_max_mm);
+    free(m->cycle_complete);
     memset(m, 0, sizeof *m);
 }

@@ -11,16 +11,27 @@
 
 #define OFF(f) offsetof(smc_params, f)
 #define BIG 1e12
+#define NOWARN 0, 0, NULL
 #define D(sec, key, field, unit, def, lo, hi, doc) \
-    {sec, key, SMC_PT_DOUBLE, OFF(field), unit, def, lo, hi, NULL, doc}
+    {sec, key, SMC_PT_DOUBLE, OFF(field), unit, def, lo, hi, NULL, doc, NOWARN}
+/* A number with a plausible band [wlo, whi] (src: where it comes from). */
+#define DW(sec, key, field, unit, def, lo, hi, doc, wlo, whi, src) \
+    {sec, key, SMC_PT_DOUBLE, OFF(field), unit, def, lo, hi, NULL, doc, wlo, whi, src}
 #define I(sec, key, field, def, lo, hi, doc) \
-    {sec, key, SMC_PT_INT, OFF(field), "", def, lo, hi, NULL, doc}
+    {sec, key, SMC_PT_INT, OFF(field), "", def, lo, hi, NULL, doc, NOWARN}
 #define B(sec, key, field, def, doc) \
-    {sec, key, SMC_PT_BOOL, OFF(field), "", def, 0, 1, "off|on", doc}
+    {sec, key, SMC_PT_BOOL, OFF(field), "", def, 0, 1, "off|on", doc, NOWARN}
 #define E(sec, key, field, def, choices, doc) \
-    {sec, key, SMC_PT_ENUM, OFF(field), "", def, 0, 0, choices, doc}
+    {sec, key, SMC_PT_ENUM, OFF(field), "", def, 0, 0, choices, doc, NOWARN}
 #define S(sec, key, field, def, doc) \
-    {sec, key, SMC_PT_STRING, OFF(field), "", def, 0, 0, NULL, doc}
+    {sec, key, SMC_PT_STRING, OFF(field), "", def, 0, 0, NULL, doc, NOWARN}
+#define NOLIM HUGE_VAL
+
+/* Sources of the plausible bands shared by several keys. */
+#define SRC_NITI_TEMPS "binary NiTi transforms between about -100 and +120 degC (Otsuka & Ren, Prog. Mater. Sci. 50 (2005) 511); paper Table 2: 45.67-74.48 degC"
+#define SRC_CAM "NiTi stress influence coefficients are 5-15 MPa/degC (Lagoudas, Shape Memory Alloys, Springer 2008, ch. 3); paper Table 2: 10"
+#define SRC_AIR "air: 2-25 W/(m^2 K) in free, 25-250 in forced convection (Incropera & DeWitt, Fundamentals of Heat and Mass Transfer, Table 1.1)"
+#define SRC_RHO_NITI "NiTi 70-110 uOhm cm (Dynalloy Flexinol technical data: 80 martensite, 100 austenite)"
 
 static const smc_param_info table[] = {
     D("geometry", "length_mm", geometry.length_mm, "mm", "80", 1, 1e4, "strip length L"),
@@ -32,20 +43,20 @@ static const smc_param_info table[] = {
     D("sma", "wire_diameter_mm", sma.wire_diameter_mm, "mm", "0.31", 0.01, 10, "wire diameter (round) or side (square)"),
     D("sma", "wire_offset_z_mm", sma.wire_offset_z_mm, "mm", "0", -50, 50, "wire centre above the mid-thickness plane"),
     D("sma", "shape_set_radius_mm", sma.shape_set_radius_mm, "mm", "35", 1, 1e6, "radius of the memorised U shape (austenite, stress free)"),
-    D("sma", "Ms_C", sma.Ms_C, "degC", "66.42", -200, 400, "martensite start temperature at zero stress"),
-    D("sma", "Mf_C", sma.Mf_C, "degC", "45.67", -200, 400, "martensite finish temperature at zero stress"),
-    D("sma", "As_C", sma.As_C, "degC", "56.99", -200, 400, "austenite start temperature at zero stress"),
-    D("sma", "Af_C", sma.Af_C, "degC", "74.48", -200, 400, "austenite finish temperature at zero stress"),
-    D("sma", "CA_MPa_per_C", sma.CA_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the reverse (austenite) surfaces"),
-    D("sma", "CM_MPa_per_C", sma.CM_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the forward (martensite) surfaces"),
-    D("sma", "H", sma.H, "", "0.056", 0, 0.2, "maximum transformation strain (constant-H model)"),
+    DW("sma", "Ms_C", sma.Ms_C, "degC", "66.42", -200, 400, "martensite start temperature at zero stress", -100, 120, SRC_NITI_TEMPS),
+    DW("sma", "Mf_C", sma.Mf_C, "degC", "45.67", -200, 400, "martensite finish temperature at zero stress", -100, 120, SRC_NITI_TEMPS),
+    DW("sma", "As_C", sma.As_C, "degC", "56.99", -200, 400, "austenite start temperature at zero stress", -100, 120, SRC_NITI_TEMPS),
+    DW("sma", "Af_C", sma.Af_C, "degC", "74.48", -200, 400, "austenite finish temperature at zero stress", -100, 120, SRC_NITI_TEMPS),
+    DW("sma", "CA_MPa_per_C", sma.CA_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the reverse (austenite) surfaces", 3, 20, SRC_CAM),
+    DW("sma", "CM_MPa_per_C", sma.CM_MPa_per_C, "MPa/degC", "10", 0.1, 1000, "stress influence coefficient of the forward (martensite) surfaces", 3, 20, SRC_CAM),
+    DW("sma", "H", sma.H, "", "0.056", 0, 0.2, "maximum transformation strain (constant-H model)", 0.01, 0.08, "NiTi recovers at most about 8 % transformation strain (Otsuka & Ren 2005); paper Table 2: 0.056"),
     E("sma", "H_model", sma.H_model, "constant", "constant|stress", "constant H (paper) or Lagoudas 2012 H_cur(sigma)"),
     D("sma", "H_min", sma.H_min, "", "0", 0, 0.2, "H_cur below sigma_crit (H_model = stress)"),
     D("sma", "H_sat", sma.H_sat, "", "0.056", 0, 0.2, "saturated H_cur at high stress (H_model = stress)"),
     D("sma", "k_t_per_MPa", sma.k_t_per_MPa, "1/MPa", "0.01", 1e-6, 10, "H_cur saturation rate (H_model = stress)"),
     D("sma", "sigma_crit_MPa", sma.sigma_crit_MPa, "MPa", "0", 0, 2000, "stress below which martensite forms self-accommodated (H_model = stress)"),
-    D("sma", "E_A_MPa", sma.E_A_MPa, "MPa", "78000", 1, 1e6, "Young's modulus of austenite"),
-    D("sma", "E_M_MPa", sma.E_M_MPa, "MPa", "28000", 1, 1e6, "Young's modulus of martensite"),
+    DW("sma", "E_A_MPa", sma.E_A_MPa, "MPa", "78000", 1, 1e6, "Young's modulus of austenite", 30000, 100000, "NiTi austenite 40-90 GPa (Otsuka & Ren 2005; Dynalloy Flexinol: 83 GPa); paper Table 2: 78 GPa"),
+    DW("sma", "E_M_MPa", sma.E_M_MPa, "MPa", "28000", 1, 1e6, "Young's modulus of martensite", 15000, 60000, "NiTi martensite 20-50 GPa (Dynalloy Flexinol: 28 GPa); paper Table 2: 28 GPa"),
     D("sma", "nu", sma.nu, "", "0.33", 0, 0.5, "Poisson's ratio (recorded; the 1D fibre law does not use it)"),
     D("sma", "n1", sma.n1, "", "0.5", 0.05, 10, "smooth-hardening exponent, forward start"),
     D("sma", "n2", sma.n2, "", "0.5", 0.05, 10, "smooth-hardening exponent, forward finish"),
@@ -55,19 +66,19 @@ static const smc_param_info table[] = {
     E("sma", "reverse_shift", sma.reverse_shift, "directional", "directional|abs", "reverse-surface stress shift: sigma (eps_t/xi)/(H C_A) as Lagoudas/COMSOL, or |sigma|/C_A"),
     E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),
     D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (regularises sign(sigma) at sigma = 0)"),
-    D("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)"),
+    DW("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)", 6, 6.8, "NiTi 6.45 g/cm^3 (Dynalloy Flexinol; paper Table 2)"),
 
     E("smp", "mixture", smp.mixture, "reuss", "reuss|voigt", "phase mixture of the modulus: reuss = compliance mixture of Eq. (P5) (paper), voigt = stiffness mixture (a calibration option)"),
-    D("smp", "E_g_MPa", smp.E_g_MPa, "MPa", "1668.1", 1e-3, 1e6, "glassy Young's modulus (Table 1)"),
+    DW("smp", "E_g_MPa", smp.E_g_MPa, "MPa", "1668.1", 1e-3, 1e6, "glassy Young's modulus (Table 1)", 500, 5000, "polyurethane SMP glassy modulus 0.5-5 GPa (SMP Technologies MM-series datasheet); paper Table 1: 1668 MPa"),
     D("smp", "nu_g", smp.nu_g, "", "0.41", 0, 0.5, "glassy Poisson's ratio (recorded; unused in 1D)"),
-    D("smp", "E_r_MPa", smp.E_r_MPa, "MPa", "1.64715", 1e-4, 1e6, "rubbery Young's modulus (Table 1)"),
+    DW("smp", "E_r_MPa", smp.E_r_MPa, "MPa", "1.64715", 1e-4, 1e6, "rubbery Young's modulus (Table 1)", 0.1, 100, "polyurethane SMP rubbery modulus 0.1-100 MPa, 10-1000 times below the glassy (Lendlein & Kelch, Angew. Chem. 41 (2002) 2034); paper Table 1: 1.65 MPa"),
     D("smp", "nu_r", smp.nu_r, "", "0.48", 0, 0.5, "rubbery Poisson's ratio (recorded; unused in 1D)"),
-    D("smp", "Tg_C", smp.Tg_C, "degC", "44.59", -100, 300, "glass transition temperature T_g"),
+    DW("smp", "Tg_C", smp.Tg_C, "degC", "44.59", -100, 300, "glass transition temperature T_g", -40, 120, "shape-memory polyurethanes are made with T_g from about -40 to 120 degC (Lendlein & Kelch 2002); paper Table 2: 44.59 degC"),
     D("smp", "u_per_C", smp.u_per_C, "1/degC", "0.1975", 1e-4, 10, "glassy-fraction fit coefficient u (Eq. P3)"),
     D("smp", "v_per_C", smp.v_per_C, "1/degC", "0.234", 1e-4, 10, "glassy-fraction fit coefficient v (Eq. P3)"),
     D("smp", "Th_C", smp.Th_C, "degC", "119.1", -100, 400, "high temperature of the DMA fit, T_h"),
     D("smp", "Tl_C", smp.Tl_C, "degC", "25.9", -100, 400, "low temperature of the DMA fit, T_l"),
-    D("smp", "density_g_per_cm3", smp.density_g_per_cm3, "g/cm^3", "1.2", 0.1, 30, "SMP density (generic TPU)"),
+    DW("smp", "density_g_per_cm3", smp.density_g_per_cm3, "g/cm^3", "1.2", 0.1, 30, "SMP density (generic TPU)", 0.9, 1.5, "polyurethanes 1.0-1.3 g/cm^3 (generic TPU 1.1-1.25)"),
 
     I("section", "smp_width_cells", section.smp_width_cells, "1", 1, 400, "SMP fibre cells across the width"),
     I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
@@ -82,32 +93,32 @@ static const smc_param_info table[] = {
     D("solver", "max_step_s", solver.max_step_s, "s", "0", 0, 1e9, "largest IDA step (0 = no limit)"),
 
     E("protocol", "kind", protocol.kind, "ramp", "ramp|table|current|current_table", "ramp: uniform T room -> T_max -> room; table: CSV time_s,temperature_C; current: current_A on for heat_time_s + hold_hot_s, off for cool_time_s + hold_cold_s (needs thermal.model = conduction); current_table: CSV time_s,current_A"),
-    D("protocol", "room_temperature_C", protocol.room_temperature_C, "degC", "26", -100, 300, "room temperature T_r: start and end of each ramp cycle"),
-    D("protocol", "T_max_C", protocol.T_max_C, "degC", "100", -100, 400, "peak temperature of the ramp"),
+    DW("protocol", "room_temperature_C", protocol.room_temperature_C, "degC", "26", -100, 300, "room temperature T_r: start and end of each ramp cycle", -40, 60, "an ambient a strip is tested in: -40 to 60 degC; paper Table 2: 26 degC"),
+    DW("protocol", "T_max_C", protocol.T_max_C, "degC", "100", -100, 400, "peak temperature of the ramp", -NOLIM, SMC_SMP_LIMIT_C, "polyurethane SMP degrades from about 200-250 degC (SMC_SMP_LIMIT_C, smc/params.h); paper Sec. 2.2.5: 100 degC"),
     D("protocol", "heat_time_s", protocol.heat_time_s, "s", "60", 1e-3, 1e7, "duration of the heating ramp"),
     D("protocol", "hold_hot_s", protocol.hold_hot_s, "s", "0", 0, 1e7, "hold at T_max after heating"),
     D("protocol", "cool_time_s", protocol.cool_time_s, "s", "60", 1e-3, 1e7, "duration of the cooling ramp"),
     D("protocol", "hold_cold_s", protocol.hold_cold_s, "s", "0", 0, 1e7, "hold at room temperature after cooling"),
     I("protocol", "cycles", protocol.cycles, "1", 1, 100000, "number of heating/cooling cycles"),
     S("protocol", "table_file", protocol.table_file, "", "CSV with header time_s,temperature_C (kind = table) or time_s,current_A (kind = current_table); relative to the config file"),
-    D("protocol", "current_A", protocol.current_A, "A", "2.2", 0, 100, "wire current while on (kind = current; the paper's experiment: 2.2 A)"),
+    DW("protocol", "current_A", protocol.current_A, "A", "2.2", 0, 100, "wire current while on (kind = current; the paper's experiment: 2.2 A)", -NOLIM, 5, "Dynalloy Flexinol: 1.75 A for the 0.31 mm wire, 4 A for the thickest (0.51 mm), for a 1 s contraction; paper Sec. 3.2: 2.2 A"),
 
     E("thermal", "model", thermal.model, "isothermal", "isothermal|conduction", "isothermal: the protocol's uniform temperature (paper); conduction: temperatures solved over the cross-section"),
-    D("thermal", "k_smp_W_per_mK", thermal.k_smp_W_per_mK, "W/(m K)", "0.2", 1e-3, 1e4, "SMP thermal conductivity"),
-    D("thermal", "cp_smp_J_per_kgK", thermal.cp_smp_J_per_kgK, "J/(kg K)", "1600", 1, 1e5, "SMP specific heat"),
-    D("thermal", "cp_sma_J_per_kgK", thermal.cp_sma_J_per_kgK, "J/(kg K)", "837", 1, 1e5, "NiTi specific heat"),
-    D("thermal", "resistivity_M_uohm_cm", thermal.resistivity_M_uohm_cm, "uOhm cm", "80", 1, 1e4, "NiTi electrical resistivity, martensite"),
-    D("thermal", "resistivity_A_uohm_cm", thermal.resistivity_A_uohm_cm, "uOhm cm", "100", 1, 1e4, "NiTi electrical resistivity, austenite"),
-    D("thermal", "h_top_W_per_m2K", thermal.h_top_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, upper face"),
-    D("thermal", "h_bottom_W_per_m2K", thermal.h_bottom_W_per_m2K, "W/(m^2 K)", "5", 0, 1e9, "convection coefficient, lower face (unless ground = on)"),
-    D("thermal", "h_side_W_per_m2K", thermal.h_side_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, the two long side faces"),
+    DW("thermal", "k_smp_W_per_mK", thermal.k_smp_W_per_mK, "W/(m K)", "0.2", 1e-3, 1e4, "SMP thermal conductivity", 0.1, 0.5, "polyurethanes 0.15-0.3 W/(m K) (generic TPU; spec sec. 6)"),
+    DW("thermal", "cp_smp_J_per_kgK", thermal.cp_smp_J_per_kgK, "J/(kg K)", "1600", 1, 1e5, "SMP specific heat", 1000, 2500, "polyurethanes 1.5-1.8 kJ/(kg K) (generic TPU; spec sec. 6)"),
+    DW("thermal", "cp_sma_J_per_kgK", thermal.cp_sma_J_per_kgK, "J/(kg K)", "837", 1, 1e5, "NiTi specific heat", 300, 1000, "NiTi 450-840 J/(kg K) (Dynalloy Flexinol: 837)"),
+    DW("thermal", "resistivity_M_uohm_cm", thermal.resistivity_M_uohm_cm, "uOhm cm", "80", 1, 1e4, "NiTi electrical resistivity, martensite", 50, 130, SRC_RHO_NITI),
+    DW("thermal", "resistivity_A_uohm_cm", thermal.resistivity_A_uohm_cm, "uOhm cm", "100", 1, 1e4, "NiTi electrical resistivity, austenite", 50, 130, SRC_RHO_NITI),
+    DW("thermal", "h_top_W_per_m2K", thermal.h_top_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, upper face", 2, 250, SRC_AIR),
+    DW("thermal", "h_bottom_W_per_m2K", thermal.h_bottom_W_per_m2K, "W/(m^2 K)", "5", 0, 1e9, "convection coefficient, lower face (unless ground = on)", 2, 250, SRC_AIR),
+    DW("thermal", "h_side_W_per_m2K", thermal.h_side_W_per_m2K, "W/(m^2 K)", "10", 0, 1e9, "convection coefficient, the two long side faces", 2, 250, SRC_AIR),
     D("thermal", "contact_W_per_m2K", thermal.contact_W_per_m2K, "W/(m^2 K)", "3000", 1e-3, 1e12, "wire-SMP interface conductance"),
     B("thermal", "ground", thermal.ground, "off", "lower face lies on a ground at ambient temperature"),
     D("thermal", "ground_W_per_m2K", thermal.ground_W_per_m2K, "W/(m^2 K)", "50", 0, 1e9, "contact conductance to the ground (ground = on)"),
     B("thermal", "radiation", thermal.radiation, "off", "grey-body radiation from the faces to the ambient"),
     D("thermal", "emissivity", thermal.emissivity, "", "0.5", 0, 1, "surface emissivity (radiation = on)"),
     B("thermal", "latent_heat", thermal.latent_heat, "off", "latent heat of the SMA transformation in the wire's energy balance"),
-    D("thermal", "latent_heat_J_per_kg", thermal.latent_heat_J_per_kg, "J/kg", "24200", 0, 1e7, "NiTi transformation latent heat (latent_heat = on)"),
+    DW("thermal", "latent_heat_J_per_kg", thermal.latent_heat_J_per_kg, "J/kg", "24200", 0, 1e7, "NiTi transformation latent heat (latent_heat = on)", 10000, 35000, "NiTi 12-30 kJ/kg by DSC (Dynalloy Flexinol: 24.2 kJ/kg)"),
     B("thermal", "bare_wire", thermal.bare_wire, "off", "check mode: the wire alone in air (no SMP heat path)"),
     D("thermal", "h_wire_W_per_m2K", thermal.h_wire_W_per_m2K, "W/(m^2 K)", "60", 0, 1e9, "convection from a bare wire (bare_wire = on)"),
     E("thermal", "wire_section", thermal.wire_section, "mechanical", "mechanical|round", "the wire's electrical and thermal section (Joule heat I^2 rho/A, heat capacity, latent heat, perimeter to the SMP and the air): mechanical = the mechanical model's wire (sma.wire_shape; square: d^2, 0.0961 mm^2 at 0.31 mm), round = the real round wire (pi d^2/4, 0.0755 mm^2) while the mechanics keep sma.wire_shape"),
@@ -202,6 +213,19 @@ void smc_param_range_text(const smc_param_info *info, char *buf, size_t len)
     default:
         snprintf(buf, len, "[%g, %g]%s%s", info->min, info->max, *info->unit ? " " : "", info->unit);
     }
+}
+
+void smc_param_warn_text(const smc_param_info *info, char *buf, size_t len)
+{
+    const char *sp = *info->unit ? " " : "";
+    if (!info->warn_source)
+        snprintf(buf, len, "%s", "");
+    else if (isinf(info->warn_min))
+        snprintf(buf, len, "<= %g%s%s", info->warn_max, sp, info->unit);
+    else if (isinf(info->warn_max))
+        snprintf(buf, len, ">= %g%s%s", info->warn_min, sp, info->unit);
+    else
+        snprintf(buf, len, "[%g, %g]%s%s", info->warn_min, info->warn_max, sp, info->unit);
 }
 
 /* Index of name in "a|b|c", or -1. Case-insensitive; bools also take yes/no/true/false/1/0. */

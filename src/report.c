@@ -59,10 +59,12 @@ static void write_map(FILE *f, const report_src *src)
 static void write_cycles(FILE *f, const report_src *src)
 {
     const smc_metrics *mt = src->mt;
-    fputs("cycle,max_deflection_mm,settled_deflection_mm,stroke_mm\n", f);
+    fputs("cycle,max_deflection_mm,settled_deflection_mm,stroke_mm,wire_T_min_C,wire_T_max_C,xi_min,xi_max,"
+          "transformation_complete\n", f);
     for (int c = 0; c < mt->cycles; c++)
-        fprintf(f, "%d,%.9g,%.9g,%.9g\n", c + 1, mt->cycle_max_mm[c], mt->cycle_settled_mm[c],
-                mt->cycle_stroke_mm[c]);
+        fprintf(f, "%d,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", c + 1, mt->cycle_max_mm[c], mt->cycle_settled_mm[c],
+                mt->cycle_stroke_mm[c], mt->cycle_wire_T_min_C[c], mt->cycle_wire_T_max_C[c], mt->cycle_xi_min[c],
+                mt->cycle_xi_max[c], mt->cycle_complete[c]);
 }
 
 /* A number with 9 significant digits, or null (JSON has no NaN or Inf). */
@@ -82,6 +84,18 @@ static void json_array(FILE *f, const char *key, const double *v, int n, int las
         json_num9(f, v[i]);
     }
     fprintf(f, "]%s\n", last ? "" : ",");
+}
+
+/* "warnings": the messages of w (none when NULL), one string each. */
+static void json_warnings(FILE *f, const smc_warnings *w)
+{
+    const char *v[SMC_WARN_MAX];
+    int n = w ? w->n : 0;
+    for (int i = 0; i < n; i++)
+        v[i] = w->msg[i];
+    fputs("  \"warnings\": ", f);
+    smc_json_string_array(f, v, (size_t)n);
+    fprintf(f, ",\n  \"warnings_dropped\": %d,\n", w ? w->dropped : 0);
 }
 
 static void write_summary(FILE *f, const report_src *src)
@@ -107,7 +121,12 @@ static void write_summary(FILE *f, const report_src *src)
                "  \"limit_stroke_mm\": ",
             p->cycles.periodic_tol_mm, mt->periodic_from_cycle, mt->periodic_from_cycle ? "true" : "false");
     json_num9(f, mt->limit_stroke_mm);
+    fputs(",\n  \"wire_T_max_C\": ", f);
+    json_num9(f, mt->wire_T_max_C);
+    fputs(",\n  \"smp_T_max_C\": ", f);
+    json_num9(f, mt->smp_T_max_C);
     fputs(",\n", f);
+    json_warnings(f, info->warnings);
     fprintf(f, "  \"discretisation\": {\"elements\": %d, \"sma_cells\": %d, \"smp_width_cells\": %d, "
                "\"smp_thickness_cells\": %d, \"states\": %zu},\n",
             p->beam.elements, p->section.sma_cells, p->section.smp_width_cells,

@@ -132,6 +132,11 @@ typedef struct smc_param_info {
     double min, max;        /* inclusive bounds (numbers); ignored for enum/string */
     const char *choices;    /* enum: "name0|name1|..." (index = value) */
     const char *doc;
+    /* the plausible band (numbers): a value outside [warn_min, warn_max] is
+     * allowed but warned about (smc_warn_params; --strict makes it an error);
+     * warn_source says where the band comes from; NULL: no band */
+    double warn_min, warn_max;
+    const char *warn_source;
 } smc_param_info;
 
 /** The registry: n entries. */
@@ -162,6 +167,20 @@ double smc_param_get_number(const smc_params *p, const smc_param_info *info);
 
 /** Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
 void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
+
+/** The plausible band, e.g. "[500, 5000] MPa" or "<= 250 degC" (a side at
+ * +-HUGE_VAL has no limit); "" for a key without one. */
+void smc_param_warn_text(const smc_param_info *info, char *buf, size_t len);
+
+/** Temperatures at which the materials degrade (the run's temperatures are
+ * checked against them, smc_warn_run): NiTi loses its shape set when held
+ * near the shape-setting temperature (about 500 degC, a few minutes), so a
+ * wire above 400 degC is suspect (Dynalloy Flexinol technical data: shape
+ * setting at 500-550 degC); the urethane links of a polyurethane SMP
+ * dissociate from about 200-250 degC (Chattopadhyay & Webster, Prog. Polym.
+ * Sci. 34 (2009) 1068), and FDM prints TPU at 210-230 degC. */
+#define SMC_WIRE_LIMIT_C 400.0
+#define SMC_SMP_LIMIT_C 250.0
 
 /** Fewest beam elements a run with a distributed load (effects.self_weight
  * or effects.ground_contact) is allowed: under self-weight the paper strip's

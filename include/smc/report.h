@@ -1,5 +1,6 @@
 /* Result files of a run: timeseries.csv, shapes.csv, cycles.csv
- * (cycle,max_deflection_mm,settled_deflection_mm,stroke_mm) and summary.json, all
+ * (cycle,max_deflection_mm,settled_deflection_mm,stroke_mm,wire_T_min_C,
+ * wire_T_max_C,xi_min,xi_max,transformation_complete) and summary.json, all
  * written through atomic files and committed together only when every one
  * was written completely. */
 #ifndef SMC_REPORT_H
@@ -10,11 +11,13 @@
 #include "smc/metrics.h"
 #include "smc/params.h"
 #include "smc/solver.h"
+#include "smc/warn.h"
 
 typedef struct smc_report_info {
     const char *config_path; /* recorded in summary.json */
     const smc_params *params;
     smc_trace trace;         /* recorded in summary.json (smc_json_trace) */
+    const smc_warnings *warnings; /* summary.json's "warnings" (NULL: none) */
 } smc_report_info;
 
 /** Write the result files of a run into dir (created if missing), plus

@@ -51,12 +51,14 @@ static int unknown_option(const char *cmd, const char *arg, unsigned common,
 {
     const char *names[SMC_CLI_MAX_POS + 16];
     size_t n = 0;
-    for (size_t i = 0; i < nopts && n < sizeof names / sizeof names[0] - 3; i++)
+    for (size_t i = 0; i < nopts && n < sizeof names / sizeof names[0] - 4; i++)
         names[n++] = opts[i].name;
     if (common & SMC_CLI_SET)
         names[n++] = "--set";
     if (common & SMC_CLI_OUT)
         names[n++] = "--out";
+    if (common & SMC_CLI_STRICT)
+        names[n++] = "--strict";
     names[n++] = "--help";
     char word[64];
     snprintf(word, sizeof word, "%.*s", (int)strcspn(arg, "="), arg);
@@ -103,6 +105,10 @@ static int parse_option(int argc, char **argv, int *i, unsigned common, const sm
     }
     if ((common & SMC_CLI_OUT) && match(arg, "--out"))
         return take_value(argc, argv, i, "--out", a->cmd, &a->out);
+    if ((common & SMC_CLI_STRICT) && !strcmp(arg, "--strict")) {
+        a->strict = 1;
+        return SMC_EXIT_OK;
+    }
     for (size_t k = 0; k < nopts; k++) {
         const char *m = match(arg, opts[k].name);
         if (!m)
@@ -172,6 +178,24 @@ int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p)
         rc = smc_error_set(&err, e.code, "%s with --set: %s", config, e.msg);
     }
     return rc == SMC_OK ? SMC_EXIT_OK : smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc));
+}
+
+int smc_cli_warnings(const smc_cli_args *a, smc_warnings *w, int exit_code)
+{
+    smc_logger lg = smc_cli_logger(a->cmd, SMC_LOG_WARN);
+    smc_warnings_log(w, &lg);
+    int n = smc_warnings_count(w);
+    if (!a->strict || !n)
+        return SMC_EXIT_OK;
+    fprintf(stderr, "smc %s: --strict: %d physical-limit warning%s, an error: nothing written\n", a->cmd, n,
+            n == 1 ? "" : "s");
+    return exit_code;
+}
+
+int smc_cli_check_inputs(const smc_cli_args *a, const smc_params *p, smc_warnings *w)
+{
+    smc_warn_params(p, w);
+    return smc_cli_warnings(a, w, SMC_EXIT_USAGE);
 }
 
 smc_trace smc_cli_trace(const smc_cli_args *a)

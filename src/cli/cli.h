@@ -9,13 +9,14 @@
 #include "smc/common.h"
 #include "smc/io.h"
 #include "smc/params.h"
+#include "smc/warn.h"
 
 #define SMC_CLI_MAX_POS 8
 #define SMC_CLI_MAX_SETS 256
 #define SMC_CLI_MAX_LINE 1024 /* words of a command line */
 
 /* Which of the common options a command accepts. */
-enum { SMC_CLI_SET = 1, SMC_CLI_OUT = 2 };
+enum { SMC_CLI_SET = 1, SMC_CLI_OUT = 2, SMC_CLI_STRICT = 4 /* --strict */ };
 
 /* A command-specific option. */
 typedef struct smc_cli_opt {
@@ -31,6 +32,7 @@ typedef struct smc_cli_args {
     const char *sets[SMC_CLI_MAX_SETS]; /* --set assignments, in order */
     int nsets;
     const char *out;                    /* --out, NULL if not given */
+    int strict;                         /* --strict: physical-limit warnings are errors */
     const char *line[SMC_CLI_MAX_LINE]; /* the command line: "smc", the command, its arguments */
     int nline;
     char cwd[SMC_PATH_LEN];             /* the working directory ("" if unknown) */
@@ -52,6 +54,15 @@ int smc_cli_exit_code(int status);
 
 /* Load config, apply every --set of a, validate the result. */
 int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p);
+
+/* Print w's warnings not printed yet ("smc CMD: warning: ..."); under
+ * --strict any warning so far is an error: a message counting them, and
+ * exit_code (else SMC_EXIT_OK). */
+int smc_cli_warnings(const smc_cli_args *a, smc_warnings *w, int exit_code);
+
+/* The input warnings of p (smc_warn_params) added to w and printed; under
+ * --strict they are a config error (exit 2). */
+int smc_cli_check_inputs(const smc_cli_args *a, const smc_params *p, smc_warnings *w);
 
 /* How the outputs of a were made, for their JSON files (points into a). */
 smc_trace smc_cli_trace(const smc_cli_args *a);

@@ -126,6 +126,7 @@ typedef struct {
     const smc_params *p;
     const char *out;
     int verbose, cycle_plot;
+    smc_warnings *warnings; /* the inputs' so far; the run's are added */
 } run_job;
 
 /* Solve p over pr (shape times st) into *tr; a progress line unless verbose. */
@@ -159,7 +160,7 @@ static int write_outputs(const run_job *j, const smc_trajectory *tr, const smc_m
     int ex = smc_cli_config_open(j->a->cmd, j->out, ini, &o);
     if (ex)
         return ex;
-    smc_report_info info = {j->a->pos[0], j->p, smc_cli_trace(j->a)};
+    smc_report_info info = {j->a->pos[0], j->p, smc_cli_trace(j->a), j->warnings};
     int rc = smc_report_write(j->out, tr, mt, &info, &err);
     ex = smc_cli_out_close(j->a->cmd, &o, rc == SMC_OK);
     return rc ? smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc)) : ex;
@@ -196,6 +197,10 @@ static int simulate(const run_job *j, const char *ini)
         ex = solve(j, pr, st, ns, &tr, &err);
     if (!ex && (rc = smc_metrics_compute(tr, pr, j->p->cycles.periodic_tol_mm, &mt, &err)))
         ex = smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc));
+    if (!ex) { /* the run's limits before anything is written: --strict writes nothing */
+        smc_warn_run(j->p, &mt, j->warnings);
+        ex = smc_cli_warnings(j->a, j->warnings, SMC_EXIT_RUNTIME);
+    }
     if (!ex)
         ex = write_outputs(j, tr, &mt, ini);
     if (!ex) {
@@ -255,15 +260,18 @@ static int run_or_cycles(int argc, char **argv, int cycles)
     smc_cli_args a;
     const char *verbose = NULL, *ncyc = NULL;
     const smc_cli_opt opts[] = {{"--verbose", 0, &verbose}, {"--cycles", 1, &ncyc}};
-    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, cycles ? 2 : 1, &a);
+    int rc = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT | SMC_CLI_STRICT, opts, cycles ? 2 : 1, &a);
     if (rc)
         return rc;
     if (a.npos != 1)
         return smc_cli_usage(a.cmd, "expected one CONFIG file, got %d arguments", a.npos);
     smc_params p;
-    if ((rc = smc_cli_load(&a, a.pos[0], &p)) || (cycles && (rc = study_cycles(&a, ncyc, &p))))
+    smc_warnings w;
+    smc_warnings_clear(&w);
+    if ((rc = smc_cli_load(&a, a.pos[0], &p)) || (cycles && (rc = study_cycles(&a, ncyc, &p))) ||
+        (rc = smc_cli_check_inputs(&a, &p, &w)))
         return rc;
-    run_job j = {&a, &p, a.out ? a.out : (cycles ? "out/cycles" : "out/run"), verbose != NULL, cycles};
+    run_job j = {&a, &p, a.out ? a.out : (cycles ? "out/cycles" : "out/run"), verbose != NULL, cycles, &w};
     return run_job_start(&j);
 }
 
