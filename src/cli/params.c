@@ -5,18 +5,23 @@
 #include "cli.h"
 #include "commands.h"
 
-#define NCELL 6
+#define NCELL 7
 
-/* The cells of one registry entry (buffers supplied by the caller). */
-static void entry_cells(const smc_param_info *info, char range[160], const char *cells[NCELL])
+/* The cells of one registry entry (buffers supplied by the caller): the
+ * plausible band (warnings outside it) with its source last. */
+static void entry_cells(const smc_param_info *info, char range[160], char band[640], const char *cells[NCELL])
 {
+    char wr[96];
     smc_param_range_text(info, range, 160);
+    smc_param_warn_text(info, wr, sizeof wr);
+    snprintf(band, 640, "%s%s%s", wr, info->warn_source ? ": " : "", info->warn_source ? info->warn_source : "");
     cells[0] = info->section;
     cells[1] = info->key;
     cells[2] = info->unit[0] ? info->unit : "-";
     cells[3] = info->def[0] ? info->def : "\"\"";
     cells[4] = range;
     cells[5] = info->doc;
+    cells[6] = band[0] ? band : "-";
 }
 
 /* Markdown cell: '|' would end the cell, so escape it. */
@@ -47,17 +52,18 @@ static void print_row(const char *const cells[NCELL], const int width[NCELL], in
 
 static void print_table(int markdown)
 {
-    static const char *const head[NCELL] = {"section", "key", "unit", "default", "allowed", "doc"};
-    static const char *const rule[NCELL] = {"---", "---", "---", "---", "---", "---"};
+    static const char *const head[NCELL] = {"section", "key", "unit", "default", "allowed", "doc",
+                                            "plausible (warns outside)"};
+    static const char *const rule[NCELL] = {"---", "---", "---", "---", "---", "---", "---"};
     size_t n;
     const smc_param_info *t = smc_param_table(&n);
     const char *cells[NCELL];
-    char range[160];
+    char range[160], band[640];
     int width[NCELL];
     for (int j = 0; j < NCELL; j++)
         width[j] = (int)strlen(head[j]);
     for (size_t i = 0; i < n; i++) {
-        entry_cells(&t[i], range, cells);
+        entry_cells(&t[i], range, band, cells);
         for (int j = 0; j < NCELL; j++)
             if ((int)strlen(cells[j]) > width[j])
                 width[j] = (int)strlen(cells[j]);
@@ -66,7 +72,7 @@ static void print_table(int markdown)
     if (markdown)
         print_row(rule, width, markdown);
     for (size_t i = 0; i < n; i++) {
-        entry_cells(&t[i], range, cells);
+        entry_cells(&t[i], range, band, cells);
         print_row(cells, width, markdown);
     }
 }
