@@ -448,6 +448,22 @@ double smc_sma_volume_ratio(const smc_params *p)
     return p->sma.wire_count * aw / (p->geometry.width_mm * p->geometry.thickness_mm);
 }
 
+/* The limit cycle of a point that has none (it failed). */
+static void no_limit_cycle(smc_cycle_diag *d)
+{
+    d->max_mm = d->settled_mm = d->wire_T_min_C = d->wire_T_max_C = d->xi_min = d->xi_max = NAN;
+    d->complete = -1;
+}
+
+/* The last cycle of mt. */
+static void limit_cycle(const smc_metrics *mt, smc_cycle_diag *d)
+{
+    int c = mt->cycles - 1;
+    smc_cycle_diag v = {mt->cycle_max_mm[c], mt->cycle_settled_mm[c], mt->cycle_wire_T_min_C[c],
+                        mt->cycle_wire_T_max_C[c], mt->cycle_xi_min[c], mt->cycle_xi_max[c], mt->cycle_complete[c]};
+    *d = v;
+}
+
 void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r)
 {
     smc_error e = {0, ""};
@@ -468,12 +484,14 @@ void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_r
     if (rc) {
         snprintf(r->error, sizeof r->error, "%.250s", e.msg);
         r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
+        no_limit_cycle(&r->limit);
     } else {
         r->max_mm = mt.max_deflection_mm;
         r->settled_mm = mt.settled_deflection_mm;
         r->stroke_mm = mt.cycle_stroke_mm[0];
         r->limit_stroke_mm = mt.limit_stroke_mm;
         r->periodic_from_cycle = mt.periodic_from_cycle;
+        limit_cycle(&mt, &r->limit);
         r->wall_s = tr->stats.wall_s;
     }
     smc_metrics_release(&mt);
@@ -492,6 +510,7 @@ void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r)
         r->status = e.code;
         snprintf(r->error, sizeof r->error, "%.250s", e.msg);
         r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
+        no_limit_cycle(&r->limit);
         return;
     }
     smc_point_evaluate(&p, s->periodic_tol_mm, r);

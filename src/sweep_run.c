@@ -56,15 +56,19 @@ static uint64_t sweep_hash(const smc_sweep *s)
     return h;
 }
 
-/* One journal row: i,status,max,settled,stroke,limit,periodic,error */
+/* One journal row: i,status,max,settled,stroke,limit,periodic, the limit
+ * cycle's max,settled,wire_T_min,wire_T_max,xi_min,xi_max,complete, error */
+enum { ROW_FIELDS = 15 };
+
 static int parse_row(char *line, size_t npoints, size_t *i, smc_point_result *r)
 {
-    char *f[8], *save = NULL;
+    char *f[ROW_FIELDS], *save = NULL;
     int n = 0;
-    /* the 8th field, the error text, runs to the end of the line */
-    for (char *t = strtok_r(line, ",", &save); t && n < 8; t = strtok_r(NULL, n == 7 ? "\n" : ",", &save))
+    /* the last field, the error text, runs to the end of the line */
+    for (char *t = strtok_r(line, ",", &save); t && n < ROW_FIELDS;
+         t = strtok_r(NULL, n == ROW_FIELDS - 1 ? "\n" : ",", &save))
         f[n++] = t;
-    if (n < 7)
+    if (n < ROW_FIELDS - 1)
         return -1;
     char *end;
     unsigned long long v = strtoull(f[0], &end, 10);
@@ -78,7 +82,12 @@ static int parse_row(char *line, size_t npoints, size_t *i, smc_point_result *r)
     r->stroke_mm = strtod(f[4], NULL);
     r->limit_stroke_mm = strtod(f[5], NULL);
     r->periodic_from_cycle = atoi(f[6]);
-    snprintf(r->error, sizeof r->error, "%s", n > 7 ? f[7] : "");
+    double *lim[6] = {&r->limit.max_mm, &r->limit.settled_mm, &r->limit.wire_T_min_C, &r->limit.wire_T_max_C,
+                      &r->limit.xi_min, &r->limit.xi_max};
+    for (int k = 0; k < 6; k++)
+        *lim[k] = strtod(f[7 + k], NULL);
+    r->limit.complete = atoi(f[13]);
+    snprintf(r->error, sizeof r->error, "%s", n > ROW_FIELDS - 1 ? f[ROW_FIELDS - 1] : "");
     return 0;
 }
 
@@ -88,9 +97,12 @@ static int journal_load(struct smc_sweep_journal *j, const smc_sweep *s, uint64_
 {
     char line[1024], want[96];
     long good = 0;
-    snprintf(want, sizeof want, "# smc sweep journal v1 %016llx %zu\n", (unsigned long long)h, s->npoints);
+    snprintf(want, sizeof want, "# smc sweep journal v2 %016llx %zu\n", (unsigned long long)h, s->npoints);
     if (!fgets(line, sizeof line, j->f))
         return SMC_OK; /* empty: new journal */
+    if (!strncmp(line, "# smc sweep journal v1 ", 23))
+        return smc_error_set(err, SMC_EINVAL, "%s was written by an older smc (journal v1: no limit-cycle "
+                             "diagnostics); remove it to compute the sweep again, or choose another --out", j->path);
     if (strcmp(line, want))
         return smc_error_set(err, SMC_EINVAL, "%s belongs to another sweep (different base or axes); "
                              "remove it or choose another --out", j->path);
@@ -123,7 +135,7 @@ int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result
     if (!rc && !fseek(j->f, 0, SEEK_SET))
         rc = journal_load(j, s, h, res, done, err);
     if (!rc && ftell(j->f) == 0) {
-        fprintf(j->f, "# smc sweep journal v1 %016llx %zu\n", (unsigned long long)h, s->npoints);
+        fprintf(j->f, "# smc sweep journal v2 %016llx %zu\n", (unsigned long long)h, s->npoints);
         if (fflush(j->f))
             rc = smc_error_set(err, SMC_EIO, "%s: %s", j->path, strerror(errno));
     }
@@ -149,8 +161,10 @@ int smc_sweep_journal_append(smc_sweep_journal *j, size_t i, const smc_point_res
 {
     char e[256];
     clean_text(r->error, e, sizeof e);
-    fprintf(j->f, "%zu,%d,%.17g,%.17g,%.17g,%.17g,%d,%s\n", i, r->status, r->max_mm, r->settled_mm,
-            r->stroke_mm, r->limit_stroke_mm, r->periodic_from_cycle, e);
+    const smc_cycle_diag *l = &r->limit;
+    fprintf(j->f, "%zu,%d,%.17g,%.17g,%.17g,%.17g,%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%d,%s\n", i, r->status,
+            r->max_mm, r->settled_mm, r->stroke_mm, r->limit_stroke_mm, r->periodic_from_cycle, l->max_mm,
+            l->settled_mm, l->wire_T_min_C, l->wire_T_max_C, l->xi_min, l->xi_max, l->complete, e);
     if (fflush(j->f) || fsync(fileno(j->f)))
         return smc_error_set(err, SMC_EIO, "%s: %s", j->path, strerror(errno));
     return SMC_OK;
@@ -195,7 +209,8 @@ int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const c
     for (size_t k = 0; k < s->naxes; k++)
         fprintf(f, ",%s.%s", s->axes[k].info->section, s->axes[k].info->key);
     fputs(",sma_volume_ratio,max_deflection_mm,settled_deflection_mm,stroke_mm,limit_stroke_mm,"
-          "periodic_from_cycle,status,error\n", f);
+          "periodic_from_cycle,limit_max_deflection_mm,limit_settled_deflection_mm,wire_T_min_C,wire_T_max_C,"
+          "xi_min,xi_max,transformation_complete,status,error\n", f);
     for (size_t i = 0; i < s->npoints; i++) {
         smc_params p;
         double in[MAX_AXES];
@@ -206,9 +221,11 @@ int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const c
             write_input(f, s->axes[k].info, in[k]);
         const smc_point_result *r = &res[i];
         clean_text(r->error, e, sizeof e);
-        fprintf(f, ",%.10g,%.10g,%.10g,%.10g,%.10g,%d,%s,\"%s\"\n", smc_sma_volume_ratio(&p), r->max_mm,
-                r->settled_mm, r->stroke_mm, r->limit_stroke_mm, r->periodic_from_cycle,
-                r->status ? "failed" : "ok", e);
+        const smc_cycle_diag *l = &r->limit;
+        fprintf(f, ",%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%s,\"%s\"\n",
+                smc_sma_volume_ratio(&p), r->max_mm, r->settled_mm, r->stroke_mm, r->limit_stroke_mm,
+                r->periodic_from_cycle, l->max_mm, l->settled_mm, l->wire_T_min_C, l->wire_T_max_C, l->xi_min,
+                l->xi_max, l->complete, r->status ? "failed" : "ok", e);
     }
     if (ferror(f)) {
         smc_atomic_abort(af);
@@ -316,8 +333,13 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
     st->points = s->npoints;
     st->computed = pl.computed;
     st->resumed = pl.finished;
-    for (size_t i = 0; i < s->npoints; i++)
-        st->failed += pl.done[i] && pl.res[i].status != SMC_OK;
+    for (size_t i = 0; i < s->npoints; i++) {
+        const smc_point_result *r = &pl.res[i];
+        int ok = pl.done[i] && r->status == SMC_OK;
+        st->failed += pl.done[i] && r->status != SMC_OK;
+        st->incomplete += ok && r->limit.complete == 0;
+        st->overheated += ok && r->limit.wire_T_max_C > SMC_WIRE_LIMIT_C;
+    }
     st->wall_s = now_s() - pl.t0;
     free(pl.res);
     free(pl.done);

@@ -53,21 +53,78 @@ static void unit_hint(const smc_param_info *info, double v, char *buf, size_t le
         snprintf(buf, len, " (in K? %g degC is inside)", v - 273.15);
 }
 
-void smc_warn_params(const smc_params *p, smc_warnings *w)
+/* The warning on key info at value v. */
+static void warn_value(const smc_param_info *info, double v, smc_warnings *w)
+{
+    char band[96], hint[96];
+    smc_param_warn_text(info, band, sizeof band);
+    unit_hint(info, v, hint, sizeof hint);
+    smc_warn_add(w, "%s.%s = %g%s%s is outside its plausible range %s%s: %s", info->section, info->key, v,
+                 *info->unit ? " " : "", info->unit, band, hint, info->warn_source);
+}
+
+/* Keys of the registry with a plausible band, in order: the next after *i. */
+static const smc_param_info *next_banded(size_t *i)
 {
     size_t n;
     const smc_param_info *t = smc_param_table(&n);
-    for (size_t i = 0; i < n; i++) {
-        if (!t[i].warn_source)
-            continue;
-        double v = smc_param_get_number(p, &t[i]);
-        if (in_band(&t[i], v))
-            continue;
-        char band[96], hint[96];
-        smc_param_warn_text(&t[i], band, sizeof band);
-        unit_hint(&t[i], v, hint, sizeof hint);
-        smc_warn_add(w, "%s.%s = %g%s%s is outside its plausible range %s%s: %s", t[i].section, t[i].key, v,
-                     *t[i].unit ? " " : "", t[i].unit, band, hint, t[i].warn_source);
+    while (++*i < n)
+        if (t[*i].warn_source)
+            return &t[*i];
+    return NULL;
+}
+
+void smc_warn_params(const smc_params *p, smc_warnings *w)
+{
+    const smc_param_info *info;
+    for (size_t i = (size_t)-1; (info = next_banded(&i));) {
+        double v = smc_param_get_number(p, info);
+        if (!in_band(info, v))
+            warn_value(info, v, w);
+    }
+}
+
+static const smc_sweep_axis *axis_of(const smc_sweep *s, const smc_param_info *info)
+{
+    for (size_t k = 0; k < s->naxes; k++)
+        if (s->axes[k].info == info)
+            return &s->axes[k];
+    return NULL;
+}
+
+/* Axis ax outside its key's band: an lhs range reaching out of it, or how
+ * many of the values are (the first of them). */
+static void warn_axis(const smc_sweep *s, const smc_sweep_axis *ax, smc_warnings *w)
+{
+    const smc_param_info *info = ax->info;
+    char band[96];
+    smc_param_warn_text(info, band, sizeof band);
+    if (s->mode == SMC_SWEEP_LHS) {
+        if (!in_band(info, ax->lo) || !in_band(info, ax->hi))
+            smc_warn_add(w, "sweep axis %s.%s = %g:%g reaches outside its plausible range %s: %s", info->section,
+                         info->key, ax->lo, ax->hi, band, info->warn_source);
+        return;
+    }
+    size_t out = 0, first = 0;
+    for (size_t j = ax->n; j-- > 0;)
+        if (!in_band(info, ax->values[j])) {
+            out++;
+            first = j;
+        }
+    if (out)
+        smc_warn_add(w, "sweep axis %s.%s: %zu of %zu values outside its plausible range %s (the first: %g): %s",
+                     info->section, info->key, out, ax->n, band, ax->values[first], info->warn_source);
+}
+
+void smc_warn_sweep(const smc_sweep *s, smc_warnings *w)
+{
+    const smc_param_info *info;
+    for (size_t i = (size_t)-1; (info = next_banded(&i));) {
+        const smc_sweep_axis *ax = axis_of(s, info);
+        if (ax)
+            warn_axis(s, ax, w);
+        else if (!in_band(info, smc_param_get_number(&s->base, info)))
+            warn_value(info, smc_param_get_number(&s->base, info), w);
     }
 }
 

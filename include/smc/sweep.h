@@ -55,6 +55,14 @@ int smc_sweep_point(const smc_sweep *s, size_t i, smc_params *p, double *inputs,
 /** Volume fraction of SMA in the strip (derived input reported by sweeps). */
 double smc_sma_volume_ratio(const smc_params *p);
 
+/** The limit (last) cycle of a design: its deflection and the diagnostics
+ * of cycles.csv (smc_metrics: wire temperatures, xi range, complete 1, 0 or
+ * -1 without a wire); NAN and -1 for a failed point. */
+typedef struct smc_cycle_diag {
+    double max_mm, settled_mm, wire_T_min_C, wire_T_max_C, xi_min, xi_max;
+    int complete;
+} smc_cycle_diag;
+
 /** Metrics of one simulated design (thread-safe: all state is local). */
 typedef struct smc_point_result {
     int status;                 /* SMC_OK or the error code */
@@ -63,6 +71,7 @@ typedef struct smc_point_result {
     double stroke_mm;           /* first cycle */
     double limit_stroke_mm;     /* last cycle */
     int periodic_from_cycle;    /* 0: did not settle */
+    smc_cycle_diag limit;       /* last cycle */
     double wall_s;
 } smc_point_result;
 
@@ -90,6 +99,8 @@ typedef struct smc_sweep_run_opts {
 
 typedef struct smc_sweep_stats {
     size_t points, computed, resumed, failed;
+    size_t incomplete, overheated; /* ok points whose limit cycle did not complete its transformation,
+                                      or took the wire above SMC_WIRE_LIMIT_C */
     double wall_s;
 } smc_sweep_stats;
 

@@ -11,6 +11,7 @@
 #include "smc/common.h"
 #include "smc/metrics.h"
 #include "smc/params.h"
+#include "smc/sweep.h"
 
 #define SMC_WARN_MAX 16   /* messages kept; later ones are counted in dropped */
 #define SMC_WARN_LEN 480
@@ -31,6 +32,11 @@ void smc_warn_add(smc_warnings *w, const char *fmt, ...) __attribute__((format(p
  * e.g. "smp.E_g_MPa = 1.668 MPa is outside its plausible range [500, 5000]
  * MPa (source) (in GPa? 1668 MPa is inside)". */
 void smc_warn_params(const smc_params *p, smc_warnings *w);
+
+/** smc_warn_params for every point of s, one message per key: the base's
+ * keys that are no axis, and per axis how many of its values lie outside
+ * (lhs: whether its range reaches outside). */
+void smc_warn_sweep(const smc_sweep *s, smc_warnings *w);
 
 /** Warnings (appended to w) on a run of p with metrics mt: the wire above
  * SMC_WIRE_LIMIT_C, the SMP above SMC_SMP_LIMIT_C, and one message for the

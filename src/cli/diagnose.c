@@ -560,9 +560,11 @@ static int out_writable(const char *dir, smc_error *err)
 static int run_diagnosis(const smc_cli_args *a, const run_files *rf, const smc_diag_opts *o)
 {
     smc_params p;
+    smc_warnings w;
+    smc_warnings_clear(&w);
     int ex = smc_cli_load(a, a->pos[0], &p);
     smc_measured *tr[MAX_RUNS], *ho[MAX_RUNS];
-    if (ex || (ex = read_runs(rf->train, rf->ntrain, tr)))
+    if (ex || (ex = smc_cli_check_inputs(a, &p, &w)) || (ex = read_runs(rf->train, rf->ntrain, tr)))
         return ex;
     if ((ex = read_runs(rf->hold, rf->nhold, ho))) {
         free_runs(tr, rf->ntrain);
@@ -609,7 +611,7 @@ int smc_cmd_diagnose(int argc, char **argv)
                                 {"--only", 1, &only},         {"--no-pairs", 0, &nopairs},  {"--quiet", 0, &quiet},
                                 {"--progress-s", 1, &progress_t}};
     smc_cli_args a;
-    if (ex || (ex = smc_cli_parse(nrest, rest, SMC_CLI_SET | SMC_CLI_OUT, opts, 7, &a)))
+    if (ex || (ex = smc_cli_parse(nrest, rest, SMC_CLI_SET | SMC_CLI_OUT | SMC_CLI_STRICT, opts, 7, &a)))
         return ex;
     if (a.npos < 2)
         return smc_cli_usage("diagnose", "expected CONFIG and at least one DATA.csv, got %d arguments", a.npos);

@@ -223,12 +223,24 @@ static void plot(const char *dir, const smc_sweep *s)
         fprintf(stderr, "smc sweep: warning: no %s/sweep.png: the plot variables are too long\n", dir);
 }
 
+/* The points whose limit cycle crossed a physical limit (their sweep.csv
+ * columns say which). */
+static void warn_points(const smc_sweep_stats *st)
+{
+    if (st->incomplete)
+        fprintf(stderr, "smc sweep: warning: %zu of %zu points: transformation incomplete in the limit cycle "
+                "(sweep.csv: transformation_complete = 0, xi_min, xi_max, wire_T_min_C)\n", st->incomplete, st->points);
+    if (st->overheated)
+        fprintf(stderr, "smc sweep: warning: %zu of %zu points: the wire above %.0f degC in the limit cycle, where NiTi "
+                "loses its shape set (sweep.csv: wire_T_max_C)\n", st->overheated, st->points, SMC_WIRE_LIMIT_C);
+}
+
 int smc_cmd_sweep(int argc, char **argv)
 {
     smc_cli_args a;
     const char *th = NULL;
     const smc_cli_opt opts[] = {{"--threads", 1, &th}};
-    int ex = smc_cli_parse(argc, argv, SMC_CLI_OUT, opts, 1, &a);
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_OUT | SMC_CLI_STRICT, opts, 1, &a);
     if (ex)
         return ex;
     if (a.npos != 1)
@@ -241,6 +253,13 @@ int smc_cmd_sweep(int argc, char **argv)
     int rc = smc_sweep_load(a.pos[0], &s, &err);
     if (rc)
         return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
+    smc_warnings w;
+    smc_warnings_clear(&w);
+    smc_warn_sweep(s, &w);
+    if ((ex = smc_cli_warnings(&a, &w, SMC_EXIT_USAGE))) {
+        smc_sweep_free(s);
+        return ex;
+    }
     const char *dir = a.out ? a.out : "out/sweep";
     smc_cli_progress pg;
     smc_sweep_run_opts o = {(int)nth, progress, &pg};
@@ -255,6 +274,7 @@ int smc_cmd_sweep(int argc, char **argv)
         smc_sweep_free(s);
         return smc_cli_fail("sweep", &err, smc_cli_exit_code(rc));
     }
+    warn_points(&st);
     ex = write_summary(&a, dir, s, &st, (int)nth);
     if (!ex)
         plot(dir, s);

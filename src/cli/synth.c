@@ -39,7 +39,7 @@ int smc_cmd_synth(int argc, char **argv)
     smc_cli_args a;
     const char *noise_t = NULL, *seed_t = NULL, *blind = NULL;
     const smc_cli_opt opts[] = {{"--noise-mm", 1, &noise_t}, {"--seed", 1, &seed_t}, {"--blind", 0, &blind}};
-    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 3, &a);
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT | SMC_CLI_STRICT, opts, 3, &a);
     if (ex)
         return ex;
     if (a.npos != 1)
@@ -51,7 +51,9 @@ int smc_cmd_synth(int argc, char **argv)
         (seed_t && (ex = smc_cli_number("synth", "--seed", seed_t, 0, 4294967295.0, &seed))))
         return ex;
     smc_params p;
-    if ((ex = smc_cli_load(&a, a.pos[0], &p)))
+    smc_warnings w;
+    smc_warnings_clear(&w);
+    if ((ex = smc_cli_load(&a, a.pos[0], &p)) || (ex = smc_cli_check_inputs(&a, &p, &w)))
         return ex;
     smc_error err = {0, ""};
     smc_model *m = NULL;

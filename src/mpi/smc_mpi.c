@@ -127,6 +127,13 @@ static void record_type(MPI_Datatype *t)
         FIELD(r.stroke_mm, MPI_DOUBLE, 1),
         FIELD(r.limit_stroke_mm, MPI_DOUBLE, 1),
         FIELD(r.periodic_from_cycle, MPI_INT, 1),
+        FIELD(r.limit.max_mm, MPI_DOUBLE, 1),
+        FIELD(r.limit.settled_mm, MPI_DOUBLE, 1),
+        FIELD(r.limit.wire_T_min_C, MPI_DOUBLE, 1),
+        FIELD(r.limit.wire_T_max_C, MPI_DOUBLE, 1),
+        FIELD(r.limit.xi_min, MPI_DOUBLE, 1),
+        FIELD(r.limit.xi_max, MPI_DOUBLE, 1),
+        FIELD(r.limit.complete, MPI_INT, 1),
         FIELD(r.wall_s, MPI_DOUBLE, 1),
     };
 #undef FIELD
