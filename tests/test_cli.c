@@ -256,7 +256,8 @@ Test(cli, params_markdown_lists_registry_keys_with_units)
     char *text;
     const char *a[] = {"params", "--markdown", NULL};
     cr_assert_eq(run(a, "stdout", &text), 0);
-    assert_has(text, "| section | key | unit | default | allowed | doc |");
+    assert_has(text, "| section | key | unit | default | allowed | doc | plausible (warns outside) |");
+    assert_has(text, "| [500, 5000] MPa: polyurethane SMP glassy modulus");
     assert_has(text, "| sma | Ms_C | degC | 66.42 | [-200, 400] degC |");
     assert_has(text, "one of square\\|round");
     free(text);

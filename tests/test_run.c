@@ -124,7 +124,9 @@ Test(run, cycles_command_writes_cycles_csv_and_verdict, .timeout = 60)
     cr_assert_eq(fx_run_smc(dir, args), 0);
     snprintf(p, sizeof p, "%s/cycles.csv", out);
     char *cy = fx_slurp(p);
-    cr_assert(cy && !strncmp(cy, "cycle,max_deflection_mm,settled_deflection_mm,stroke_mm\n1,", 58), "%s", cy ? cy : "");
+    static const char head[] = "cycle,max_deflection_mm,settled_deflection_mm,stroke_mm,wire_T_min_C,wire_T_max_C,"
+                               "xi_min,xi_max,transformation_complete\n1,";
+    cr_assert(cy && !strncmp(cy, head, sizeof head - 1), "%s", cy ? cy : "");
     int rows = 0;
     for (char *c = cy; (c = strchr(c, '\n')); c++)
         rows++;
