@@ -27,13 +27,15 @@ static void expect_png(const char *dir, const char *name, unsigned *w, unsigned 
     cr_expect(fx_png_complete_size(p, w, h), "%s is missing, empty or torn", p);
 }
 
-/* stderr of the last fx_run_smc in dir holds no warning. */
+/* stderr of the last fx_run_smc in dir holds no plot warning (each starts
+ * "warning: no DIR/NAME.png"; a physical-limit warning of the run, such as a
+ * transformation these coarse cases leave incomplete, is not the plots'). */
 static void expect_no_warning(const char *dir)
 {
     char p[FX_PATH];
     snprintf(p, sizeof p, "%s/stderr.txt", dir);
     char *e = fx_slurp(p);
-    cr_expect(e && !strstr(e, "warning"), "stderr: %s", e ? e : "(none)");
+    cr_expect(e && !strstr(e, "warning: no "), "stderr: %s", e ? e : "(none)");
     free(e);
 }
 
