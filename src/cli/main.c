@@ -16,7 +16,7 @@ typedef struct command {
 
 static const command commands[] = {
     {"run", smc_cmd_run, "simulate the actuator over the protocol of a config",
-     "usage: smc run CONFIG [--set section.key=value ...] [--out DIR] [--verbose]\n"
+     "usage: smc run CONFIG [--set section.key=value ...] [--out DIR] [--verbose] [--strict]\n"
      "\n"
      "Simulate the composite strip of CONFIG over its protocol (geometrically exact\n"
      "beam, layered SMA/SMP section, SUNDIALS IDA) and write into DIR (default\n"
@@ -25,7 +25,11 @@ static const command commands[] = {
      "                   sma_xi_mean,smp_zeta_g_mean\n"
      "  shapes.csv       time_s,s_mm,x_mm,y_mm (one block per output.shape_times_s)\n"
      "  summary.json     max/settled deflection, per-cycle arrays, solver statistics,\n"
-     "                   command_line, overrides (the --set list), working_directory\n"
+     "                   command_line, overrides (the --set list), working_directory,\n"
+     "                   warnings (the physical-limit warnings, below)\n"
+     "  cycles.csv       per cycle: cycle,max_deflection_mm,settled_deflection_mm,\n"
+     "                   stroke_mm,wire_T_min_C,wire_T_max_C,xi_min,xi_max,\n"
+     "                   transformation_complete (xi down to 0.05 and back to 0.95)\n"
      "  config.ini       the parameter set of the run: CONFIG with every --set\n"
      "                   applied, every registry key; smc run DIR/config.ini --out DIR2\n"
      "                   reproduces the run (timeseries.csv byte for byte)\n"
@@ -38,15 +42,19 @@ static const command commands[] = {
      "updated in place; otherwise (a log, nohup) a plain line every 10 s\n"
      "(SMC_PROGRESS_PERIOD_S sets the period in s, 0: none).  --verbose logs every\n"
      "solver event (mode switches, restarts) to stderr instead.\n"
+     "Physical-limit warnings (stderr and summary.json): a key outside its plausible\n"
+     "band (smc params), the wire above 400 degC or the SMP above 250 degC, cycles\n"
+     "whose transformation did not complete.  --strict makes them errors: nothing\n"
+     "is written, exit 2 (inputs) or 1 (the run's).\n"
      "Exit status: 0 ok, 1 solver or model failure, 2 bad config or arguments,\n"
      "3 file i/o.\n"},
     {"cycles", smc_cmd_cycles, "multi-cycle stability study: per-cycle max, settled, stroke",
-     "usage: smc cycles CONFIG [--cycles N] [--set section.key=value ...] [--out DIR] [--verbose]\n"
+     "usage: smc cycles CONFIG [--cycles N] [--set section.key=value ...] [--out DIR] [--verbose] [--strict]\n"
      "\n"
      "Run N heating/cooling cycles of CONFIG's protocol in one continuous\n"
      "simulation (state carried over) and write into DIR (default out/cycles)\n"
-     "everything smc run writes plus cycles.csv\n"
-     "(cycle,max_deflection_mm,settled_deflection_mm,stroke_mm) and cycles.png.\n"
+     "everything smc run writes (cycles.csv: a row per cycle, with the wire's\n"
+     "temperatures, the xi range and transformation_complete) and cycles.png.\n"
      "N is --cycles N, else protocol.cycles of CONFIG (after --set), except that a\n"
      "config of one cycle (as every configs/paper*.ini) runs 5: one cycle is no\n"
      "stability study (a note on stderr says so; --cycles 1 runs one).\n"
@@ -54,17 +62,24 @@ static const command commands[] = {
      "cycles DIR/config.ini (with --cycles 1 if N was 1), runs the study again.\n"
      "summary.json gives periodic_from_cycle: the first cycle from which every later\n"
      "stroke changes by less than cycles.periodic_tol_mm (0: not settled within N),\n"
-     "and limit_stroke_mm, the stroke of the last cycle.  Progress as for smc run.\n"},
+     "and limit_stroke_mm, the stroke of the last cycle.  Progress, warnings and\n"
+     "--strict as for smc run.\n"},
     {"sweep", smc_cmd_sweep, "parameter sweep over a base config (threads, resumable)",
-     "usage: smc sweep SWEEP.ini [--out DIR] [--threads N]\n"
+     "usage: smc sweep SWEEP.ini [--out DIR] [--threads N] [--strict]\n"
      "\n"
      "SWEEP.ini has one [sweep] section: base = CONFIG (relative to the sweep\n"
      "file), mode = factorial|zip|lhs, samples and seed (lhs), and one line per\n"
      "axis: section.key = a:b | a:step:b | v1, v2, ...  Every point runs the base\n"
      "protocol; DIR/sweep.csv (default out/sweep) has one row per point in a fixed\n"
      "order: its inputs, sma_volume_ratio, max_deflection_mm,\n"
-     "settled_deflection_mm, stroke_mm, limit_stroke_mm, periodic_from_cycle,\n"
-     "status and error.  A failed point records its error and the sweep goes on.\n"
+     "settled_deflection_mm, stroke_mm, limit_stroke_mm, periodic_from_cycle, the\n"
+     "last cycle's limit_max_deflection_mm, limit_settled_deflection_mm,\n"
+     "wire_T_min_C, wire_T_max_C, xi_min, xi_max, transformation_complete, status\n"
+     "and error.  A failed point records its error and the sweep goes on.\n"
+     "Base and axis values outside a key's plausible band are warned about before\n"
+     "any point runs (--strict: an error, exit 2, nothing written); points whose\n"
+     "last cycle did not complete or took the wire above 400 degC are counted in a\n"
+     "warning after the sweep.\n"
      "Finished points are journaled in DIR/sweep.journal as they complete, so an\n"
      "interrupted sweep (Ctrl-C, kill -9) resumes with the same command and\n"
      "computes only the missing points.  --threads N (default: number of CPUs)\n"
@@ -83,7 +98,7 @@ static const command commands[] = {
      "allowed range, and where typical values come from.  The sim-to-real\n"
      "diagnosis uses this list as its candidates.\n"},
     {"synth", smc_cmd_synth, "a synthetic measured run (measured-data CSV) from the full model",
-     "usage: smc synth CONFIG [--set section.key=value ...] [--noise-mm S] [--seed N] [--blind] --out DATA.csv\n"
+     "usage: smc synth CONFIG [--set section.key=value ...] [--noise-mm S] [--seed N] [--blind] [--strict] --out DATA.csv\n"
      "\n"
      "Simulate CONFIG with the given overrides (e.g. --set effects.viscoelastic=on) and\n"
      "write DATA.csv atomically in the measured-data format: '#' metadata lines\n"
@@ -93,11 +108,12 @@ static const command commands[] = {
      "time_s,deflection_mm,current_A,temperature_C with Gaussian noise of standard\n"
      "deviation S mm (default 0; GSL MT19937 seeded with N, default 1) on the\n"
      "deflection.  temperature_C is the uniform temperature, or with heat transfer\n"
-     "the upper-surface mean.\n"},
+     "the upper-surface mean.  A key outside its plausible band (smc params) is a\n"
+     "warning; --strict makes it an error (exit 2, nothing written).\n"},
     {"diagnose", smc_cmd_diagnose, "sim-to-real gap: where model and data part, which effect explains it",
      "usage: smc diagnose CONFIG DATA.csv [DATA2.csv ...] [--holdout DATAk.csv ...] [--out DIR]\n"
      "                    [--set section.key=value ...] [--threads N] [--starts N] [--seed N]\n"
-     "                    [--only NAME[,NAME]] [--no-pairs] [--quiet] [--progress-s S]\n"
+     "                    [--only NAME[,NAME]] [--no-pairs] [--quiet] [--progress-s S] [--strict]\n"
      "\n"
      "Run the nominal model of CONFIG against measured runs (measured-data CSV:\n"
      "time_s,deflection_mm and optional current_A, temperature_C; '# set key = value'\n"
@@ -124,7 +140,9 @@ static const command commands[] = {
      "is not identifiable.  --only restricts the candidates; --threads (default:\n"
      "CPUs) runs candidates in parallel; unless --quiet, stderr gets a line per\n"
      "candidate, a line at least every --progress-s seconds (default 10) while one\n"
-     "runs, and the ranking with what each candidate does for the gap.\n"},
+     "runs, and the ranking with what each candidate does for the gap.  A key of\n"
+     "CONFIG (after --set) outside its plausible band is a warning; --strict makes\n"
+     "it an error (exit 2) before any data is read.\n"},
     {"material", smc_cmd_material, "material-point tests of the SMA or SMP law, as CSV",
      "usage: smc material sma|smp CONFIG --test TEST [options] [--set section.key=value ...]\n"
      "                    [--out FILE.csv] [--compare MEASURED.csv]\n"
