@@ -224,17 +224,27 @@ static void plot(const char *dir, const smc_sweep *s)
         fprintf(stderr, "smc sweep: warning: no %s/sweep.png: the plot variables are too long\n", dir);
 }
 
-/* The sweep file with a's --set overrides, and the --best/--where options
- * checked against its columns (a typo found before the work, not after). */
+/* The sweep file with a's --set overrides, the --best/--where options
+ * checked against its columns (a typo found before the work, not after), and
+ * the base and axis values against their plausible bands (--strict: exit 2). */
 static int load(const smc_cli_args *a, const smc_sweep_best_opts *bo, smc_sweep **s)
 {
     smc_error err = {0, ""};
     int rc = smc_sweep_load_sets(a->pos[0], a->sets, (size_t)a->nsets, s, &err);
-    if (!rc && (bo->best || bo->where) && (rc = smc_sweep_best_check(*s, bo, &err))) {
+    if (!rc && (bo->best || bo->where))
+        rc = smc_sweep_best_check(*s, bo, &err);
+    int ex = rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+    if (!ex) {
+        smc_warnings w;
+        smc_warnings_clear(&w);
+        smc_warn_sweep(*s, &w);
+        ex = smc_cli_warnings(a, &w, SMC_EXIT_USAGE);
+    }
+    if (ex) {
         smc_sweep_free(*s);
         *s = NULL;
     }
-    return rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+    return ex;
 }
 
 /* Run s into dir with progress on stderr, stopping at SIGINT/SIGTERM. */
@@ -254,13 +264,25 @@ static int run(const smc_sweep *s, const char *dir, int threads, smc_sweep_stats
     return rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
 }
 
+/* The points whose limit cycle crossed a physical limit (their sweep.csv
+ * columns say which). */
+static void warn_points(const smc_sweep_stats *st)
+{
+    if (st->incomplete)
+        fprintf(stderr, "smc sweep: warning: %zu of %zu points: transformation incomplete in the limit cycle "
+                "(sweep.csv: transformation_complete = 0, xi_min, xi_max, wire_T_min_C)\n", st->incomplete, st->points);
+    if (st->overheated)
+        fprintf(stderr, "smc sweep: warning: %zu of %zu points: the wire above %.0f degC in the limit cycle, where NiTi "
+                "loses its shape set (sweep.csv: wire_T_max_C)\n", st->overheated, st->points, SMC_WIRE_LIMIT_C);
+}
+
 int smc_cmd_sweep(int argc, char **argv)
 {
     smc_cli_args a;
     const char *th = NULL, *best = NULL, *where = NULL, *top = NULL;
     const smc_cli_opt opts[] = {{"--threads", 1, &th}, SMC_CLI_BEST_OPTS(best, where, top)};
     smc_sweep_best_opts bo;
-    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT, opts, 4, &a);
+    int ex = smc_cli_parse(argc, argv, SMC_CLI_SET | SMC_CLI_OUT | SMC_CLI_STRICT, opts, 4, &a);
     if (ex)
         return ex;
     if (a.npos != 1)
@@ -278,6 +300,7 @@ int smc_cmd_sweep(int argc, char **argv)
         smc_sweep_free(s);
         return ex;
     }
+    warn_points(&st);
     ex = write_summary(&a, dir, s, &st, (int)nth);
     if (!ex)
         plot(dir, s);
