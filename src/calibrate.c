@@ -283,15 +283,18 @@ int smc_calibrate_smp(const smc_params *base, const smc_dma *d, int mixture, con
 
 /* ---- SMA from isobaric cycles ------------------------------------------------------ */
 
-int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
+/* Strain along the path at stress sig[i * stride] (stride 0: one stress),
+ * starting in oriented martensite at the first row's stress when heating
+ * first, relative to the hottest row. */
+static int simulate_along(const smc_sma_params *p, const double *sig, size_t stride, const double *T_C, size_t n,
                           int heating_first, double *strain, smc_error *err)
 {
-    double h = smc_sma_hcur(p, stress_MPa);
-    smc_sma_state s = heating_first ? (smc_sma_state){1.0, stress_MPa < 0 ? -h : h} : (smc_sma_state){0.0, 0.0};
+    double h = smc_sma_hcur(p, sig[0]);
+    smc_sma_state s = heating_first ? (smc_sma_state){1.0, sig[0] < 0 ? -h : h} : (smc_sma_state){0.0, 0.0};
     smc_sma_result r;
     size_t hot = 0;
     for (size_t i = 0; i < n; i++) {
-        int rc = smc_sma_update_stress(p, &s, stress_MPa, 0.0, T_C[i], &r, err);
+        int rc = smc_sma_update_stress(p, &s, sig[i * stride], 0.0, T_C[i], &r, err);
         if (rc)
             return rc;
         strain[i] = r.eps;
@@ -301,6 +304,26 @@ int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const doub
     for (size_t i = 0; i < n; i++)
         strain[i] -= ref;
     return SMC_OK;
+}
+
+int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
+                          int heating_first, double *strain, smc_error *err)
+{
+    return simulate_along(p, &stress_MPa, 0, T_C, n, heating_first, strain, err);
+}
+
+int smc_isobaric_simulate_path(const smc_sma_params *p, const double *stress_MPa, const double *T_C, size_t n,
+                               int heating_first, double *strain, smc_error *err)
+{
+    return simulate_along(p, stress_MPa, 1, T_C, n, heating_first, strain, err);
+}
+
+/* The model of test d at its own stress: the column when it is followed,
+ * else its mean. */
+static int simulate_test(const smc_sma_params *p, const smc_isobaric *d, double *strain, smc_error *err)
+{
+    return d->stress_followed ? smc_isobaric_simulate_path(p, d->stress_MPa, d->T_C, d->n, d->heating_first, strain, err)
+                              : smc_isobaric_simulate(p, d->stress_mean_MPa, d->T_C, d->n, d->heating_first, strain, err);
 }
 
 /* The law needs ordered bands and H_min <= H_sat; the registry's hysteresis
@@ -315,8 +338,7 @@ static int sma_predict(cal_ctx *k, double *m)
 {
     const smc_isobaric *s = k->data;
     for (size_t j = 0, off = 0; j < k->nsets; off += s[j].n, j++) {
-        int rc = smc_isobaric_simulate(&k->p.sma, s[j].stress_mean_MPa, s[j].T_C, s[j].n, s[j].heating_first,
-                                       m + off, NULL);
+        int rc = simulate_test(&k->p.sma, &s[j], m + off, NULL);
         if (rc)
             return rc;
     }
@@ -538,10 +560,13 @@ static double *concat_strains(const smc_isobaric *s, size_t nsets, size_t *n)
  * turning and the last row): the same law path, several times cheaper. */
 static int thin_set(const smc_isobaric *s, smc_isobaric *t)
 {
-    *t = (smc_isobaric){.n = 0, .stress_mean_MPa = s->stress_mean_MPa, .heating_first = s->heating_first};
+    *t = (smc_isobaric){.n = 0, .stress_mean_MPa = s->stress_mean_MPa, .stress_min_MPa = s->stress_min_MPa,
+                        .stress_max_MPa = s->stress_max_MPa, .stress_followed = s->stress_followed,
+                        .heating_first = s->heating_first};
     t->T_C = malloc(s->n * sizeof *t->T_C);
     t->strain = malloc(s->n * sizeof *t->strain);
-    if (!t->T_C || !t->strain)
+    t->stress_MPa = malloc(s->n * sizeof *t->stress_MPa);
+    if (!t->T_C || !t->strain || !t->stress_MPa)
         return -1;
     for (size_t i = 0; i < s->n; i++) {
         int keep = i == 0 || i == s->turn || i + 1 == s->n || fabs(s->T_C[i] - t->T_C[t->n - 1]) >= THIN_C;
@@ -549,6 +574,7 @@ static int thin_set(const smc_isobaric *s, smc_isobaric *t)
             continue;
         t->turn = i == s->turn ? t->n : t->turn;
         t->T_C[t->n] = s->T_C[i];
+        t->stress_MPa[t->n] = s->stress_MPa[i];
         t->strain[t->n++] = s->strain[i];
     }
     return 0;
@@ -655,15 +681,17 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
     return rc ? rc : sma_fit(c, sets, nsets, &g, o, err);
 }
 
-int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_isobaric *d,
-                         smc_isobaric_cmp *out, smc_error *err)
+/* The model along d's temperature path at stress sig[i * stride] against
+ * d's strain; what names the stress in messages. */
+static int compare_along(const smc_sma_params *p, const double *sig, size_t stride, const char *what,
+                         const smc_isobaric *d, smc_isobaric_cmp *out, smc_error *err)
 {
     if (!d->n)
         return smc_error_set(err, SMC_EINVAL, "%s: no samples to compare", d->path);
     double *m = malloc(d->n * sizeof *m);
     if (!m)
         return smc_error_set(err, SMC_ENOMEM, "comparison: out of memory");
-    int rc = smc_isobaric_simulate(p, stress_MPa, d->T_C, d->n, d->heating_first, m, err);
+    int rc = simulate_along(p, sig, stride, d->T_C, d->n, d->heating_first, m, err);
     double ss = 0;
     for (size_t i = 0; rc == SMC_OK && i < d->n; i++)
         ss += (m[i] - d->strain[i]) * (m[i] - d->strain[i]);
@@ -673,7 +701,22 @@ int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_i
     if (rc == SMC_OK && smc_tangent_temps_cycle(d->T_C, d->strain, d->n, d->turn, d->heating_first, &out->measured, &e))
         rc = smc_error_set(err, SMC_EINVAL, "%s (measured): %s", d->path, e.msg);
     if (rc == SMC_OK && smc_tangent_temps_cycle(d->T_C, m, d->n, d->turn, d->heating_first, &out->model, &e))
-        rc = smc_error_set(err, SMC_EINVAL, "model at %g MPa along %s: %s", stress_MPa, d->path, e.msg);
+        rc = smc_error_set(err, SMC_EINVAL, "model %s along %s: %s", what, d->path, e.msg);
     free(m);
     return rc;
+}
+
+int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_isobaric *d,
+                         smc_isobaric_cmp *out, smc_error *err)
+{
+    char what[48];
+    snprintf(what, sizeof what, "at %g MPa", stress_MPa);
+    return compare_along(p, &stress_MPa, 0, what, d, out, err);
+}
+
+int smc_isobaric_compare_test(const smc_sma_params *p, const smc_isobaric *d, smc_isobaric_cmp *out, smc_error *err)
+{
+    if (!d->stress_followed)
+        return smc_isobaric_compare(p, d->stress_mean_MPa, d, out, err);
+    return compare_along(p, d->stress_MPa, 1, "at the file's stress column", d, out, err);
 }

@@ -242,21 +242,38 @@ void smc_isobaric_free(smc_isobaric *d)
     d->n = 0;
 }
 
-/* The stress of an isobaric test must be about constant. */
-static int iso_check_stress(const smc_isobaric *d, smc_error *err)
+/* Range of the column's moving average over 2 SMC_ISOBARIC_SMOOTH_ROWS + 1
+ * rows (fewer at the ends): the stress's drift without its noise. */
+static double smoothed_span(const double *v, size_t n)
+{
+    const size_t h = SMC_ISOBARIC_SMOOTH_ROWS;
+    double lo = INFINITY, hi = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        size_t a = i > h ? i - h : 0, b = i + h + 1 < n ? i + h + 1 : n;
+        double sum = 0;
+        for (size_t k = a; k < b; k++)
+            sum += v[k];
+        lo = fmin(lo, sum / (double)(b - a));
+        hi = fmax(hi, sum / (double)(b - a));
+    }
+    return hi - lo;
+}
+
+/* Constant (a dead weight) or varying (a bias spring: followed, of one sign). */
+static int iso_classify_stress(smc_isobaric *d, smc_error *err)
 {
     size_t lo = 0, hi = 0;
-    double sum = 0;
     for (size_t i = 0; i < d->n; i++) {
-        sum += d->stress_MPa[i];
         lo = d->stress_MPa[i] < d->stress_MPa[lo] ? i : lo;
         hi = d->stress_MPa[i] > d->stress_MPa[hi] ? i : hi;
     }
-    double mean = sum / d->n, spread = d->stress_MPa[hi] - d->stress_MPa[lo];
-    if (spread > 0.3 * fabs(mean) + 10.0)
-        return smc_error_set(err, SMC_EINVAL, "%s: column 'stress_MPa' goes from %g (line %d) to %g (line %d) around a "
-                             "mean of %g MPa: not a constant-stress test", d->path, d->stress_MPa[lo], d->line[lo],
-                             d->stress_MPa[hi], d->line[hi], mean);
+    d->stress_min_MPa = d->stress_MPa[lo];
+    d->stress_max_MPa = d->stress_MPa[hi];
+    d->stress_followed = smoothed_span(d->stress_MPa, d->n) > SMC_ISOBARIC_VARYING_MPa;
+    if (d->stress_followed && d->stress_min_MPa < 0 && d->stress_max_MPa > 0)
+        return smc_error_set(err, SMC_EINVAL, "%s: column 'stress_MPa' varies from %g (line %d) to %g (line %d) and "
+                             "changes sign: a followed stress must keep one sign (tension or compression)", d->path,
+                             d->stress_min_MPa, d->line[lo], d->stress_max_MPa, d->line[hi]);
     return SMC_OK;
 }
 
@@ -313,7 +330,7 @@ int smc_isobaric_read(const char *path, smc_isobaric *d, smc_error *err)
     if (rc == SMC_OK && iso_fill(d, t, &c))
         rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
     if (rc == SMC_OK)
-        rc = iso_check_stress(d, err);
+        rc = iso_classify_stress(d, err);
     if (rc == SMC_OK)
         rc = iso_find_turn(d, err);
     smc_table_free(t);

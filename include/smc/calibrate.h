@@ -10,10 +10,13 @@
  * data's temperature range.
  *
  * SMA from isobaric cycles (spec sec. 3): each set is driven through its own
- * temperature path at its mean stress sigma by smc_sma_update_stress,
- * starting in oriented martensite (xi = 1, eps_t = H_cur(sigma) sgn sigma)
- * when it heats first (austenite when it cools first); the model strain is
- * taken relative to its value at the hottest row, as the data are.
+ * temperature path by smc_sma_update_stress, at its mean stress sigma, or,
+ * when its stress varies (smc_isobaric.stress_followed: a bias spring), at
+ * the stress of each row; it starts in oriented martensite (xi = 1,
+ * eps_t = H_cur(sigma) sgn sigma at the first row's sigma) when it heats
+ * first (austenite when it cools first); the model strain is taken relative
+ * to its value at the hottest row, as the data are.  Stress levels (below)
+ * count each set at its mean stress.
  * Residuals: model minus measured strain.  Fitted by default:
  *   M_s, M_f, A_s, A_f            unless a DSC run gives them (then held at its values)
  *   C_M, C_A                      with >= 2 stress levels, or a DSC run
@@ -97,6 +100,10 @@ void smc_calibration_free(smc_calibration *c);
  * hottest row (the isobaric model above).  strain has n entries. */
 int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
                           int heating_first, double *strain, smc_error *err);
+/** The same along a stress path: row i at stress_MPa[i] (n entries); a
+ * constant path gives exactly smc_isobaric_simulate's strain. */
+int smc_isobaric_simulate_path(const smc_sma_params *p, const double *stress_MPa, const double *T_C, size_t n,
+                               int heating_first, double *strain, smc_error *err);
 
 /** A law against a measured cycle: the model along the file's temperature
  * path at stress_MPa, its strain RMS error and the tangent-construction
@@ -113,5 +120,8 @@ typedef struct smc_isobaric_cmp {
  *         tangent construction fails */
 int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_isobaric *d,
                          smc_isobaric_cmp *out, smc_error *err);
+/** The same at the test's own stress: d's stress column row by row when
+ * d->stress_followed, else its mean (the calibration's model of d). */
+int smc_isobaric_compare_test(const smc_sma_params *p, const smc_isobaric *d, smc_isobaric_cmp *out, smc_error *err);
 
 #endif

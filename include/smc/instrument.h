@@ -14,10 +14,13 @@
  *            loss_modulus_MPa (tan delta = E''/E' when only that is given),
  *            time_s|time_min.
  * Isobaric:  temperature_C, strain (dimensionless, from the hot austenite
- *            state), stress_MPa (about constant: (max - min) must stay below
- *            30 % of |mean| + 10 MPa); optional time_s|time_min.  Rows in time
+ *            state), stress_MPa; optional time_s|time_min.  Rows in time
  *            order: one heating and one cooling branch, split at the
- *            temperature extreme farthest from the first row.
+ *            temperature extreme farthest from the first row.  The stress
+ *            is constant (a dead weight: the models run at its mean) unless
+ *            its moving average over 2 SMC_ISOBARIC_SMOOTH_ROWS + 1 rows spans
+ *            more than SMC_ISOBARIC_VARYING_MPa (a bias spring: the models
+ *            follow the column row by row, and it must keep one sign).
  * DSC:       temperature_C, heat_flow_W_per_g; optional time_s|time_min and
  *            heating (1 on heating rows, 0 on cooling rows).  Without a heating
  *            column, rows are in time order and the direction is where the
@@ -41,12 +44,20 @@ typedef struct smc_dma {
     int *line;         /* source line of each row */
 } smc_dma;
 
+/* A stress column whose moving average (half-width SMC_ISOBARIC_SMOOTH_ROWS
+ * rows) spans more than this varies: the models follow it.  The shared
+ * dead-weight Flexinol runs span 1.3 and 1.8 MPa so averaged (21 MPa raw). */
+#define SMC_ISOBARIC_VARYING_MPa 5.0
+#define SMC_ISOBARIC_SMOOTH_ROWS 10
+
 typedef struct smc_isobaric {
     char path[SMC_PATH_LEN];
     size_t n;
     double *T_C, *strain, *stress_MPa;
     int *line;
     double stress_mean_MPa; /* the test's stress (mean of the column) */
+    double stress_min_MPa, stress_max_MPa; /* the column's extremes */
+    int stress_followed;    /* 1: the stress varies, models follow stress_MPa row by row; 0: they run at the mean */
     size_t turn;            /* row of the temperature extreme between the two branches */
     int heating_first;      /* 1: rows 0..turn heat, turn..n-1 cool; 0: the reverse */
 } smc_isobaric;
@@ -65,8 +76,8 @@ typedef struct smc_dsc {
 int smc_dma_read(const char *path, smc_dma *d, smc_error *err);
 /** Free d's arrays and zero d->n (d itself is the caller's, not NULL); safe to repeat. */
 void smc_dma_free(smc_dma *d);
-/** Read an isobaric cycle, as smc_dma_read; also sets stress_mean_MPa, turn
- * and heating_first. */
+/** Read an isobaric cycle, as smc_dma_read; also sets stress_mean_MPa,
+ * stress_min_MPa, stress_max_MPa, stress_followed, turn and heating_first. */
 int smc_isobaric_read(const char *path, smc_isobaric *d, smc_error *err);
 /** Free d's arrays and zero d->n (d itself is the caller's, not NULL); safe to repeat. */
 void smc_isobaric_free(smc_isobaric *d);

@@ -212,12 +212,23 @@ static void print_temps(const char *what, const smc_ttemps *t)
     printf("  %-20s M_s %7.2f  M_f %7.2f  A_s %7.2f  A_f %7.2f degC\n", what, t->Ms_C, t->Mf_C, t->As_C, t->Af_C);
 }
 
+/* "stress 100.02 MPa" or, for a followed column, its range. */
+static void stress_text(const smc_isobaric *d, char *buf, size_t len)
+{
+    if (d->stress_followed)
+        snprintf(buf, len, "stress followed, %.2f-%.2f MPa (mean %.2f)", d->stress_min_MPa, d->stress_max_MPa,
+                 d->stress_mean_MPa);
+    else
+        snprintf(buf, len, "stress %.2f MPa", d->stress_mean_MPa);
+}
+
 static void print_sma(const cal_report *r)
 {
     const smc_calibration *c = &r->fits[0];
     for (size_t j = 0; j < r->nsets; j++) {
-        printf("data: %s, %zu rows, stress %.2f MPa: strain rms %.6g\n", r->sets[j].path, r->sets[j].n,
-               r->sets[j].stress_mean_MPa, r->cmp[j].rms_strain);
+        char st[96];
+        stress_text(&r->sets[j], st, sizeof st);
+        printf("data: %s, %zu rows, %s: strain rms %.6g\n", r->sets[j].path, r->sets[j].n, st, r->cmp[j].rms_strain);
         print_temps("tangent, measured", &r->cmp[j].measured);
         print_temps("tangent, fit", &r->cmp[j].model);
     }
@@ -297,7 +308,7 @@ static int calibrate_sma(cal_args *c)
     if (rc == SMC_OK)
         rc = smc_calibrate_sma(&c->base, sets, c->niso, c->dsc ? &t : NULL, &c->opts, &fit, &err);
     for (size_t j = 0; rc == SMC_OK && j < c->niso; j++)
-        rc = smc_isobaric_compare(&fit.params.sma, sets[j].stress_mean_MPa, &sets[j], &cmp[j], &err);
+        rc = smc_isobaric_compare_test(&fit.params.sma, &sets[j], &cmp[j], &err);
     int ex = rc ? fail(&err, rc) : finish(c, &r, print_sma);
     smc_calibration_free(&fit);
     for (size_t j = 0; j < c->niso; j++)

@@ -168,8 +168,9 @@ static void json_data_sma(FILE *f, const cal_report *r)
     for (size_t j = 0; j < r->nsets; j++) {
         fputs("   {\"file\": ", f);
         smc_json_string(f, r->sets[j].path);
-        fprintf(f, ", \"rows\": %zu, \"stress_mean_MPa\": %.6g, \"residual_rms_strain\": ", r->sets[j].n,
-                r->sets[j].stress_mean_MPa);
+        fprintf(f, ", \"rows\": %zu, \"stress_mean_MPa\": %.6g, \"stress_min_MPa\": %.6g, \"stress_max_MPa\": %.6g, "
+                "\"stress_followed\": %s, \"residual_rms_strain\": ", r->sets[j].n, r->sets[j].stress_mean_MPa,
+                r->sets[j].stress_min_MPa, r->sets[j].stress_max_MPa, r->sets[j].stress_followed ? "true" : "false");
         jnum(f, r->cmp[j].rms_strain);
         fputs(",\n    ", f);
         jtemps(f, "tangent_measured_C", &r->cmp[j].measured, ", ");
@@ -228,9 +229,10 @@ static void write_csv(FILE *f, const cal_report *r)
     for (size_t j = 0, off = 0; j < r->nsets; off += r->sets[j].n, j++) {
         if (j)
             fputs("\n\n", f); /* one gnuplot data set (index) per isobaric set */
-        for (size_t i = 0; i < r->sets[j].n; i++)
-            fprintf(f, "%zu,%.6g,%.8g,%.8g,%.8g\n", j + 1, r->sets[j].stress_mean_MPa, r->sets[j].T_C[i],
-                    r->sets[j].strain[i], r->fits[0].model[off + i]);
+        for (size_t i = 0; i < r->sets[j].n; i++) /* the stress the model ran at */
+            fprintf(f, "%zu,%.6g,%.8g,%.8g,%.8g\n", j + 1,
+                    r->sets[j].stress_followed ? r->sets[j].stress_MPa[i] : r->sets[j].stress_mean_MPa,
+                    r->sets[j].T_C[i], r->sets[j].strain[i], r->fits[0].model[off + i]);
     }
 }
 
@@ -272,6 +274,15 @@ static int w_csv(FILE *f, const cal_report *r, smc_error *err)
     return SMC_OK;
 }
 
+/* The plot's label of a set: its stress, or a followed stress's range. */
+static void stress_label(const smc_isobaric *d, const char *sep, char *buf, size_t len)
+{
+    if (d->stress_followed)
+        snprintf(buf, len, "%s%.4g-%.4g", sep, d->stress_min_MPa, d->stress_max_MPa);
+    else
+        snprintf(buf, len, "%s%.4g", sep, d->stress_mean_MPa);
+}
+
 int cal_write_outputs(const char *cmd, const char *dir, const cal_report *r, smc_error *err)
 {
     enum { NF = 3 };
@@ -296,10 +307,10 @@ int cal_write_outputs(const char *cmd, const char *dir, const cal_report *r, smc
             smc_atomic_abort(af[k]);
     }
     if (rc == SMC_OK) {
-        char vars[64 + 16 * SMC_CAL_MAX_SETS], name[32];
+        char vars[64 + 32 * SMC_CAL_MAX_SETS], name[32];
         snprintf(vars, sizeof vars, "nsets=%zu; stresses='", r->nsets);
         for (size_t j = 0; j < r->nsets; j++)
-            snprintf(vars + strlen(vars), sizeof vars - strlen(vars), "%s%.4g", j ? " " : "", r->sets[j].stress_mean_MPa);
+            stress_label(&r->sets[j], j ? " " : "", vars + strlen(vars), sizeof vars - strlen(vars));
         snprintf(vars + strlen(vars), sizeof vars - strlen(vars), "'");
         snprintf(name, sizeof name, "calibrate-%s", r->law);
         smc_cli_plot(cmd, dir, name, vars);

@@ -257,28 +257,43 @@ static int read_opts(const char *cmd, const mtext *t, const mtest *test, mopts *
 
 /* ---- --compare: the law against a measured isobaric cycle ---------------------- */
 
+/* The stress the comparison ran at: a followed column's range, or sigma. */
+static void compare_stress_text(const smc_isobaric *d, double sigma, char *buf, size_t len)
+{
+    if (d->stress_followed)
+        snprintf(buf, len, "along its temperature and stress path (stress column followed, %.2f-%.2f MPa)",
+                 d->stress_min_MPa, d->stress_max_MPa);
+    else
+        snprintf(buf, len, "at %g MPa along its temperature path", sigma);
+}
+
 static void print_compare(const smc_isobaric *d, double sigma, const smc_isobaric_cmp *c)
 {
     const char *names[4] = {"M_s", "M_f", "A_s", "A_f"};
     const double m[4] = {c->measured.Ms_C, c->measured.Mf_C, c->measured.As_C, c->measured.Af_C};
     const double f[4] = {c->model.Ms_C, c->model.Mf_C, c->model.As_C, c->model.Af_C};
-    if (fabs(d->stress_mean_MPa - sigma) > 0.05 * fabs(sigma) + 2.0)
+    char how[128];
+    compare_stress_text(d, sigma, how, sizeof how);
+    if (!d->stress_followed && fabs(d->stress_mean_MPa - sigma) > 0.05 * fabs(sigma) + 2.0)
         fprintf(stderr, "smc material: warning: %s was measured at %.2f MPa, the model runs at %g MPa\n", d->path,
                 d->stress_mean_MPa, sigma);
-    fprintf(stderr, "compare %s (%zu rows, %.2f MPa) with the model at %g MPa along its temperature path:\n"
+    fprintf(stderr, "compare %s (%zu rows, %.2f MPa) with the model %s:\n"
                     "strain rms error = %.6g\n"
                     "transformation temperatures, tangent construction on both curves (degC):\n"
-                    "         measured     model     error\n", d->path, c->n, d->stress_mean_MPa, sigma, c->rms_strain);
+                    "         measured     model     error\n", d->path, c->n, d->stress_mean_MPa, how, c->rms_strain);
     for (int i = 0; i < 4; i++)
         fprintf(stderr, "  %s  %10.2f %9.2f %+9.2f\n", names[i], m[i], f[i], f[i] - m[i]);
 }
 
+/* At --stress-MPa (default 100), or along the file's stress when it varies
+ * (--stress-MPa then sets the printed loop only). */
 static int run_compare(const char *cmd, const smc_params *p, const mopts *o, const smc_isobaric *d)
 {
     smc_error err = {0, ""};
     smc_isobaric_cmp c;
     double sigma = o->has_stress ? o->stress : 100.0;
-    int rc = smc_isobaric_compare(&p->sma, sigma, d, &c, &err);
+    int rc = d->stress_followed ? smc_isobaric_compare_test(&p->sma, d, &c, &err)
+                                : smc_isobaric_compare(&p->sma, sigma, d, &c, &err);
     if (rc)
         return smc_cli_fail(cmd, &err, smc_cli_exit_code(rc));
     print_compare(d, sigma, &c);
