@@ -242,11 +242,12 @@ void smc_isobaric_free(smc_isobaric *d)
     d->n = 0;
 }
 
-/* Range of the column's moving average over 2 SMC_ISOBARIC_SMOOTH_ROWS + 1
- * rows (fewer at the ends): the stress's drift without its noise. */
+/* Range of the column's moving average over 2 h + 1 rows (fewer at the
+ * ends; h = SMC_ISOBARIC_SMOOTH_ROWS, at most n / 40 so that a short file is
+ * not averaged flat): the stress's drift without its noise. */
 static double smoothed_span(const double *v, size_t n)
 {
-    const size_t h = SMC_ISOBARIC_SMOOTH_ROWS;
+    const size_t h = n / 40 < SMC_ISOBARIC_SMOOTH_ROWS ? n / 40 : SMC_ISOBARIC_SMOOTH_ROWS;
     double lo = INFINITY, hi = -INFINITY;
     for (size_t i = 0; i < n; i++) {
         size_t a = i > h ? i - h : 0, b = i + h + 1 < n ? i + h + 1 : n;

@@ -21,6 +21,7 @@
 #include "smc/config.h"
 #include "smc/fit.h"
 #include "smc/instrument.h"
+#include "smc/sma.h"
 #include "smc/smp.h"
 
 #define DMA_FILE "../shared/data/dma/mm4520_dma_q800_1Hz_3Cmin.csv"
@@ -355,6 +356,189 @@ Test(calibrate, sma_fit_recovers_synthetic_law_at_two_stresses_within_standard_e
     smc_isobaric_free(&s[1]);
 }
 
+/* ---- SMA: a varying stress (bias spring) ------------------------------------------------ */
+
+/* The law of the two-stress test above at one level: C_M, C_A and k_t are
+ * held at the base, so truth and base share them. */
+static void bias_truth(smc_params *truth)
+{
+    smc_params_default(truth);
+    smc_sma_params *a = &truth->sma;
+    a->H_model = SMC_H_STRESS;
+    a->Ms_C = 70, a->Mf_C = 55, a->As_C = 65, a->Af_C = 85, a->CM_MPa_per_C = 8, a->CA_MPa_per_C = 9;
+    a->H_sat = 0.045, a->k_t_per_MPa = 0.02, a->n1 = 1.2, a->n2 = 2.0, a->n3 = 1.5, a->n4 = 3.0;
+}
+
+#define BIAS_SIGMA0_MPa 36.6 /* spring preload */
+#define BIAS_K_MPa 815.0     /* spring rate per unit wire strain: 37 -> 65 MPa over the cycle */
+
+/* The wire's stress under the spring sigma = sigma0 + k eps from state *s
+ * at T (damped fixed point on our material-point law); *s advances. */
+static double spring_step(const smc_sma_params *a, smc_sma_state *s, double T, double sigma, double *eps)
+{
+    smc_sma_result r = {0};
+    smc_sma_state c = *s;
+    smc_error err = {0, ""};
+    for (int it = 0; it < 2000; it++) {
+        c = *s;
+        cr_assert_eq(smc_sma_update_stress(a, &c, sigma, 0.0, T, &r, &err), SMC_OK, "%s", err.msg);
+        double next = 0.5 * sigma + 0.5 * (BIAS_SIGMA0_MPa + BIAS_K_MPa * r.eps);
+        if (fabs(next - sigma) < 1e-11)
+            break;
+        sigma = next;
+    }
+    *s = c;
+    *eps = r.eps;
+    return sigma;
+}
+
+/* A bias-spring thermal cycle: heat 20 -> 130 -> 20 degC in 0.5 degC steps,
+ * starting in oriented martensite; each row's stress solved from the spring
+ * by smc_sma_update_stress itself (not the calibration's path model); the
+ * strain from the hottest row plus noise (seeded); the stress column exact. */
+static void write_bias_spring(const smc_sma_params *a, double noise, unsigned long seed, char path[FX_PATH])
+{
+    enum { N = 441 };
+    double T[N], e[N], sig[N], sigma = BIAS_SIGMA0_MPa;
+    for (int it = 0; it < 200; it++) /* the start: sigma = sigma0 + k (S_M sigma + H_cur(sigma)) */
+        sigma = BIAS_SIGMA0_MPa + BIAS_K_MPa * (smc_sma_compliance(a, 1.0) * sigma + smc_sma_hcur(a, sigma));
+    smc_sma_state s = {1.0, smc_sma_hcur(a, sigma)};
+    size_t hot = 0;
+    for (int i = 0; i < N; i++) {
+        T[i] = i <= 220 ? 20 + 0.5 * i : 130 - 0.5 * (i - 220);
+        sig[i] = sigma = spring_step(a, &s, T[i], sigma, &e[i]);
+        hot = T[i] > T[hot] ? (size_t)i : hot;
+    }
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, seed);
+    snprintf(path, FX_PATH, "%s/bias%lu.csv", dir, seed);
+    FILE *f = fopen(path, "w");
+    cr_assert(f);
+    fprintf(f, "temperature_C,strain,stress_MPa\n");
+    for (int i = 0; i < N; i++)
+        fprintf(f, "%.6f,%.10g,%.10g\n", T[i], e[i] - e[hot] + gsl_ran_gaussian(rng, noise), sig[i]);
+    fclose(f);
+    gsl_rng_free(rng);
+}
+
+/* How far a fit is from the truth: the worst band edge (degC), H_sat and
+ * exponent (relative), and the free parameters within 3 standard errors. */
+typedef struct recovery {
+    double rms, band_C, hsat_rel, n_rel;
+    int within_3se, nfree;
+} recovery;
+
+static recovery recovery_of(const smc_calibration *c, const smc_params *truth)
+{
+    const smc_sma_params *f = &c->params.sma, *t = &truth->sma;
+    recovery r = {c->fit.rms, 0, fabs(f->H_sat / t->H_sat - 1), 0, 0, 0};
+    r.band_C = fmax(fmax(fabs(f->Ms_C - t->Ms_C), fabs(f->Mf_C - t->Mf_C)), fmax(fabs(f->As_C - t->As_C), fabs(f->Af_C - t->Af_C)));
+    const double n[4][2] = {{f->n1, t->n1}, {f->n2, t->n2}, {f->n3, t->n3}, {f->n4, t->n4}};
+    for (int q = 0; q < 4; q++)
+        r.n_rel = fmax(r.n_rel, fabs(n[q][0] / n[q][1] - 1));
+    for (size_t j = 0; j < c->npar; j++)
+        if (c->par[j].role == SMC_CAL_FREE) {
+            r.nfree++;
+            r.within_3se += fabs(c->fit.x[j] - smc_param_get_number(truth, c->par[j].info)) <= 3 * c->fit.se[j];
+        }
+    return r;
+}
+
+/* Tolerances, measured over seeds 1..20 (noise 2e-4): followed, the worst
+ * band edge was 0.33 degC, H_sat 5.2e-4, an exponent 0.32 (relative), the
+ * RMS 1.89-2.09e-4; at the mean stress 2.53-2.82 degC, +10 % and 1.6e-3. */
+#define BIAS_BAND_TOL_C 0.5
+#define BIAS_HSAT_TOL 2e-3
+#define BIAS_N_TOL 0.5
+
+/* One seeded run: the fit along the stress column and at its mean stress. */
+static void bias_fit(const smc_params *truth, unsigned long seed, recovery *follow, recovery *mean)
+{
+    char path[FX_PATH];
+    write_bias_spring(&truth->sma, 2e-4, seed, path);
+    smc_isobaric s, m;
+    smc_calibration c;
+    smc_isobaric_cmp k;
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_isobaric_read(path, &s, &err), SMC_OK, "%s", err.msg);
+    cr_expect(s.stress_followed, "a %g -> %g MPa stress is followed", s.stress_min_MPa, s.stress_max_MPa);
+    cr_expect(fabs(s.stress_min_MPa - 37) < 0.5 && fabs(s.stress_max_MPa - 65) < 1.0, "%g-%g MPa", s.stress_min_MPa,
+              s.stress_max_MPa);
+    cr_assert_eq(smc_calibrate_sma(truth, &s, 1, NULL, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
+    *follow = recovery_of(&c, truth);
+    cr_assert_eq(smc_isobaric_compare_test(&truth->sma, &s, &k, &err), SMC_OK, "%s", err.msg);
+    cr_expect(c.fit.rms <= k.rms_strain, "seed %lu: the fit (rms %g) stops short of the true law's %g", seed, c.fit.rms,
+              k.rms_strain);
+    smc_calibration_free(&c);
+    m = s;
+    m.stress_followed = 0; /* the constant-stress assumption */
+    cr_assert_eq(smc_calibrate_sma(truth, &m, 1, NULL, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
+    *mean = recovery_of(&c, truth);
+    smc_calibration_free(&c);
+    smc_isobaric_free(&s);
+}
+
+/* Ten bias-spring runs (37 -> 65 MPa) of a known law: the loader follows
+ * their stress, the fit along it recovers the law to the measured
+ * tolerances at the noise level, and the same data at their mean stress
+ * (the constant-stress assumption) miss it by several times as much. */
+Test(calibrate, sma_fit_follows_a_varying_stress_and_recovers_the_law_the_constant_assumption_does_not, .timeout = 60)
+{
+    smc_params truth;
+    bias_truth(&truth);
+    int within = 0, nfree = 0;
+    for (unsigned long seed = 1; seed <= 10; seed++) {
+        recovery f, m;
+        bias_fit(&truth, seed, &f, &m);
+        cr_log_info("seed %2lu followed: rms %.3g band %.3f degC H_sat %.1e n %.3f (%d/%d within 3 se) | at the mean: "
+                    "rms %.3g band %.3f degC H_sat %+.1f %%", seed, f.rms, f.band_C, f.hsat_rel, f.n_rel, f.within_3se,
+                    f.nfree, m.rms, m.band_C, 100 * m.hsat_rel);
+        cr_expect(fabs(f.rms - 2e-4) < 3e-5, "seed %lu: rms %g for noise 2e-4", seed, f.rms);
+        cr_expect(f.band_C < BIAS_BAND_TOL_C && f.hsat_rel < BIAS_HSAT_TOL && f.n_rel < BIAS_N_TOL,
+                  "seed %lu: band %g degC, H_sat %g, n %g", seed, f.band_C, f.hsat_rel, f.n_rel);
+        cr_expect(m.rms > 5 * f.rms && m.band_C > 4 * BIAS_BAND_TOL_C && m.hsat_rel > 20 * BIAS_HSAT_TOL,
+                  "seed %lu: at the mean stress rms %g, band %g degC, H_sat %g", seed, m.rms, m.band_C, m.hsat_rel);
+        within += f.within_3se;
+        nfree += f.nfree;
+    }
+    /* linearised errors understate the curved (M_s, n1, n2) valley */
+    cr_log_info("followed: %d of %d fitted values within 3 standard errors", within, nfree);
+    cr_expect(within >= 0.9 * nfree, "%d of %d within 3 se", within, nfree);
+}
+
+/* A constant stress path is the constant-stress model to the last bit, and
+ * the shared dead-weight runs (stress noise of 21 MPa peak to peak) are not
+ * followed: their calibration is the one before the feature. */
+Test(calibrate, constant_stress_path_is_the_constant_model_and_dead_weight_runs_are_not_followed)
+{
+    smc_params p;
+    bias_truth(&p);
+    smc_isobaric s[2];
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_isobaric_read(ISO_100, &s[0], &err), SMC_OK, "%s", err.msg);
+    cr_assert_eq(smc_isobaric_read(ISO_200, &s[1], &err), SMC_OK, "%s", err.msg);
+    for (int j = 0; j < 2; j++) {
+        cr_log_info("%s: stress %.2f-%.2f MPa, followed %d", s[j].path, s[j].stress_min_MPa, s[j].stress_max_MPa,
+                    s[j].stress_followed);
+        cr_expect_not(s[j].stress_followed, "%s: a dead weight's noise is not a varying stress", s[j].path);
+        cr_expect(s[j].stress_max_MPa - s[j].stress_min_MPa > SMC_ISOBARIC_VARYING_MPa, "the raw column's noise spans more");
+    }
+    size_t n = s[0].n;
+    double *sig = malloc(n * sizeof *sig), *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
+    cr_assert(sig && a && b);
+    for (size_t i = 0; i < n; i++)
+        sig[i] = s[0].stress_mean_MPa;
+    cr_assert_eq(smc_isobaric_simulate(&p.sma, s[0].stress_mean_MPa, s[0].T_C, n, s[0].heating_first, a, &err), SMC_OK);
+    cr_assert_eq(smc_isobaric_simulate_path(&p.sma, sig, s[0].T_C, n, s[0].heating_first, b, &err), SMC_OK);
+    for (size_t i = 0; i < n; i++)
+        cr_expect_eq(a[i], b[i], "row %zu: %.17g vs %.17g", i, a[i], b[i]);
+    free(sig);
+    free(a);
+    free(b);
+    smc_isobaric_free(&s[0]);
+    smc_isobaric_free(&s[1]);
+}
+
 /* ---- SMA: the shared Flexinol cycles, fit and cross-prediction --------------------------- */
 
 static void log_cmp(const char *what, const smc_isobaric_cmp *k)
@@ -554,6 +738,46 @@ Test(calibrate, cli_calibrate_sma_then_material_compare_prints_rms_and_temperatu
     free(run_text(wrong, 2, "stderr"));
 }
 
+/* smc calibrate sma on a bias-spring run says it followed the stress (its
+ * range) and recovers the law; smc material --compare of the result on that
+ * run follows the column too and reports an RMS at the noise level. */
+Test(calibrate, cli_calibrate_and_compare_follow_a_varying_stress_column, .timeout = 60)
+{
+    smc_params truth, p;
+    bias_truth(&truth);
+    char path[FX_PATH], out[FX_PATH], ini[FX_PATH + 32];
+    write_bias_spring(&truth.sma, 2e-4, 1, path);
+    snprintf(out, sizeof out, "%s/bias", dir);
+    snprintf(ini, sizeof ini, "%s/calibration.ini", out);
+    const char *cal[] = {"calibrate", "sma", "--isobaric", path, "--set", "sma.H_model=stress", "--set",
+                         "sma.k_t_per_MPa=0.02", "--set", "sma.CM_MPa_per_C=8", "--set", "sma.CA_MPa_per_C=9",
+                         "--out", out, "--starts", "4", NULL};
+    char *text = run_text(cal, 0, "stdout");
+    cr_expect(strstr(text, "stress followed, 36.99-65.22 MPa"), "%s", text);
+    free(text);
+    smc_error err = {0, ""};
+    cr_assert_eq(smc_config_load(ini, &p, &err), SMC_OK, "%s", err.msg);
+    smc_calibration c = {.params = p};
+    recovery r = recovery_of(&c, &truth);
+    cr_log_info("smc calibrate sma on the bias-spring run: band %.3f degC, H_sat %.1e", r.band_C, r.hsat_rel);
+    cr_expect(r.band_C < BIAS_BAND_TOL_C && r.hsat_rel < BIAS_HSAT_TOL, "band %g degC, H_sat %g", r.band_C, r.hsat_rel);
+    snprintf(ini, sizeof ini, "%s/calibration.json", out);
+    text = fx_slurp(ini);
+    cr_assert(text);
+    cr_expect(strstr(text, "\"stress_followed\": true"), "%s", text);
+    free(text);
+    snprintf(ini, sizeof ini, "%s/calibration.ini", out);
+    const char *cmp[] = {"material", "sma", ini, "--test", "actuation", "--compare", path, NULL};
+    text = run_text(cmp, 0, "stderr");
+    double rms = NAN;
+    const char *at = strstr(text, "strain rms error = ");
+    cr_assert(at && sscanf(at, "strain rms error = %lf", &rms) == 1, "%s", text);
+    cr_log_info("smc material --compare on the bias-spring run: strain rms %.4g (noise 2e-4)", rms);
+    cr_expect(strstr(text, "stress column followed, 36.99-65.22 MPa"), "%s", text);
+    cr_expect(fabs(rms - 2e-4) < 3e-5, "rms %g for noise 2e-4", rms);
+    free(text);
+}
+
 /* ---- bad instrument files ------------------------------------------------------------------ */
 
 typedef struct bad_file {
@@ -603,8 +827,9 @@ Test(calibrate, bad_instrument_files_exit_2_naming_file_line_column_and_write_no
         expect_bad_file(&bad_files[i]);
 }
 
-/* A stress that ramps is not an isobaric test; a bad DSC beside good isobaric data stops too. */
-Test(calibrate, non_isobaric_stress_and_bad_dsc_exit_2_and_write_nothing)
+/* A varying stress that changes sign is refused (a followed stress keeps one
+ * sign); a bad DSC beside good isobaric data stops too. */
+Test(calibrate, stress_changing_sign_and_bad_dsc_exit_2_and_write_nothing)
 {
     char iso[FX_PATH], dsc[FX_PATH], out[FX_PATH];
     FILE *f;
@@ -612,13 +837,13 @@ Test(calibrate, non_isobaric_stress_and_bad_dsc_exit_2_and_write_nothing)
     cr_assert((f = fopen(iso, "w")));
     fprintf(f, "temperature_C,strain,stress_MPa\n");
     for (int i = 0; i < 40; i++)
-        fprintf(f, "%d,%g,%d\n", i < 20 ? 30 + 5 * i : 225 - 5 * i, i < 20 ? 0.04 - 0.002 * i : 0.002 * (i - 20), 10 * i);
+        fprintf(f, "%d,%g,%d\n", i < 20 ? 30 + 5 * i : 225 - 5 * i, i < 20 ? 0.04 - 0.002 * i : 0.002 * (i - 20), 10 * i - 100);
     fclose(f);
     snprintf(out, sizeof out, "%s/out", dir);
     const char *a1[] = {"calibrate", "sma", "--isobaric", iso, "--out", out, NULL};
     char *err = run_text(a1, 2, "stderr");
-    cr_expect(strstr(err, "ramp.csv: column 'stress_MPa' goes from 0 (line 2) to 390 (line 41)") &&
-              strstr(err, "not a constant-stress test"), "%s", err);
+    cr_expect(strstr(err, "ramp.csv: column 'stress_MPa' varies from -100 (line 2) to 290 (line 41)") &&
+              strstr(err, "changes sign: a followed stress must keep one sign"), "%s", err);
     free(err);
     cr_assert_eq(fx_write(dir, "dsc.csv", "temperature_C,heat_flow_mW\n20,0.1\n", dsc), 0);
     const char *a2[] = {"calibrate", "sma", "--isobaric", ISO_100, "--dsc", dsc, "--out", out, NULL};

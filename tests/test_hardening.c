@@ -1005,8 +1005,8 @@ static const bad_input bad_inputs[] = {
      {"bad.csv:1:", "column 'strain_percent' (column 2) is not in the expected unit"}},
     {B_ISOBARIC, ISO_HEAD "30,4.4,100\n", NULL, 2, {"bad.csv:2:", "column 'strain' (column 2)", "is not a strain"}},
     {B_ISOBARIC, ISO_HEAD "30,0.044,100\n50,0.044,100\n70,0.03,100\n90,0.005,100\n110,0,100\n"
-                 "110,0,100\n90,0.002,100\n70,0.02,100\n50,0.04,100\n30,0.044,300\n", NULL, 2,
-     {"bad.csv", "column 'stress_MPa' goes from 100 (line 2) to 300 (line 11)", "not a constant-stress test"}},
+                 "110,0,100\n90,0.002,100\n70,0.02,100\n50,0.04,100\n30,0.044,-300\n", NULL, 2,
+     {"bad.csv", "column 'stress_MPa' varies from -300 (line 11) to 100 (line 2)", "changes sign"}},
     {B_ISOBARIC, ISO_HEAD "30,0.044,100\n40,0.044,100\n50,0.04,100\n60,0.03,100\n70,0.02,100\n"
                  "80,0.01,100\n90,0.005,100\n100,0.002,100\n110,0,100\n120,0,100\n", NULL, 2,
      {"bad.csv", "not a thermal cycle"}},

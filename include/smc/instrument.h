@@ -18,9 +18,10 @@
  *            order: one heating and one cooling branch, split at the
  *            temperature extreme farthest from the first row.  The stress
  *            is constant (a dead weight: the models run at its mean) unless
- *            its moving average over 2 SMC_ISOBARIC_SMOOTH_ROWS + 1 rows spans
- *            more than SMC_ISOBARIC_VARYING_MPa (a bias spring: the models
- *            follow the column row by row, and it must keep one sign).
+ *            its moving average over 2 h + 1 rows (h = SMC_ISOBARIC_SMOOTH_ROWS,
+ *            at most rows / 40) spans more than SMC_ISOBARIC_VARYING_MPa (a
+ *            bias spring: the models follow the column row by row, and it
+ *            must keep one sign).
  * DSC:       temperature_C, heat_flow_W_per_g; optional time_s|time_min and
  *            heating (1 on heating rows, 0 on cooling rows).  Without a heating
  *            column, rows are in time order and the direction is where the
