@@ -283,18 +283,22 @@ int smc_calibrate_smp(const smc_params *base, const smc_dma *d, int mixture, con
 
 /* ---- SMA from isobaric cycles ------------------------------------------------------ */
 
-/* Strain along the path at stress sig[i * stride] (stride 0: one stress),
- * starting in oriented martensite at the first row's stress when heating
- * first, relative to the hottest row. */
-static int simulate_along(const smc_sma_params *p, const double *sig, size_t stride, const double *T_C, size_t n,
-                          int heating_first, double *strain, smc_error *err)
+/* Oriented martensite at sigma (heating first) or austenite. */
+static smc_sma_state start_state(const smc_sma_params *p, double sigma, int heating_first)
 {
-    double h = smc_sma_hcur(p, sig[0]);
-    smc_sma_state s = heating_first ? (smc_sma_state){1.0, sig[0] < 0 ? -h : h} : (smc_sma_state){0.0, 0.0};
+    double h = smc_sma_hcur(p, sigma);
+    return heating_first ? (smc_sma_state){1.0, sigma < 0 ? -h : h} : (smc_sma_state){0.0, 0.0};
+}
+
+/* Advance s along the path at stress sig[i * stride] (stride 0: one
+ * stress); strain relative to the hottest row. */
+static int run_path(const smc_sma_params *p, smc_sma_state *s, const double *sig, size_t stride, const double *T_C,
+                    size_t n, double *strain, smc_error *err)
+{
     smc_sma_result r;
     size_t hot = 0;
     for (size_t i = 0; i < n; i++) {
-        int rc = smc_sma_update_stress(p, &s, sig[i * stride], 0.0, T_C[i], &r, err);
+        int rc = smc_sma_update_stress(p, s, sig[i * stride], 0.0, T_C[i], &r, err);
         if (rc)
             return rc;
         strain[i] = r.eps;
@@ -309,13 +313,18 @@ static int simulate_along(const smc_sma_params *p, const double *sig, size_t str
 int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
                           int heating_first, double *strain, smc_error *err)
 {
-    return simulate_along(p, &stress_MPa, 0, T_C, n, heating_first, strain, err);
+    smc_sma_state s = start_state(p, stress_MPa, heating_first);
+    return n ? run_path(p, &s, &stress_MPa, 0, T_C, n, strain, err) : SMC_OK;
 }
 
 int smc_isobaric_simulate_path(const smc_sma_params *p, const double *stress_MPa, const double *T_C, size_t n,
                                int heating_first, double *strain, smc_error *err)
 {
-    return simulate_along(p, stress_MPa, 1, T_C, n, heating_first, strain, err);
+    if (!n)
+        return SMC_OK;
+    smc_sma_state s = start_state(p, stress_MPa[0], heating_first);
+    int rc = heating_first ? run_path(p, &s, stress_MPa, 1, T_C, n, strain, err) : SMC_OK; /* the cycle before */
+    return rc ? rc : run_path(p, &s, stress_MPa, 1, T_C, n, strain, err);
 }
 
 /* The model of test d at its own stress: the column when it is followed,
@@ -691,7 +700,8 @@ static int compare_along(const smc_sma_params *p, const double *sig, size_t stri
     double *m = malloc(d->n * sizeof *m);
     if (!m)
         return smc_error_set(err, SMC_ENOMEM, "comparison: out of memory");
-    int rc = simulate_along(p, sig, stride, d->T_C, d->n, d->heating_first, m, err);
+    int rc = stride ? smc_isobaric_simulate_path(p, sig, d->T_C, d->n, d->heating_first, m, err)
+                    : smc_isobaric_simulate(p, sig[0], d->T_C, d->n, d->heating_first, m, err);
     double ss = 0;
     for (size_t i = 0; rc == SMC_OK && i < d->n; i++)
         ss += (m[i] - d->strain[i]) * (m[i] - d->strain[i]);

@@ -369,8 +369,8 @@ static void bias_truth(smc_params *truth)
     a->H_sat = 0.045, a->k_t_per_MPa = 0.02, a->n1 = 1.2, a->n2 = 2.0, a->n3 = 1.5, a->n4 = 3.0;
 }
 
-#define BIAS_SIGMA0_MPa 36.6 /* spring preload */
-#define BIAS_K_MPa 815.0     /* spring rate per unit wire strain: 37 -> 65 MPa over the cycle */
+#define BIAS_SIGMA0_MPa 36.55/* spring preload */
+#define BIAS_K_MPa 945.0     /* spring rate per unit wire strain: 37 -> 66 MPa over the cycle */
 
 /* The wire's stress under the spring sigma = sigma0 + k eps from state *s
  * at T (damped fixed point on our material-point law); *s advances. */
@@ -393,8 +393,9 @@ static double spring_step(const smc_sma_params *a, smc_sma_state *s, double T, d
 }
 
 /* A bias-spring thermal cycle: heat 20 -> 130 -> 20 degC in 0.5 degC steps,
- * starting in oriented martensite; each row's stress solved from the spring
- * by smc_sma_update_stress itself (not the calibration's path model); the
+ * the second of two from oriented martensite (the wire as the spring's own
+ * cooling leaves it); each row's stress solved from the spring by
+ * smc_sma_update_stress itself (not the calibration's path model); the
  * strain from the hottest row plus noise (seeded); the stress column exact. */
 static void write_bias_spring(const smc_sma_params *a, double noise, unsigned long seed, char path[FX_PATH])
 {
@@ -404,11 +405,12 @@ static void write_bias_spring(const smc_sma_params *a, double noise, unsigned lo
         sigma = BIAS_SIGMA0_MPa + BIAS_K_MPa * (smc_sma_compliance(a, 1.0) * sigma + smc_sma_hcur(a, sigma));
     smc_sma_state s = {1.0, smc_sma_hcur(a, sigma)};
     size_t hot = 0;
-    for (int i = 0; i < N; i++) {
-        T[i] = i <= 220 ? 20 + 0.5 * i : 130 - 0.5 * (i - 220);
-        sig[i] = sigma = spring_step(a, &s, T[i], sigma, &e[i]);
-        hot = T[i] > T[hot] ? (size_t)i : hot;
-    }
+    for (int pass = 0; pass < 2; pass++)
+        for (int i = 0; i < N; i++) {
+            T[i] = i <= 220 ? 20 + 0.5 * i : 130 - 0.5 * (i - 220);
+            sig[i] = sigma = spring_step(a, &s, T[i], sigma, &e[i]);
+            hot = T[i] > T[hot] ? (size_t)i : hot;
+        }
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(rng, seed);
     snprintf(path, FX_PATH, "%s/bias%lu.csv", dir, seed);
@@ -445,8 +447,9 @@ static recovery recovery_of(const smc_calibration *c, const smc_params *truth)
 }
 
 /* Tolerances, measured over seeds 1..20 (noise 2e-4): followed, the worst
- * band edge was 0.33 degC, H_sat 5.2e-4, an exponent 0.32 (relative), the
- * RMS 1.89-2.09e-4; at the mean stress 2.53-2.82 degC, +10 % and 1.6e-3. */
+ * band edge was 0.38 degC, H_sat 1.0e-3, an exponent 0.33 (relative), the
+ * RMS 1.90-2.09e-4; at the mean stress 1.74-1.90 degC and +2.2-2.3 % at
+ * the same RMS (to 1 %): the constant assumption hides a wrong law. */
 #define BIAS_BAND_TOL_C 0.5
 #define BIAS_HSAT_TOL 2e-3
 #define BIAS_N_TOL 0.5
@@ -462,7 +465,7 @@ static void bias_fit(const smc_params *truth, unsigned long seed, recovery *foll
     smc_error err = {0, ""};
     cr_assert_eq(smc_isobaric_read(path, &s, &err), SMC_OK, "%s", err.msg);
     cr_expect(s.stress_followed, "a %g -> %g MPa stress is followed", s.stress_min_MPa, s.stress_max_MPa);
-    cr_expect(fabs(s.stress_min_MPa - 37) < 0.5 && fabs(s.stress_max_MPa - 65) < 1.0, "%g-%g MPa", s.stress_min_MPa,
+    cr_expect(fabs(s.stress_min_MPa - 37) < 0.5 && fabs(s.stress_max_MPa - 66) < 0.5, "%g-%g MPa", s.stress_min_MPa,
               s.stress_max_MPa);
     cr_assert_eq(smc_calibrate_sma(truth, &s, 1, NULL, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
     *follow = recovery_of(&c, truth);
@@ -478,10 +481,11 @@ static void bias_fit(const smc_params *truth, unsigned long seed, recovery *foll
     smc_isobaric_free(&s);
 }
 
-/* Ten bias-spring runs (37 -> 65 MPa) of a known law: the loader follows
+/* Ten bias-spring runs (37 -> 66 MPa) of a known law: the loader follows
  * their stress, the fit along it recovers the law to the measured
  * tolerances at the noise level, and the same data at their mean stress
- * (the constant-stress assumption) miss it by several times as much. */
+ * (the constant-stress assumption) fit as closely with band edges and H_sat
+ * several tolerances off. */
 Test(calibrate, sma_fit_follows_a_varying_stress_and_recovers_the_law_the_constant_assumption_does_not, .timeout = 60)
 {
     smc_params truth;
@@ -496,8 +500,8 @@ Test(calibrate, sma_fit_follows_a_varying_stress_and_recovers_the_law_the_consta
         cr_expect(fabs(f.rms - 2e-4) < 3e-5, "seed %lu: rms %g for noise 2e-4", seed, f.rms);
         cr_expect(f.band_C < BIAS_BAND_TOL_C && f.hsat_rel < BIAS_HSAT_TOL && f.n_rel < BIAS_N_TOL,
                   "seed %lu: band %g degC, H_sat %g, n %g", seed, f.band_C, f.hsat_rel, f.n_rel);
-        cr_expect(m.rms > 5 * f.rms && m.band_C > 4 * BIAS_BAND_TOL_C && m.hsat_rel > 20 * BIAS_HSAT_TOL,
-                  "seed %lu: at the mean stress rms %g, band %g degC, H_sat %g", seed, m.rms, m.band_C, m.hsat_rel);
+        cr_expect(m.band_C > 3 * BIAS_BAND_TOL_C && m.hsat_rel > 5 * BIAS_HSAT_TOL,
+                  "seed %lu: at the mean stress band %g degC, H_sat %g", seed, m.band_C, m.hsat_rel);
         within += f.within_3se;
         nfree += f.nfree;
     }
@@ -506,7 +510,7 @@ Test(calibrate, sma_fit_follows_a_varying_stress_and_recovers_the_law_the_consta
     cr_expect(within >= 0.9 * nfree, "%d of %d within 3 se", within, nfree);
 }
 
-/* A constant stress path is the constant-stress model to the last bit, and
+/* A constant stress path is the constant-stress model to round-off, and
  * the shared dead-weight runs (stress noise of 21 MPa peak to peak) are not
  * followed: their calibration is the one before the feature. */
 Test(calibrate, constant_stress_path_is_the_constant_model_and_dead_weight_runs_are_not_followed)
@@ -530,8 +534,11 @@ Test(calibrate, constant_stress_path_is_the_constant_model_and_dead_weight_runs_
         sig[i] = s[0].stress_mean_MPa;
     cr_assert_eq(smc_isobaric_simulate(&p.sma, s[0].stress_mean_MPa, s[0].T_C, n, s[0].heating_first, a, &err), SMC_OK);
     cr_assert_eq(smc_isobaric_simulate_path(&p.sma, sig, s[0].T_C, n, s[0].heating_first, b, &err), SMC_OK);
+    double worst = 0;
     for (size_t i = 0; i < n; i++)
-        cr_expect_eq(a[i], b[i], "row %zu: %.17g vs %.17g", i, a[i], b[i]);
+        worst = fmax(worst, fabs(a[i] - b[i]));
+    cr_log_info("constant path vs constant model: %.3g strain at most", worst);
+    cr_expect(worst <= 1e-12, "a constant path differs by %g", worst);
     free(sig);
     free(a);
     free(b);
@@ -753,7 +760,7 @@ Test(calibrate, cli_calibrate_and_compare_follow_a_varying_stress_column, .timeo
                          "sma.k_t_per_MPa=0.02", "--set", "sma.CM_MPa_per_C=8", "--set", "sma.CA_MPa_per_C=9",
                          "--out", out, "--starts", "4", NULL};
     char *text = run_text(cal, 0, "stdout");
-    cr_expect(strstr(text, "stress followed, 36.99-65.22 MPa"), "%s", text);
+    cr_expect(strstr(text, "stress followed, 37.00-65.80 MPa"), "%s", text);
     free(text);
     smc_error err = {0, ""};
     cr_assert_eq(smc_config_load(ini, &p, &err), SMC_OK, "%s", err.msg);
@@ -773,7 +780,7 @@ Test(calibrate, cli_calibrate_and_compare_follow_a_varying_stress_column, .timeo
     const char *at = strstr(text, "strain rms error = ");
     cr_assert(at && sscanf(at, "strain rms error = %lf", &rms) == 1, "%s", text);
     cr_log_info("smc material --compare on the bias-spring run: strain rms %.4g (noise 2e-4)", rms);
-    cr_expect(strstr(text, "stress column followed, 36.99-65.22 MPa"), "%s", text);
+    cr_expect(strstr(text, "stress column followed, 37.00-65.80 MPa"), "%s", text);
     cr_expect(fabs(rms - 2e-4) < 3e-5, "rms %g for noise 2e-4", rms);
     free(text);
 }

@@ -13,8 +13,9 @@
  * temperature path by smc_sma_update_stress, at its mean stress sigma, or,
  * when its stress varies (smc_isobaric.stress_followed: a bias spring), at
  * the stress of each row; it starts in oriented martensite (xi = 1,
- * eps_t = H_cur(sigma) sgn sigma at the first row's sigma) when it heats
- * first (austenite when it cools first); the model strain is taken relative
+ * eps_t = H_cur(sigma) sgn sigma; a followed stress: as its own cooling
+ * leaves it, smc_isobaric_simulate_path) when it heats first (austenite
+ * when it cools first); the model strain is taken relative
  * to its value at the hottest row, as the data are.  Stress levels (below)
  * count each set at its mean stress.
  * Residuals: model minus measured strain.  Fitted by default:
@@ -100,8 +101,13 @@ void smc_calibration_free(smc_calibration *c);
  * hottest row (the isobaric model above).  strain has n entries. */
 int smc_isobaric_simulate(const smc_sma_params *p, double stress_MPa, const double *T_C, size_t n,
                           int heating_first, double *strain, smc_error *err);
-/** The same along a stress path: row i at stress_MPa[i] (n entries); a
- * constant path gives exactly smc_isobaric_simulate's strain. */
+/** The same along a stress path, row i at stress_MPa[i] (n entries), for
+ * the cycle after an identical one: heating first, the wire starts as this
+ * path's own cooling leaves it (the path is run once from oriented
+ * martensite at stress_MPa[0], then again from where that ends), not at
+ * H_cur of the first row's stress (a spring's stress rises while martensite
+ * forms).  A constant path whose cooling completes gives
+ * smc_isobaric_simulate's strain to round-off. */
 int smc_isobaric_simulate_path(const smc_sma_params *p, const double *stress_MPa, const double *T_C, size_t n,
                                int heating_first, double *strain, smc_error *err);
 
