@@ -1,5 +1,6 @@
 /* make bench: wall time of the paper cycle (median of repeated runs) with the
- * solver statistics, and the scaling of one cycle with sections and fibres. */
+ * solver statistics, the accuracy per fibre of the two layer rules, and the
+ * scaling of one cycle with sections and fibres. */
 #define _XOPEN_SOURCE 700 /* realpath */
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,6 +12,8 @@
 #include "smc/solver.h"
 #include "smc/sweep.h"
 #include "smc/effects.h"
+#include "smc/metrics.h"
+#include "smc/protocol.h"
 
 #define REPEAT 7
 
@@ -124,6 +127,60 @@ static int bench_sweep(const char *cfg)
     return 0;
 }
 
+/* Fibres vs error vs time: hot and settled deflection of the cycle for each
+ * layer rule on 2..20 wire cells (SMP cells 2x, up to 24) against 32 + 32
+ * gauss cells (64 + 64 fibres) at rtol 1e-10. */
+static int bench_layers(const smc_params *p)
+{
+    smc_params q = *p;
+    smc_trajectory *tr;
+    double med, hot, settled;
+    q.section.layer_rule = SMC_LAYER_GAUSS;
+    q.section.sma_cells = q.section.smp_thickness_cells = 32;
+    q.solver.rtol = 1e-10;
+    q.solver.atol = 1e-12;
+    if (timed(&q, &med, &tr))
+        return 1;
+    smc_metrics mt;
+    smc_error e = {0, ""};
+    smc_protocol *pr = NULL;
+    if (smc_protocol_alloc(&q, &pr, &e) || smc_metrics_compute(tr, pr, q.cycles.periodic_tol_mm, &mt, &e)) {
+        fprintf(stderr, "bench: %s\n", e.msg);
+        return 1;
+    }
+    hot = mt.max_deflection_mm;
+    settled = mt.settled_deflection_mm;
+    smc_metrics_release(&mt);
+    smc_trajectory_free(tr);
+    printf("accuracy per fibre (section.layer_rule): reference 64 + 64 gauss fibres at rtol 1e-10: hot %.6f mm, "
+           "settled %.3e mm\n", hot, settled);
+    printf("%10s %6s %6s %8s %12s %12s %8s %10s\n", "rule", "wire", "smp", "states", "hot_err_mm", "settled_err_mm",
+           "steps", "wall_ms");
+    const int wc[4] = {2, 4, 8, 20}, zc[4] = {4, 8, 16, 24};
+    int rc = 0;
+    for (int rule = 0; rule < 2 && !rc; rule++)
+        for (int j = 0; j < 4 && !rc; j++) {
+            q = *p;
+            q.section.layer_rule = rule;
+            q.section.sma_cells = wc[j];
+            q.section.smp_thickness_cells = zc[j];
+            int nf = rule == SMC_LAYER_GAUSS ? 2 : 1;
+            if ((rc = timed(&q, &med, &tr)))
+                break;
+            if ((rc = smc_metrics_compute(tr, pr, q.cycles.periodic_tol_mm, &mt, &e)))
+                fprintf(stderr, "bench: %s\n", e.msg);
+            else
+                printf("%10s %6d %6d %8zu %12.2e %12.2e %8ld %10.1f\n", rule ? "gauss" : "midpoint", nf * wc[j],
+                       nf * zc[j], tr->nstates, mt.max_deflection_mm - hot, mt.settled_deflection_mm - settled,
+                       tr->stats.steps, 1e3 * med);
+            smc_metrics_release(&mt);
+            smc_trajectory_free(tr);
+        }
+    smc_protocol_free(pr);
+    printf("\n");
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     const char *cfg = argc > 1 ? argv[1] : "configs/paper.ini";
@@ -158,7 +215,7 @@ int main(int argc, char **argv)
                tr->nstates, 1e3 * med, tr->stats.steps);
         smc_trajectory_free(tr);
     }
-    if (bench_effects(cfg) || bench_sweep(cfg))
+    if (bench_layers(&p) || bench_effects(cfg) || bench_sweep(cfg))
         return 1;
 
     printf("scaling of one cycle (median wall, ms): sections x fibres per section\n");

@@ -1059,6 +1059,6 @@ void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double
 {
     drive d;
     drive_eval(m, t, y, NULL, &d);
-    for (size_t i = 0; i < m->sec->n_smp; i++)
-        T[i] = d.T[m->slot[m->sec->n_sma + i]];
+    for (size_t c = 0; c < m->sec->n_cell; c++)
+        T[c] = d.T[m->th ? c : 0];
 }

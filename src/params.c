@@ -72,6 +72,7 @@ static const smc_param_info table[] = {
     I("section", "smp_width_cells", section.smp_width_cells, "1", 1, 400, "SMP fibre cells across the width"),
     I("section", "smp_thickness_cells", section.smp_thickness_cells, "24", 2, 400, "SMP fibre cells across the thickness"),
     I("section", "sma_cells", section.sma_cells, "20", 2, 200, "fibre layers across each wire's thickness (20: bending stiffness within 0.35 % for square and round wires)"),
+    E("section", "layer_rule", section.layer_rule, "midpoint", "midpoint|gauss", "fibres per cell: midpoint = one at the cell's centroid (area and first moment exact; bending stiffness off by O(1/cells^2)); gauss = two of half the area at the centroid +- the cell's radius of gyration (area, first and second moments exact: a cell of uniform state bends exactly)"),
 
     I("beam", "elements", beam.elements, "16", 1, 4096, "beam elements along the arc length (16: within 0.35 % of the cantilever tables of spec sec. 8; an unloaded pin-roller strip is exact on any mesh; a distributed load, effects.self_weight or ground_contact, needs at least 16)"),
     E("beam", "supports", beam.supports, "pin_roller", "pin_roller|cantilever|free", "pin at s = 0 and roller at s = L (paper), clamp at s = 0, or free ends resting on the ground (needs effects.ground_contact; x held at s = 0)"),

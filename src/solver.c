@@ -829,15 +829,15 @@ static int output_times(const smc_protocol *pr, const smc_solve_opts *o, double 
 
 static int traj_alloc_map(smc_trajectory *tr, const smc_section *sec, size_t nshape)
 {
-    tr->ncell = sec->n_smp;
+    tr->ncell = sec->n_cell;
     tr->cell_y = calloc(tr->ncell + 1, sizeof(double));
     tr->cell_z = calloc(tr->ncell + 1, sizeof(double));
     tr->cell_T = calloc(tr->ncell * nshape + 1, sizeof(double));
     if (!tr->cell_y || !tr->cell_z || !tr->cell_T)
         return SMC_ENOMEM;
     for (size_t c = 0; c < tr->ncell; c++) {
-        tr->cell_y[c] = sec->fib[sec->n_sma + c].y_mm;
-        tr->cell_z[c] = sec->fib[sec->n_sma + c].z_mm;
+        tr->cell_y[c] = sec->cell[c].y_mm;
+        tr->cell_z[c] = sec->cell[c].z_mm;
     }
     return SMC_OK;
 }

@@ -50,7 +50,7 @@ static double face_g(double h_W, double k, double len, double half)
 
 /* Faces of SMP cell c: neighbours (conduction) and outer faces (losses). */
 static void cell_faces(smc_thermal *th, const smc_params *p, const smc_section *s, const int *node_at,
-                       const smc_fibre *f, size_t c)
+                       const smc_cell *f, size_t c)
 {
     double k = p->thermal.k_smp_W_per_mK, dy = s->dy_mm, dz = s->dz_mm, eps_sig = 0;
     if (p->thermal.radiation)
@@ -89,7 +89,7 @@ static double wire_perimeter(const smc_params *p)
 /* Wire k to cell c: interface conductance in series with the SMP between the
  * wire surface and the cell centroid, over the cell's share of the perimeter
  * (its share of the mechanical wire's overlap, A_w). */
-static double wire_cell_g(const smc_params *p, const smc_section *s, const smc_fibre *f, double A_w)
+static double wire_cell_g(const smc_params *p, const smc_section *s, const smc_cell *f, double A_w)
 {
     double d = p->sma.wire_diameter_mm, perim = wire_perimeter(p);
     double yc = ((f->overlap_wire + 0.5) / p->sma.wire_count - 0.5) * p->geometry.width_mm;
@@ -129,7 +129,7 @@ int smc_thermal_alloc(const smc_params *p, const smc_section *s, smc_thermal **o
         free(node_at);
         return smc_error_set(err, SMC_ENOMEM, "thermal: out of memory");
     }
-    th->ncell = s->n_smp;
+    th->ncell = s->n_cell;
     th->nwire = (size_t)p->sma.wire_count;
     th->n = th->ncell + th->nwire;
     th->rho_M = 1e-5 * p->thermal.resistivity_M_uohm_cm; /* uOhm cm -> Ohm mm */
@@ -142,11 +142,12 @@ int smc_thermal_alloc(const smc_params *p, const smc_section *s, smc_thermal **o
     for (size_t c = 0; c < (size_t)s->ny * s->nz; c++)
         node_at[c] = -1;
     for (size_t c = 0; c < th->ncell; c++)
-        node_at[s->fib[s->n_sma + c].iy * s->nz + s->fib[s->n_sma + c].iz] = (int)c;
+        node_at[s->cell[c].iy * s->nz + s->cell[c].iz] = (int)c;
     build_wires(th, p, s);
+    for (size_t i = s->n_sma; i < s->n_sma + s->n_smp; i++)
+        th->node_of_fibre[i] = (size_t)s->fib[i].cell;
     for (size_t c = 0; c < th->ncell; c++) {
-        const smc_fibre *f = &s->fib[s->n_sma + c];
-        th->node_of_fibre[s->n_sma + c] = c;
+        const smc_cell *f = &s->cell[c];
         th->C[c] = rhoc_mm(p->smp.density_g_per_cm3, p->thermal.cp_smp_J_per_kgK) * f->area_mm2;
         cell_faces(th, p, s, node_at, f, c);
         if (f->overlap_wire >= 0 && !p->thermal.bare_wire)

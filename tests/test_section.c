@@ -14,6 +14,7 @@
 #include <criterion/logging.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include "smc/params.h"
 #include "smc/section.h"
@@ -300,4 +301,77 @@ Test(section, circle_rect_closed_form)
     cr_expect_eq(Q, 0.0);
     cr_log_info("smc_circle_rect: worst area error %.2e of pi r^2, worst moment error %.2e of pi r^3 (single "
                 "calls); 16 layers: worst %.2e of pi r^2", worstA, worstQ, worstL);
+}
+
+/* section.layer_rule = gauss: two fibres per cell at the centroid +- the
+ * radius of gyration match each cell's area, first and second moments, so EI
+ * is exact on any number of cells (the midpoint rule's I (1 - 1/m^2) is not).
+ * Closed forms, 1e-12 (round-off; measured <= 7.2e-16, the round wire's too:
+ * whole-width layers cut the circle only horizontally, where the chord
+ * quadrature is smooth).  The midpoint
+ * rule on the same cells misses by more than 1e-3, so the test tells them apart. */
+Test(section, gauss_layers_bend_exactly_on_few_cells)
+{
+    const int cells[3] = {2, 3, 4};
+    for (int shape = 0; shape < 3; shape++)
+        for (int k = 0; k < 3; k++) {
+            smc_params p;
+            smc_params_default(&p);
+            int strip = shape == 2;
+            p.sma.wire_shape = shape == 1 ? SMC_WIRE_ROUND : SMC_WIRE_SQUARE;
+            p.sma.wire_count = strip ? 0 : 1;
+            p.sma.wire_offset_z_mm = strip ? 0 : 0.3; /* off centre: the parallel-axis term counts */
+            p.section.sma_cells = p.section.smp_thickness_cells = cells[k];
+            double d = p.sma.wire_diameter_mm, zc = p.sma.wire_offset_z_mm, b = p.geometry.width_mm,
+                   h = p.geometry.thickness_mm;
+            double A = shape == 1 ? M_PI * d * d / 4 : d * d;
+            double I = strip ? b * h * h * h / 12 : (shape == 1 ? M_PI * pow(d, 4) / 64 : pow(d, 4) / 12) + A * zc * zc;
+            int mat = strip ? SMC_MAT_SMP : SMC_MAT_SMA;
+            double tol = 1e-12;
+            p.section.layer_rule = SMC_LAYER_MIDPOINT;
+            smc_section *mid = section_of(&p);
+            p.section.layer_rule = SMC_LAYER_GAUSS;
+            smc_section *gs = section_of(&p);
+            double eg = rel(smc_section_EI(gs, mat, 1.0), I), em = rel(smc_section_EI(mid, mat, 1.0), I);
+            cr_log_info("%s, %d cells: EI rel error gauss %.2e, midpoint %.2e", strip ? "strip" : shape ? "round wire" : "square wire",
+                        cells[k], eg, em);
+            cr_expect_lt(eg, tol, "%d cells: gauss EI off by %.3e", cells[k], eg);
+            cr_expect_gt(em, 1e-3, "%d cells: midpoint EI off by only %.3e", cells[k], em);
+            cr_expect_eq(gs->n, 2 * mid->n, "two fibres per cell");
+            cr_expect_lt(rel(strip ? gs->area_smp_mm2 : gs->area_sma_mm2, strip ? b * h : A), strip ? 1e-12 : 1e-5);
+            smc_section_free(mid);
+            smc_section_free(gs);
+        }
+}
+
+/* The gauss rule changes where fibres sit, not the cells: the same grid of
+ * SMP cells (count, centroids, areas, wire overlaps) as the midpoint rule, each
+ * holding two fibres whose areas add up to the cell's (1e-12). */
+Test(section, gauss_layers_keep_the_cells)
+{
+    smc_params p;
+    smc_params_default(&p);
+    p.sma.wire_shape = SMC_WIRE_ROUND;
+    p.sma.wire_count = 2;
+    p.section.smp_width_cells = 7;
+    p.section.smp_thickness_cells = 6;
+    smc_section *mid = section_of(&p);
+    p.section.layer_rule = SMC_LAYER_GAUSS;
+    smc_section *gs = section_of(&p);
+    cr_assert_eq(gs->n_cell, mid->n_cell);
+    cr_assert_eq(mid->n_cell, mid->n_smp);
+    double *sum = calloc(gs->n_cell, sizeof *sum);
+    for (size_t i = gs->n_sma; i < gs->n_sma + gs->n_smp; i++)
+        sum[gs->fib[i].cell] += gs->fib[i].area_mm2;
+    for (size_t c = 0; c < gs->n_cell; c++) {
+        const smc_cell *a = &mid->cell[c], *g = &gs->cell[c];
+        cr_expect(a->iy == g->iy && a->iz == g->iz && a->overlap_wire == g->overlap_wire);
+        cr_expect_lt(fabs(a->z_mm - g->z_mm) + fabs(a->y_mm - g->y_mm), 1e-12);
+        cr_expect_lt(rel(g->area_mm2, a->area_mm2), 1e-12);
+        cr_expect_lt(fabs(g->overlap_mm2 - a->overlap_mm2), 1e-12);
+        cr_expect_lt(rel(sum[c], g->area_mm2), 1e-12, "cell %zu: fibres %.15g of %.15g mm^2", c, sum[c], g->area_mm2);
+    }
+    free(sum);
+    smc_section_free(mid);
+    smc_section_free(gs);
 }

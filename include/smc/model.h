@@ -155,7 +155,7 @@ typedef struct smc_thermal_sample {
 void smc_model_thermal_sample(smc_model *m, double t, const double *y, const double *yp,
                               smc_thermal_sample *ts);
 
-/** Temperature of every SMP cell (section order) at t: T[n_smp]. */
+/** Temperature of every SMP cell (section order) at t: T[n_cell]. */
 void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double *T);
 
 #endif

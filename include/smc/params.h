@@ -31,6 +31,8 @@ enum smc_thermal_model { SMC_THERMAL_ISOTHERMAL = 0, SMC_THERMAL_CONDUCTION = 1 
  * mechanical model's (sma.wire_shape, e.g. COMSOL's square) or a round wire
  * of sma.wire_diameter_mm. */
 enum smc_wire_section { SMC_WIRE_SECTION_MECHANICAL = 0, SMC_WIRE_SECTION_ROUND = 1 };
+/* Where a cell's fibres sit (section.layer_rule). */
+enum smc_layer_rule { SMC_LAYER_MIDPOINT = 0, SMC_LAYER_GAUSS = 1 };
 
 typedef struct smc_sma_params {
     int wire_count;             /* wires, evenly spaced across the width */
@@ -69,7 +71,7 @@ typedef struct smc_params {
     struct { double length_mm, width_mm, thickness_mm; } geometry;
     smc_sma_params sma;
     smc_smp_params smp;
-    struct { int smp_width_cells, smp_thickness_cells, sma_cells; } section;
+    struct { int smp_width_cells, smp_thickness_cells, sma_cells, layer_rule; } section;
     struct { int elements; int supports; } beam;
     struct { double rtol, atol; int max_steps; double max_step_s; } solver;
     struct {

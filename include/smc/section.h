@@ -3,7 +3,11 @@
  * z is measured from the reference line (mid-thickness), positive up; fibre
  * strain eps = eps0 - kappa z; N = sum sigma A, M = -sum z sigma A.
  * Fibres are ordered SMA first, then SMP, then elastic, so the section's
- * states are [SMA (xi, eps_t) ..., SMP (eps_in) ...]. */
+ * states are [SMA (xi, eps_t) ..., SMP (eps_in) ...].
+ * Each grid cell holds one fibre at its centroid (section.layer_rule =
+ * midpoint) or two of half its area at the centroid +- its radius of gyration
+ * (gauss): these match the cell's area, first and second moments, so a cell of
+ * uniform state carries the exact force and moment of a linear strain. */
 #ifndef SMC_SECTION_H
 #define SMC_SECTION_H
 
@@ -21,12 +25,19 @@ typedef struct smc_fibre {
     double eps_mem_full; /* SMA: shape-set strain -kappa_0 (z - z_wire); elastic: eigenstrain */
     double E_MPa;        /* elastic fibres only */
     size_t state;        /* offset of this fibre's state in the section block */
-    int iy, iz;          /* SMP: grid cell across width and thickness (-1 otherwise) */
-    int overlap_wire;    /* SMP: the wire that cuts into this cell most (-1: none) */
-    double overlap_mm2;  /* SMP: area of that wire inside the cell */
+    int cell;            /* SMP: index of its grid cell in smc_section.cell (-1 otherwise) */
     double prestrain;    /* SMP: frozen print strain (effects.print_prestrain) */
     double alpha_per_K;  /* elastic fibres: expansion coefficient (tests) */
 } smc_fibre;
+
+/* An SMP grid cell (the wire's area removed): the heat network's node. */
+typedef struct smc_cell {
+    int iy, iz;          /* position in the grid across width and thickness */
+    double y_mm, z_mm;   /* centroid */
+    double area_mm2;
+    int overlap_wire;    /* the wire that cuts into this cell most (-1: none) */
+    double overlap_mm2;  /* area of that wire inside the cell */
+} smc_cell;
 
 typedef struct smc_section {
     size_t n, n_sma, n_smp, n_el; /* fibre counts */
@@ -34,6 +45,8 @@ typedef struct smc_section {
     int smp_states;               /* 1 (eps_in) or 2 (eps_in, viscous overstress q) */
     smc_fibre *fib;
     double area_sma_mm2, area_smp_mm2;
+    smc_cell *cell;               /* SMP cells, n_cell of them (n_smp fibres point into them) */
+    size_t n_cell;
     int ny, nz;                   /* SMP grid */
     double dy_mm, dz_mm;          /* SMP cell size */
 } smc_section;
@@ -55,5 +68,9 @@ double smc_section_EI(const smc_section *s, int material, double E_MPa);
  * and its first moment about z = 0 (exposed for tests). */
 void smc_circle_rect(double r, double y1, double y2, double z1, double z2, double *area,
                      double *zmoment);
+
+/** The same region's area, first and second moments about z = 0:
+ * m[k] = integral of z^k dA, k = 0, 1, 2. */
+void smc_circle_rect_moments(double r, double y1, double y2, double z1, double z2, double m[3]);
 
 #endif
