@@ -846,8 +846,17 @@ static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
      * (their xi differ from 1 only by the integration error) made a 64-element
      * strip under self-weight stop with "mode switches chatter". */
     int fwd_done = tf <= p->Mf_C + T_ON, rev_done = tr >= p->Af_C - T_ON;
-    int on_fwd = s->xi < 1 - XI_PIN && !fwd_done && (mode == SMC_SMA_FORWARD || tf <= smc_sma_surface_fwd(p, s->xi) + T_ON);
-    int on_rev = s->xi > XI_PIN && !rev_done && (mode == SMC_SMA_REVERSE || tr >= smc_sma_surface_rev(p, s->xi) - T_ON);
+    /* A fibre turns from one branch to the other through the elastic state
+     * (xi' = 0 at a reversal): its entry into the other branch is then judged
+     * on elastic rates.  Judged on the branch's own rates, a fibre that left
+     * the reverse band at A_f with xi = 0.025 still to go (the band edge is
+     * vertical in xi) went forward and back at the same instant, and ended on
+     * the forward branch with xi' < 0, sliding to xi = -0.08 (the paper
+     * experiment on 2 gauss wire cells). */
+    int on_fwd = mode != SMC_SMA_REVERSE && s->xi < 1 - XI_PIN && !fwd_done &&
+                 (mode == SMC_SMA_FORWARD || tf <= smc_sma_surface_fwd(p, s->xi) + T_ON);
+    int on_rev = mode != SMC_SMA_FORWARD && s->xi > XI_PIN && !rev_done &&
+                 (mode == SMC_SMA_REVERSE || tr >= smc_sma_surface_rev(p, s->xi) - T_ON);
     double slack = rate_slack(pt->T_dot);
     double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
     if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)

@@ -344,3 +344,66 @@ Test(thermal, latent_heat_warms_on_cooling_and_cools_on_heating, .timeout = 60)
     release(&off);
     release(&on);
 }
+
+/* Lowest martensite fraction of any SMA fibre (every element) at the samples. */
+static void lowest_xi(void *user, const smc_model *m, double t, const double *y, const double *yp)
+{
+    (void)t;
+    (void)yp;
+    const smc_section *s = smc_model_section(m);
+    const smc_beam *b = smc_model_beam(m);
+    double *lo = user;
+    for (int e = 0; e < b->ne; e++)
+        for (size_t i = 0; i < s->n_sma; i++)
+            *lo = fmin(*lo, y[smc_beam_sec(b, e) + 1 + s->fib[i].state]);
+}
+
+/* The paper experiment (2.2 A, heat transfer) on 2 and 4 gauss wire cells
+ * (section.layer_rule = gauss) against 16 at rtol 1e-8: xi of every fibre
+ * stays >= -1e-6 at every sample, the hot deflection within 1e-3 mm (measured
+ * 3e-9 mm).  Before fibres had to turn between the branches through the
+ * elastic state (src/model.c decide_sma), a fibre that left the reverse band
+ * at A_f with xi = 0.025 went forward with xi' < 0: xi -0.078 (2 cells) and
+ * -0.062 with a 27.56 mm hot deflection (4 cells).  The midpoint default is
+ * logged beside (measured 0.030 mm off). */
+Test(thermal, gauss_wire_cells_keep_xi_in_range_in_the_paper_experiment, .timeout = 120)
+{
+    smc_params p = load("configs/paper-experiment.ini"), ref = p;
+    ref.section.layer_rule = SMC_LAYER_GAUSS;
+    ref.section.sma_cells = 16;
+    ref.solver.rtol = 1e-8;
+    ref.solver.atol = 1e-10;
+    run r = simulate(&ref), d = simulate(&p);
+    double hot = r.mt.max_deflection_mm;
+    cr_log_info("experiment: reference (16 gauss wire cells, rtol 1e-8) hot %.6f mm; midpoint default %.6f mm", hot,
+                d.mt.max_deflection_mm);
+    release(&r);
+    release(&d);
+    const int cells[2] = {2, 4};
+    for (int k = 0; k < 2; k++) {
+        smc_params q = p;
+        q.section.layer_rule = SMC_LAYER_GAUSS;
+        q.section.sma_cells = cells[k];
+        smc_error e = {0, ""};
+        smc_model *m;
+        smc_protocol *pr;
+        smc_trajectory *tr;
+        smc_metrics mt;
+        double lo = 1;
+        cr_assert_eq(smc_model_alloc(&q, &m, &e), SMC_OK, "%s", e.msg);
+        cr_assert_eq(smc_protocol_alloc(&q, &pr, &e), SMC_OK, "%s", e.msg);
+        smc_solve_opts o = {.samples = (size_t)q.output.samples_per_cycle * q.protocol.cycles,
+                            .on_sample = lowest_xi, .progress_user = &lo};
+        cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+        cr_assert_eq(smc_metrics_compute(tr, pr, q.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
+        cr_log_info("%d gauss wire cells: hot %.6f mm (%.2e off), lowest xi %.3e", cells[k], mt.max_deflection_mm,
+                    fabs(mt.max_deflection_mm - hot), lo);
+        cr_expect_geq(lo, -1e-6, "%d cells: xi %.3e", cells[k], lo);
+        cr_expect_lt(fabs(mt.max_deflection_mm - hot), 1e-3, "%d cells: hot %.6f vs %.6f mm", cells[k],
+                     mt.max_deflection_mm, hot);
+        smc_metrics_release(&mt);
+        smc_trajectory_free(tr);
+        smc_protocol_free(pr);
+        smc_model_free(m);
+    }
+}
