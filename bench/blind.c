@@ -30,8 +30,9 @@
 static const char *const labels[BLIND_NLABEL] = {"self_weight", "viscoelastic", "print_prestrain", "measurement",
                                                  "stress_free_temps", "nominal_refit"};
 
-/* The nominal model's numerical settings (coarse sections keep a case near 20 s). */
-static const char *const model_sets = "section.sma_cells=8 section.smp_thickness_cells=12 output.samples_per_cycle=120";
+/* The nominal model's numerical settings (the config's gauss sections, 2 wire +
+ * 4 SMP cells, and coarse output keep a case near 20 s). */
+static const char *const model_sets = "output.samples_per_cycle=120";
 /* Training and held-out drives: 30 s + 30 s to 100 degC, and a faster, cooler 15 s + 15 s to 90 degC. */
 static const char *const drives[2] = {"protocol.heat_time_s=30 protocol.cool_time_s=30 protocol.T_max_C=100 protocol.cycles=2",
                                       "protocol.heat_time_s=15 protocol.cool_time_s=15 protocol.T_max_C=90 protocol.cycles=2"};

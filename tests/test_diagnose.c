@@ -25,9 +25,9 @@
 static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(diagnose, .init = setup);
 
-/* The blind suite's design: the self-accommodated strip, coarse sections,
- * 2 cycles of 30 s + 30 s. */
-static const char *const coarse = "section.sma_cells=8 section.smp_thickness_cells=12 output.samples_per_cycle=120";
+/* The blind suite's design: the self-accommodated strip on its config's
+ * gauss sections (2 wire + 4 SMP cells), 2 cycles of 30 s + 30 s. */
+static const char *const coarse = "output.samples_per_cycle=120";
 static const char *const drive = "protocol.heat_time_s=30 protocol.cool_time_s=30 protocol.cycles=2";
 
 static void apply(smc_params *p, const char *sets)
@@ -229,12 +229,12 @@ Test(diagnose, an_effect_outside_the_candidates_stays_unexplained, .timeout = 18
 }
 
 /* The paper's explanation of its own gap: data from the heat-transfer model
- * under the 2.2 A drive (coarse cells), the nominal isothermal model following
+ * under the 2.2 A drive (a coarse 8 x 6 heat grid), the nominal isothermal model following
  * the measured surface temperature.  The diagnosis names heat transfer, finds
  * the gap in the cooling phases, and the shrink is above 90 %. */
 Test(diagnose, heat_transfer_explains_the_isothermal_gap, .timeout = 300)
 {
-    const char *cells = "section.sma_cells=8 section.smp_thickness_cells=6 section.smp_width_cells=8";
+    const char *cells = "section.smp_thickness_cells=6 section.smp_width_cells=8";
     smc_params truth = nominal("configs/paper-experiment.ini", cells);
     smc_params iso = truth;
     apply(&iso, "thermal.model=isothermal protocol.kind=ramp");

@@ -207,12 +207,16 @@ Test(paper, five_cycles_repeat_and_are_periodic, .timeout = 60)
 /* Accuracy per fibre (section.layer_rule = gauss): the paper cycle on 2 wire
  * and 4 SMP cells (4 + 8 fibres) at the paper's tolerances against 32 + 32
  * cells (64 + 64 fibres) at rtol 1e-10: hot and settled deflection within
- * 1e-3 mm (measured < 1e-6 and 3.3e-6 mm); the midpoint default (20 + 24
- * fibres) is logged beside it (measured 1.8e-3 mm off in the hot deflection). */
+ * 1e-3 mm (measured < 1e-6 and 3.3e-6 mm); the midpoint rule on 20 + 24
+ * cells (the registry's default) is logged beside it (measured 1.8e-3 mm off
+ * in the hot deflection). */
 Test(paper, gauss_layers_reach_the_refined_cycle_on_few_cells, .timeout = 120)
 {
-    smc_params p = paper(), q = p;
-    run def = simulate(&p);
+    smc_params p = paper(), q = p, mid = p;
+    mid.section.layer_rule = SMC_LAYER_MIDPOINT;
+    mid.section.sma_cells = 20;
+    mid.section.smp_thickness_cells = 24;
+    run def = simulate(&mid);
     p.section.layer_rule = q.section.layer_rule = SMC_LAYER_GAUSS;
     p.section.sma_cells = 2;
     p.section.smp_thickness_cells = 4;
@@ -222,7 +226,7 @@ Test(paper, gauss_layers_reach_the_refined_cycle_on_few_cells, .timeout = 120)
     run few = simulate(&p), ref = simulate(&q);
     double dh = fabs(few.mt.max_deflection_mm - ref.mt.max_deflection_mm);
     double ds = fabs(few.mt.settled_deflection_mm - ref.mt.settled_deflection_mm);
-    cr_log_info("gauss 2 + 4 cells: hot %.6f mm, settled %.3e mm; reference %.6f / %.3e mm; midpoint default %.6f mm "
+    cr_log_info("gauss 2 + 4 cells: hot %.6f mm, settled %.3e mm; reference %.6f / %.3e mm; midpoint 20 + 24 %.6f mm "
                 "(%.2e off)", few.mt.max_deflection_mm, few.mt.settled_deflection_mm, ref.mt.max_deflection_mm,
                 ref.mt.settled_deflection_mm, def.mt.max_deflection_mm,
                 fabs(def.mt.max_deflection_mm - ref.mt.max_deflection_mm));

@@ -364,18 +364,20 @@ static void lowest_xi(void *user, const smc_model *m, double t, const double *y,
  * 3e-9 mm).  Before fibres had to turn between the branches through the
  * elastic state (src/model.c decide_sma), a fibre that left the reverse band
  * at A_f with xi = 0.025 went forward with xi' < 0: xi -0.078 (2 cells) and
- * -0.062 with a 27.56 mm hot deflection (4 cells).  The midpoint default is
- * logged beside (measured 0.030 mm off). */
+ * -0.062 with a 27.56 mm hot deflection (4 cells).  20 midpoint wire layers
+ * (the registry's) are logged beside (measured 0.030 mm off). */
 Test(thermal, gauss_wire_cells_keep_xi_in_range_in_the_paper_experiment, .timeout = 120)
 {
-    smc_params p = load("configs/paper-experiment.ini"), ref = p;
+    smc_params p = load("configs/paper-experiment.ini"), ref = p, mid = p;
+    mid.section.layer_rule = SMC_LAYER_MIDPOINT;
+    mid.section.sma_cells = 20;
     ref.section.layer_rule = SMC_LAYER_GAUSS;
     ref.section.sma_cells = 16;
     ref.solver.rtol = 1e-8;
     ref.solver.atol = 1e-10;
-    run r = simulate(&ref), d = simulate(&p);
+    run r = simulate(&ref), d = simulate(&mid);
     double hot = r.mt.max_deflection_mm;
-    cr_log_info("experiment: reference (16 gauss wire cells, rtol 1e-8) hot %.6f mm; midpoint default %.6f mm", hot,
+    cr_log_info("experiment: reference (16 gauss wire cells, rtol 1e-8) hot %.6f mm; 20 midpoint layers %.6f mm", hot,
                 d.mt.max_deflection_mm);
     release(&r);
     release(&d);
