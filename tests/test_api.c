@@ -425,13 +425,30 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
 static const char *const opt_metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
 static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
 
-/* The optimiser example's start: the self-accommodated strip, 2 cycles. */
+/* The sections the gradient checks against whole-run differences were
+ * measured on: 20 + 24 midpoint layers.  On the shipped 2 + 4 gauss cells a
+ * fibre is a quarter of the wire and whole-run differences carry event noise
+ * of about 1e-3 relative (measured: d max / d offset at the top face 1.1e-3
+ * off, d stroke / d thickness 1.5e-3 off the extrapolated differences, which
+ * then converge only in a ratio of 1.4 instead of 4), which these checks of
+ * the sensitivities cannot tell from an error. */
+static void fine_sections(smc_actuator *a)
+{
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_set_text(a, "section.layer_rule", "midpoint", &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "section.sma_cells", 20, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "section.smp_thickness_cells", 24, &e), SMC_OK, "%s", e.msg);
+}
+
+/* The optimiser example's start: the self-accommodated strip, 2 cycles (on
+ * fine_sections). */
 static smc_actuator *optimiser_start(void)
 {
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK, "%s", e.msg);
+    fine_sections(a);
     return a;
 }
 
@@ -601,6 +618,7 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    fine_sections(a);
     /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (16) elements; on
      * them the differences at the default rtol scatter by 2e-3 (event
      * location), hence rtol 1e-8 for this part */
