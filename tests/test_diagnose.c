@@ -649,8 +649,9 @@ static void expect_one_prefix(const char *err)
  * against 0.92): the answer in the first lines in two sentences; "no help"
  * with the reason in report.md and on stderr; the parameter behind
  * identifiable: no named; the runs labelled training and held-out; one
- * prefix on stderr; progress lines inside a candidate (--progress-s 0.5,
- * nominal_refit's starts take 3-6 s each).  About 20 s. */
+ * prefix on stderr; progress lines inside a candidate (--progress-s 0.1, the
+ * smallest allowed: on the shipped gauss sections the whole test takes about
+ * 2 s).  The figures above are from the 20 + 24 midpoint layers. */
 Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeout = 120)
 {
     char dir[FX_DIR], train[FX_PATH], hold[FX_PATH], out[FX_PATH + 8], path[FX_PATH + 32];
@@ -665,7 +666,7 @@ Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeou
         cr_assert_eq(fx_run_smc(dir, synth), 0);
     }
     const char *diag[] = {"diagnose", "configs/paper.ini", train, "--holdout", hold, "--only",
-                          "measurement,nominal_refit,stress_free_temps", "--threads", "1", "--progress-s", "0.5",
+                          "measurement,nominal_refit,stress_free_temps", "--threads", "1", "--progress-s", "0.1",
                           "--out", out, NULL};
     cr_assert_eq(fx_run_smc(dir, diag), 0);
     snprintf(path, sizeof path, "%s/report.md", out);
