@@ -1,5 +1,5 @@
 /* Diagnosis benchmark (make bench): one 3-cycle run of the blind design
- * (self-accommodated strip, coarse sections, 30 s + 30 s cycles) with a
+ * (self-accommodated strip on its config's gauss sections, 30 s + 30 s cycles) with a
  * hidden viscoelastic SMP and 0.2 mm noise, diagnosed with every default
  * candidate on all CPUs.  Target: under 60 s on the 2-core machine. */
 #include <stdio.h>
@@ -14,7 +14,7 @@
 #include "smc/model.h"
 #include "smc/solver.h"
 
-static const char *const sets[] = {"section.sma_cells=8", "section.smp_thickness_cells=12", "output.samples_per_cycle=120",
+static const char *const sets[] = {"output.samples_per_cycle=120",
                                    "protocol.heat_time_s=30", "protocol.cool_time_s=30", "protocol.cycles=3"};
 static const char *const hidden[] = {"effects.viscoelastic=on", "effects.visco_modulus_MPa=400", "effects.visco_tau_s=5"};
 

@@ -12,37 +12,74 @@ static double tanh_diff(double a, double b)
     return tanh(a) - tanh(b);
 }
 
-static double zeta_raw(const smc_smp_params *p, double T)
+/* (P3) with x = u T_g - v T, y = v (T_h - T), b = u T_g - v T_h, c = u T_g - v T_l:
+ * zeta = -(tanh x - tanh b) / (tanh b - tanh c) = -sinh y / (cosh x cosh b D),
+ * D = tanh b - tanh c; d zeta/dT = v / (cosh^2 x D); d ln zeta/dT =
+ * v tanh x - v / tanh y.  The hyperbolic functions of x and y come from one
+ * expm1 each (sinh y = e (e + 2) / 2 (e + 1) with e = expm1 y, accurate at
+ * small y; cosh, tanh likewise): five calls for the eighteen of evaluating
+ * each function on its own, where heat transfer evaluates them for every cell
+ * at every residual.  Outside |x|, |y|, |b|, |c| < 300 the tanh forms take over. */
+typedef struct {
+    double zeta_raw, dzeta_dT, dlogzeta_dT;
+} zeta_parts;
+
+/* sinh and cosh from expm1 |x| (e^|x| = 1 + expm1 |x| keeps its digits; at
+ * x < 0 the e^x = 1 + expm1 x of a negative x would lose them: 1.5e-7 at
+ * x = -19).  |x| < 300: e^(2|x|) stays finite. */
+static void hyperbolic(double x, double *sh, double *ch)
 {
-    double a = p->u_per_C * p->Tg_C;
-    return -tanh_diff(a - p->v_per_C * T, a - p->v_per_C * p->Th_C) /
-           tanh_diff(a - p->v_per_C * p->Th_C, a - p->v_per_C * p->Tl_C);
+    double e = expm1(fabs(x)), g = e + 1.0;
+    *sh = copysign(e * (e + 2.0) / (2.0 * g), x);
+    *ch = (g * g + 1.0) / (2.0 * g);
+}
+
+static void zeta_eval(const smc_smp_params *p, double T, zeta_parts *z)
+{
+    double v = p->v_per_C, a = p->u_per_C * p->Tg_C, x = a - v * T, y = v * (p->Th_C - T);
+    double b = a - v * p->Th_C, c = a - v * p->Tl_C;
+    if (!(fabs(x) < 300 && fabs(y) < 300 && fabs(b) < 300 && fabs(c) < 300)) {
+        double D = tanh_diff(b, c), cx = cosh(x);
+        z->zeta_raw = -tanh_diff(x, b) / D;
+        z->dzeta_dT = v / (cx * cx * D);
+        z->dlogzeta_dT = y > 0 ? -v / tanh(y) + v * tanh(x) : 0.0;
+        return;
+    }
+    double shx, chx, shy, chy, shb, chb, shc, chc, shd, chd;
+    hyperbolic(x, &shx, &chx);
+    hyperbolic(y, &shy, &chy);
+    hyperbolic(b, &shb, &chb);
+    hyperbolic(c, &shc, &chc);
+    hyperbolic(b - c, &shd, &chd);
+    double D = shd / (chb * chc);
+    z->zeta_raw = -shy / (chx * chb * D);
+    z->dzeta_dT = v / (chx * chx * D);
+    z->dlogzeta_dT = y > 0 ? -v * chy / shy + v * shx / chx : 0.0;
+}
+
+static double clip01(double z)
+{
+    return z < 0 ? 0 : (z > 1 ? 1 : z);
 }
 
 double smc_smp_zeta(const smc_smp_params *p, double T)
 {
-    double z = zeta_raw(p, T);
-    return z < 0 ? 0 : (z > 1 ? 1 : z);
+    zeta_parts z;
+    zeta_eval(p, T, &z);
+    return clip01(z.zeta_raw);
 }
 
 double smc_smp_dzeta_dT(const smc_smp_params *p, double T)
 {
-    double z = zeta_raw(p, T);
-    if (z <= 0 || z >= 1)
-        return 0.0;
-    double a = p->u_per_C * p->Tg_C, c = cosh(a - p->v_per_C * T);
-    double den = tanh_diff(a - p->v_per_C * p->Th_C, a - p->v_per_C * p->Tl_C);
-    return p->v_per_C / (c * c * den);
+    zeta_parts z;
+    zeta_eval(p, T, &z);
+    return z.zeta_raw <= 0 || z.zeta_raw >= 1 ? 0.0 : z.dzeta_dT;
 }
 
-/* d ln(zeta)/dT in closed form, so heating never divides by a vanishing zeta:
- * zeta = sinh(v (T_h - T)) / (cosh(a - v T) cosh(a - v T_h) D). */
-static double dlogzeta_dT(const smc_smp_params *p, double T)
+/* d ln(zeta)/dT in closed form, so heating never divides by a vanishing zeta. */
+static double dlogzeta_dT(const smc_smp_params *p, const zeta_parts *z, double T)
 {
-    double v = p->v_per_C, x = v * (p->Th_C - T);
-    if (T <= p->Tl_C || x <= 0)
-        return 0.0;
-    return -v / tanh(x) + v * tanh(p->u_per_C * p->Tg_C - v * T);
+    return T <= p->Tl_C ? 0.0 : z->dlogzeta_dT;
 }
 
 double smc_smp_modulus(const smc_smp_params *p, double zeta)
@@ -107,10 +144,12 @@ int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigm
 
 void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th)
 {
+    zeta_parts z;
+    zeta_eval(p, T, &z);
     th->T = T;
-    th->zeta = smc_smp_zeta(p, T);
-    th->dzeta_dT = smc_smp_dzeta_dT(p, T);
-    th->dlogzeta_dT = dlogzeta_dT(p, T);
+    th->zeta = clip01(z.zeta_raw);
+    th->dzeta_dT = z.zeta_raw <= 0 || z.zeta_raw >= 1 ? 0.0 : z.dzeta_dT;
+    th->dlogzeta_dT = dlogzeta_dT(p, &z, T);
     th->C = smc_smp_modulus(p, th->zeta);
 }
 
