@@ -22,6 +22,7 @@ struct smc_model {
     double load_scale;
     const smc_protocol *pr;
     double T_const;
+    double t_from;           /* start of the step sequence: the drive's side at knots (smc_model_set_drive_from) */
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
     double *N, *M, *dN, *dM; /* per element workspace */
@@ -104,6 +105,7 @@ static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
                                       : 0.0;
     m->load_scale = 1.0;
     m->T_const = p->protocol.room_temperature_C;
+    m->t_from = INFINITY; /* right-continuous drive until a solver says where its steps start */
     *out = m;
     return SMC_OK;
 }
@@ -264,10 +266,20 @@ void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_co
     m->T_const = T_const_C;
 }
 
+void smc_model_set_drive_from(smc_model *m, double t_from)
+{
+    m->t_from = t_from;
+}
+
+double smc_model_drive_from(const smc_model *m)
+{
+    return m->t_from;
+}
+
 double smc_model_temperature(const smc_model *m, double t, double *T_dot)
 {
     if (m->pr)
-        return smc_protocol_eval(m->pr, t, T_dot);
+        return smc_protocol_eval_from(m->pr, m->t_from, t, T_dot);
     if (T_dot)
         *T_dot = 0.0;
     return m->T_const;
@@ -330,7 +342,7 @@ static void drive_eval(smc_model *m, double t, const double *y, const double *yp
 {
     double rate;
     d->T_amb = smc_model_temperature(m, t, &rate);
-    d->I = m->pr ? smc_protocol_current(m->pr, t) : 0.0;
+    d->I = m->pr ? smc_protocol_current_from(m->pr, m->t_from, t) : 0.0;
     if (!m->th) {
         m->Ts[0] = d->T_amb;
         m->Tds[0] = rate;
@@ -738,6 +750,7 @@ int smc_model_copy_modes(smc_model *dst, const smc_model *src)
     memcpy(dst->pin, src->pin, nf * sizeof *dst->pin);
     memcpy(dst->mode_slot, src->mode_slot, src->nslot * sizeof *dst->mode_slot);
     dst->wire_rate = src->wire_rate;
+    dst->t_from = src->t_from;
     return SMC_OK;
 }
 

@@ -174,19 +174,31 @@ static size_t segment(const smc_protocol *pr, double t)
     return lo;
 }
 
-/* Knot-interpolated value at t and its rate. */
-static double knot_value(const smc_protocol *pr, double t, double *T_dot)
+/* The segment a step from t_from reaches t in: a knot at t > t_from closes
+ * the segment before it (left-continuous), at t <= t_from it opens the next
+ * (right-continuous).  The tolerance is the solver's breakpoint test. */
+static size_t segment_from(const smc_protocol *pr, double t_from, double t, int *left)
 {
-    size_t k = segment(pr, t);
+    size_t k = segment(pr, t), j = t >= pr->t[pr->n - 1] ? pr->n - 1 : k;
+    *left = t > t_from && pr->t[j] > t_from && j > 0 && t - pr->t[j] <= 1e-9 * (1 + fabs(t));
+    return *left && j == k ? k - 1 : k;
+}
+
+/* Knot-interpolated value at t and its rate, on the segment segment_from gives. */
+static double knot_value(const smc_protocol *pr, double t_from, double t, double *T_dot)
+{
+    int left;
+    size_t k = segment_from(pr, t_from, t, &left);
     double rate = (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
-    if (t >= pr->t[pr->n - 1])
+    int after = left ? t > pr->t[pr->n - 1] + 1e-9 * (1 + fabs(t)) : t >= pr->t[pr->n - 1];
+    if (after)
         rate = 0; /* after the end the temperature holds */
     if (T_dot)
         *T_dot = rate;
     if (pr->step) {
         if (T_dot)
             *T_dot = 0;
-        return t >= pr->t[pr->n - 1] ? pr->T[pr->n - 1] : pr->T[k];
+        return after ? pr->T[pr->n - 1] : pr->T[k];
     }
     double tc = t < pr->t[0] ? pr->t[0] : (t > pr->t[pr->n - 1] ? pr->t[pr->n - 1] : t);
     return pr->T[k] + (tc - pr->t[k]) * (pr->T[k + 1] - pr->T[k]) / (pr->t[k + 1] - pr->t[k]);
@@ -194,17 +206,27 @@ static double knot_value(const smc_protocol *pr, double t, double *T_dot)
 
 double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot)
 {
+    return smc_protocol_eval_from(pr, INFINITY, t, T_dot);
+}
+
+double smc_protocol_current(const smc_protocol *pr, double t)
+{
+    return smc_protocol_current_from(pr, INFINITY, t);
+}
+
+double smc_protocol_eval_from(const smc_protocol *pr, double t_from, double t, double *T_dot)
+{
     if (pr->is_current) {
         if (T_dot)
             *T_dot = 0;
         return pr->room_C;
     }
-    return knot_value(pr, t, T_dot);
+    return knot_value(pr, t_from, t, T_dot);
 }
 
-double smc_protocol_current(const smc_protocol *pr, double t)
+double smc_protocol_current_from(const smc_protocol *pr, double t_from, double t)
 {
-    return pr->is_current ? knot_value(pr, t, NULL) : 0.0;
+    return pr->is_current ? knot_value(pr, t_from, t, NULL) : 0.0;
 }
 
 double smc_protocol_t_end(const smc_protocol *pr)

@@ -388,6 +388,7 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
     realtype h = 0;
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
+    smc_model_set_drive_from(w->m, t); /* from here on: the segment after t */
     w->jt = NAN; /* the modes may change: the cached dF/dy with them */
     int entered = 0, rc = correct_algebraic(w, t, err), jump = 0;
     if (!rc && w->ns && IDAGetSens(w->ida, &(realtype){t}, w->yS))
@@ -890,9 +891,14 @@ static void record(ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
     s->deflection_mm = smc_beam_deflection(b, y);
     s->kappa_mid_per_mm = smc_beam_kappa(b, y, b->ne / 2);
     smc_model_means(w->m, t, y, &s->xi_mean, &s->zeta_mean);
+    /* a sample at a knot reports the drive after it, as current_A (the step
+     * that ended there integrated the one before) */
+    double t_from = smc_model_drive_from(w->m);
+    smc_model_set_drive_from(w->m, t);
     smc_model_thermal_sample(w->m, t, y, N_VGetArrayPointer(w->yp), &s->heat);
     if (o->on_sample)
         o->on_sample(o->progress_user, w->m, t, y, N_VGetArrayPointer(w->yp));
+    smc_model_set_drive_from(w->m, t_from);
     if (!is_shape_time(o, t))
         return;
     size_t k = tr->nshape++;
@@ -1009,6 +1015,9 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
     if (!rc && (traj_alloc(tr, nout, o->nshape_times, 4 * (size_t)smc_model_beam(m)->ne + 1) ||
                 traj_alloc_map(tr, smc_model_section(m), o->nshape_times)))
         rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    /* steps from t0 integrate the segments after each knot they start at and
+     * before each they end at (a restart moves this on) */
+    smc_model_set_drive_from(m, tout ? tout[0] : 0.0);
     if (!rc) /* loads (self-weight) or frozen strains may leave the flat start out of balance */
         rc = correct_algebraic(&w, tout[0], err);
     if (!rc) {
@@ -1031,6 +1040,7 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
         rc = smc_measurement_apply(smc_model_params(m), tr, err);
     /* the protocol is the caller's: do not keep pointing at it */
     smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
+    smc_model_set_drive_from(m, INFINITY);
     w.st.wall_s = now_s() - t_start;
     tr->stats = w.st;
     tr->nstates = smc_model_size(m);

@@ -34,15 +34,17 @@ typedef struct {
  * runs with SMC_TEST_RTOL=1e-9 (atol 1e-11) in the environment: the
  * integration error of each figure (what a tolerance of 10x it leaves room
  * for; a change of the physics moves the figures by more). */
-static run simulate(const smc_params *p0)
+static run simulate_rtol(const smc_params *p0, double rtol)
 {
     run r = {0};
     smc_error e = {0, ""};
     smc_model *m;
     smc_protocol *pr;
     smc_params pp = *p0, *p = &pp;
-    if (getenv("SMC_TEST_RTOL") && *getenv("SMC_TEST_RTOL")) {
-        pp.solver.rtol = atof(getenv("SMC_TEST_RTOL"));
+    if (rtol <= 0 && getenv("SMC_TEST_RTOL") && *getenv("SMC_TEST_RTOL"))
+        rtol = atof(getenv("SMC_TEST_RTOL"));
+    if (rtol > 0) {
+        pp.solver.rtol = rtol;
         pp.solver.atol = 1e-2 * pp.solver.rtol;
     }
     cr_assert_eq(smc_params_validate(p, &e), SMC_OK, "%s", e.msg);
@@ -55,6 +57,9 @@ static run simulate(const smc_params *p0)
     smc_model_free(m);
     return r;
 }
+
+/* At the config's tolerances, or SMC_TEST_RTOL's. */
+static run simulate(const smc_params *p0) { return simulate_rtol(p0, 0); }
 
 static void release(run *r)
 {
@@ -95,9 +100,12 @@ Test(thermal, energy_balance_closes, .timeout = 60)
  * with the austenite resistivity, on both electrical and thermal sections
  * (thermal.wire_section): the mechanical square (A = d^2, P = 4 d: 165.863
  * degC) and the round wire (pi d^2/4, pi d: 252.737 degC, I^2 R'/(hP) 16/pi^2
- * times the square's).  Measured difference 6.2e-4 K (square; 3.4e-5 K at
- * rtol 1e-9) and 2.4e-4 K (round); asserted to 6e-3 K (it was 0.5 % of the
- * rise, 0.7 K, on the square alone). */
+ * times the square's).  Measured difference 3.0e-4 K (square; 4.9e-5 K at
+ * rtol 1e-9) and 3.1e-4 K (round), on 2 gauss wire cells; asserted to 6e-3 K
+ * (it was 0.5 % of the rise, 0.7 K, on the square alone).  The sample at
+ * 120 s is the switch-off: before the step ending there integrated the drive
+ * after it (src/protocol.c segment_from), the current was off at its end and
+ * the wire 7.5e-3 K too cold. */
 #define BARE_WIRE_TOL_K 6e-3
 Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
 {
@@ -221,11 +229,15 @@ Test(thermal, slab_transient_matches_series_at_order_2, .timeout = 60)
 
 /* Very high conductivity and film coefficients with the ambient following the
  * paper's ramp: the cross-section follows the uniform temperature, and max and
- * settled deflection equal the isothermal model's (17.864 / 14.436 mm).
- * Measured differences 1.7e-6 / 5.4e-5 mm; asserted to 2e-5 / 6e-4 mm (10x;
- * it was 1 % of the max, 0.18 mm). */
-#define HIGH_K_TOL_MAX_MM 2e-5
-#define HIGH_K_TOL_SETTLED_MM 6e-4
+ * settled deflection equal the isothermal model's (17.866 / 14.440 mm).  Both
+ * runs at rtol 1e-8 (not SMC_TEST_RTOL: the conduction run fails at t = 60 s
+ * at rtol 3e-9 and 1e-9): at the default 1e-6 each settled figure is 1.6e-4 mm
+ * off its converged value, which would hide the limit.  Measured differences
+ * 4e-9 / 2.6e-6 mm (at rtol 2e-9: 9e-9 / 9e-7 mm); asserted to 1e-7 / 3e-5 mm
+ * (10x the larger; it was 1 % of the max, 0.18 mm). */
+#define HIGH_K_RTOL 1e-8
+#define HIGH_K_TOL_MAX_MM 1e-7
+#define HIGH_K_TOL_SETTLED_MM 3e-5
 Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
 {
     smc_params iso = load("configs/paper-self-accommodated.ini"), p = iso;
@@ -234,8 +246,8 @@ Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
     p.thermal.h_top_W_per_m2K = p.thermal.h_bottom_W_per_m2K = p.thermal.h_side_W_per_m2K = 1e7;
     p.thermal.contact_W_per_m2K = 1e9;
     p.section.smp_width_cells = 2;
-    run a = simulate(&iso), b = simulate(&p);
-    cr_log_info("isothermal: max %.6f settled %.6f mm; conduction (k, h -> inf): max %.6f settled %.6f mm "
+    run a = simulate_rtol(&iso, HIGH_K_RTOL), b = simulate_rtol(&p, HIGH_K_RTOL);
+    cr_log_info("isothermal: max %.9f settled %.9f mm; conduction (k, h -> inf): max %.9f settled %.9f mm "
                 "(differences %.2e, %.2e mm)", a.mt.max_deflection_mm, a.mt.settled_deflection_mm, b.mt.max_deflection_mm,
                 b.mt.settled_deflection_mm, b.mt.max_deflection_mm - a.mt.max_deflection_mm,
                 b.mt.settled_deflection_mm - a.mt.settled_deflection_mm);
@@ -253,15 +265,17 @@ Test(thermal, high_conductivity_limit_is_the_isothermal_model, .timeout = 120)
  * figure is asserted to 10x its measured error (the difference to
  * SMC_TEST_RTOL=1e-9 and, for the interpolated ones, to 0.05 ms samples:
  * SMC_TEST_SAMPLES=40020), or a floor of 1e-5 where that is below 1e-6. */
-/* The round wire's electrical section (paper-experiment.ini: thermal.wire_section = round).
+/* The round wire's electrical section (paper-experiment.ini: thermal.wire_section = round),
+ * 2 gauss wire cells (section.layer_rule = gauss; on 20 midpoint wire layers
+ * they were 0.145493, 17.896254 and 14.497710 mm).
  *                        figure      tolerance  measured error */
-#define EXP_T_AF_S        0.620486, 9e-4   /* 8.1e-5 s rtol, 5e-6 s sampling (0.05 ms) */
+#define EXP_T_AF_S        0.620506, 9.1e-4 /* 9.1e-5 s rtol, 2.7e-6 s sampling (0.05 ms) */
 #define EXP_RUB_AF        0.0,      1e-5   /* 0: floor */
-#define EXP_D_AF_MM       0.145493, 1e-4   /* 9e-6 mm rtol, 1e-6 mm sampling */
+#define EXP_D_AF_MM       0.144323, 1.4e-4 /* 1.4e-5 mm rtol, 7.3e-7 mm sampling */
 #define EXP_RUB_END       1.0,      1e-5   /* 0: floor */
-#define EXP_MAX_MM        17.896254, 2e-4  /* 1.6e-5 mm rtol */
-#define EXP_SETTLED_H_MM  0.000145, 1e-5   /* 1e-6 mm: floor */
-#define EXP_SETTLED_SA_MM 14.497710, 8e-4  /* 7.2e-5 mm rtol */
+#define EXP_MAX_MM        17.865777, 1e-5  /* 2e-9 mm rtol: floor */
+#define EXP_SETTLED_H_MM  0.000145, 1e-5   /* 8.7e-7 mm: floor */
+#define EXP_SETTLED_SA_MM 14.439913, 1.1e-3 /* 1.08e-4 mm rtol */
 static void expect_figure(const char *what, double got, double want, double tol)
 {
     cr_log_info("%-32s %.6f (figure %.6f, tolerance %.1e)", what, got, want, tol);

@@ -65,7 +65,8 @@ enum { SMC_ROOT_ENTRY = 0, SMC_ROOT_RATE_EXIT = 1, SMC_ROOT_BAND_END = 2 };
  *  one reaching its band's far edge (SMC_ROOT_BAND_END: *xi_index is its
  *  unknown xi, which reaches 0 or 1 there; else (size_t)-1). */
 int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index);
-/** Copy the active set (SMA modes and pins, SMP branches) of src into dst,
+/** Copy the active set (SMA modes and pins, SMP branches; the drive's side,
+ * smc_model_set_drive_from) of src into dst,
  * a model of the same structure (a twin); SMC_EINVAL if the sizes differ. */
 int smc_model_copy_modes(smc_model *dst, const smc_model *src);
 /** The beam layout (owned by m). */
@@ -84,6 +85,14 @@ void smc_model_set_temperature(smc_model *m, const smc_protocol *pr, double T_co
 /** Temperature (degC; the ambient of a current drive) at t (s) from that
  * source, its rate (K/s) into *T_dot unless NULL (0 for a constant). */
 double smc_model_temperature(const smc_model *m, double t, double *T_dot);
+/** The time the integrator's steps start from (its last start or restart):
+ * the drive (temperature, rate, current) at a knot t > t_from is the segment's
+ * before it, the one the step ending there integrates; at t <= t_from the
+ * segment's after it.  INFINITY (the default): right-continuous everywhere.
+ * smc_model_copy_modes copies it with the active set. */
+void smc_model_set_drive_from(smc_model *m, double t_from);
+/** The time smc_model_set_drive_from set last (INFINITY by default). */
+double smc_model_drive_from(const smc_model *m);
 
 /** Stress-free flat start (prestrained SMA, SMP memorised flat). */
 void smc_model_initial_state(smc_model *m, double *y);
