@@ -18,21 +18,22 @@
 #include "smc/smp.h"
 #include "smc/solver.h"
 
-/* Figures docs/verification.md quotes, each asserted to 10x its measured error (the
- * difference to SMC_TEST_RTOL=1e-9; see the tests). */
-#define MINOR_MAX_MM 7.157658     /* 4.0e-5 mm */
-#define MINOR_SETTLED_MM 6.502868 /* 1.15e-4 mm */
+/* Figures docs/verification.md quotes, on the shipped sections (2 gauss wire
+ * cells + 4 gauss SMP cells), each asserted to about 10x its measured error
+ * (the difference to SMC_TEST_RTOL=1e-9; see the tests). */
+#define MINOR_MAX_MM 7.160880     /* 3.5e-5 mm */
+#define MINOR_SETTLED_MM 6.506144 /* 1.84e-4 mm */
 #define MINOR_TOL_MM 1.2e-3
-#define VISCO_SETTLED_60_MM 14.613478 /* 1.25e-4 mm */
-#define VISCO_SETTLED_6_MM 15.112412  /* 3.0e-5 mm */
+#define VISCO_SETTLED_60_MM 14.612566 /* the rtol 1e-9 value: the default rtol's is 1.5e-3 mm off (open) */
+#define VISCO_SETTLED_6_MM 15.109998  /* 1.54e-4 mm */
 #define VISCO_TOL_MM 1.3e-3
-#define GROUND_MAX_MM 17.076353     /* 4.0e-5 mm */
-#define GROUND_SETTLED_MM 12.442796 /* 4.8e-4 mm */
-#define GROUND_TOL_MM 5e-3
-#define PRESTRAIN_CURL_MM 0.270133   /* < 1e-6 mm: floor 1e-5 */
+#define GROUND_MAX_MM 17.080171     /* 1.2e-7 mm (against rtol 2e-9) */
+#define GROUND_SETTLED_MM 12.450774 /* 2.44e-4 mm (against rtol 2e-9) */
+#define GROUND_TOL_MM 2.5e-3
+#define PRESTRAIN_CURL_MM 0.269994   /* 8e-7 mm: floor 1e-5 */
 #define PRESTRAIN_CURL_TOL_MM 1e-5
-#define PRESTRAIN_OFFSET_MM 0.231717 /* 3.0e-5 mm */
-#define PRESTRAIN_OFFSET_TOL_MM 3e-4
+#define PRESTRAIN_OFFSET_MM 0.231556 /* 6.5e-6 mm */
+#define PRESTRAIN_OFFSET_TOL_MM 7e-5
 
 static smc_params load(const char *path)
 {
@@ -194,16 +195,33 @@ static double weighted_max(smc_params p, int ne, double rtol, int manual, double
     return d;
 }
 
+/* The hot strip of p (austenite wire, rubbery SMP) as an elastic strip:
+ * EI = EI_A + EI_r and natural curvature kn = kappa0 EI_A/EI (the section's
+ * fibre sums), weight w per length. */
+static void hot_strip(const smc_params *p, double *EI, double *kn, double *w)
+{
+    smc_section *sec;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_section_alloc(p, &sec, &e), SMC_OK, "%s", e.msg);
+    double EIA = smc_section_EI(sec, SMC_MAT_SMA, p->sma.E_A_MPa), EIr = smc_section_EI(sec, SMC_MAT_SMP, p->smp.E_r_MPa);
+    *EI = EIA + EIr;
+    *kn = -EIA / *EI / p->sma.shape_set_radius_mm;
+    *w = 1e-6 * p->effects.gravity_m_per_s2 *
+         (p->sma.density_g_per_cm3 * sec->area_sma_mm2 + p->smp.density_g_per_cm3 * sec->area_smp_mm2);
+    smc_section_free(sec);
+}
+
 /* The paper cycle with gravity opposing the bending, under refinement.  The
- * hot strip (austenite wire, rubbery SMP) is an elastic strip with natural
- * curvature kn = kappa0 EI_A/(EI_A + EI_r) (the section's fibre sums): its
- * elastica under w (above) gives 16.7190 mm (an independent review's own
- * shooting: 16.7190 mm at EI = 70.84 N mm^2, w = 2.404e-4 N/mm).  Measured:
- * 2 / 4 / 8 / 16 elements at rtol 1e-10 17.0816 / 16.7674 / 16.7244 /
- * 16.7194 mm, observed order 2.87, 3.10 (asserted in [2.5, 3.5]); 16 / 32 /
- * 64 elements at the default rtol within 4.1e-4 / 2e-5 / 1e-5 mm of the
- * elastica (asserted: 5e-4 mm, the issue's bound).  The 2 elements of
- * configs/paper.ini are 0.36 mm off, hence the minimum of 16 with a
+ * hot strip (hot_strip) under w: its elastica (above) gives 16.72378 mm on
+ * the shipped gauss section, whose EI (71.0086 N mm^2) is exact.  The
+ * shooting itself is held to an independent review's: 16.7190 mm on the 20
+ * wire + 24 SMP midpoint layers the review was done on (EI = 70.84 N mm^2,
+ * w = 2.404e-4 N/mm; midpoint layers lose each layer's own second moment).
+ * Measured: 2 / 4 / 8 / 16 elements at rtol 1e-10 17.08563 / 16.77213 /
+ * 16.72922 / 16.72420 mm, observed order 2.87, 3.10 (asserted in [2.5,
+ * 3.5]); 16 / 32 / 64 elements at the default rtol +4.3e-4 / -4.1e-5 /
+ * -5.5e-5 mm off the elastica (asserted: 5e-4 mm, the issue's bound).  The 2
+ * elements of configs/paper.ini are 0.36 mm off, hence the minimum of 16 with a
  * distributed load, which is refused below it.  The switch and the manual
  * load agree to 1e-9 mm (the switch's weight is the fibres' sum).  (The
  * 64-element run stopped with "mode switches chatter" at M_f before the two
@@ -213,19 +231,23 @@ static double weighted_max(smc_params p, int ne, double rtol, int manual, double
 Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 240)
 {
     smc_params p = load("configs/paper.ini");
-    smc_section *sec;
     smc_error e = {0, ""};
-    cr_assert_eq(smc_section_alloc(&p, &sec, &e), SMC_OK);
-    double EIA = smc_section_EI(sec, SMC_MAT_SMA, p.sma.E_A_MPa), EIr = smc_section_EI(sec, SMC_MAT_SMP, p.smp.E_r_MPa);
-    double EI = EIA + EIr, kn = -EIA / EI / p.sma.shape_set_radius_mm, L = p.geometry.length_mm;
-    double w = 1e-6 * p.effects.gravity_m_per_s2 * (p.sma.density_g_per_cm3 * sec->area_sma_mm2 + p.smp.density_g_per_cm3 * sec->area_smp_mm2);
-    smc_section_free(sec);
+    double EI, kn, w, L = p.geometry.length_mm;
+    smc_params pm = p; /* the review's section */
+    pm.section.layer_rule = SMC_LAYER_MIDPOINT;
+    pm.section.sma_cells = 20;
+    pm.section.smp_thickness_cells = 24;
+    hot_strip(&pm, &EI, &kn, &w);
+    double review = elastica_deflection(kn, EI, w, L);
+    cr_log_info("20 + 24 midpoint layers: EI = %.4f N mm^2, w = %.5e N/mm: elastica %.5f mm", EI, w, review);
+    cr_expect(fabs(review - 16.7190) < 1e-4, "elastica %.5f mm vs the review's 16.7190 mm", review);
+    hot_strip(&p, &EI, &kn, &w);
     double ref = elastica_deflection(kn, EI, w, L), ref0 = elastica_deflection(kn, EI, 0, L);
     double arc = (1 - cos(0.5 * kn * L)) / -kn; /* unloaded: the sagitta of the arc */
     cr_log_info("hot section EI = %.4f N mm^2, kn = %.6e 1/mm, w = %.5e N/mm: elastica %.5f mm (unloaded %.6f, arc %.6f)",
                 EI, kn, w, ref, ref0, arc);
     cr_expect(fabs(ref0 - arc) < 1e-9, "the shooting reproduces the unloaded arc");
-    cr_expect(fabs(ref - 16.7190) < 1e-4, "elastica %.5f mm vs the review's 16.7190 mm", ref);
+    cr_expect(fabs(ref - 16.72378) < 1e-5, "elastica %.5f mm on the shipped section", ref);
     double d[4];
     for (int k = 0; k < 4; k++)
         d[k] = weighted_max(p, 2 << k, 1e-10, 1, w);
@@ -542,7 +564,10 @@ static double deflection_at(const smc_params *p0, const double *times, double *o
  * 1 to cycle 2 by the recovered prestrain's curl, and not from cycle 2 to 3
  * (below 1 % of that change).  The figures in docs/verification.md, 0.270 mm of curl in
  * cycle 1 and a 0.232 mm offset in cycles 2 and 3, asserted to 10x their
- * measured error (PRESTRAIN_* above; they were not asserted). */
+ * measured error (PRESTRAIN_* above; they were not asserted).  On the 20 + 24
+ * midpoint layers they were 0.270133 / 0.231717 mm; 2 to 64 gauss wire cells
+ * and 64 + 64 midpoint layers give 0.269995 / 0.231549-0.231550 mm at rtol
+ * 1e-9. */
 Test(effects, print_prestrain_recovers_in_the_first_cycle_only, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -671,13 +696,25 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
 
 /* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
  * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
- * VISCO_SETTLED_6_MM with it (docs/verification.md 14.61 / 15.11 mm), measured error
- * 1.25e-4 / 3.0e-5 mm, asserted to 1.3e-3 mm (it was only a difference above
- * 0.1 mm).  Independent reference: section_cycle with a Maxwell branch in each
- * SMP fibre updated by its exact exponential over each step (strain linear in
- * time, tau at the step's mid temperature): 14.613609 / 15.112385 mm at dT =
- * 0.01 degC (0.005: 14.613614 / 15.112393; SMC_TEST_DT sets it), the model
- * -1.3e-4 / +2.7e-5 mm from it, asserted to the same 1.3e-3 mm. */
+ * VISCO_SETTLED_6_MM with it (docs/verification.md 14.61 / 15.11 mm), asserted to
+ * 1.3e-3 mm (it was only a difference above 0.1 mm).  Independent reference:
+ * section_cycle with a Maxwell branch in each SMP fibre updated by its exact
+ * exponential over each step (strain linear in time, tau at the step's mid
+ * temperature): 14.612572 / 15.110154 mm at dT = 0.01 degC (SMC_TEST_DT sets
+ * it), asserted to the same 1.3e-3 mm.  On the shipped sections (2 + 4 gauss
+ * cells) at rtol 1e-9 the model is 14.612566 / 15.110152 mm, -5.7e-6 /
+ * -2.6e-6 mm off the reference; at the default rtol 1e-6 / atol 1e-8 it is
+ * 14.614063 / 15.109998 mm, +1.50e-3 / -1.56e-4 mm off: the 60 s cycle FAILS
+ * the 1.3e-3 mm (open: an integration error, erratic in rtol -- 1e-3 mm at
+ * rtol 3e-6 and 1e-6, below 6e-5 mm at 2e-6, 1.5e-6, 1.2e-6, 8e-7, 5e-7;
+ * 5e-5 mm at rtol 1e-6 with atol 1e-9; the same runs on 8 or 24 gauss SMP
+ * cells, the same answer at rtol 1e-9, are 3e-5 / 6e-5 mm off at the
+ * default rtol).  On the 20 + 24 midpoint layers: 14.613606 / 15.112430 mm
+ * at the default rtol, -2.9e-6 / +4.5e-5 mm off their reference.  The
+ * section itself: 4 / 16 / 64 gauss wire cells give 14.616208 / 14.616468 /
+ * 14.616470 and 15.114235 / 15.114555 / 15.114556 mm, so the 2 shipped
+ * cells are 3.9e-3 / 4.4e-3 mm off the refined section (20 midpoint layers:
+ * 2.9e-3 / 2.2e-3). */
 Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -737,8 +774,13 @@ Test(effects, flat_strip_on_the_ground_stays_flat, .timeout = 60)
 
 /* The paper cycle resting on the ground (free ends, gravity, contact) against
  * the pin-roller model: max GROUND_MAX_MM, settled GROUND_SETTLED_MM (docs/verification.md
- * 17.08 / 12.44 mm; pin-roller without gravity 17.86 / 14.44), measured error
- * 4.0e-5 / 4.8e-4 mm, asserted to 5e-3 mm (it was only "lower"). */
+ * 17.08 / 12.45 mm; pin-roller without gravity 17.87 / 14.44), measured error
+ * 1.2e-7 / 2.44e-4 mm against SMC_TEST_RTOL=2e-9 (1.5e-9 agrees to 1e-7 mm;
+ * at 1e-9 the first step fails IDA's error test at t = 0 on this section, on
+ * the 20 + 24 midpoint layers at 3e-10), asserted to 2.5e-3 mm (it was only
+ * "lower").  On the 20 + 24 midpoint layers 17.076353 / 12.442796 mm, on 64 +
+ * 64 17.079972 / 12.450036 mm, on 2 to 64 gauss wire cells 17.080171 /
+ * 12.450529-12.450544 mm at rtol 2e-9: the midpoint layers converge to it. */
 Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
@@ -903,11 +945,16 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
 /* SMA minor loop: heating stops inside the reverse band (65 degC): the wire
  * recovers only part of its martensite, the strip bends part way and the
  * cycle completes and settles: max MINOR_MAX_MM, settled MINOR_SETTLED_MM
- * (docs/verification.md 7.16 / 6.50 mm), measured error 4.0e-5 / 1.15e-4 mm, asserted to
+ * (docs/verification.md 7.16 / 6.51 mm), measured error 3.5e-5 / 1.84e-4 mm, asserted to
  * 1.2e-3 mm (it was a 5-95 % window of the full cycle's max: 0.9-17 mm).
  * Against the independent section reference (section_cycle: return maps,
- * N = M = 0, dT 0.005 degC, converged to 2e-6 mm in dT): 4.0e-5 / 1.16e-4 mm
- * for the minor loop, and the full cycle likewise, to the same 1.2e-3 mm. */
+ * N = M = 0, dT 0.005 degC, converged to 2e-6 mm in dT): 3.6e-5 / 1.85e-4 mm
+ * for the minor loop, -2.0e-5 / 1.3e-4 mm for the full cycle, to the same
+ * 1.2e-3 mm.  The section itself: 16 gauss wire cells give 7.158428 /
+ * 6.503879 mm, 64 + 64 midpoint layers 7.158496 / 6.503934 mm (rtol 1e-9),
+ * so the 2 shipped gauss wire cells are +2.4e-3 / +2.1e-3 mm off the refined
+ * minor loop (the 20 + 24 midpoint layers, 7.157658 / 6.502868 mm: -8e-4 /
+ * -1.1e-3). */
 Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
 {
     smc_params p = load("configs/paper-self-accommodated.ini");
