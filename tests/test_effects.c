@@ -24,9 +24,9 @@
 #define MINOR_MAX_MM 7.160880     /* 3.5e-5 mm */
 #define MINOR_SETTLED_MM 6.506144 /* 1.84e-4 mm */
 #define MINOR_TOL_MM 1.2e-3
-#define VISCO_SETTLED_60_MM 14.612566 /* the rtol 1e-9 value: the default rtol's is 1.5e-3 mm off (open) */
-#define VISCO_SETTLED_6_MM 15.109998  /* 1.54e-4 mm */
-#define VISCO_TOL_MM 1.3e-3
+#define VISCO_SETTLED_60_MM 14.612569 /* at rtol 1e-7: 3e-6 mm off rtol 1e-9 */
+#define VISCO_SETTLED_6_MM 15.110148  /* at rtol 1e-7: 4e-6 mm off rtol 1e-9 */
+#define VISCO_TOL_MM 1e-4             /* 10x the reference's 5.7e-6 mm (and the rtol error) */
 #define GROUND_MAX_MM 17.080171     /* 1.2e-7 mm (against rtol 2e-9) */
 #define GROUND_SETTLED_MM 12.450774 /* 2.44e-4 mm (against rtol 2e-9) */
 #define GROUND_TOL_MM 2.5e-3
@@ -697,15 +697,16 @@ static void section_cycle(const smc_params *p, double dT, double *dmax, double *
 /* Rate dependence: a 6 s + 6 s cycle and a 60 s + 60 s cycle agree without
  * the Maxwell branch (1e-3 mm) and settle at VISCO_SETTLED_60_MM /
  * VISCO_SETTLED_6_MM with it (docs/verification.md 14.61 / 15.11 mm), asserted to
- * 1.3e-3 mm (it was only a difference above 0.1 mm).  Independent reference:
+ * VISCO_TOL_MM (it was only a difference above 0.1 mm), the runs with the
+ * branch at rtol 1e-7 / atol 1e-9 (why: below).  Independent reference:
  * section_cycle with a Maxwell branch in each SMP fibre updated by its exact
  * exponential over each step (strain linear in time, tau at the step's mid
  * temperature): 14.612572 / 15.110154 mm at dT = 0.01 degC (SMC_TEST_DT sets
  * it), asserted to the same 1.3e-3 mm.  On the shipped sections (2 + 4 gauss
  * cells) at rtol 1e-9 the model is 14.612566 / 15.110152 mm, -5.7e-6 /
  * -2.6e-6 mm off the reference; at the default rtol 1e-6 / atol 1e-8 it is
- * 14.614063 / 15.109998 mm, +1.50e-3 / -1.56e-4 mm off: the 60 s cycle FAILS
- * the 1.3e-3 mm (open: an integration error, erratic in rtol -- 1e-3 mm at
+ * 14.614068 / 15.110079 mm, +1.50e-3 / -7.5e-5 mm off, which the figures
+ * cannot hold to 10x (open: an integration error, erratic in rtol -- 1e-3 mm at
  * rtol 3e-6 and 1e-6, below 6e-5 mm at 2e-6, 1.5e-6, 1.2e-6, 8e-7, 5e-7;
  * 5e-5 mm at rtol 1e-6 with atol 1e-9; the same runs on 8 or 24 gauss SMP
  * cells, the same answer at rtol 1e-9, are 3e-5 / 6e-5 mm off at the
@@ -723,6 +724,8 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
         for (int k = 0; k < 2; k++) {
             p.effects.viscoelastic = v;
             p.protocol.heat_time_s = p.protocol.cool_time_s = k ? 6 : 60;
+            p.solver.rtol = v ? 1e-7 : 1e-6;
+            p.solver.atol = v ? 1e-9 : 1e-8;
             smc_metrics mt = run_metrics(&p);
             settled[v][k] = mt.settled_deflection_mm;
             smc_metrics_release(&mt);
