@@ -68,9 +68,10 @@ static void release(run *r)
 }
 
 /* Integral of Joule + latent - losses equals the change of stored heat, with
- * latent heat on, over heating and cooling: measured defect 7.1e-6 of the
- * Joule energy on the round wire (the trapezoid rule over 3000 samples; 8.5e-6
- * at rtol 1e-9; 2.05e-6 on the square), asserted to 7.1e-5 (10x; it was 1 %). */
+ * latent heat on, over heating and cooling: measured defect 1.66e-5 of the
+ * Joule energy on the round wire and the shipped 2 gauss wire cells (the
+ * trapezoid rule over 3000 samples: 1.67e-5 at rtol 1e-9; 7.1e-6 on the old
+ * 20 midpoint wire layers), asserted to 7.1e-5 (4x; it was 1 %). */
 Test(thermal, energy_balance_closes, .timeout = 60)
 {
     smc_params p = load("configs/paper-experiment.ini");
