@@ -82,6 +82,7 @@ bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_grad
 	sh scripts/bench-ir.sh $(BUILD)/bench_gradient
 	$(BUILD)/bench_diagnose
 	$(BUILD)/bench_sens_cost $(wildcard ../shared/data/blind-dev/nominal.ini)
+	sh scripts/bench-compare.sh
 
 # API reference from the headers' doc comments (doxygen is optional).
 docs:
