@@ -175,11 +175,11 @@ static double result_gap(const double *m0, const double *m, const double *d0, co
  * stepped ones: the plain run's code, bit-identical), and after a run at
  * another thickness and a set back.  A sensitivity run's states are not the
  * plain run's bit for bit (its corrector and event handling change IDA's
- * steps): measured 6.5e-5 mm (1 thread) and 1.7e-4 mm (2 threads) over the
- * four metrics and the deflection series, the integrator's event-location
- * noise on the settled deflection (plain runs at rtol 1e-6 and 1e-8 differ
- * by 9e-5 mm there); bound 5e-4 mm.  A stale result (the run at 2.5 mm) would
- * be more than 1e-2 mm off.  The result carries no sensitivities (they were
+ * steps): measured 1.7e-6 mm on one and on two threads over the four metrics
+ * and the deflection series on the shipped 2 + 4 gauss cells (6.5e-5 / 1.7e-4
+ * mm on the former 20 + 24 midpoint layers), the integrator's
+ * event-location noise; bound 2e-5 mm (10x).  A stale result (the run at 2.5
+ * mm) would be more than 1e-2 mm off.  The result carries no sensitivities (they were
  * of the gradient's keys, not of a request). */
 Test(api, a_gradient_call_leaves_the_runs_result, .timeout = 120)
 {
@@ -202,7 +202,7 @@ Test(api, a_gradient_call_leaves_the_runs_result, .timeout = 120)
         result_of(b, m, d, n);
         double gap = result_gap(m0, m, d0, d, n);
         cr_log_info("gradient call (%s): its result against the plain run's: %.3g mm", calls[c].what, gap);
-        cr_expect(calls[c].keys == fd_key ? gap == 0 : gap <= 5e-4, "%s: %.3g mm", calls[c].what, gap);
+        cr_expect(calls[c].keys == fd_key ? gap == 0 : gap <= 2e-5, "%s: %.3g mm", calls[c].what, gap);
         cr_expect_eq(smc_actuator_metric_sens(b, "max_deflection_mm", g, &e), SMC_EINVAL, "no sensitivities kept");
         smc_actuator_free(b);
     }
