@@ -175,11 +175,11 @@ static double result_gap(const double *m0, const double *m, const double *d0, co
  * stepped ones: the plain run's code, bit-identical), and after a run at
  * another thickness and a set back.  A sensitivity run's states are not the
  * plain run's bit for bit (its corrector and event handling change IDA's
- * steps): measured 6.5e-5 mm (1 thread) and 1.7e-4 mm (2 threads) over the
- * four metrics and the deflection series, the integrator's event-location
- * noise on the settled deflection (plain runs at rtol 1e-6 and 1e-8 differ
- * by 9e-5 mm there); bound 5e-4 mm.  A stale result (the run at 2.5 mm) would
- * be more than 1e-2 mm off.  The result carries no sensitivities (they were
+ * steps): measured 1.7e-6 mm on one and on two threads over the four metrics
+ * and the deflection series on the shipped 2 + 4 gauss cells (6.5e-5 / 1.7e-4
+ * mm on the former 20 + 24 midpoint layers), the integrator's
+ * event-location noise; bound 2e-5 mm (10x).  A stale result (the run at 2.5
+ * mm) would be more than 1e-2 mm off.  The result carries no sensitivities (they were
  * of the gradient's keys, not of a request). */
 Test(api, a_gradient_call_leaves_the_runs_result, .timeout = 120)
 {
@@ -202,7 +202,7 @@ Test(api, a_gradient_call_leaves_the_runs_result, .timeout = 120)
         result_of(b, m, d, n);
         double gap = result_gap(m0, m, d0, d, n);
         cr_log_info("gradient call (%s): its result against the plain run's: %.3g mm", calls[c].what, gap);
-        cr_expect(calls[c].keys == fd_key ? gap == 0 : gap <= 5e-4, "%s: %.3g mm", calls[c].what, gap);
+        cr_expect(calls[c].keys == fd_key ? gap == 0 : gap <= 2e-5, "%s: %.3g mm", calls[c].what, gap);
         cr_expect_eq(smc_actuator_metric_sens(b, "max_deflection_mm", g, &e), SMC_EINVAL, "no sensitivities kept");
         smc_actuator_free(b);
     }
@@ -425,13 +425,30 @@ Test(api, sensitivities_agree_with_finite_differences, .timeout = 120)
 static const char *const opt_metrics[2] = {"limit_stroke_mm", "settled_deflection_mm"};
 static const char *const opt_keys[2] = {"geometry.thickness_mm", "smp.Tg_C"};
 
-/* The optimiser example's start: the self-accommodated strip, 2 cycles. */
+/* The sections the gradient checks against whole-run differences were
+ * measured on: 20 + 24 midpoint layers.  On the shipped 2 + 4 gauss cells a
+ * fibre is a quarter of the wire and whole-run differences carry event noise
+ * of about 1e-3 relative (measured: d max / d offset at the top face 1.1e-3
+ * off, d stroke / d thickness 1.5e-3 off the extrapolated differences, which
+ * then converge only in a ratio of 1.4 instead of 4), which these checks of
+ * the sensitivities cannot tell from an error. */
+static void fine_sections(smc_actuator *a)
+{
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_actuator_set_text(a, "section.layer_rule", "midpoint", &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "section.sma_cells", 20, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_set(a, "section.smp_thickness_cells", 24, &e), SMC_OK, "%s", e.msg);
+}
+
+/* The optimiser example's start: the self-accommodated strip, 2 cycles (on
+ * fine_sections). */
 static smc_actuator *optimiser_start(void)
 {
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper-self-accommodated.ini", &a, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_actuator_set(a, "protocol.cycles", 2, &e), SMC_OK, "%s", e.msg);
+    fine_sections(a);
     return a;
 }
 
@@ -601,6 +618,7 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     smc_actuator *a;
     smc_error e = {0, ""};
     cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &a, &e), SMC_OK);
+    fine_sections(a);
     /* a distributed load needs SMC_MIN_LOADED_ELEMENTS (16) elements; on
      * them the differences at the default rtol scatter by 2e-3 (event
      * location), hence rtol 1e-8 for this part */

@@ -25,9 +25,9 @@
 static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(diagnose, .init = setup);
 
-/* The blind suite's design: the self-accommodated strip, coarse sections,
- * 2 cycles of 30 s + 30 s. */
-static const char *const coarse = "section.sma_cells=8 section.smp_thickness_cells=12 output.samples_per_cycle=120";
+/* The blind suite's design: the self-accommodated strip on its config's
+ * gauss sections (2 wire + 4 SMP cells), 2 cycles of 30 s + 30 s. */
+static const char *const coarse = "output.samples_per_cycle=120";
 static const char *const drive = "protocol.heat_time_s=30 protocol.cool_time_s=30 protocol.cycles=2";
 
 static void apply(smc_params *p, const char *sets)
@@ -229,12 +229,12 @@ Test(diagnose, an_effect_outside_the_candidates_stays_unexplained, .timeout = 18
 }
 
 /* The paper's explanation of its own gap: data from the heat-transfer model
- * under the 2.2 A drive (coarse cells), the nominal isothermal model following
+ * under the 2.2 A drive (a coarse 8 x 6 heat grid), the nominal isothermal model following
  * the measured surface temperature.  The diagnosis names heat transfer, finds
  * the gap in the cooling phases, and the shrink is above 90 %. */
 Test(diagnose, heat_transfer_explains_the_isothermal_gap, .timeout = 300)
 {
-    const char *cells = "section.sma_cells=8 section.smp_thickness_cells=6 section.smp_width_cells=8";
+    const char *cells = "section.smp_thickness_cells=6 section.smp_width_cells=8";
     smc_params truth = nominal("configs/paper-experiment.ini", cells);
     smc_params iso = truth;
     apply(&iso, "thermal.model=isothermal protocol.kind=ramp");
@@ -649,8 +649,9 @@ static void expect_one_prefix(const char *err)
  * against 0.92): the answer in the first lines in two sentences; "no help"
  * with the reason in report.md and on stderr; the parameter behind
  * identifiable: no named; the runs labelled training and held-out; one
- * prefix on stderr; progress lines inside a candidate (--progress-s 0.5,
- * nominal_refit's starts take 3-6 s each).  About 20 s. */
+ * prefix on stderr; progress lines inside a candidate (--progress-s 0.1, the
+ * smallest allowed: on the shipped gauss sections the whole test takes about
+ * 2 s).  The figures above are from the 20 + 24 midpoint layers. */
 Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeout = 120)
 {
     char dir[FX_DIR], train[FX_PATH], hold[FX_PATH], out[FX_PATH + 8], path[FX_PATH + 32];
@@ -665,7 +666,7 @@ Test(diagnose, command_report_answers_first_and_says_what_does_not_help, .timeou
         cr_assert_eq(fx_run_smc(dir, synth), 0);
     }
     const char *diag[] = {"diagnose", "configs/paper.ini", train, "--holdout", hold, "--only",
-                          "measurement,nominal_refit,stress_free_temps", "--threads", "1", "--progress-s", "0.5",
+                          "measurement,nominal_refit,stress_free_temps", "--threads", "1", "--progress-s", "0.1",
                           "--out", out, NULL};
     cr_assert_eq(fx_run_smc(dir, diag), 0);
     snprintf(path, sizeof path, "%s/report.md", out);
