@@ -137,15 +137,15 @@ static inline int fx_png_complete(const char *path)
     return fx_png_complete_size(path, NULL, NULL);
 }
 
-/* Run $SMC_BIN (default build/smc) with args (NULL-terminated, without
+/* Start $SMC_BIN (default build/smc) with args (NULL-terminated, without
  * argv[0]); stdout and stderr go to dir/stdout.txt and dir/stderr.txt.
- * Returns the exit status, or -1 if the program did not exit normally. */
-static inline int fx_run_smc(const char *dir, const char *const *args)
+ * Returns the child's pid (-1 if fork failed). */
+static inline pid_t fx_spawn_smc(const char *dir, const char *const *args)
 {
     const char *bin = getenv("SMC_BIN") ? getenv("SMC_BIN") : "build/smc";
     char out[FX_PATH], err[FX_PATH];
     const char *argv[32] = {bin};
-    int n = 1, status;
+    int n = 1;
     for (; args[n - 1] && n < 31; n++)
         argv[n] = args[n - 1];
     argv[n] = NULL;
@@ -160,6 +160,15 @@ static inline int fx_run_smc(const char *dir, const char *const *args)
         execv(bin, (char *const *)argv);
         _exit(127);
     }
+    return pid;
+}
+
+/* fx_spawn_smc and wait: the exit status, or -1 if the program did not exit
+ * normally. */
+static inline int fx_run_smc(const char *dir, const char *const *args)
+{
+    int status;
+    pid_t pid = fx_spawn_smc(dir, args);
     if (pid < 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status))
         return -1;
     return WEXITSTATUS(status);

@@ -9,32 +9,11 @@
 
 #include "fixtures.h"
 
-static const char *bin(void)
-{
-    return getenv("SMC_BIN") ? getenv("SMC_BIN") : "build/smc";
-}
-
 /* Start smc with args (NULL-terminated, argv[0] excluded), stdout and
  * stderr into dir/stdout.txt, dir/stderr.txt. */
 static pid_t start(const char *dir, const char *const *args)
 {
-    char so[FX_PATH], se[FX_PATH];
-    const char *argv[32] = {bin()};
-    int n = 1;
-    for (; args[n - 1] && n < 31; n++)
-        argv[n] = args[n - 1];
-    argv[n] = NULL;
-    snprintf(so, sizeof so, "%s/stdout.txt", dir);
-    snprintf(se, sizeof se, "%s/stderr.txt", dir);
-    fflush(NULL);
-    pid_t pid = fork();
-    if (pid == 0) {
-        int fo = open(so, O_WRONLY | O_CREAT | O_TRUNC, 0644), fe = open(se, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        if (fo < 0 || fe < 0 || dup2(fo, 1) < 0 || dup2(fe, 2) < 0)
-            _exit(126);
-        execv(argv[0], (char *const *)argv);
-        _exit(127);
-    }
+    pid_t pid = fx_spawn_smc(dir, args);
     cr_assert(pid > 0);
     return pid;
 }
