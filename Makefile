@@ -1,9 +1,9 @@
 # smc: shape-memory composite actuator simulator.  GNU Make, C11.
 PREFIX  ?= /usr/local
 CC      ?= cc
-VERSION := 0.1.0
+VERSION := $(shell sed -n 's/^#define SMC_VERSION "\(.*\)"/\1/p' include/smc/version.h)
 
-CPPFLAGS += -Iinclude -I/usr/include/suitesparse -DSMC_VERSION=\"$(VERSION)\" -D_POSIX_C_SOURCE=200809L
+CPPFLAGS += -Iinclude -I/usr/include/suitesparse -D_POSIX_C_SOURCE=200809L
 CFLAGS   ?= -O2 -g
 # Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
 SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC

@@ -18,6 +18,11 @@ int smc_error_set(smc_error *err, int code, const char *fmt, ...)
     return code;
 }
 
+const char *smc_version(void)
+{
+    return SMC_VERSION;
+}
+
 const char *smc_status_name(int code)
 {
     static const char *const names[] = {"SMC_OK", "SMC_EINVAL", "SMC_ERANGE", "SMC_EPARSE",

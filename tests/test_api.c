@@ -815,6 +815,37 @@ Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
     fx_rmtree(dir);
 }
 
+/* The version: smc_version() is the SMC_VERSION the program was compiled
+ * against (one source, include/smc/version.h) and spells
+ * MAJOR.MINOR.PATCH; and every public header compiles as C++ (its extern "C"
+ * guards) in one translation unit that calls the library, which links (the
+ * C++ compiler: skipped with a message when there is none). */
+Test(api, the_version_and_the_headers_from_cpp, .timeout = 60)
+{
+    char want[64];
+    snprintf(want, sizeof want, "%d.%d.%d", SMC_VERSION_MAJOR, SMC_VERSION_MINOR, SMC_VERSION_PATCH);
+    cr_expect_str_eq(smc_version(), SMC_VERSION);
+    cr_expect_str_eq(smc_version(), want);
+    if (system("command -v c++ > /dev/null 2>&1") != 0) {
+        cr_log_warn("no C++ compiler: the headers' extern \"C\" guards are not checked");
+        return;
+    }
+    char dir[FX_DIR], cmd[2048], *out;
+    fx_mkdtemp(dir);
+    snprintf(cmd, sizeof cmd,
+             "for h in include/smc/*.h; do echo \"#include \\\"smc/$(basename $h)\\\"\"; done > %s/all.cpp && "
+             "printf '#include <cstdio>\\nint main() { std::printf(\"%%%%s\\\\n\", smc_version()); return 0; }\\n' >> %s/all.cpp && "
+             "c++ -std=c++11 -Wall -Werror -Iinclude %s/all.cpp %s/libsmc.a $(pkg-config --libs gsl 2>/dev/null) "
+             "-lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu -lsundials_sunmatrixsparse -lklu -lgsl "
+             "-lgslcblas -linih -lpthread -lm -o %s/all && %s/all",
+             dir, dir, dir, build_dir(), dir, dir);
+    int rc = fx_shell(dir, cmd, &out);
+    cr_expect_eq(rc, 0, "C++ translation unit of every header: %s", out ? out : "");
+    cr_expect(out && strstr(out, SMC_VERSION), "it ran: %s", out ? out : "");
+    free(out);
+    fx_rmtree(dir);
+}
+
 /* The optimiser example with a small budget: BFGS on thickness and T_g with
  * the API's gradients raises the limit-cycle stroke of the self-accommodated
  * strip from its start (the config's 2 mm, 44.59 degC: stroke 3.43 mm,

@@ -20,6 +20,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_actuator smc_actuator;
 
 /** Create an actuator with every registry default (the paper's actuator).
@@ -216,5 +220,9 @@ enum smc_grad_how {
  *  @return as smc_actuator_gradient */
 int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
                                size_t nk, double rel_step, int threads, double *grad, int *how, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

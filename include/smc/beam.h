@@ -14,6 +14,10 @@
 
 #include <stddef.h>
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_beam_loads {
     double tip_Fx_N, tip_Fy_N; /* force at s = L (dead, global axes) */
     double tip_M_Nmm;          /* moment at s = L (internal moment m(L)) */
@@ -74,5 +78,9 @@ double smc_beam_deflection(const smc_beam *b, const double *y);
 
 /** Position of arc length s (mm) on the deformed reference line. */
 void smc_beam_point(const smc_beam *b, const double *y, double s, double *x, double *yy);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -7,6 +7,11 @@
 #define SMC_COMMON_H
 
 #include <stddef.h>
+#include "smc/version.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 enum smc_status {
     SMC_OK = 0,
@@ -36,6 +41,10 @@ int smc_error_set(smc_error *err, int code, const char *fmt, ...)
 /** Short name of a status code ("SMC_ERANGE"). */
 const char *smc_status_name(int code);
 
+/** The version the library was built as ("MAJOR.MINOR.PATCH"; SMC_VERSION is
+ *  the one a program was compiled against). */
+const char *smc_version(void);
+
 enum smc_log_level { SMC_LOG_ERROR = 0, SMC_LOG_WARN = 1, SMC_LOG_INFO = 2, SMC_LOG_DEBUG = 3 };
 
 /** GSL: the library uses GSL's root finders and least squares with finite
@@ -58,5 +67,9 @@ typedef struct smc_logger {
  * dropped when lg or lg->fn is NULL or level is above lg->level. */
 void smc_log(const smc_logger *lg, int level, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

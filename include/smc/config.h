@@ -12,6 +12,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** smc_params_default, then every key of the file at path, then
  * smc_params_validate.  A relative protocol.table_file is resolved against
  * the config file's directory and stored as an absolute path. */
@@ -49,5 +53,9 @@ int smc_config_distance(const char *a, const char *b);
  * likely typo (distance <= 3 and less than the word's length, or a
  * case-only difference), else -1. */
 int smc_config_nearest(const char *word, const char *const *cands, size_t n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

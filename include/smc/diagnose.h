@@ -56,6 +56,10 @@
 #include "smc/measured.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 enum smc_diag_phase {
     SMC_PH_HEAT_BELOW_AS = 0, /* heating, no SMA transformation yet */
     SMC_PH_SMA_REVERSE,       /* martensite -> austenite */
@@ -256,5 +260,9 @@ double smc_diag_shrink_pct(double rms_before, double rms_after, double noise);
  * the trimming and divided by 6, the variance of a second difference of
  * white noise (mm). */
 double smc_diag_noise(const double *y, size_t n);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

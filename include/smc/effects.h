@@ -10,6 +10,10 @@
 #include "smc/params.h"
 #include "smc/solver.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_effect_info {
     const char *name;          /* e.g. "self_weight" */
     const char *switch_key;    /* "effects.self_weight" */
@@ -32,5 +36,9 @@ int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *er
 /** First-order lag y' = (u - y)/tau of samples u at times t (n), exact for u
  * linear between samples, y(t0) = u(t0); tau = 0 copies. */
 void smc_lag_filter(const double *t, const double *u, size_t n, double tau, double *y);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -26,6 +26,10 @@
 #include <stddef.h>
 #include "smc/common.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
 typedef int (*smc_fit_fn)(const double *x, double *r, void *user);
 
@@ -115,5 +119,9 @@ void smc_fit_result_free(smc_fit_result *res);
 
 /** "at bound, se > |value|" etc. for flags (empty for none). */
 void smc_fit_flags_text(int flags, char *buf, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

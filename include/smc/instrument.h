@@ -36,6 +36,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_dma {
     char path[SMC_PATH_LEN];
     size_t n;
@@ -115,5 +119,9 @@ int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, siz
  * of its two flanks intersected with the baseline: A_s, A_f on heating, M_f,
  * M_s on cooling. */
 int smc_dsc_temps(const smc_dsc *d, smc_ttemps *t, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -10,6 +10,10 @@
 #include <stdio.h>
 #include "smc/common.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_atomic_file smc_atomic_file;
 
 /** Create "path.tmp.PID.XXXXXX" (mode 0644) and return it open for writing in *fp.
@@ -82,5 +86,9 @@ typedef struct smc_trace {
 void smc_json_trace(FILE *f, const smc_trace *t);
 /** A number with 10 significant digits, or null when it is not finite. */
 void smc_json_number(FILE *f, double v);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

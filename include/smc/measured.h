@@ -11,6 +11,10 @@
 #include "smc/params.h"
 #include "smc/solver.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SMC_MEASURED_MAX_META 64
 
 typedef struct smc_measured {
@@ -40,5 +44,9 @@ int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err
  * with heat transfer (heat != 0) the upper-surface mean an IR camera sees.
  * The caller writes any '#' lines before it. */
 int smc_measured_write_rows(FILE *f, const smc_trajectory *tr, int heat, double noise_mm, unsigned long seed);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

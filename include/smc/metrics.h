@@ -9,6 +9,10 @@
 #include "smc/protocol.h"
 #include "smc/solver.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_metrics {
     int cycles;
     double max_deflection_mm;     /* over the whole run */
@@ -40,5 +44,9 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
                         smc_metrics *m, smc_error *err);
 /** Free the per-cycle arrays of m and zero it (m itself is the caller's, not NULL). */
 void smc_metrics_release(smc_metrics *m);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

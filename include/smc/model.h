@@ -16,6 +16,10 @@
 #include "smc/protocol.h"
 #include "smc/section.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_model smc_model;
 
 /** The composite actuator described by p. */
@@ -166,5 +170,9 @@ void smc_model_thermal_sample(smc_model *m, double t, const double *y, const dou
 
 /** Temperature of every SMP cell (section order) at t: T[n_cell]. */
 void smc_model_cell_temperatures(smc_model *m, double t, const double *y, double *T);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -11,6 +11,10 @@
 #include <stddef.h>
 #include "smc/common.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SMC_PATH_LEN 512
 
 enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
@@ -194,5 +198,9 @@ void smc_param_warn_text(const smc_param_info *info, char *buf, size_t len);
  * wire inside the strip, a distributed load on at least
  * SMC_MIN_LOADED_ELEMENTS elements, ...). */
 int smc_params_validate(const smc_params *p, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -9,6 +9,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_protocol {
     size_t n;        /* knots */
     double *t, *T;   /* knot times (s) and values (degC, or A for a current), t increasing */
@@ -46,5 +50,9 @@ double smc_protocol_current_from(const smc_protocol *pr, double t_from, double t
 double smc_protocol_t_end(const smc_protocol *pr);
 /** First knot strictly after t (t_end if none). */
 double smc_protocol_next_break(const smc_protocol *pr, double t);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

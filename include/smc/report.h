@@ -13,6 +13,10 @@
 #include "smc/solver.h"
 #include "smc/warn.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_report_info {
     const char *config_path; /* recorded in summary.json */
     const smc_params *params;
@@ -26,5 +30,9 @@ typedef struct smc_report_info {
  * @return SMC_OK; SMC_EIO, SMC_ENOMEM, or SMC_EINVAL (empty dir) */
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -15,6 +15,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 enum smc_material { SMC_MAT_SMA = 0, SMC_MAT_SMP = 1, SMC_MAT_ELASTIC = 2 };
 
 typedef struct smc_fibre {
@@ -72,5 +76,9 @@ void smc_circle_rect(double r, double y1, double y2, double z1, double z2, doubl
 /** The same region's area, first and second moments about z = 0:
  * m[k] = integral of z^k dA, k = 0, 1, 2. */
 void smc_circle_rect_moments(double r, double y1, double y2, double z1, double z2, double m[3]);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -22,6 +22,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /** Plain data: a fibre's state can sit in a slice of an IDA vector. */
 typedef struct smc_sma_state {
     double xi;    /* martensite volume fraction */
@@ -114,5 +118,9 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
  * T_eff,A'); used for mode exit events. */
 double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
                          const smc_sma_state *s_dot, const smc_sma_point *pt);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -11,6 +11,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_smp_state {
     double eps_in; /* stored inelastic (frozen) strain */
 } smc_smp_state;
@@ -66,5 +70,9 @@ double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, do
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
                      double *r);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -14,6 +14,10 @@
 #include "smc/model.h"
 #include "smc/protocol.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_sample {
     double t_s, T_C, deflection_mm, kappa_mid_per_mm, xi_mean, zeta_mean;
     double current_A;
@@ -67,5 +71,9 @@ void smc_trajectory_free(smc_trajectory *tr);
  * verification) by Newton with load continuation 0 -> 1 in nsteps; y holds
  * the start and returns the solution. */
 int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

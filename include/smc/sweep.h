@@ -24,6 +24,10 @@
 #include "smc/common.h"
 #include "smc/params.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SMC_SWEEP_MAX_AXES 32
 
 enum smc_sweep_mode { SMC_SWEEP_FACTORIAL = 0, SMC_SWEEP_ZIP = 1, SMC_SWEEP_LHS = 2 };
@@ -177,5 +181,9 @@ int smc_sweep_best(const char *path, const smc_sweep_best_opts *o, FILE *out, sm
 
 /** Check o against the columns s's sweep.csv will have, before any work. */
 int smc_sweep_best_check(const smc_sweep *s, const smc_sweep_best_opts *o, smc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

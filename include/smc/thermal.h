@@ -18,6 +18,10 @@
 #include "smc/params.h"
 #include "smc/section.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 typedef struct smc_thermal {
     size_t ncell, nwire, n;    /* nodes: cells first, then wires */
     double *C;                 /* [n] heat capacity per length, mJ/(K mm) */
@@ -55,5 +59,9 @@ void smc_thermal_residual(const smc_thermal *th, double I_A, double T_amb, const
 void smc_thermal_balance(const smc_thermal *th, double I_A, double T_amb, double T0,
                          const double *T, const double *xi, const double *xid, double *P_joule,
                          double *P_loss, double *P_latent, double *E_stored);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -13,6 +13,10 @@
 #include "smc/params.h"
 #include "smc/sweep.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #define SMC_WARN_MAX 16   /* messages kept; later ones are counted in dropped */
 #define SMC_WARN_LEN 480
 
@@ -50,5 +54,9 @@ int smc_warnings_count(const smc_warnings *w);
 /** Pass the messages not passed on yet to lg at SMC_LOG_WARN, and a line
  * counting those dropped since the last call. */
 void smc_warnings_log(smc_warnings *w, const smc_logger *lg);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
