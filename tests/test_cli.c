@@ -4,6 +4,7 @@
 #include <criterion/criterion.h>
 
 #include "fixtures.h"
+#include "smc/version.h"
 
 static char dir[FX_DIR];
 static void setup(void) { fx_mkdtemp(dir); }
