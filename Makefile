@@ -25,9 +25,12 @@ all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 deps:
 	@sh scripts/deps.sh
 
-$(BUILD)/%.o: %.c $(wildcard include/smc/*.h) $(wildcard src/*.h) $(wildcard src/cli/*.h) $(wildcard tests/*.h) $(wildcard bench/*.h)
+# Each object depends on the headers it includes (-MMD -MP: build/*.d).
+$(BUILD)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
 
 # The vector kernels stand in for Debian's unoptimised SUNDIALS loops
 # (src/kernels.c): vectorised, with the runtime alias check -O2 leaves out,
@@ -91,7 +94,7 @@ docs:
 
 # Examples of the embedding API (examples/*.c), built against the library.
 examples: $(EXAMPLES)
-$(BUILD)/optimise: $(BUILD)/examples/optimise.o $(BUILD)/libsmc.a
+$(EXAMPLES): $(BUILD)/%: $(BUILD)/examples/%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 
 # The gap diagnosis on data it did not make: the 12 runs of an independent
