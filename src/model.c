@@ -25,6 +25,7 @@ struct smc_model {
     double t_from;           /* start of the step sequence: the drive's side at knots (smc_model_set_drive_from) */
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
+    smc_sma_branch *br; /* branch memory per SMA fibre (sma.kinetics brinson, tanaka) */
     double *N, *M, *dN, *dM; /* per element workspace */
     smc_thermal *th;         /* NULL: isothermal (the protocol's uniform temperature) */
     size_t boff, nslip;      /* wire slip unknowns (effects.imperfect_bond): first, count */
@@ -119,8 +120,9 @@ static int alloc_work(smc_model *m, smc_error *err)
     m->mode = calloc(nf, sizeof *m->mode);
     m->pin = calloc(nf, sizeof *m->pin);
     m->snap = calloc(nf, sizeof *m->snap);
+    m->br = calloc(nf, sizeof *m->br);
     m->N = calloc(7 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2), Nw */
-    if (!m->mode || !m->pin || !m->snap || !m->N)
+    if (!m->mode || !m->pin || !m->snap || !m->br || !m->N)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->M = m->N + ne;
     m->dN = m->M + ne;
@@ -222,6 +224,7 @@ void smc_model_free(smc_model *m)
     free(m->pin);
     free(m->N);
     free(m->slot);
+    free(m->br);
     free(m->mode_slot);
     free(m->snap);
     free(m->snap_slot);
@@ -295,6 +298,7 @@ void smc_model_initial_state(smc_model *m, double *y)
             smc_sma_state_init_flat(&m->p.sma, m->sec->fib[i].eps_mem_full, &st);
             s[2 * i] = st.xi;
             s[2 * i + 1] = st.eps_t;
+            smc_sma_branch_init(&m->p.sma, st.xi, &m->br[(size_t)e * m->sec->n_sma + i]);
         }
     }
     for (int e = 0; e < m->beam.ne; e++) /* the printed strip is stress free: its strain is frozen */
@@ -391,15 +395,15 @@ static double thermal_strain(const smc_model *m, const smc_fibre *f, const doubl
  * (rate Td, SMP functions th).  eps is the beam's fibre strain; the laws see
  * it less the thermal strain, and the SMP plus its frozen print strain. */
 static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int smp_mode,
-                         const double *s, const double *sd, double eps, double eps_dot, double T,
-                         double Td, const smc_smp_thermo *th, double *r, int *nr)
+                         const smc_sma_branch *br, const double *s, const double *sd, double eps,
+                         double eps_dot, double T, double Td, const smc_smp_thermo *th, double *r, int *nr)
 {
     double eth_dot, eth = thermal_strain(m, f, s, sd, T, Td, th, &eth_dot);
     eps -= eth;
     eps_dot -= eth_dot;
     if (f->material == SMC_MAT_SMA) {
         smc_sma_state st = {s[0], s[1]}, sdt = {sd[0], sd[1]};
-        smc_sma_point pt = {eps, eps_dot, T, Td, f->eps_mem_full};
+        smc_sma_point pt = {eps, eps_dot, T, Td, f->eps_mem_full, br};
         *nr = 2;
         return smc_sma_rates(&m->p.sma, mode, &st, &sdt, &pt, r);
     }
@@ -418,12 +422,21 @@ static double fibre_eval(const smc_model *m, const smc_fibre *f, int mode, int s
     return f->E_MPa * (eps - f->eps_mem_full); /* elastic: eigenstrain in eps_mem_full */
 }
 
+/* The branch memory of section fibre i in element e: NULL for lagoudas
+ * kinetics (its surfaces need none) and for SMP fibres. */
+static const smc_sma_branch *fibre_branch(const smc_model *m, int e, size_t i)
+{
+    return i < m->sec->n_sma && m->p.sma.kinetics != SMC_KINETICS_LAGOUDAS ? &m->br[(size_t)e * m->sec->n_sma + i]
+                                                                           : NULL;
+}
+
 /* fibre_eval at the fibre's own slot. */
-static double fibre_at(const smc_model *m, const drive *d, size_t i, int mode, const double *s,
+static double fibre_at(const smc_model *m, const drive *d, int e, size_t i, int mode, const double *s,
                        const double *sd, double eps, double eps_dot, double *r, int *nr)
 {
     size_t k = m->slot[i];
-    return fibre_eval(m, &m->sec->fib[i], mode, m->mode_slot[k], s, sd, eps, eps_dot, d->T[k], d->Td[k],
+    return fibre_eval(m, &m->sec->fib[i], mode, m->mode_slot[k], fibre_branch(m, e, i), s, sd, eps, eps_dot,
+                      d->T[k], d->Td[k],
                       &d->th[k], r, nr);
 }
 
@@ -495,7 +508,7 @@ int smc_model_residual(smc_model *m, double t, const double *y, const double *yp
             const smc_fibre *f = &m->sec->fib[i];
             size_t o = base + 1 + f->state;
             int nr;
-            double sig = fibre_at(m, &d, i, fibre_mode(m, e, i), y + o, yp + o, fibre_strain(m, f, y, e),
+            double sig = fibre_at(m, &d, e, i, fibre_mode(m, e, i), y + o, yp + o, fibre_strain(m, f, y, e),
                                   fibre_strain(m, f, yp, e), F + o, &nr);
             N += f->area_mm2 * sig;
             M -= f->z_mm * f->area_mm2 * sig;
@@ -548,10 +561,10 @@ typedef struct {
     smc_smp_thermo th;
 } fibre_in;
 
-static double fibre_in_eval(const smc_model *m, size_t i, int mode, int smp_mode, const fibre_in *x,
+static double fibre_in_eval(const smc_model *m, int e, size_t i, int mode, int smp_mode, const fibre_in *x,
                             double *r, int *nr)
 {
-    return fibre_eval(m, &m->sec->fib[i], mode, smp_mode, x->s, x->sd, x->eps, x->epsd, x->T, x->Td, &x->th, r, nr);
+    return fibre_eval(m, &m->sec->fib[i], mode, smp_mode, fibre_branch(m, e, i), x->s, x->sd, x->eps, x->epsd, x->T, x->Td, &x->th, r, nr);
 }
 
 /* Columns of the slip strain of element e in row q (imperfect bond). */
@@ -619,7 +632,7 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
     size_t o = smc_beam_sec(&m->beam, e) + 1 + f->state, k = m->slot[i];
     double r0[2], r1[2];
     int nr, mode = fibre_mode(m, e, i), smode = m->mode_slot[k];
-    fibre_in_eval(m, i, mode, smode, x0, r0, &nr);
+    fibre_in_eval(m, e, i, mode, smode, x0, r0, &nr);
     /* typical sizes: SMA (xi, eps_t), SMP (eps_in, overstress q in MPa); strains 1e-3 */
     static const double sma_scale[2] = {1.0, 1e-3}, smp_scale[2] = {1e-3, 1.0};
     int ninputs = nr + 1 + (m->th != NULL);
@@ -639,7 +652,7 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
             if (f->material == SMC_MAT_SMP)
                 smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
         }
-        fibre_in_eval(m, i, mode, smode, &x, r1, &nr);
+        fibre_in_eval(m, e, i, mode, smode, &x, r1, &nr);
         for (int q = 0; q < nr; q++) {
             double v = (r1[q] - r0[q]) / h;
             if (j < nr)
@@ -653,16 +666,16 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
 }
 
 /* d sigma / dT of a fibre (heat transfer only: T is an unknown). */
-static double stress_dT(smc_model *m, size_t i, int mode, const fibre_in *x0)
+static double stress_dT(smc_model *m, int e, size_t i, int mode, const fibre_in *x0)
 {
     double r[2], h = 1e-6;
     int nr, smode = m->mode_slot[m->slot[i]];
     fibre_in x = *x0;
-    double s0 = fibre_in_eval(m, i, mode, smode, x0, r, &nr);
+    double s0 = fibre_in_eval(m, e, i, mode, smode, x0, r, &nr);
     x.T += h;
     if (m->sec->fib[i].material == SMC_MAT_SMP)
         smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
-    return (fibre_in_eval(m, i, mode, smode, &x, r, &nr) - s0) / h;
+    return (fibre_in_eval(m, e, i, mode, smode, &x, r, &nr) - s0) / h;
 }
 
 /* Thermal rows: capacity (rate), conduction, losses and the wires' Joule and
@@ -719,7 +732,7 @@ void smc_model_jacobian(smc_model *m, double t, const double *y, const double *y
             for (int j = 0; j < ns; j++)
                 add_resultant(m, e, f, &rr, o + j, A * ds[j], J);
             if (m->th && ns) /* the resultants through the fibre's temperature */
-                add_resultant(m, e, f, &rr, m->toff + sl, A * stress_dT(m, i, fibre_mode(m, e, i), &x), J);
+                add_resultant(m, e, f, &rr, m->toff + sl, A * stress_dT(m, e, i, fibre_mode(m, e, i), &x), J);
             if (ns)
                 fibre_rows_jac(m, e, i, &x, a_diff, b, J);
         }
@@ -748,6 +761,7 @@ int smc_model_copy_modes(smc_model *dst, const smc_model *src)
         return SMC_EINVAL;
     memcpy(dst->mode, src->mode, nf * sizeof *dst->mode);
     memcpy(dst->pin, src->pin, nf * sizeof *dst->pin);
+    memcpy(dst->br, src->br, nf * sizeof *dst->br);
     memcpy(dst->mode_slot, src->mode_slot, src->nslot * sizeof *dst->mode_slot);
     dst->wire_rate = src->wire_rate;
     dst->t_from = src->t_from;
@@ -802,6 +816,7 @@ static void sma_point(const smc_model *m, size_t q, const drive *d, const double
     pt->eps = fibre_strain(m, f, y, e) - eth;
     pt->eps_dot = fibre_strain(m, f, yp, e) - eth_dot;
     pt->eps_mem_full = f->eps_mem_full;
+    pt->branch = fibre_branch(m, e, i);
 }
 
 static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_state *s,
@@ -809,8 +824,8 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
     if (mode == SMC_SMA_ELASTIC) {
-        g[0] = (pin & 1) ? 1.0 : smc_sma_teff_fwd(p, pt->T, sig) - smc_sma_surface_fwd(p, s->xi);
-        g[1] = (pin & 2) ? 1.0 : smc_sma_surface_rev(p, s->xi) - smc_sma_teff_rev(p, pt->T, sig, s);
+        g[0] = (pin & 1) ? 1.0 : smc_sma_teff_fwd(p, pt->T, sig) - smc_sma_branch_surface(p, SMC_SMA_FORWARD, pt->branch, s->xi);
+        g[1] = (pin & 2) ? 1.0 : smc_sma_branch_surface(p, SMC_SMA_REVERSE, pt->branch, s->xi) - smc_sma_teff_rev(p, pt->T, sig, s);
         return;
     }
     double rate = smc_sma_teff_rate(p, mode, s, sd, pt);
@@ -822,6 +837,11 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
      * Without this event fibres went on transforming down to xi = 1e-10, and
      * IDA's steps collapsed to 1e-16 s (a 16-element strip under self-weight
      * at rtol 1e-10: "mode switches chatter" at t = 39.38 s). */
+    if (!smc_sma_has_band_end(p)) { /* tanaka: no far edge, the branch ends with xi at its pin */
+        g[1] = mode == SMC_SMA_FORWARD ? (1.0 - XI_PIN - s->xi) * (p->Ms_C - p->Mf_C)
+                                       : (s->xi - XI_PIN) * (p->Af_C - p->As_C);
+        return;
+    }
     g[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt->T, sig) - p->Mf_C
                                    : fmin(p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s),
                                           (s->xi - XI_PIN) * (p->Af_C - p->As_C));
@@ -858,7 +878,8 @@ static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
      * at |sigma| ~ 0 on cooling reach M_f together; one restart per fibre
      * (their xi differ from 1 only by the integration error) made a 64-element
      * strip under self-weight stop with "mode switches chatter". */
-    int fwd_done = tf <= p->Mf_C + T_ON, rev_done = tr >= p->Af_C - T_ON;
+    int edge = smc_sma_has_band_end(p); /* tanaka: the exponentials have no far edge */
+    int fwd_done = edge && tf <= p->Mf_C + T_ON, rev_done = edge && tr >= p->Af_C - T_ON;
     /* A fibre turns from one branch to the other through the elastic state
      * (xi' = 0 at a reversal): its entry into the other branch is then judged
      * on elastic rates.  Judged on the branch's own rates, a fibre that left
@@ -867,9 +888,9 @@ static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
      * the forward branch with xi' < 0, sliding to xi = -0.08 (the paper
      * experiment on 2 gauss wire cells). */
     int on_fwd = mode != SMC_SMA_REVERSE && s->xi < 1 - XI_PIN && !fwd_done &&
-                 (mode == SMC_SMA_FORWARD || tf <= smc_sma_surface_fwd(p, s->xi) + T_ON);
+                 (mode == SMC_SMA_FORWARD || tf <= smc_sma_branch_surface(p, SMC_SMA_FORWARD, pt->branch, s->xi) + T_ON);
     int on_rev = mode != SMC_SMA_FORWARD && s->xi > XI_PIN && !rev_done &&
-                 (mode == SMC_SMA_REVERSE || tr >= smc_sma_surface_rev(p, s->xi) - T_ON);
+                 (mode == SMC_SMA_REVERSE || tr >= smc_sma_branch_surface(p, SMC_SMA_REVERSE, pt->branch, s->xi) - T_ON);
     double slack = rate_slack(pt->T_dot);
     double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
     if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)
@@ -936,6 +957,25 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
         }
     }
     return changed;
+}
+
+void smc_model_mark_branches(smc_model *m, double t, const double *y, const double *yp)
+{
+    if (m->p.sma.kinetics == SMC_KINETICS_LAGOUDAS)
+        return;
+    drive d;
+    drive_eval(m, t, y, yp, &d);
+    for (size_t q = 0; q < n_sma_fibres(m); q++) {
+        if (m->snap[q] == SMC_SMA_ELASTIC || m->mode[q] == m->snap[q])
+            continue;
+        smc_sma_state s, sd;
+        smc_sma_point pt;
+        sma_point(m, q, &d, y, yp, &s, &sd, &pt);
+        const smc_sma_params *p = &m->p.sma;
+        double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
+        smc_sma_branch_mark(p, m->snap[q], s.xi, smc_sma_teff_fwd(p, pt.T, sig), smc_sma_teff_rev(p, pt.T, sig, &s),
+                            &m->br[q]);
+    }
 }
 
 void smc_model_snapshot_modes(smc_model *m)

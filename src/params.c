@@ -62,6 +62,7 @@ static const smc_param_info table[] = {
     D("sma", "n2", sma.n2, "", "0.5", 0.05, 10, "smooth-hardening exponent, forward finish"),
     D("sma", "n3", sma.n3, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse start"),
     D("sma", "n4", sma.n4, "", "0.5", 0.05, 10, "smooth-hardening exponent, reverse finish"),
+    E("sma", "kinetics", sma.kinetics, "lagoudas", "lagoudas|brinson|tanaka", "transformation kinetics between the start and finish surfaces: lagoudas = smooth hardening (n1..n4), brinson = Liang-Rogers cosine, tanaka = exponential (99 % at M_f, A_f); minor loops rescaled from the reversal point (brinson, tanaka)"),
     B("sma", "stress_dependent_temps", sma.stress_dependent_temps, "on", "transformation temperatures shift by |sigma|/C_A, |sigma|/C_M"),
     E("sma", "reverse_shift", sma.reverse_shift, "directional", "directional|abs", "reverse-surface stress shift: sigma (eps_t/xi)/(H C_A) as Lagoudas/COMSOL, or |sigma|/C_A"),
     E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),

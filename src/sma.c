@@ -175,6 +175,160 @@ double smc_sma_dxi_rev(const smc_sma_params *p, double teff)
     return dxi_branch(teff, p->Af_C, p->As_C, p->n3, p->n4);
 }
 
+/* ---- Brinson (Liang-Rogers cosine) and Tanaka (exponential) kinetics ------- */
+
+/* ln(100): Tanaka's exponentials reach 99 % of the transformation at the
+ * finish temperatures M_f, A_f (a_M = ln(0.01)/(M_s - M_f) in
+ * xi = 1 - exp(a_M (M_s - T)), a_A = ln(0.01)/(A_s - A_f) in xi = exp(a_A (A_s - T))). */
+#define LN100 4.605170185988091368
+#define G_TINY 1e-300
+#define KIN_PI 3.14159265358979323846
+
+/* G_M(T): untransformed share (1 - xi) of the major forward loop, 1 at and above M_s. */
+static double major_G(const smc_sma_params *p, double T)
+{
+    if (T >= p->Ms_C)
+        return 1.0;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return exp(LN100 * (T - p->Ms_C) / (p->Ms_C - p->Mf_C));
+    if (T <= p->Mf_C)
+        return 0.0;
+    return 0.5 * (1.0 - cos(KIN_PI * (T - p->Mf_C) / (p->Ms_C - p->Mf_C)));
+}
+
+static double major_dG(const smc_sma_params *p, double T)
+{
+    double w = p->Ms_C - p->Mf_C;
+    if (T >= p->Ms_C)
+        return 0.0;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return LN100 / w * exp(LN100 * (T - p->Ms_C) / w);
+    if (T <= p->Mf_C)
+        return 0.0;
+    return 0.5 * KIN_PI / w * sin(KIN_PI * (T - p->Mf_C) / w);
+}
+
+static double major_Ginv(const smc_sma_params *p, double G)
+{
+    double w = p->Ms_C - p->Mf_C;
+    if (G >= 1)
+        return p->Ms_C;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return p->Ms_C + w * log(fmax(G, G_TINY)) / LN100;
+    if (G <= 0)
+        return p->Mf_C;
+    return p->Mf_C + w * acos(1.0 - 2.0 * G) / KIN_PI;
+}
+
+/* g_A(T): remaining share (xi) of the major reverse loop, 1 at and below A_s. */
+static double major_gA(const smc_sma_params *p, double T)
+{
+    if (T <= p->As_C)
+        return 1.0;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return exp(-LN100 * (T - p->As_C) / (p->Af_C - p->As_C));
+    if (T >= p->Af_C)
+        return 0.0;
+    return 0.5 * (1.0 + cos(KIN_PI * (T - p->As_C) / (p->Af_C - p->As_C)));
+}
+
+static double major_dgA(const smc_sma_params *p, double T)
+{
+    double w = p->Af_C - p->As_C;
+    if (T <= p->As_C)
+        return 0.0;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return -LN100 / w * exp(-LN100 * (T - p->As_C) / w);
+    if (T >= p->Af_C)
+        return 0.0;
+    return -0.5 * KIN_PI / w * sin(KIN_PI * (T - p->As_C) / w);
+}
+
+static double major_gAinv(const smc_sma_params *p, double g)
+{
+    double w = p->Af_C - p->As_C;
+    if (g >= 1)
+        return p->As_C;
+    if (p->kinetics == SMC_KINETICS_TANAKA)
+        return p->As_C - w * log(fmax(g, G_TINY)) / LN100;
+    if (g <= 0)
+        return p->Af_C;
+    return p->As_C + w * acos(2.0 * g - 1.0) / KIN_PI;
+}
+
+void smc_sma_branch_init(const smc_sma_params *p, double xi, smc_sma_branch *b)
+{
+    b->xi_f = b->xi_r = xi;
+    b->te_f_C = p->Ms_C;
+    b->te_r_C = p->As_C;
+}
+
+void smc_sma_branch_mark(const smc_sma_params *p, int mode, double xi, double te_fwd, double te_rev,
+                         smc_sma_branch *b)
+{
+    if (mode == SMC_SMA_REVERSE) {
+        b->xi_f = xi;
+        b->te_f_C = fmin(p->Ms_C, te_fwd);
+    } else if (mode == SMC_SMA_FORWARD) {
+        b->xi_r = xi;
+        b->te_r_C = fmax(p->As_C, te_rev);
+    }
+}
+
+static smc_sma_branch major_branch(const smc_sma_params *p, const smc_sma_branch *b)
+{
+    if (b)
+        return *b;
+    smc_sma_branch m = {0.0, p->Ms_C, 1.0, p->As_C};
+    return m;
+}
+
+double smc_sma_branch_xi(const smc_sma_params *p, int mode, const smc_sma_branch *b, double teff)
+{
+    if (p->kinetics == SMC_KINETICS_LAGOUDAS)
+        return mode == SMC_SMA_FORWARD ? smc_sma_xi_fwd(p, teff) : smc_sma_xi_rev(p, teff);
+    smc_sma_branch a = major_branch(p, b);
+    if (mode == SMC_SMA_FORWARD) {
+        double G0 = major_G(p, a.te_f_C);
+        return G0 > 0 ? 1.0 - (1.0 - a.xi_f) * major_G(p, teff) / G0 : a.xi_f;
+    }
+    double g0 = major_gA(p, a.te_r_C);
+    return g0 > 0 ? a.xi_r * major_gA(p, teff) / g0 : a.xi_r;
+}
+
+double smc_sma_branch_dxi(const smc_sma_params *p, int mode, const smc_sma_branch *b, double teff)
+{
+    if (p->kinetics == SMC_KINETICS_LAGOUDAS)
+        return mode == SMC_SMA_FORWARD ? smc_sma_dxi_fwd(p, teff) : smc_sma_dxi_rev(p, teff);
+    smc_sma_branch a = major_branch(p, b);
+    if (mode == SMC_SMA_FORWARD) { /* zero above the anchor, as outside lagoudas's band */
+        double G0 = major_G(p, a.te_f_C);
+        return G0 > 0 && teff <= a.te_f_C ? -(1.0 - a.xi_f) * major_dG(p, teff) / G0 : 0.0;
+    }
+    double g0 = major_gA(p, a.te_r_C);
+    return g0 > 0 && teff >= a.te_r_C ? a.xi_r * major_dgA(p, teff) / g0 : 0.0;
+}
+
+double smc_sma_branch_surface(const smc_sma_params *p, int mode, const smc_sma_branch *b, double xi)
+{
+    if (p->kinetics == SMC_KINETICS_LAGOUDAS)
+        return mode == SMC_SMA_FORWARD ? smc_sma_surface_fwd(p, xi) : smc_sma_surface_rev(p, xi);
+    smc_sma_branch a = major_branch(p, b);
+    if (mode == SMC_SMA_FORWARD) {
+        if (xi <= a.xi_f)
+            return a.te_f_C;
+        return major_Ginv(p, major_G(p, a.te_f_C) * (1.0 - xi) / (1.0 - a.xi_f));
+    }
+    if (xi >= a.xi_r)
+        return a.te_r_C;
+    return major_gAinv(p, major_gA(p, a.te_r_C) * xi / a.xi_r);
+}
+
+int smc_sma_has_band_end(const smc_sma_params *p)
+{
+    return p->kinetics != SMC_KINETICS_TANAKA;
+}
+
 double smc_sma_hcur(const smc_sma_params *p, double sigma)
 {
     if (p->H_model == SMC_H_CONSTANT)
@@ -208,6 +362,7 @@ typedef struct {
     const smc_sma_params *p;
     double e_avail; /* eps - eps_mem - eps_t(old) */
     double xi0, et0, T, sigma;
+    const smc_sma_branch *b; /* branch memory (NULL: the major loop) */
 } sma_ctx;
 
 /* Brent root of f on [lo, hi] (sign change assumed); endpoints handled. */
@@ -257,7 +412,7 @@ static double fwd_sigma(sma_ctx *c, double xi)
 static double fwd_residual(double xi, void *vc)
 {
     sma_ctx *c = vc;
-    return xi - smc_sma_xi_fwd(c->p, smc_sma_teff_fwd(c->p, c->T, fwd_sigma(c, xi)));
+    return xi - smc_sma_branch_xi(c->p, SMC_SMA_FORWARD, c->b, smc_sma_teff_fwd(c->p, c->T, fwd_sigma(c, xi)));
 }
 
 static double rev_sigma(const sma_ctx *c, double xi)
@@ -270,23 +425,23 @@ static double rev_residual(double xi, void *vc)
 {
     sma_ctx *c = vc;
     smc_sma_state dir = {c->xi0, c->et0}; /* eps_t/xi is constant along the reverse branch */
-    return xi - smc_sma_xi_rev(c->p, smc_sma_teff_rev(c->p, c->T, rev_sigma(c, xi), &dir));
+    return xi - smc_sma_branch_xi(c->p, SMC_SMA_REVERSE, c->b, smc_sma_teff_rev(c->p, c->T, rev_sigma(c, xi), &dir));
 }
 
 /* One strain-controlled increment without the tangent. */
-static void sma_strain_step(const smc_sma_params *p, smc_sma_state *s, double eps, double em,
-                            double T, double *sigma, int *mode)
+static void sma_strain_step(const smc_sma_params *p, smc_sma_state *s, const smc_sma_branch *b, double eps,
+                            double em, double T, double *sigma, int *mode)
 {
-    sma_ctx c = {p, eps - em - s->eps_t, s->xi, s->eps_t, T, 0};
+    sma_ctx c = {p, eps - em - s->eps_t, s->xi, s->eps_t, T, 0, b};
     double sig = c.e_avail / smc_sma_compliance(p, s->xi);
     *mode = SMC_SMA_ELASTIC;
-    if (smc_sma_xi_fwd(p, smc_sma_teff_fwd(p, T, sig)) > s->xi + XI_TINY) {
+    if (smc_sma_branch_xi(p, SMC_SMA_FORWARD, b, smc_sma_teff_fwd(p, T, sig)) > s->xi + XI_TINY) {
         double xi = brent(fwd_residual, &c, s->xi, 1.0);
         sig = fwd_sigma(&c, xi);
         s->eps_t = c.et0 + fwd_direction(p, sig) * (xi - c.xi0);
         s->xi = xi;
         *mode = SMC_SMA_FORWARD;
-    } else if (smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sig, s)) < s->xi - XI_TINY) {
+    } else if (smc_sma_branch_xi(p, SMC_SMA_REVERSE, b, smc_sma_teff_rev(p, T, sig, s)) < s->xi - XI_TINY) {
         double xi = brent(rev_residual, &c, 0.0, s->xi);
         sig = rev_sigma(&c, xi);
         s->eps_t = c.xi0 > XI_TINY ? c.et0 * xi / c.xi0 : 0.0;
@@ -303,16 +458,42 @@ static int check_finite(const smc_sma_state *s, double sigma, smc_error *err)
     return SMC_OK;
 }
 
+/* After a transforming increment the opposite branch starts from the new state. */
+static void mark_branch(const smc_sma_params *p, int mode, const smc_sma_state *s, double T, double sigma,
+                        smc_sma_branch *b)
+{
+    if (b && mode != SMC_SMA_ELASTIC && p->kinetics != SMC_KINETICS_LAGOUDAS)
+        smc_sma_branch_mark(p, mode, s->xi, smc_sma_teff_fwd(p, T, sigma), smc_sma_teff_rev(p, T, sigma, s), b);
+}
+
+static int need_branch(const smc_sma_params *p, const smc_sma_branch *b, smc_error *err)
+{
+    if (!b && p->kinetics != SMC_KINETICS_LAGOUDAS)
+        return smc_error_set(err, SMC_EINVAL, "SMA update: kinetics brinson/tanaka need the branch memory "
+                                              "(smc_sma_update_*_b)");
+    return SMC_OK;
+}
+
 int smc_sma_update_strain(const smc_sma_params *p, smc_sma_state *s, double eps,
                           double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
 {
+    return smc_sma_update_strain_b(p, s, NULL, eps, eps_mem_full, T, out, err);
+}
+
+int smc_sma_update_strain_b(const smc_sma_params *p, smc_sma_state *s, smc_sma_branch *b, double eps,
+                            double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
+{
     if (!isfinite(eps) || !isfinite(T))
         return smc_error_set(err, SMC_EINVAL, "SMA update: non-finite strain or temperature");
+    int rc = need_branch(p, b, err);
+    if (rc)
+        return rc;
     double em = smc_sma_eps_mem(p, eps_mem_full, T), h = 1e-8, sig, sig_h;
     smc_sma_state probe = *s;
     int mode, mode_h;
-    sma_strain_step(p, &probe, eps + h, em, T, &sig_h, &mode_h);
-    sma_strain_step(p, s, eps, em, T, &sig, &mode);
+    sma_strain_step(p, &probe, b, eps + h, em, T, &sig_h, &mode_h);
+    sma_strain_step(p, s, b, eps, em, T, &sig, &mode);
+    mark_branch(p, mode, s, T, sig, b);
     out->sigma = sig;
     out->eps = eps;
     out->tangent = (sig_h - sig) / h; /* one-sided: the consistent tangent of the map */
@@ -323,10 +504,19 @@ int smc_sma_update_strain(const smc_sma_params *p, smc_sma_state *s, double eps,
 int smc_sma_update_stress(const smc_sma_params *p, smc_sma_state *s, double sigma,
                           double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
 {
+    return smc_sma_update_stress_b(p, s, NULL, sigma, eps_mem_full, T, out, err);
+}
+
+int smc_sma_update_stress_b(const smc_sma_params *p, smc_sma_state *s, smc_sma_branch *b, double sigma,
+                            double eps_mem_full, double T, smc_sma_result *out, smc_error *err)
+{
     if (!isfinite(sigma) || !isfinite(T))
         return smc_error_set(err, SMC_EINVAL, "SMA update: non-finite stress or temperature");
-    double xf = smc_sma_xi_fwd(p, smc_sma_teff_fwd(p, T, sigma));
-    double xr = smc_sma_xi_rev(p, smc_sma_teff_rev(p, T, sigma, s));
+    int rc = need_branch(p, b, err);
+    if (rc)
+        return rc;
+    double xf = smc_sma_branch_xi(p, SMC_SMA_FORWARD, b, smc_sma_teff_fwd(p, T, sigma));
+    double xr = smc_sma_branch_xi(p, SMC_SMA_REVERSE, b, smc_sma_teff_rev(p, T, sigma, s));
     out->mode = SMC_SMA_ELASTIC;
     if (xf > s->xi + XI_TINY) {
         s->eps_t += fwd_direction(p, sigma) * (xf - s->xi);
@@ -337,6 +527,7 @@ int smc_sma_update_stress(const smc_sma_params *p, smc_sma_state *s, double sigm
         s->xi = xr;
         out->mode = SMC_SMA_REVERSE;
     }
+    mark_branch(p, out->mode, s, T, sigma, b);
     out->sigma = sigma;
     out->eps = smc_sma_eps_mem(p, eps_mem_full, T) + smc_sma_compliance(p, s->xi) * sigma + s->eps_t;
     out->tangent = 1.0 / smc_sma_compliance(p, s->xi);
@@ -387,12 +578,12 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
     if (mode == SMC_SMA_FORWARD) {
         double te = smc_sma_teff_fwd(p, pt->T, sig);
         double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
-        r[0] = sd->xi - smc_sma_dxi_fwd(p, te) * ted;
+        r[0] = sd->xi - smc_sma_branch_dxi(p, SMC_SMA_FORWARD, pt->branch, te) * ted;
         r[1] = sd->eps_t - fwd_direction(p, sig) * sd->xi;
     } else if (mode == SMC_SMA_REVERSE) {
         double te = smc_sma_teff_rev(p, pt->T, sig, s);
         double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
-        r[0] = sd->xi - smc_sma_dxi_rev(p, te) * ted;
+        r[0] = sd->xi - smc_sma_branch_dxi(p, SMC_SMA_REVERSE, pt->branch, te) * ted;
         r[1] = sd->eps_t - (s->xi > XI_TINY ? s->eps_t / s->xi : 0.0) * sd->xi;
     } else {
         r[0] = sd->xi;

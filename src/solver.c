@@ -402,6 +402,7 @@ static int restart(ws *w, double t, int at_root, smc_error *err)
         rc = honour_roots(w, t, &entered, err);
     if (rc)
         return rc;
+    smc_model_mark_branches(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp));
     if (jump)
         sens_jump(w, w->dtau);
     size_t nz = w->ns ? smc_model_completed_states(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp),

@@ -529,7 +529,7 @@ static double rate_vs_incremental(const smc_sma_params *a, int mode, smc_sma_sta
     for (int i = 0; i < n; i++) {
         for (int k = 0; k < sub; k++) {
             double T = T0 + Tdot * (i * dT_inc + k * h);
-            smc_sma_point pt = {eps, 0.0, T, Tdot, 0.0};
+            smc_sma_point pt = {eps, 0.0, T, Tdot, 0.0, NULL};
             smc_sma_state sd;
             rates_solve(a, mode, &sr, &pt, &sd);
             sr.xi += h * sd.xi;
@@ -601,7 +601,7 @@ Test(sma, rate_residual_is_linear_in_rates_and_zero_at_consistent_rates_header)
         double eps = S_ref(&a, s.xi) * cs[c].sig + s.eps_t;
         double T = (cs[c].mode == SMC_SMA_FORWARD ? surf_fwd_ref(&a, s.xi) + cs[c].sig / a.CM_MPa_per_C
                                                   : surf_rev_ref(&a, s.xi) + cs[c].sig / a.CA_MPa_per_C);
-        smc_sma_point pt = {eps, cs[c].edot, T, cs[c].Tdot, 0.0};
+        smc_sma_point pt = {eps, cs[c].edot, T, cs[c].Tdot, 0.0, NULL};
         smc_sma_state sd;
         double r[2];
         rates_solve(&a, cs[c].mode, &s, &pt, &sd);

@@ -130,6 +130,12 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
 int smc_model_update_modes(smc_model *m, double t, const double *y, const double *yp,
                            int *entered);
 
+/** After the modes of an event are final: every SMA fibre that left a
+ * transformation branch since smc_model_snapshot_modes starts the opposite
+ * branch from its current state (sma.kinetics brinson, tanaka: the
+ * Liang-Rogers rescaling of minor loops; a no-op for lagoudas). */
+void smc_model_mark_branches(smc_model *m, double t, const double *y, const double *yp);
+
 /** Remember the modes before an active-set step (for smc_model_apply_roots). */
 void smc_model_snapshot_modes(smc_model *m);
 

@@ -20,6 +20,9 @@ extern "C" {
 enum smc_wire_shape { SMC_WIRE_SQUARE = 0, SMC_WIRE_ROUND = 1 };
 enum smc_h_model { SMC_H_CONSTANT = 0, SMC_H_STRESS = 1 };
 enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
+/* SMA transformation kinetics (sma.kinetics): Lagoudas 2012 smooth hardening,
+ * Brinson / Liang-Rogers cosine, Tanaka exponential (docs/model.md). */
+enum smc_sma_kinetics { SMC_KINETICS_LAGOUDAS = 0, SMC_KINETICS_BRINSON = 1, SMC_KINETICS_TANAKA = 2 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
 enum smc_bond_model { SMC_BOND_SHEAR_LAG = 0, SMC_BOND_SERIES = 1 };
 enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1, SMC_SUPPORT_FREE = 2 };
@@ -51,6 +54,7 @@ typedef struct smc_sma_params {
     double H_min, H_sat, k_t_per_MPa, sigma_crit_MPa;
     double E_A_MPa, E_M_MPa, nu;
     double n1, n2, n3, n4;      /* Lagoudas 2012 smooth-hardening exponents */
+    int kinetics;               /* enum smc_sma_kinetics */
     int stress_dependent_temps; /* bool */
     int reverse_shift;          /* enum smc_reverse_shift */
     int memory;                 /* enum smc_sma_memory */
