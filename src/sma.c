@@ -301,6 +301,18 @@ double smc_sma_branch_dxi(const smc_sma_params *p, int mode, const smc_sma_branc
     if (p->kinetics == SMC_KINETICS_LAGOUDAS)
         return mode == SMC_SMA_FORWARD ? smc_sma_dxi_fwd(p, teff) : smc_sma_dxi_rev(p, teff);
     smc_sma_branch a = major_branch(p, b);
+    if (p->kinetics == SMC_KINETICS_TANAKA) {
+        /* the exponential continued on both sides of the anchor (te_f <= M_s,
+         * te_r >= A_s): a fibre enters its branch within T_ON of the anchor, and a
+         * rate cut to zero on the near side of it is a jump inside IDA's first step
+         * (the paper cycle failed there with h = 5e-8 s) */
+        if (mode == SMC_SMA_FORWARD) {
+            double k = LN100 / (p->Ms_C - p->Mf_C);
+            return -(1.0 - a.xi_f) * k * exp(k * (teff - a.te_f_C));
+        }
+        double k = LN100 / (p->Af_C - p->As_C);
+        return -a.xi_r * k * exp(-k * (teff - a.te_r_C));
+    }
     if (mode == SMC_SMA_FORWARD) { /* zero above the anchor, as outside lagoudas's band */
         double G0 = major_G(p, a.te_f_C);
         return G0 > 0 && teff <= a.te_f_C ? -(1.0 - a.xi_f) * major_dG(p, teff) / G0 : 0.0;

@@ -742,3 +742,275 @@ Test(sma, tangent_matches_finite_difference_of_update_strain)
         cr_expect(fabs(out.tangent - fd) <= 1e-4 * fabs(fd), "%s: tangent %.8g vs FD %.8g", cs[k].nm, out.tangent, fd);
     }
 }
+
+#define KIN_PI 3.14159265358979323846
+/* ---------- sma.kinetics = brinson | tanaka (issue 22) ----------
+ * Closed forms restated from the issue, independent of src/sma.c:
+ *  brinson (Liang-Rogers cosine), a_M = pi/(M_s - M_f), a_A = pi/(A_f - A_s):
+ *    forward from xi0:  xi = (1 - xi0)/2 cos(a_M (T - M_f)) + (1 + xi0)/2, M_f <= T <= M_s
+ *    reverse from xi0:  xi = xi0/2 [cos(a_A (T - A_s)) + 1],              A_s <= T <= A_f
+ *  tanaka (exponential, 99 % at the finish temperatures):
+ *    forward from xi0:  1 - xi = (1 - xi0) exp(ln(0.01) (M_s - T)/(M_s - M_f)),  T <= M_s
+ *    reverse from xi0:  xi = xi0 exp(ln(0.01) (T - A_s)/(A_f - A_s)),           T >= A_s
+ * (The issue writes Tanaka's a_M = ln(0.01)/(M_f - M_s) with xi = 1 - exp(a_M (M_s - T));
+ * 99 % at M_f needs a_M = ln(0.01)/(M_s - M_f), the sign used here.)
+ * A branch starting from a reversal at xi0 outside the other band starts at M_s
+ * (A_s); where the paper's bands overlap (A_s 56.99 < M_s 66.42) it starts at the
+ * reversal's own temperature T_r: 1 - xi = (1 - xi0) G(T)/G(T_r), xi = xi0 g(T)/g(T_r). */
+
+static double kin_G(const smc_sma_params *a, int law, double T) /* 1 - xi of the major forward loop */
+{
+    if (T >= a->Ms_C) return 1.0;
+    if (law == SMC_KINETICS_TANAKA) return exp(log(0.01) * (a->Ms_C - T) / (a->Ms_C - a->Mf_C));
+    if (T <= a->Mf_C) return 0.0;
+    return 0.5 - 0.5 * cos(KIN_PI / (a->Ms_C - a->Mf_C) * (T - a->Mf_C));
+}
+
+static double kin_g(const smc_sma_params *a, int law, double T) /* xi of the major reverse loop */
+{
+    if (T <= a->As_C) return 1.0;
+    if (law == SMC_KINETICS_TANAKA) return exp(log(0.01) * (T - a->As_C) / (a->Af_C - a->As_C));
+    if (T >= a->Af_C) return 0.0;
+    return 0.5 * (cos(KIN_PI / (a->Af_C - a->As_C) * (T - a->As_C)) + 1.0);
+}
+
+/* Largest |d xi / dT| of a branch from xi0 = 0 or 1 (the continuity bound). */
+static double kin_slope(const smc_sma_params *a, int law)
+{
+    if (law == SMC_KINETICS_TANAKA)
+        return fmax(log(100.0) / (a->Ms_C - a->Mf_C), log(100.0) / (a->Af_C - a->As_C));
+    return fmax(KIN_PI / 2 / (a->Ms_C - a->Mf_C), KIN_PI / 2 / (a->Af_C - a->As_C));
+}
+
+static smc_sma_params kin_params(int law)
+{
+    smc_sma_params a = sma_defaults();
+    a.kinetics = law;
+    return a;
+}
+
+static void upd_stress_b(const smc_sma_params *a, smc_sma_state *s, smc_sma_branch *b, double sigma, double T,
+                         smc_sma_result *out)
+{
+    smc_error err = {0, ""};
+    int rc = smc_sma_update_stress_b(a, s, b, sigma, 0.0, T, out, &err);
+    cr_assert_eq(rc, SMC_OK, "smc_sma_update_stress_b(sigma=%g, T=%g) failed: %s", sigma, T, err.msg);
+}
+
+/* Stress-free leg T0 -> T1 in steps of dT; xi against ref(T) at every step
+ * (ref NULL: only continuity); returns max |xi - ref|, *jump the largest step change. */
+typedef double (*kin_ref)(const smc_sma_params *a, int law, double T, double xi0, double T_r);
+static double kin_leg(const smc_sma_params *a, int law, smc_sma_state *s, smc_sma_branch *b, double T0,
+                      double T1, double dT, kin_ref ref, double xi0, double T_r, double *jump)
+{
+    int n = (int)lround(fabs(T1 - T0) / dT);
+    double maxd = 0, prev = s->xi;
+    smc_sma_result out;
+    for (int i = 1; i <= n; i++) {
+        double T = T0 + (T1 - T0) * i / n;
+        upd_stress_b(a, s, b, 0.0, T, &out);
+        if (fabs(s->xi - prev) > *jump) *jump = fabs(s->xi - prev);
+        prev = s->xi;
+        if (ref) {
+            double d = fabs(s->xi - ref(a, law, T, xi0, T_r));
+            if (d > maxd) maxd = d;
+        }
+    }
+    return maxd;
+}
+
+static double ref_rev(const smc_sma_params *a, int law, double T, double xi0, double T_r)
+{
+    return xi0 * kin_g(a, law, T) / kin_g(a, law, T_r);
+}
+
+static double ref_fwd(const smc_sma_params *a, int law, double T, double xi0, double T_r)
+{
+    double G0 = kin_G(a, law, T_r), G = kin_G(a, law, T);
+    return G >= G0 ? xi0 : 1.0 - (1.0 - xi0) * G / G0;
+}
+
+static const char *kin_name(int law) { return law == SMC_KINETICS_TANAKA ? "tanaka" : "brinson"; }
+
+/* DSC-like major loop: stress-free heating 20 -> 100 C from martensite, cooling
+ * 100 -> 20 C, 0.01 C steps, xi against the closed form at every step.
+ * Tolerance 1e-12: the update evaluates the same closed form (measured: round-off,
+ * logged); finish fractions: brinson exactly 0 at A_f and 1 at M_f, tanaka 0.01 / 0.99. */
+static void kin_major(int law)
+{
+    smc_sma_params a = kin_params(law);
+    smc_sma_state s = {1.0, 0.0};
+    smc_sma_branch b;
+    smc_sma_branch_init(&a, s.xi, &b);
+    double jump = 0;
+    double dh = kin_leg(&a, law, &s, &b, 20.0, a.Af_C, 0.01, ref_rev, 1.0, a.As_C, &jump);
+    double xi_Af = s.xi;
+    dh = fmax(dh, kin_leg(&a, law, &s, &b, a.Af_C, 100.0, 0.01, ref_rev, 1.0, a.As_C, &jump));
+    double xi_hot = s.xi;
+    double dc = kin_leg(&a, law, &s, &b, 100.0, a.Mf_C, 0.01, ref_fwd, xi_hot, a.Ms_C, &jump);
+    double xi_Mf = s.xi;
+    cr_log_info("%s major loop: heating max |xi - closed form| %.3g, cooling %.3g; xi(A_f) %.6g, xi(100 C) %.3g, "
+                "xi(M_f) %.6g", kin_name(law), dh, dc, xi_Af, xi_hot, xi_Mf);
+    cr_expect(dh < 1e-12 && dc < 1e-12, "%s: major loop off its closed form (heat %g, cool %g)", kin_name(law), dh, dc);
+    if (law == SMC_KINETICS_TANAKA) {
+        cr_expect(fabs(xi_Af - 0.01) < 1e-12, "tanaka: xi(A_f) = %.15g, want 0.01", xi_Af);
+        cr_expect(fabs(xi_Mf - (1.0 - 0.01 * (1.0 - xi_hot))) < 1e-12, "tanaka: xi(M_f) = %.15g", xi_Mf);
+    } else {
+        cr_expect(xi_Af == 0.0 && xi_hot == 0.0 && fabs(xi_Mf - 1.0) < 1e-15, "brinson: xi(A_f) %g xi(M_f) %.17g",
+                  xi_Af, xi_Mf);
+    }
+    /* onset: nothing moves before A_s on heating nor above M_s on cooling (checked by the
+     * closed form, which is flat there); continuity: no step changes xi by more than the
+     * largest slope times the step */
+    cr_expect(jump <= kin_slope(&a, law) * 0.01 * (1 + 1e-9), "%s: jump %g over slope bound %g", kin_name(law), jump,
+              kin_slope(&a, law) * 0.01);
+}
+
+Test(sma_kinetics, brinson_major_loop_matches_cosine_closed_form_issue22) { kin_major(SMC_KINETICS_BRINSON); }
+Test(sma_kinetics, tanaka_major_loop_matches_exponential_closed_form_issue22) { kin_major(SMC_KINETICS_TANAKA); }
+
+/* Minor loops (tanaka: 67 C for 70 C and 55 C for 50 C, so xi_r stays inside
+ * (0.05, 0.95)).  (1) heating stopped at T_r = 70 C inside A_s..A_f (above M_s), then
+ * cooling to 20 C: elastic down to M_s, then the forward branch rescaled from xi_r,
+ * the issue's formula.  (2) heating stopped at 62 C (A_s < 62 < M_s, bands overlap):
+ * the forward branch starts at once from (62 C, xi_r).  (3) cooling from austenite
+ * stopped at 50 C (M_f < 50 < A_s), then heating: reverse from xi_c at A_s.
+ * Tolerance 1e-12 on every step against the closed form (same closed form; round-off);
+ * continuity: no 0.01 C step changes xi by more than the slope bound times 0.01 C. */
+static void kin_minor(int law)
+{
+    smc_sma_params a = kin_params(law);
+    double jump = 0, worst = 0;
+    /* tanaka transforms faster: its reversals closer to the start keep xi inside (0.05, 0.95) */
+    int tk = law == SMC_KINETICS_TANAKA;
+    const double Tr[2] = {tk ? 67.0 : 70.0, 62.0}, Tc = tk ? 55.0 : 50.0;
+    for (int c = 0; c < 2; c++) {
+        smc_sma_state s = {1.0, 0.0};
+        smc_sma_branch b;
+        smc_sma_branch_init(&a, 1.0, &b);
+        double d = kin_leg(&a, law, &s, &b, 20.0, Tr[c], 0.01, ref_rev, 1.0, a.As_C, &jump);
+        double xr = s.xi, Tstart = fmin(Tr[c], a.Ms_C);
+        d = fmax(d, kin_leg(&a, law, &s, &b, Tr[c], 20.0, 0.01, ref_fwd, xr, Tstart, &jump));
+        cr_log_info("%s minor loop, heating stopped at %.1f C (xi_r %.6f): max |xi - closed form| %.3g, end xi %.9f",
+                    kin_name(law), Tr[c], xr, d, s.xi);
+        cr_expect(xr > 0.05 && xr < 0.95, "%s: reversal at %g C not inside the band (xi %g)", kin_name(law), Tr[c], xr);
+        worst = fmax(worst, d);
+    }
+    smc_sma_state s = {0.0, 0.0};
+    smc_sma_branch b;
+    smc_sma_branch_init(&a, 0.0, &b);
+    double d = kin_leg(&a, law, &s, &b, 100.0, Tc, 0.01, ref_fwd, 0.0, a.Ms_C, &jump);
+    double xc = s.xi;
+    d = fmax(d, kin_leg(&a, law, &s, &b, Tc, 100.0, 0.01, ref_rev, xc, a.As_C, &jump));
+    cr_log_info("%s minor loop, cooling stopped at %.0f C (xi_c %.6f): max |xi - closed form| %.3g; largest step %.3g "
+                "(bound %.3g)", kin_name(law), Tc, xc, d, jump, kin_slope(&a, law) * 0.01);
+    worst = fmax(worst, d);
+    cr_expect(xc > 0.05 && xc < 0.95, "%s: cooling reversal not inside the band (xi %g)", kin_name(law), xc);
+    cr_expect(worst < 1e-12, "%s: minor loop off its rescaled closed form by %g", kin_name(law), worst);
+    cr_expect(jump <= kin_slope(&a, law) * 0.01 * (1 + 1e-9), "%s: discontinuous minor loop (step %g)", kin_name(law),
+              jump);
+}
+
+Test(sma_kinetics, brinson_minor_loops_rescale_from_the_reversal_point_issue22) { kin_minor(SMC_KINETICS_BRINSON); }
+Test(sma_kinetics, tanaka_minor_loops_rescale_from_the_reversal_point_issue22) { kin_minor(SMC_KINETICS_TANAKA); }
+
+/* Rate form vs incremental path with branch memory: explicit Euler at 1e-3 C on
+ * smc_sma_rates (pt.branch = the incremental path's branch) against
+ * smc_sma_update_strain_b every 0.01 C.  Both start at their branch's anchor (a
+ * fibre of the DAE enters a branch there, at its entry root; tanaka's rate is
+ * continued past the anchor).  Cases: the minor-loop forward branch of
+ * kin_minor (1) stress free, and constrained reverse heating from detwinned
+ * martensite (eps = eps_t = 0.01, constant H, so the stress and T_eff move).
+ * Tolerance on xi about 10x the measured difference (Euler's global error, about
+ * dT/2 times the variation of dxi/dT): brinson 3.2e-5, 2.0e-5 -> 3.5e-4;
+ * tanaka 1.07e-4, 1.17e-4 -> 1.2e-3 (its rate jumps at the anchor). */
+static double kin_rate_vs_inc(const smc_sma_params *a, int mode, smc_sma_state s0, smc_sma_branch b0, double eps,
+                              double T0, double T1)
+{
+    const double dT = 0.01;
+    const int sub = 10;
+    int n = (int)lround(fabs(T1 - T0) / dT);
+    double Tdot = T1 > T0 ? 1.0 : -1.0, h = dT / sub, maxd = 0;
+    smc_sma_state sr = s0, si = s0;
+    smc_sma_branch bi = b0;
+    smc_sma_result out;
+    smc_error err = {0, ""};
+    for (int i = 0; i < n; i++) {
+        for (int k = 0; k < sub; k++) {
+            double T = T0 + Tdot * (i * dT + k * h);
+            smc_sma_point pt = {eps, 0.0, T, Tdot, 0.0, &b0};
+            smc_sma_state sd;
+            rates_solve(a, mode, &sr, &pt, &sd);
+            sr.xi += h * sd.xi;
+            sr.eps_t += h * sd.eps_t;
+        }
+        cr_assert_eq(smc_sma_update_strain_b(a, &si, &bi, eps, 0.0, T0 + Tdot * (i + 1) * dT, &out, &err), SMC_OK,
+                     "%s", err.msg);
+        maxd = fmax(maxd, fabs(sr.xi - si.xi));
+    }
+    return maxd;
+}
+
+static void kin_rates(int law)
+{
+    smc_sma_params a = kin_params(law);
+    /* (1) heat to 70 C from martensite, then the forward branch on cooling 66 -> 40 C */
+    smc_sma_state s = {1.0, 0.0};
+    smc_sma_branch b;
+    smc_sma_branch_init(&a, 1.0, &b);
+    double jump = 0;
+    kin_leg(&a, law, &s, &b, 20.0, 70.0, 0.01, NULL, 0, 0, &jump);
+    kin_leg(&a, law, &s, &b, 70.0, a.Ms_C, 0.01, NULL, 0, 0, &jump);
+    double d1 = kin_rate_vs_inc(&a, SMC_SMA_FORWARD, s, b, 0.0, a.Ms_C, 40.0);
+    /* (2) constrained heating of detwinned martensite */
+    smc_sma_state s2 = {1.0, 0.01};
+    smc_sma_branch b2;
+    smc_sma_branch_init(&a, 1.0, &b2);
+    double d2 = kin_rate_vs_inc(&a, SMC_SMA_REVERSE, s2, b2, 0.01, a.As_C, 90.0);
+    cr_log_info("%s rate form vs incremental: minor-loop forward branch max |dxi| %.3g, constrained reverse %.3g",
+                kin_name(law), d1, d2);
+    double tol = law == SMC_KINETICS_TANAKA ? 1.2e-3 : 3.5e-4;
+    cr_expect(d1 < tol && d2 < tol, "%s: rate form off the incremental path (%g, %g; tolerance %g)", kin_name(law), d1,
+              d2, tol);
+}
+
+Test(sma_kinetics, brinson_rate_form_integrates_to_incremental_path_issue22) { kin_rates(SMC_KINETICS_BRINSON); }
+Test(sma_kinetics, tanaka_rate_form_integrates_to_incremental_path_issue22) { kin_rates(SMC_KINETICS_TANAKA); }
+
+/* The old update API refuses the new kinetics (it has no branch memory) instead
+ * of silently running its major loop. */
+Test(sma_kinetics, update_without_branch_memory_is_refused_issue22)
+{
+    smc_sma_params a = kin_params(SMC_KINETICS_BRINSON);
+    smc_sma_state s = {1.0, 0.0};
+    smc_sma_result out;
+    smc_error err = {0, ""};
+    cr_expect_eq(smc_sma_update_stress(&a, &s, 0.0, 0.0, 60.0, &out, &err), SMC_EINVAL);
+    cr_expect_eq(smc_sma_update_strain(&a, &s, 0.0, 0.0, 60.0, &out, &err), SMC_EINVAL);
+}
+
+/* The branch derivative against a central difference of the branch (the rate
+ * rows' dX/dT_eff), at interior points of a rescaled branch; tolerance 1e-7
+ * relative (difference error h^2 X''' ~ 1e-8 with h = 1e-4 C). */
+Test(sma_kinetics, branch_derivative_matches_differences_issue22)
+{
+    for (int law = SMC_KINETICS_BRINSON; law <= SMC_KINETICS_TANAKA; law++) {
+        smc_sma_params a = kin_params(law);
+        smc_sma_branch b = {0.3, 60.0, 0.6, 65.0};
+        double worst = 0;
+        for (int mode = SMC_SMA_FORWARD; mode <= SMC_SMA_REVERSE; mode++)
+            for (double T = 46.3; T < 74.0; T += 1.1) {
+                if ((mode == SMC_SMA_FORWARD && T > 59.9) || (mode == SMC_SMA_REVERSE && T < 65.1))
+                    continue;
+                double h = 1e-4, fd = (smc_sma_branch_xi(&a, mode, &b, T + h) - smc_sma_branch_xi(&a, mode, &b, T - h)) / (2 * h);
+                double an = smc_sma_branch_dxi(&a, mode, &b, T);
+                worst = fmax(worst, fabs(an - fd) / fmax(fabs(fd), 1e-3));
+                /* the surface inverts the branch */
+                double xi = smc_sma_branch_xi(&a, mode, &b, T);
+                cr_expect(fabs(smc_sma_branch_surface(&a, mode, &b, xi) - T) < 1e-9, "%s mode %d: surface(X(%g)) = %.12g",
+                          kin_name(law), mode, T, smc_sma_branch_surface(&a, mode, &b, xi));
+            }
+        cr_log_info("%s: dX/dT_eff vs central difference, worst relative %.3g", kin_name(law), worst);
+        cr_expect(worst < 1e-7, "%s: branch derivative off by %g", kin_name(law), worst);
+    }
+}
