@@ -959,6 +959,8 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
     return changed;
 }
 
+smc_sma_branch *smc_model_sma_branches(smc_model *m) { return m->br; }
+
 void smc_model_mark_branches(smc_model *m, double t, const double *y, const double *yp)
 {
     if (m->p.sma.kinetics == SMC_KINETICS_LAGOUDAS)

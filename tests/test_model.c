@@ -53,7 +53,37 @@ static double S_ref(const smc_sma_params *a, double xi)
     return 1.0 / a->E_A_MPa + xi * (1.0 / a->E_M_MPa - 1.0 / a->E_A_MPa);
 }
 
+static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics);
 static void fixture_init(fixture *fx, int supports, int drive)
+{
+    fixture_init_k(fx, supports, drive, SMC_KINETICS_LAGOUDAS);
+}
+
+/* sma.kinetics brinson / tanaka: each fibre's branch memory puts it on its
+ * class's branch at its own T_eff (forward class: forward anchor (xi, T_eff,M);
+ * reverse class: reverse anchor (xi, T_eff,A); elastic class: both anchors
+ * 5 C away from its T_eff), the other anchor far outside. */
+static void set_branches(smc_model *m, const double *y, double T)
+{
+    const smc_beam *b = smc_model_beam(m);
+    const smc_section *sec = smc_model_section(m);
+    const smc_sma_params *a = &smc_model_params(m)->sma;
+    smc_sma_branch *br = smc_model_sma_branches(m);
+    for (int e = 0; e < b->ne; e++)
+        for (size_t i = 0; i < sec->n_sma; i++) {
+            size_t q = (size_t)e * sec->n_sma + i, o = smc_beam_sec(b, e) + 1 + sec->fib[i].state;
+            int c = (int)(q % 3);
+            smc_sma_state st = {y[o], y[o + 1]};
+            double tf = smc_sma_teff_fwd(a, T, CLS_SIG[c]), tr = smc_sma_teff_rev(a, T, CLS_SIG[c], &st);
+            smc_sma_branch v = {st.xi, fmin(a->Ms_C, tf), st.xi, fmax(a->As_C, tr)};
+            if (c == 0) v.te_r_C = a->Af_C;
+            if (c == 1) v.te_f_C = a->Mf_C;
+            if (c == 2) v.te_f_C = tf - 5, v.te_r_C = tr + 5;
+            br[q] = v;
+        }
+}
+
+static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics)
 {
     memset(fx, 0, sizeof *fx);
     smc_params p;
@@ -62,6 +92,7 @@ static void fixture_init(fixture *fx, int supports, int drive)
     p.beam.supports = supports;
     p.section.sma_cells = 4;
     p.section.smp_thickness_cells = 6;
+    p.sma.kinetics = kinetics;
     smc_error err = {0, ""};
     int rc = smc_model_alloc(&p, &fx->m, &err);
     cr_assert_eq(rc, SMC_OK, "smc_model_alloc: %s", err.msg);
@@ -138,6 +169,8 @@ static void fixture_init(fixture *fx, int supports, int drive)
             }
         }
     }
+    if (kinetics != SMC_KINETICS_LAGOUDAS)
+        set_branches(m, y, T);
     int entered = 0;
     smc_model_update_modes(m, fx->t, y, yp, &entered);
     long cnt[3];
@@ -317,19 +350,36 @@ static double compare(fixture *fx, double a, double b, const char *what)
     return worst;
 }
 
-static void jacobian_case(int supports, int drive)
+static void jacobian_case_k(int supports, int drive, int kinetics)
 {
     fixture fx;
-    fixture_init(&fx, supports, drive);
-    char what[160];
+    fixture_init_k(&fx, supports, drive, kinetics);
+    char what[200];
     const double ab[3][2] = {{1.0, 37.5}, {1.0, 0.0}, {0.0, 1.0}};
     for (int k = 0; k < 3; k++) {
-        snprintf(what, sizeof what, "%s, %s, (a, b) = (%g, %g)",
+        snprintf(what, sizeof what, "%s%s, %s, (a, b) = (%g, %g)",
+                 kinetics == SMC_KINETICS_BRINSON ? "brinson, " : (kinetics == SMC_KINETICS_TANAKA ? "tanaka, " : ""),
                  supports == SMC_SUPPORT_CANTILEVER ? "cantilever" : "pin-roller", DRIVE_NAME[drive], ab[k][0],
                  ab[k][1]);
         compare(&fx, ab[k][0], ab[k][1], what);
     }
     fixture_free(&fx);
+}
+
+static void jacobian_case(int supports, int drive)
+{
+    jacobian_case_k(supports, drive, SMC_KINETICS_LAGOUDAS);
+}
+
+/* sma.kinetics brinson and tanaka (issue 22): the same check with every fibre
+ * on its class's rescaled branch (set_branches), all three modes at 65 C. */
+Test(model, jacobian_matches_finite_differences_brinson_tanaka_issue22)
+{
+    for (int k = SMC_KINETICS_BRINSON; k <= SMC_KINETICS_TANAKA; k++) {
+        jacobian_case_k(SMC_SUPPORT_PIN_ROLLER, DRIVE_CONST, k);
+        jacobian_case_k(SMC_SUPPORT_PIN_ROLLER, DRIVE_HEAT, k);
+        jacobian_case_k(SMC_SUPPORT_PIN_ROLLER, DRIVE_COOL, k);
+    }
 }
 
 /* Sparse Jacobian vs dense central differences, pin-roller (the actuator's

@@ -236,3 +236,47 @@ Test(paper, gauss_layers_reach_the_refined_cycle_on_few_cells, .timeout = 120)
     release(&few);
     release(&ref);
 }
+
+/* sma.kinetics (issue 22): the paper cycle with each law.  The law only changes
+ * the path through the bands, not the end states, so the hot equilibrium
+ * (max deflection at 100 C) is the same for all three: brinson, whose reverse
+ * band ends at A_f like lagoudas's, to 1e-6 relative of lagoudas (measured
+ * 8.2e-8: IDA's tolerances); tanaka, whose exponential leaves
+ * xi = exp(-ln(100) (T_max - A_s)/(A_f - A_s)) = 1.2e-5 martensite at 100 C
+ * and with it that share of the stored transformation strain, to 3e-5
+ * relative (measured 1.19e-5, the predicted share), and both within the 1e-3 of the discrete
+ * section's analytic limit that the other switches meet.  Settled deflections
+ * are reported for the detwinned (constant H) and the self-accommodated
+ * (sigma_crit 300 MPa) martensite; the latter must settle at the analytic cold
+ * limit within 1 % for every law, as lagoudas does. */
+Test(paper, every_kinetics_law_reaches_the_same_hot_equilibrium_issue22, .timeout = 120)
+{
+    static const char *name[3] = {"lagoudas", "brinson", "tanaka"};
+    double hot[3], settled[3], settled_sa[3], cold_sa = 0, limit = 0;
+    for (int k = 0; k < 3; k++) {
+        smc_params p = paper();
+        p.sma.kinetics = k;
+        run r = simulate(&p);
+        p.sma.H_model = SMC_H_STRESS;
+        p.sma.sigma_crit_MPa = 300;
+        run s = simulate(&p);
+        hot[k] = r.mt.max_deflection_mm;
+        settled[k] = r.mt.settled_deflection_mm;
+        settled_sa[k] = s.mt.settled_deflection_mm;
+        cold_sa = s.cold_mm;
+        limit = r.hot_mm;
+        cr_log_info("kinetics %s: max %.6f mm (analytic hot limit %.6f), settled %.4f mm; self-accommodated: max "
+                    "%.6f mm, settled %.4f mm (cold limit %.4f)", name[k], hot[k], r.hot_mm, settled[k],
+                    s.mt.max_deflection_mm, settled_sa[k], s.cold_mm);
+        cr_expect(fabs(hot[k] - r.hot_mm) < 1e-3 * r.hot_mm, "%s: hot equilibrium %g vs limit %g", name[k], hot[k],
+                  r.hot_mm);
+        cr_expect(fabs(settled_sa[k] - cold_sa) < 0.01 * cold_sa, "%s: self-accommodated settled %g vs %g", name[k],
+                  settled_sa[k], cold_sa);
+        release(&r);
+        release(&s);
+    }
+    double db = fabs(hot[1] - hot[0]) / hot[0], dt = fabs(hot[2] - hot[0]) / hot[0];
+    cr_log_info("hot equilibrium vs lagoudas: brinson %.3g, tanaka %.3g relative (limit %.6f mm)", db, dt, limit);
+    cr_expect(db < 1e-6, "brinson hot equilibrium off lagoudas by %g relative", db);
+    cr_expect(dt < 3e-5, "tanaka hot equilibrium off lagoudas by %g relative", dt);
+}

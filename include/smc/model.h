@@ -15,6 +15,7 @@
 #include "smc/params.h"
 #include "smc/protocol.h"
 #include "smc/section.h"
+#include "smc/sma.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -135,6 +136,10 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
  * branch from its current state (sma.kinetics brinson, tanaka: the
  * Liang-Rogers rescaling of minor loops; a no-op for lagoudas). */
 void smc_model_mark_branches(smc_model *m, double t, const double *y, const double *yp);
+
+/** The branch memory of every SMA fibre (element-major: fibre q = e n_sma + i),
+ * for inspection and tests; used by sma.kinetics brinson and tanaka only. */
+smc_sma_branch *smc_model_sma_branches(smc_model *m);
 
 /** Remember the modes before an active-set step (for smc_model_apply_roots). */
 void smc_model_snapshot_modes(smc_model *m);
