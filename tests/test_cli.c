@@ -2,6 +2,8 @@
  * kind of bad config or --set stops it with status 2, a message naming the
  * file, line and key, and no output file. */
 #include <criterion/criterion.h>
+#include <criterion/logging.h>
+#include <math.h>
 
 #include "fixtures.h"
 #include "smc/version.h"
@@ -234,6 +236,43 @@ Test(cli, material_dsc_writes_a_csv_with_units_in_the_header)
     char sub[FX_PATH];
     snprintf(sub, sizeof sub, "%s/sub", dir);
     cr_assert_eq(fx_count(sub, ""), 1, "temporary output left behind");
+}
+
+/* sma.kinetics = brinson through the CLI (issue 22): the DSC cooling leg from
+ * austenite follows xi = (cos(pi (T - M_f)/(M_s - M_f)) + 1)/2 inside the band
+ * (paper.ini: M_s 66.42, M_f 45.67) within 1e-8 (measured 3.8e-10: the CSV prints 9 digits). */
+Test(cli, material_dsc_follows_the_brinson_cosine_issue22)
+{
+    char *text;
+    const char *a[] = {"material", "sma", "configs/paper.ini", "--test", "dsc", "--step-C", "1", "--set",
+                       "sma.kinetics=brinson", NULL};
+    cr_assert_eq(run(a, "stderr", &text), 0, "%s", text);
+    free(text);
+    char path[FX_PATH];
+    snprintf(path, sizeof path, "%s/stdout.txt", dir);
+    text = fx_slurp(path);
+    cr_assert(text);
+    const double Ms = 66.42, Mf = 45.67;
+    double prevT = 1e9, worst = 0;
+    int inside = 0;
+    for (char *line = strchr(text, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+        int step;
+        double T, sg, eps, xi, et;
+        if (sscanf(line + 1, "%d,%lf,%lf,%lf,%lf,%lf", &step, &T, &sg, &eps, &xi, &et) != 6)
+            continue;
+        if (T > prevT)
+            break; /* the heating leg */
+        prevT = T;
+        if (T < Ms && T > Mf) {
+            double ref = 0.5 * (cos(3.14159265358979323846 * (T - Mf) / (Ms - Mf)) + 1.0);
+            worst = fmax(worst, fabs(xi - ref));
+            inside++;
+        }
+    }
+    cr_log_info("brinson DSC cooling: %d rows inside the band, max |xi - cosine| %.3g", inside, worst);
+    cr_expect_geq(inside, 15);
+    cr_expect_lt(worst, 1e-8, "brinson DSC off the cosine by %g", worst);
+    free(text);
 }
 
 Test(cli, material_shape_memory_reports_fixity_on_stderr_not_in_the_csv)

@@ -30,6 +30,7 @@ typedef struct mpoint {
     const smc_params *p;
     int material;
     smc_sma_state sma;
+    smc_sma_branch br; /* branch memory (sma.kinetics brinson, tanaka) */
     smc_smp_state smp;
     double T, eps, sigma, zeta;
     int step;
@@ -71,8 +72,8 @@ static int point_update(mpoint *m, double T, double x, int stress_control, smc_e
     int rc;
     if (m->material == MAT_SMA) {
         smc_sma_result r;
-        rc = stress_control ? smc_sma_update_stress(&m->p->sma, &m->sma, x, 0.0, T, &r, &e)
-                            : smc_sma_update_strain(&m->p->sma, &m->sma, x, 0.0, T, &r, &e);
+        rc = stress_control ? smc_sma_update_stress_b(&m->p->sma, &m->sma, &m->br, x, 0.0, T, &r, &e)
+                            : smc_sma_update_strain_b(&m->p->sma, &m->sma, &m->br, x, 0.0, T, &r, &e);
         m->sigma = r.sigma;
         m->eps = r.eps;
     } else {
@@ -308,6 +309,7 @@ static int run_test(const smc_cli_args *a, const mtest *test, const mopts *o, co
     if (rc)
         return rc;
     mpoint m = {.p = p, .material = test->material, .f = out.fp};
+    smc_sma_branch_init(&p->sma, m.sma.xi, &m.br);
     int st = test->fn(&m, o, &err);
     if (st == SMC_OK && ferror(out.fp))
         st = smc_error_set(&err, SMC_EIO, "cannot write %s", a->out ? a->out : "standard output");
