@@ -819,7 +819,8 @@ Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
  * against (one source, include/smc/version.h) and spells
  * MAJOR.MINOR.PATCH; and every public header compiles as C++ (its extern "C"
  * guards) in one translation unit that calls the library, which links (the
- * C++ compiler: skipped with a message when there is none). */
+ * C++ compiler: skipped with a message when there is none; under ASan/UBSan
+ * with the same instrumentation as the library). */
 Test(api, the_version_and_the_headers_from_cpp, .timeout = 60)
 {
     char want[64];
@@ -835,10 +836,10 @@ Test(api, the_version_and_the_headers_from_cpp, .timeout = 60)
     snprintf(cmd, sizeof cmd,
              "for h in include/smc/*.h; do echo \"#include \\\"smc/$(basename $h)\\\"\"; done > %s/all.cpp && "
              "printf '#include <cstdio>\\nint main() { std::printf(\"%%%%s\\\\n\", smc_version()); return 0; }\\n' >> %s/all.cpp && "
-             "c++ -std=c++11 -Wall -Werror -Iinclude %s/all.cpp %s/libsmc.a $(pkg-config --libs gsl 2>/dev/null) "
+             "c++ -std=c++11 -Wall -Werror %s-Iinclude %s/all.cpp %s/libsmc.a $(pkg-config --libs gsl 2>/dev/null) "
              "-lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu -lsundials_sunmatrixsparse -lklu -lgsl "
              "-lgslcblas -linih -lpthread -lm -o %s/all && %s/all",
-             dir, dir, dir, build_dir(), dir, dir);
+             dir, dir, sanitized() ? "-fsanitize=address,undefined " : "", dir, build_dir(), dir, dir);
     int rc = fx_shell(dir, cmd, &out);
     cr_expect_eq(rc, 0, "C++ translation unit of every header: %s", out ? out : "");
     cr_expect(out && strstr(out, SMC_VERSION), "it ran: %s", out ? out : "");
