@@ -22,6 +22,7 @@ struct smc_model {
     double load_scale;
     const smc_protocol *pr;
     double T_const;
+    smc_smp_glass glass;     /* (P3)'s parameter-only parts (smc_smp_thermo_eval_glass) */
     double t_from;           /* start of the step sequence: the drive's side at knots (smc_model_set_drive_from) */
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
@@ -106,6 +107,7 @@ static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
                                       : 0.0;
     m->load_scale = 1.0;
     m->T_const = p->protocol.room_temperature_C;
+    smc_smp_glass_init(&m->p.smp, &m->glass);
     m->t_from = INFINITY; /* right-continuous drive until a solver says where its steps start */
     *out = m;
     return SMC_OK;
@@ -358,7 +360,7 @@ static void drive_eval(smc_model *m, double t, const double *y, const double *yp
     }
     size_t ncell = m->th ? m->th->ncell : 1;
     for (size_t k = 0; k < ncell && m->sec->n_smp; k++)
-        smc_smp_thermo_eval(&m->p.smp, m->Ts[k], &m->thermo[k]);
+        smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, m->Ts[k], &m->thermo[k]);
     d->T = m->Ts;
     d->Td = m->Tds;
     d->th = m->thermo;
@@ -650,7 +652,7 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
             x.T += a * h;
             x.Td += bb * h;
             if (f->material == SMC_MAT_SMP)
-                smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
+                smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, x.T, &x.th);
         }
         fibre_in_eval(m, e, i, mode, smode, &x, r1, &nr);
         for (int q = 0; q < nr; q++) {
@@ -674,7 +676,7 @@ static double stress_dT(smc_model *m, int e, size_t i, int mode, const fibre_in 
     double s0 = fibre_in_eval(m, e, i, mode, smode, x0, r, &nr);
     x.T += h;
     if (m->sec->fib[i].material == SMC_MAT_SMP)
-        smc_smp_thermo_eval(&m->p.smp, x.T, &x.th);
+        smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, x.T, &x.th);
     return (fibre_in_eval(m, e, i, mode, smode, &x, r, &nr) - s0) / h;
 }
 

@@ -17,9 +17,11 @@ static double tanh_diff(double a, double b)
  * D = tanh b - tanh c; d zeta/dT = v / (cosh^2 x D); d ln zeta/dT =
  * v tanh x - v / tanh y.  The hyperbolic functions of x and y come from one
  * expm1 each (sinh y = e (e + 2) / 2 (e + 1) with e = expm1 y, accurate at
- * small y; cosh, tanh likewise): five calls for the eighteen of evaluating
- * each function on its own, where heat transfer evaluates them for every cell
- * at every residual.  Outside |x|, |y|, |b|, |c| < 300 the tanh forms take over. */
+ * small y; cosh, tanh likewise): two calls per temperature for the eighteen
+ * of evaluating each function on its own, where heat transfer evaluates them
+ * for every cell at every residual; cosh b and D depend on the parameters
+ * alone (smc_smp_glass, once per model).  Outside |x|, |y|, |b|, |c| < 300
+ * the tanh forms take over. */
 typedef struct {
     double zeta_raw, dzeta_dT, dlogzeta_dT;
 } zeta_parts;
@@ -34,26 +36,37 @@ static void hyperbolic(double x, double *sh, double *ch)
     *ch = (g * g + 1.0) / (2.0 * g);
 }
 
-static void zeta_eval(const smc_smp_params *p, double T, zeta_parts *z)
+void smc_smp_glass_init(const smc_smp_params *p, smc_smp_glass *g)
+{
+    double v = p->v_per_C, a = p->u_per_C * p->Tg_C, b = a - v * p->Th_C, c = a - v * p->Tl_C;
+    g->closed = fabs(b) < 300 && fabs(c) < 300;
+    if (!g->closed) {
+        g->chb = 0;
+        g->D = tanh_diff(b, c);
+        return;
+    }
+    double shb, shc, chc, shd, chd;
+    hyperbolic(b, &shb, &g->chb);
+    hyperbolic(c, &shc, &chc);
+    hyperbolic(b - c, &shd, &chd);
+    g->D = shd / (g->chb * chc);
+}
+
+static void zeta_eval(const smc_smp_params *p, const smc_smp_glass *g, double T, zeta_parts *z)
 {
     double v = p->v_per_C, a = p->u_per_C * p->Tg_C, x = a - v * T, y = v * (p->Th_C - T);
-    double b = a - v * p->Th_C, c = a - v * p->Tl_C;
-    if (!(fabs(x) < 300 && fabs(y) < 300 && fabs(b) < 300 && fabs(c) < 300)) {
-        double D = tanh_diff(b, c), cx = cosh(x);
+    if (!(g->closed && fabs(x) < 300 && fabs(y) < 300)) {
+        double b = a - v * p->Th_C, D = g->closed ? tanh_diff(b, a - v * p->Tl_C) : g->D, cx = cosh(x);
         z->zeta_raw = -tanh_diff(x, b) / D;
         z->dzeta_dT = v / (cx * cx * D);
         z->dlogzeta_dT = y > 0 ? -v / tanh(y) + v * tanh(x) : 0.0;
         return;
     }
-    double shx, chx, shy, chy, shb, chb, shc, chc, shd, chd;
+    double shx, chx, shy, chy;
     hyperbolic(x, &shx, &chx);
     hyperbolic(y, &shy, &chy);
-    hyperbolic(b, &shb, &chb);
-    hyperbolic(c, &shc, &chc);
-    hyperbolic(b - c, &shd, &chd);
-    double D = shd / (chb * chc);
-    z->zeta_raw = -shy / (chx * chb * D);
-    z->dzeta_dT = v / (chx * chx * D);
+    z->zeta_raw = -shy / (chx * g->chb * g->D);
+    z->dzeta_dT = v / (chx * chx * g->D);
     z->dlogzeta_dT = y > 0 ? -v * chy / shy + v * shx / chx : 0.0;
 }
 
@@ -65,14 +78,18 @@ static double clip01(double z)
 double smc_smp_zeta(const smc_smp_params *p, double T)
 {
     zeta_parts z;
-    zeta_eval(p, T, &z);
+    smc_smp_glass g;
+    smc_smp_glass_init(p, &g);
+    zeta_eval(p, &g, T, &z);
     return clip01(z.zeta_raw);
 }
 
 double smc_smp_dzeta_dT(const smc_smp_params *p, double T)
 {
     zeta_parts z;
-    zeta_eval(p, T, &z);
+    smc_smp_glass g;
+    smc_smp_glass_init(p, &g);
+    zeta_eval(p, &g, T, &z);
     return z.zeta_raw <= 0 || z.zeta_raw >= 1 ? 0.0 : z.dzeta_dT;
 }
 
@@ -144,8 +161,15 @@ int smc_smp_update_stress(const smc_smp_params *p, smc_smp_state *s, double sigm
 
 void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th)
 {
+    smc_smp_glass g;
+    smc_smp_glass_init(p, &g);
+    smc_smp_thermo_eval_glass(p, &g, T, th);
+}
+
+void smc_smp_thermo_eval_glass(const smc_smp_params *p, const smc_smp_glass *g, double T, smc_smp_thermo *th)
+{
     zeta_parts z;
-    zeta_eval(p, T, &z);
+    zeta_eval(p, g, T, &z);
     th->T = T;
     th->zeta = clip01(z.zeta_raw);
     th->dzeta_dT = z.zeta_raw <= 0 || z.zeta_raw >= 1 ? 0.0 : z.dzeta_dT;

@@ -54,6 +54,16 @@ typedef struct smc_smp_thermo {
 /** Fill th at T (degC): zeta_g, d zeta_g/dT, d ln zeta_g/dT and C_e (MPa). */
 void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th);
 
+/** The parts of (P3) that depend on the parameters alone (cosh(u T_g - v T_h)
+ *  and the denominator tanh b - tanh c), computed once per parameter set. */
+typedef struct smc_smp_glass {
+    double chb, D;
+    int closed; /* the expm1 forms apply (|b|, |c| < 300) */
+} smc_smp_glass;
+void smc_smp_glass_init(const smc_smp_params *p, smc_smp_glass *g);
+/** smc_smp_thermo_eval with g from smc_smp_glass_init(p): the same values. */
+void smc_smp_thermo_eval_glass(const smc_smp_params *p, const smc_smp_glass *g, double T, smc_smp_thermo *th);
+
 /** Rate-form residual with precomputed temperature quantities. */
 double smc_smp_rates_th(const smc_smp_params *p, int mode, const smc_smp_state *s,
                         const smc_smp_state *s_dot, double eps, const smc_smp_thermo *th,
