@@ -207,7 +207,8 @@ Test(paper, five_cycles_repeat_and_are_periodic, .timeout = 60)
 /* Accuracy per fibre (section.layer_rule = gauss): the paper cycle on 2 wire
  * and 4 SMP cells (4 + 8 fibres) at the paper's tolerances against 32 + 32
  * cells (64 + 64 fibres) at rtol 1e-10: hot and settled deflection within
- * 1e-3 mm (measured < 1e-6 and 3.3e-6 mm); the midpoint rule on 20 + 24
+ * 1e-5 mm (measured < 1e-6 and 3.3e-6 mm: 3x the larger; the issue asked
+ * for 1e-3 mm); the midpoint rule on 20 + 24
  * cells (the registry's default) is logged beside it (measured 1.8e-3 mm off
  * in the hot deflection). */
 Test(paper, gauss_layers_reach_the_refined_cycle_on_few_cells, .timeout = 120)
@@ -230,8 +231,8 @@ Test(paper, gauss_layers_reach_the_refined_cycle_on_few_cells, .timeout = 120)
                 "(%.2e off)", few.mt.max_deflection_mm, few.mt.settled_deflection_mm, ref.mt.max_deflection_mm,
                 ref.mt.settled_deflection_mm, def.mt.max_deflection_mm,
                 fabs(def.mt.max_deflection_mm - ref.mt.max_deflection_mm));
-    cr_expect_lt(dh, 1e-3, "hot deflection %.3e mm off", dh);
-    cr_expect_lt(ds, 1e-3, "settled deflection %.3e mm off", ds);
+    cr_expect_lt(dh, 1e-5, "hot deflection %.3e mm off", dh);
+    cr_expect_lt(ds, 1e-5, "settled deflection %.3e mm off", ds);
     release(&def);
     release(&few);
     release(&ref);
