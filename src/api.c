@@ -11,6 +11,7 @@
 
 #include "api_metric.h"
 #include "config_suggest.h"
+#include "internal.h"
 #include "smc/config.h"
 #include "smc/metrics.h"
 #include "smc/model.h"
@@ -26,13 +27,6 @@ struct smc_actuator {
     smc_params run_p;       /* the parameters of the run of tr */
     int stale;              /* p differs from run_p: tr's results are refused */
 };
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static int new_actuator(const smc_params *p, smc_actuator **out, smc_error *err)
 {
@@ -305,7 +299,7 @@ static void argmax_samples(smc_actuator *a, const smc_protocol *pr)
 
 int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err)
 {
-    double t0 = now_s();
+    double t0 = smc_now_s();
     smc_protocol *pr = NULL;
     smc_model *m = NULL;
     smc_trajectory *tr = NULL;
@@ -339,7 +333,7 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
     a->run_p = a->p;
     argmax_samples(a, pr);
     smc_protocol_free(pr);
-    a->wall_s = now_s() - t0;
+    a->wall_s = smc_now_s() - t0;
     return SMC_OK;
 }
 

@@ -156,7 +156,7 @@ static int holds(const clause *c, double x)
     case OP_GT: return x > c->v;
     case OP_GE: return x >= c->v;
     case OP_EQ: return x == c->v;
-    default: return x != c->v;
+    default: return !isnan(x) && x != c->v; /* a cell that is not a number passes none */
     }
 }
 

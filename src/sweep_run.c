@@ -12,6 +12,7 @@
 #include "smc/config.h"
 #include "smc/io.h"
 #include "smc/sweep.h"
+#include "internal.h"
 
 #define MAX_AXES SMC_SWEEP_MAX_AXES
 
@@ -19,13 +20,6 @@ struct smc_sweep_journal {
     FILE *f;
     char path[SMC_PATH_LEN + 32];
 };
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static void fnv(uint64_t *h, const char *s)
 {
@@ -276,7 +270,7 @@ static void finish(pool *pl, size_t i, const smc_point_result *r)
     if (!pl->io_rc)
         pl->io_rc = smc_sweep_journal_append(pl->j, i, r, &pl->io_err);
     if (pl->o->progress) {
-        double el = now_s() - pl->t0, eta = el / pl->computed * (double)(pl->todo - pl->computed);
+        double el = smc_now_s() - pl->t0, eta = el / pl->computed * (double)(pl->todo - pl->computed);
         pl->o->progress(pl->o->user, pl->finished + pl->computed, pl->failed, pl->s->npoints, eta);
     }
     pthread_mutex_unlock(&pl->mu);
@@ -321,7 +315,7 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
     memset(st, 0, sizeof *st);
     pl.s = s;
     pl.o = o;
-    pl.t0 = now_s();
+    pl.t0 = smc_now_s();
     pl.res = calloc(s->npoints, sizeof *pl.res);
     pl.done = calloc(s->npoints, 1);
     if (!pl.res || !pl.done) {
@@ -351,7 +345,7 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
         st->incomplete += ok && r->limit.complete == 0;
         st->overheated += ok && r->limit.wire_T_max_C > SMC_WIRE_LIMIT_C;
     }
-    st->wall_s = now_s() - pl.t0;
+    st->wall_s = smc_now_s() - pl.t0;
     free(pl.res);
     free(pl.done);
     return rc;

@@ -484,3 +484,24 @@ Test(sweep, best_where_prints_the_rows_a_plain_filter_picks, .timeout = 90)
     free(so);
     fx_rmtree(dir);
 }
+
+/* --where on a cell that is not a number (a failed or invalid point's nan):
+ * no clause holds for it, != included (it held for != before). */
+Test(sweep, best_where_keeps_no_row_whose_cell_is_not_a_number, .timeout = 30)
+{
+    char dir[FX_DIR], csv[FX_PATH];
+    fx_mkdtemp(dir);
+    snprintf(csv, sizeof csv, "%s/s.csv", dir);
+    FILE *f = fopen(csv, "w");
+    cr_assert(f);
+    fputs("point,x_mm,stroke_mm,status,error\n0,1,2,ok,\"\"\n1,nan,3,ok,\"\"\n2,5,4,ok,\"\"\n", f);
+    fclose(f);
+    const char *args[] = {"best", csv, "--best", "stroke_mm", "--where", "x_mm != 3", NULL};
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    char *out = slurp2(dir, "stdout.txt");
+    cr_assert(out);
+    cr_expect(strstr(out, "\n2,5,4,ok") && strstr(out, "\n0,1,2,ok"), "%s", out);
+    cr_expect(!strstr(out, "nan"), "the nan row is kept: %s", out);
+    free(out);
+    fx_rmtree(dir);
+}

@@ -359,7 +359,7 @@ Test(progress, bad_period_is_a_usage_error_without_output)
     setenv("SMC_PROGRESS_PERIOD_S", "soon", 1);
     cr_expect_eq(fx_run_smc(dir, a), 2);
     char *err = slurp_at(dir, "stderr.txt");
-    cr_expect(strstr(err, "SMC_PROGRESS_PERIOD_S = 'soon'") && strstr(err, "[0, 86400]"), "%s", err);
+    cr_expect(strstr(err, "SMC_PROGRESS_PERIOD_S") && strstr(err, "'soon'") && strstr(err, "[0, 86400]"), "%s", err);
     cr_expect_eq(fx_count(out, ""), 0, "files written despite the error");
     free(err);
 }

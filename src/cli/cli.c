@@ -159,7 +159,7 @@ int smc_cli_number(const char *cmd, const char *opt, const char *text, double lo
     char *end;
     *v = strtod(text, &end);
     if (end == text || *end || !isfinite(*v))
-        return smc_cli_usage(cmd, "%s '%s' is not a number", opt, text);
+        return smc_cli_usage(cmd, "%s '%s' is not a number; allowed: [%g, %g]", opt, text, lo, hi);
     if (*v < lo || *v > hi)
         return smc_cli_usage(cmd, "%s %s is out of range; allowed: [%g, %g]", opt, text, lo, hi);
     return SMC_EXIT_OK;

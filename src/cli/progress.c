@@ -8,17 +8,11 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "../internal.h"
 
 #define TTY_PERIOD_S 0.2      /* a terminal line changes at most this often */
 #define LOG_PERIOD_S 10.0     /* default period off a terminal */
 #define PERIOD_MAX_S 86400.0
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 int smc_cli_progress_init(smc_cli_progress *pg, const char *cmd)
 {
@@ -27,16 +21,11 @@ int smc_cli_progress_init(smc_cli_progress *pg, const char *cmd)
     pg->tty = isatty(2);
     pg->period_s = LOG_PERIOD_S;
     pg->open = 0;
-    pg->start_s = pg->last_s = now_s();
+    pg->start_s = pg->last_s = smc_now_s();
     if (!env || !*env)
         return SMC_EXIT_OK;
-    char *end;
-    double v = strtod(env, &end);
-    if (*end || !isfinite(v) || v < 0 || v > PERIOD_MAX_S)
-        return smc_cli_usage(cmd, "SMC_PROGRESS_PERIOD_S = '%s': expected seconds in [0, %g] (0: no progress "
-                             "lines off a terminal)", env, PERIOD_MAX_S);
-    pg->period_s = v;
-    return SMC_EXIT_OK;
+    return smc_cli_number(cmd, "SMC_PROGRESS_PERIOD_S (seconds; 0: no progress lines off a terminal)", env, 0,
+                          PERIOD_MAX_S, &pg->period_s);
 }
 
 /* "12.3 s", "4 min 05 s" or "2 h 03 min". */
@@ -53,7 +42,7 @@ static void duration(char *buf, size_t len, double s)
 
 void smc_cli_progress_show(smc_cli_progress *pg, double frac, double eta_s, const char *what)
 {
-    double t = now_s(), el = t - pg->start_s;
+    double t = smc_now_s(), el = t - pg->start_s;
     int done = frac >= 1;
     if (pg->tty ? !done && t - pg->last_s < TTY_PERIOD_S && pg->open
                 : pg->period_s <= 0 || t - pg->last_s < pg->period_s)

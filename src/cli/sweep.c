@@ -107,7 +107,7 @@ static plot_plan plan(const smc_sweep *s)
     plot_plan pl = {"scatter", {0}, 0, 1};
     size_t kx = 0, varying = 0;
     for (size_t k = 0; k < s->naxes; k++)
-        if ((s->mode == SMC_SWEEP_LHS && s->axes[k].n != 1) || s->axes[k].n > 1) { /* lhs: n = 1 a constant */
+        if (s->axes[k].n != 1) { /* n = 1: a constant (in lhs too); no mode has n = 0 */
             if (pl.nax < MAX_SCATTER_AXES)
                 pl.ax[pl.nax++] = k;
             varying++;
