@@ -336,6 +336,14 @@ int smc_model_atol_scale(const smc_model *m, double *scale)
     return 0;
 }
 
+/* The SMP temperature functions at T, with (P3)'s parameter-only parts
+ * cached in the model (refreshed when a sensitivity moved T_g). */
+static void smp_thermo(smc_model *m, double T, smc_smp_thermo *th)
+{
+    smc_smp_glass_refresh(&m->p.smp, &m->glass);
+    smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, T, th);
+}
+
 /* Everything fibre evaluations need, gathered once per call: each slot's
  * temperature, rate and SMP temperature functions; the drive current. */
 typedef struct {
@@ -360,7 +368,7 @@ static void drive_eval(smc_model *m, double t, const double *y, const double *yp
     }
     size_t ncell = m->th ? m->th->ncell : 1;
     for (size_t k = 0; k < ncell && m->sec->n_smp; k++)
-        smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, m->Ts[k], &m->thermo[k]);
+        smp_thermo(m, m->Ts[k], &m->thermo[k]);
     d->T = m->Ts;
     d->Td = m->Tds;
     d->th = m->thermo;
@@ -652,7 +660,7 @@ static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, do
             x.T += a * h;
             x.Td += bb * h;
             if (f->material == SMC_MAT_SMP)
-                smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, x.T, &x.th);
+                smp_thermo(m, x.T, &x.th);
         }
         fibre_in_eval(m, e, i, mode, smode, &x, r1, &nr);
         for (int q = 0; q < nr; q++) {
@@ -676,7 +684,7 @@ static double stress_dT(smc_model *m, int e, size_t i, int mode, const fibre_in 
     double s0 = fibre_in_eval(m, e, i, mode, smode, x0, r, &nr);
     x.T += h;
     if (m->sec->fib[i].material == SMC_MAT_SMP)
-        smc_smp_thermo_eval_glass(&m->p.smp, &m->glass, x.T, &x.th);
+        smp_thermo(m, x.T, &x.th);
     return (fibre_in_eval(m, e, i, mode, smode, &x, r, &nr) - s0) / h;
 }
 

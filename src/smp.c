@@ -36,9 +36,19 @@ static void hyperbolic(double x, double *sh, double *ch)
     *ch = (g * g + 1.0) / (2.0 * g);
 }
 
+void smc_smp_glass_refresh(const smc_smp_params *p, smc_smp_glass *g)
+{
+    if (g->a != p->u_per_C * p->Tg_C || g->v != p->v_per_C || g->Th != p->Th_C || g->Tl != p->Tl_C)
+        smc_smp_glass_init(p, g);
+}
+
 void smc_smp_glass_init(const smc_smp_params *p, smc_smp_glass *g)
 {
     double v = p->v_per_C, a = p->u_per_C * p->Tg_C, b = a - v * p->Th_C, c = a - v * p->Tl_C;
+    g->a = a;
+    g->v = v;
+    g->Th = p->Th_C;
+    g->Tl = p->Tl_C;
     g->closed = fabs(b) < 300 && fabs(c) < 300;
     if (!g->closed) {
         g->chb = 0;

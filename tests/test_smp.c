@@ -296,3 +296,41 @@ Test(smp, tangent_matches_finite_difference_of_update_strain)
                   steps[k][1], out.tangent, fd);
     }
 }
+
+/* The glass fraction and its two derivatives as smc_smp_thermo_eval computes
+ * them (expm1 forms, the parameter-only parts in smc_smp_glass) against (P3)
+ * in sinh/cosh/tanh, over -20 ... 320 degC: 1e-13 relative (measured 9e-16
+ * for zeta and d zeta/dT, 2.9e-14 for d ln zeta/dT next to T_h, where 1/tanh y
+ * grows); and a glass made for one T_g, refreshed after T_g moves (as the
+ * forward sensitivities move it in place), gives the new T_g's values exactly. */
+Test(smp, thermo_eval_equals_the_closed_forms_and_follows_Tg)
+{
+    smc_smp_params m = smp_defaults();
+    double worst[3] = {0, 0, 0};
+    for (double T = -20; T < 320; T += 0.0137) {
+        double a = m.u_per_C * m.Tg_C, v = m.v_per_C, x = a - v * T, y = v * (m.Th_C - T);
+        double D = sinh(v * (m.Tl_C - m.Th_C)) / (cosh(a - v * m.Th_C) * cosh(a - v * m.Tl_C));
+        double z = -sinh(y) / (cosh(x) * cosh(a - v * m.Th_C) * D), dz = v / (cosh(x) * cosh(x) * D);
+        double dl = T <= m.Tl_C || y <= 0 ? 0 : -v / tanh(y) + v * tanh(x);
+        smc_smp_thermo th;
+        smc_smp_thermo_eval(&m, T, &th);
+        if (z > 0 && z < 1) {
+            worst[0] = fmax(worst[0], fabs(th.zeta - z) / z);
+            worst[1] = fmax(worst[1], fabs(th.dzeta_dT - dz) / fabs(dz));
+        }
+        if (dl != 0)
+            worst[2] = fmax(worst[2], fabs(th.dlogzeta_dT - dl) / fabs(dl));
+    }
+    cr_log_info("thermo vs closed forms: zeta %.2e, d zeta/dT %.2e, d ln zeta/dT %.2e", worst[0], worst[1], worst[2]);
+    for (int k = 0; k < 3; k++)
+        cr_expect_lt(worst[k], 1e-13, "quantity %d: %.3e", k, worst[k]);
+    smc_smp_glass g;
+    smc_smp_glass_init(&m, &g);
+    m.Tg_C += 3.0;
+    smc_smp_glass_refresh(&m, &g);
+    smc_smp_thermo a, b;
+    smc_smp_thermo_eval_glass(&m, &g, 50.0, &a);
+    smc_smp_thermo_eval(&m, 50.0, &b);
+    cr_expect(a.zeta == b.zeta && a.dzeta_dT == b.dzeta_dT && a.dlogzeta_dT == b.dlogzeta_dT,
+              "refreshed glass %.17g vs %.17g", a.zeta, b.zeta);
+}

@@ -58,9 +58,13 @@ void smc_smp_thermo_eval(const smc_smp_params *p, double T, smc_smp_thermo *th);
  *  and the denominator tanh b - tanh c), computed once per parameter set. */
 typedef struct smc_smp_glass {
     double chb, D;
-    int closed; /* the expm1 forms apply (|b|, |c| < 300) */
+    int closed;             /* the expm1 forms apply (|b|, |c| < 300) */
+    double a, v, Th, Tl;    /* the parameters they were made from (u T_g, v, T_h, T_l) */
 } smc_smp_glass;
 void smc_smp_glass_init(const smc_smp_params *p, smc_smp_glass *g);
+/** smc_smp_glass_init again if p's T_g, u, v, T_h or T_l moved since (the
+ *  forward sensitivities perturb T_g in place). */
+void smc_smp_glass_refresh(const smc_smp_params *p, smc_smp_glass *g);
 /** smc_smp_thermo_eval with g from smc_smp_glass_init(p): the same values. */
 void smc_smp_thermo_eval_glass(const smc_smp_params *p, const smc_smp_glass *g, double T, smc_smp_thermo *th);
 
