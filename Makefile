@@ -3,7 +3,7 @@ PREFIX  ?= /usr/local
 CC      ?= cc
 VERSION := $(shell sed -n 's/^#define SMC_VERSION "\(.*\)"/\1/p' include/smc/version.h)
 
-CPPFLAGS += -Iinclude -I/usr/include/suitesparse -D_POSIX_C_SOURCE=200809L
+CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse -D_POSIX_C_SOURCE=200809L
 CFLAGS   ?= -O2 -g
 # Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
 SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC
@@ -11,7 +11,10 @@ LDLIBS   += -lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu \
             -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
 
 BUILD   ?= build
-LIB_SRC := $(sort $(wildcard src/*.c))
+# The library's layers, lowest first; a file includes only headers of its own
+# layer or below (scripts/check-layers.sh, part of make test).
+LAYERS  := util engine studies api
+LIB_SRC := $(sort $(foreach l,$(LAYERS),$(wildcard src/$(l)/*.c)))
 CLI_SRC := $(sort $(wildcard src/cli/*.c))
 TST_SRC := $(sort $(wildcard tests/test_*.c))
 EXAMPLES := $(patsubst examples/%.c,$(BUILD)/%,$(wildcard examples/*.c))
@@ -33,12 +36,12 @@ $(BUILD)/%.o: %.c
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
 
 # The vector kernels stand in for Debian's unoptimised SUNDIALS loops
-# (src/kernels.c): vectorised, with the runtime alias check -O2 leaves out,
+# (src/engine/kernels.c): vectorised, with the runtime alias check -O2 leaves out,
 # and never contracted into FMAs (clang's default), which would break their
 # bit-identity with the stock loops.  Apart from CFLAGS, which make CFLAGS=...
 # replaces.
 SMC_KERNEL_FLAGS := -ftree-vectorize -fvect-cost-model=dynamic -ffp-contract=off
-$(BUILD)/src/kernels.o: SMC_CFLAGS += $(SMC_KERNEL_FLAGS)
+$(BUILD)/src/engine/kernels.o: SMC_CFLAGS += $(SMC_KERNEL_FLAGS)
 
 $(BUILD)/libsmc.a: $(LIB_OBJ)
 	@rm -f $@
@@ -57,6 +60,7 @@ TEST_BINS := $(TST_SRC:tests/%.c=$(BUILD)/%)
 
 # Tests run with the repo root as working directory; SMC_BIN lets CLI tests find the program.
 test: deps all $(TEST_BINS) $(EXAMPLES)
+	@sh scripts/check-layers.sh
 	@set -e; for t in $(TEST_BINS); do echo "== $$t"; SMC_BIN=$(BUILD)/smc $$t --jobs 2; done
 
 # Each scripts/mutants/*.patch breaks one piece of physics and names the test

@@ -8,8 +8,8 @@
 #include <unistd.h>
 
 #include "smc/config.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 #include "smc/sweep.h"
 #include "smc/effects.h"
 #include "smc/metrics.h"

@@ -11,8 +11,8 @@
 
 #include "smc/config.h"
 #include "smc/diagnose.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 
 static const char *const sets[] = {"output.samples_per_cycle=120",
                                    "protocol.heat_time_s=30", "protocol.cool_time_s=30", "protocol.cycles=3"};

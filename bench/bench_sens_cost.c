@@ -10,9 +10,9 @@
 
 #include "timer.h"
 #include "smc/config.h"
-#include "smc/model.h"
+#include "engine/model.h"
 #include "smc/protocol.h"
-#include "smc/solver.h"
+#include "engine/solver.h"
 
 #include <gsl/gsl_errno.h>
 

@@ -12,8 +12,8 @@
 #include "smc/config.h"
 #include "smc/diagnose.h"
 #include "smc/measured.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 
 #define NOISE_MM 0.2
 #define MIN_SIGNATURE_MM 0.1 /* RMS change of the noise-free training run the hidden effect must make */

@@ -28,7 +28,7 @@ FUZZ_RUNS    := $(FUZZ_NAMES:%=fuzz-run-%)
 
 .PHONY: fuzz fuzz-smoke fuzz-build fuzz-clean $(FUZZ_RUNS)
 
-$(FUZZ_DIR)/src/%.o: src/%.c $(wildcard include/smc/*.h) $(wildcard src/*.h)
+$(FUZZ_DIR)/src/%.o: src/%.c $(wildcard include/smc/*.h) $(wildcard src/*/*.h)
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(CPPFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -c $< -o $@
 

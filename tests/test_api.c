@@ -17,9 +17,9 @@
 #include "fixtures.h"
 #include "smc/api.h"
 #include "smc/config.h"
-#include "smc/model.h"
-#include "smc/section.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/section.h"
+#include "engine/solver.h"
 
 static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(api, .init = setup);

@@ -1,5 +1,5 @@
 /* Independent verification of the geometrically exact beam (spec sec. 2 and 8,
- * include/smc/beam.h) on homogeneous linear-elastic strips.
+ * src/engine/beam.h) on homogeneous linear-elastic strips.
  *
  * Written from the specification, not from src/beam.c.  References (spec sec. 8):
  *   cantilever, dead tip load P, lambda = P L^2/EI: Bisshopp-Drucker / Mattiasson
@@ -27,11 +27,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "smc/beam.h"
-#include "smc/model.h"
+#include "engine/beam.h"
+#include "engine/model.h"
 #include "smc/params.h"
-#include "smc/section.h"
-#include "smc/solver.h"
+#include "engine/section.h"
+#include "engine/solver.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846

@@ -12,13 +12,13 @@
 #include <gsl/gsl_rng.h>
 
 #include "../bench/blind.h"
-#include "../src/diag.h"
+#include "studies/diag.h"
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
 #include "smc/fit.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 
 /* The library never touches GSL's error handler; this program switches the
  * aborting default off, as smc's main does. */

@@ -11,12 +11,12 @@
 #include "smc/config.h"
 #include "smc/effects.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
+#include "engine/model.h"
 #include "smc/params.h"
-#include "smc/section.h"
+#include "engine/section.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
-#include "smc/solver.h"
+#include "engine/solver.h"
 
 /* Figures docs/verification.md quotes, on the shipped sections (2 gauss wire
  * cells + 4 gauss SMP cells), each asserted to about 10x its measured error

@@ -8,9 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/jac.h"
+#include "engine/jac.h"
 #include "smc/config.h"
-#include "smc/model.h"
+#include "engine/model.h"
 #include "smc/params.h"
 
 static double check(smc_params *p, const char *name)

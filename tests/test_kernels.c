@@ -1,4 +1,4 @@
-/* The serial N_Vector, sparse-matrix and KLU kernels of src/kernels.c against
+/* The serial N_Vector, sparse-matrix and KLU kernels of src/engine/kernels.c against
  * the stock ones (N_V*_Serial, SUNMatZero_Sparse, SUNLinSolSetup_KLU from
  * Debian's SUNDIALS):
  * bit for bit (NaN against NaN: which NaN a sum of two returns is the one
@@ -18,7 +18,7 @@
 
 #include <sunlinsol/sunlinsol_klu.h>
 
-#include "../src/kernels.h"
+#include "engine/kernels.h"
 
 #define NMAX 200
 

@@ -1,9 +1,9 @@
 /* Independent verification of the DAE model's sparse Jacobian and of the
- * rate structure of its residual (include/smc/model.h, spec sec. 9).
+ * rate structure of its residual (src/engine/model.h, spec sec. 9).
  *
- * White box only in that it uses the private sparse accumulator (src/jac.h) the
+ * White box only in that it uses the private sparse accumulator (src/engine/jac.h) the
  * solver uses.  The reference is a dense central finite difference of
- * smc_model_residual, so nothing of src/model.c's own derivative code is reused:
+ * smc_model_residual, so nothing of src/engine/model.c's own derivative code is reused:
  *   J_ij = a dF_i/dy_j + b dF_i/dy'_j   on differential rows (id = 1),
  *   J_ij = dF_i/dy_j                    on algebraic rows (which must not depend on y'),
  * as the header documents; (a, b) = (1, c_j) is IDA's matrix, (1, 0) the static
@@ -18,12 +18,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/jac.h"
-#include "smc/beam.h"
-#include "smc/model.h"
+#include "engine/jac.h"
+#include "engine/beam.h"
+#include "engine/model.h"
 #include "smc/params.h"
 #include "smc/protocol.h"
-#include "smc/section.h"
+#include "engine/section.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
 

@@ -8,9 +8,9 @@
 
 #include "smc/config.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
+#include "engine/model.h"
 #include "smc/smp.h"
-#include "smc/solver.h"
+#include "engine/solver.h"
 
 typedef struct run {
     smc_trajectory *tr;

@@ -7,8 +7,8 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 
 Test(run, paper_run_writes_timeseries_shapes_summary_and_plots, .timeout = 60)
 {

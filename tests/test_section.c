@@ -1,4 +1,4 @@
-/* Independent verification of the layered cross-section (spec sec. 5, include/smc/section.h).
+/* Independent verification of the layered cross-section (spec sec. 5, src/engine/section.h).
  *
  * Written from the specification, not from src/section.c.  References:
  *   square wire of side d:  I = d^4/12, A = d^2            (0.31 mm: I = 7.696e-4 mm^4)
@@ -17,7 +17,7 @@
 #include <stdlib.h>
 
 #include "smc/params.h"
-#include "smc/section.h"
+#include "engine/section.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846

@@ -745,7 +745,7 @@ Test(sma, tangent_matches_finite_difference_of_update_strain)
 
 #define KIN_PI 3.14159265358979323846
 /* ---------- sma.kinetics = brinson | tanaka (issue 22) ----------
- * Closed forms restated from the issue, independent of src/sma.c:
+ * Closed forms restated from the issue, independent of src/engine/sma.c:
  *  brinson (Liang-Rogers cosine), a_M = pi/(M_s - M_f), a_A = pi/(A_f - A_s):
  *    forward from xi0:  xi = (1 - xi0)/2 cos(a_M (T - M_f)) + (1 + xi0)/2, M_f <= T <= M_s
  *    reverse from xi0:  xi = xi0/2 [cos(a_A (T - A_s)) + 1],              A_s <= T <= A_f

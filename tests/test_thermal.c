@@ -13,9 +13,9 @@
 
 #include "smc/config.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
-#include "smc/solver.h"
-#include "smc/thermal.h"
+#include "engine/model.h"
+#include "engine/solver.h"
+#include "engine/thermal.h"
 
 static smc_params load(const char *path)
 {
@@ -105,7 +105,7 @@ Test(thermal, energy_balance_closes, .timeout = 60)
  * rtol 1e-9) and 3.1e-4 K (round), on 2 gauss wire cells; asserted to 6e-3 K
  * (it was 0.5 % of the rise, 0.7 K, on the square alone).  The sample at
  * 120 s is the switch-off: before the step ending there integrated the drive
- * after it (src/protocol.c segment_from), the current was off at its end and
+ * after it (src/engine/protocol.c segment_from), the current was off at its end and
  * the wire 7.5e-3 K too cold. */
 #define BARE_WIRE_TOL_K 6e-3
 Test(thermal, bare_wire_steady_state_matches_lumped_balance, .timeout = 60)
@@ -377,7 +377,7 @@ static void lowest_xi(void *user, const smc_model *m, double t, const double *y,
  * (section.layer_rule = gauss) against 16 at rtol 1e-8: xi of every fibre
  * stays >= -1e-6 at every sample, the hot deflection within 1e-3 mm (measured
  * 3e-9 mm).  Before fibres had to turn between the branches through the
- * elastic state (src/model.c decide_sma), a fibre that left the reverse band
+ * elastic state (src/engine/model.c decide_sma), a fibre that left the reverse band
  * at A_f with xi = 0.025 went forward with xi' < 0: xi -0.078 (2 cells) and
  * -0.062 with a 27.56 mm hot deflection (4 cells).  20 midpoint wire layers
  * (the registry's) are logged beside (measured 0.030 mm off). */

@@ -8,7 +8,7 @@
 
 #include <stddef.h>
 #include "smc/params.h"
-#include "smc/solver.h"
+#include "smc/trajectory.h"
 
 #ifdef __cplusplus
 extern "C" {

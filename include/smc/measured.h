@@ -9,7 +9,7 @@
 #include <stdio.h>
 #include "smc/common.h"
 #include "smc/params.h"
-#include "smc/solver.h"
+#include "smc/trajectory.h"
 
 #ifdef __cplusplus
 extern "C" {

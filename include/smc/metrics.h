@@ -7,7 +7,7 @@
 
 #include "smc/common.h"
 #include "smc/protocol.h"
-#include "smc/solver.h"
+#include "smc/trajectory.h"
 
 #ifdef __cplusplus
 extern "C" {

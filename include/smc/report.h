@@ -10,7 +10,7 @@
 #include "smc/io.h"
 #include "smc/metrics.h"
 #include "smc/params.h"
-#include "smc/solver.h"
+#include "smc/trajectory.h"
 #include "smc/warn.h"
 
 #ifdef __cplusplus

@@ -158,7 +158,7 @@ void smc_sweep_csv_header(const smc_sweep *s, FILE *f);
 int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const char *dir,
                         smc_error *err);
 
-/** Ranking the rows of a sweep.csv (src/sweep_best.c).  where: clauses
+/** Ranking the rows of a sweep.csv (src/studies/sweep_best.c).  where: clauses
  * "COLUMN OP NUMBER" joined by "and", OP one of < <= > >= == !=, COLUMN a
  * header name (NULL or "": every row); best: a column, ranked descending, or
  * "-COLUMN" ascending (NULL: point order).  Only rows of status ok whose

@@ -8,7 +8,7 @@
 
 #include "cli.h"
 #include "commands.h"
-#include "../internal.h"
+#include "util/internal.h"
 
 #define TTY_PERIOD_S 0.2      /* a terminal line changes at most this often */
 #define LOG_PERIOD_S 10.0     /* default period off a terminal */

@@ -8,10 +8,10 @@
 #include "cli.h"
 #include "commands.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
+#include "engine/model.h"
 #include "smc/protocol.h"
 #include "smc/report.h"
-#include "smc/solver.h"
+#include "engine/solver.h"
 
 #define MAX_SHAPES 64
 #define SHAPE_CYCLES ((MAX_SHAPES - 1) / 3) /* cycles "auto" samples: 3 times each */

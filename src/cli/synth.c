@@ -11,8 +11,8 @@
 #include "commands.h"
 #include "smc/measured.h"
 #include "smc/metrics.h"
-#include "smc/model.h"
-#include "smc/solver.h"
+#include "engine/model.h"
+#include "engine/solver.h"
 
 static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
                       double noise, unsigned long seed, int blind)
