@@ -6,7 +6,9 @@ VERSION := $(shell sed -n 's/^#define SMC_VERSION "\(.*\)"/\1/p' include/smc/ver
 CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse -D_POSIX_C_SOURCE=200809L
 CFLAGS   ?= -O2 -g
 # Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
-SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC
+# -fvisibility=hidden: libsmc.so exports only the public headers' declarations
+# (SMC_VISIBLE_BEGIN/END in include/smc/common.h).
+SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC -fvisibility=hidden
 LDLIBS   += -lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu \
             -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
 

@@ -23,6 +23,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_actuator smc_actuator;
 
@@ -220,6 +221,8 @@ enum smc_grad_how {
  *  @return as smc_actuator_gradient */
 int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size_t nm, const char *const *keys,
                                size_t nk, double rel_step, int threads, double *grad, int *how, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

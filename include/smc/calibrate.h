@@ -44,6 +44,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 #define SMC_CAL_MAX_PARAMS 17
 #define SMC_CAL_MAX_SETS 16 /* isobaric data sets in one SMA calibration */
@@ -133,6 +134,8 @@ int smc_isobaric_compare(const smc_sma_params *p, double stress_MPa, const smc_i
 /** The same at the test's own stress: d's stress column row by row when
  * d->stress_followed, else its mean (the calibration's model of d). */
 int smc_isobaric_compare_test(const smc_sma_params *p, const smc_isobaric *d, smc_isobaric_cmp *out, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -9,9 +9,21 @@
 #include <stddef.h>
 #include "smc/version.h"
 
+/* The library is built with -fvisibility=hidden: only what the public headers
+ * declare between these two marks is exported from libsmc.so (the private
+ * headers in src/ stay hidden). */
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define SMC_VISIBLE_BEGIN _Pragma("GCC visibility push(default)")
+#define SMC_VISIBLE_END _Pragma("GCC visibility pop")
+#else
+#define SMC_VISIBLE_BEGIN
+#define SMC_VISIBLE_END
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 enum smc_status {
     SMC_OK = 0,
@@ -67,6 +79,8 @@ typedef struct smc_logger {
  * dropped when lg or lg->fn is NULL or level is above lg->level. */
 void smc_log(const smc_logger *lg, int level, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -15,6 +15,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 /** smc_params_default, then every key of the file at path, then
  * smc_params_validate.  A relative protocol.table_file is resolved against
@@ -53,6 +54,8 @@ int smc_config_distance(const char *a, const char *b);
  * likely typo (distance <= 3 and less than the word's length, or a
  * case-only difference), else -1. */
 int smc_config_nearest(const char *word, const char *const *cands, size_t n);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

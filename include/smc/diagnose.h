@@ -59,6 +59,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 enum smc_diag_phase {
     SMC_PH_HEAT_BELOW_AS = 0, /* heating, no SMA transformation yet */
@@ -260,6 +261,8 @@ double smc_diag_shrink_pct(double rms_before, double rms_after, double noise);
  * the trimming and divided by 6, the variance of a second difference of
  * white noise (mm). */
 double smc_diag_noise(const double *y, size_t n);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

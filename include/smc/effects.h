@@ -13,6 +13,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_effect_info {
     const char *name;          /* e.g. "self_weight" */
@@ -36,6 +37,8 @@ int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *er
 /** First-order lag y' = (u - y)/tau of samples u at times t (n), exact for u
  * linear between samples, y(t0) = u(t0); tau = 0 copies. */
 void smc_lag_filter(const double *t, const double *u, size_t n, double tau, double *y);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -29,6 +29,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 /** Residuals r[0..n-1] at parameters x[0..np-1] (fixed ones included). */
 typedef int (*smc_fit_fn)(const double *x, double *r, void *user);
@@ -119,6 +120,8 @@ void smc_fit_result_free(smc_fit_result *res);
 
 /** "at bound, se > |value|" etc. for flags (empty for none). */
 void smc_fit_flags_text(int flags, char *buf, size_t len);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

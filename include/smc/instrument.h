@@ -39,6 +39,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_dma {
     char path[SMC_PATH_LEN];
@@ -119,6 +120,8 @@ int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, siz
  * of its two flanks intersected with the baseline: A_s, A_f on heating, M_f,
  * M_s on cooling. */
 int smc_dsc_temps(const smc_dsc *d, smc_ttemps *t, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

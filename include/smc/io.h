@@ -13,6 +13,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_atomic_file smc_atomic_file;
 
@@ -86,6 +87,8 @@ typedef struct smc_trace {
 void smc_json_trace(FILE *f, const smc_trace *t);
 /** A number with 10 significant digits, or null when it is not finite. */
 void smc_json_number(FILE *f, double v);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

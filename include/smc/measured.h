@@ -14,6 +14,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 #define SMC_MEASURED_MAX_META 64
 
@@ -44,6 +45,8 @@ int smc_measured_apply_sets(const smc_measured *m, smc_params *p, smc_error *err
  * with heat transfer (heat != 0) the upper-surface mean an IR camera sees.
  * The caller writes any '#' lines before it. */
 int smc_measured_write_rows(FILE *f, const smc_trajectory *tr, int heat, double noise_mm, unsigned long seed);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -12,6 +12,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_metrics {
     int cycles;
@@ -44,6 +45,8 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
                         smc_metrics *m, smc_error *err);
 /** Free the per-cycle arrays of m and zero it (m itself is the caller's, not NULL). */
 void smc_metrics_release(smc_metrics *m);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 #define SMC_PATH_LEN 512
 
@@ -202,6 +203,8 @@ void smc_param_warn_text(const smc_param_info *info, char *buf, size_t len);
  * wire inside the strip, a distributed load on at least
  * SMC_MIN_LOADED_ELEMENTS elements, ...). */
 int smc_params_validate(const smc_params *p, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

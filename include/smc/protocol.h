@@ -12,6 +12,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_protocol {
     size_t n;        /* knots */
@@ -50,6 +51,8 @@ double smc_protocol_current_from(const smc_protocol *pr, double t_from, double t
 double smc_protocol_t_end(const smc_protocol *pr);
 /** First knot strictly after t (t_end if none). */
 double smc_protocol_next_break(const smc_protocol *pr, double t);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -16,6 +16,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_report_info {
     const char *config_path; /* recorded in summary.json */
@@ -30,6 +31,8 @@ typedef struct smc_report_info {
  * @return SMC_OK; SMC_EIO, SMC_ENOMEM, or SMC_EINVAL (empty dir) */
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

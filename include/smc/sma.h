@@ -26,6 +26,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 /** Plain data: a fibre's state can sit in a slice of an IDA vector. */
 typedef struct smc_sma_state {
@@ -167,6 +168,8 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
  * T_eff,A'); used for mode exit events. */
 double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
                          const smc_sma_state *s_dot, const smc_sma_point *pt);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

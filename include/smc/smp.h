@@ -14,6 +14,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 typedef struct smc_smp_state {
     double eps_in; /* stored inelastic (frozen) strain */
@@ -84,6 +85,8 @@ double smc_smp_visco_residual(double E_v, double tau, double q, double q_dot, do
 double smc_smp_rates(const smc_smp_params *p, int mode, const smc_smp_state *s,
                      const smc_smp_state *s_dot, double eps, double T, double T_dot,
                      double *r);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -27,6 +27,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 #define SMC_SWEEP_MAX_AXES 32
 
@@ -181,6 +182,8 @@ int smc_sweep_best(const char *path, const smc_sweep_best_opts *o, FILE *out, sm
 
 /** Check o against the columns s's sweep.csv will have, before any work. */
 int smc_sweep_best_check(const smc_sweep *s, const smc_sweep_best_opts *o, smc_error *err);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -11,6 +11,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 /** Temperatures and heat flows at one time (isothermal: the uniform T, no flows). */
 typedef struct smc_thermal_sample {
@@ -47,6 +48,8 @@ typedef struct smc_trajectory {
 
 /** Free a trajectory from smc_solve with its samples, shapes and maps (NULL is a no-op). */
 void smc_trajectory_free(smc_trajectory *tr);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

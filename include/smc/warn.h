@@ -16,6 +16,7 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+SMC_VISIBLE_BEGIN
 
 #define SMC_WARN_MAX 16   /* messages kept; later ones are counted in dropped */
 #define SMC_WARN_LEN 480
@@ -54,6 +55,8 @@ int smc_warnings_count(const smc_warnings *w);
 /** Pass the messages not passed on yet to lg at SMC_LOG_WARN, and a line
  * counting those dropped since the last call. */
 void smc_warnings_log(smc_warnings *w, const smc_logger *lg);
+
+SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }
