@@ -11,7 +11,7 @@
 #include "engine/model.h"
 #include "engine/solver.h"
 #include "smc/sweep.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
 #include "smc/metrics.h"
 #include "smc/protocol.h"
 

@@ -20,8 +20,8 @@ rank() {
 public_layer() {
     case $1 in
     common | version | params | config | io) echo util ;;
-    sma | smp | protocol | trajectory | effects) echo engine ;;
-    metrics | measured | instrument | fit | calibrate | diagnose | sweep | report | warn) echo studies ;;
+    sma | smp | protocol | trajectory) echo engine ;;
+    metrics | measured | instrument | fit | calibrate | diagnose | sweep) echo studies ;;
     api) echo api ;;
     *) echo unknown ;;
     esac

@@ -20,6 +20,7 @@
 #include "engine/model.h"
 #include "engine/section.h"
 #include "engine/solver.h"
+#include "util/params_impl.h"
 
 static void setup(void) { gsl_set_error_handler_off(); }
 TestSuite(api, .init = setup);

@@ -22,7 +22,9 @@
 #include "smc/fit.h"
 #include "smc/instrument.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 
 #define DMA_FILE "../shared/data/dma/mm4520_dma_q800_1Hz_3Cmin.csv"
 #define ISO_100 "../shared/data/isobaric/flexinol_isobaric_100MPa.csv"

@@ -7,6 +7,7 @@
 
 #include "fixtures.h"
 #include "smc/config.h"
+#include "util/config_impl.h"
 
 static char dir[FX_DIR];
 static void setup(void) { fx_mkdtemp(dir); }

@@ -16,6 +16,7 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
+#include "studies/diagnose_impl.h"
 #include "smc/fit.h"
 #include "engine/model.h"
 #include "engine/solver.h"

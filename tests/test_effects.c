@@ -9,13 +9,15 @@
 #include <string.h>
 
 #include "smc/config.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
 #include "smc/metrics.h"
 #include "engine/model.h"
 #include "smc/params.h"
 #include "engine/section.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 #include "engine/solver.h"
 
 /* Figures docs/verification.md quotes, on the shipped sections (2 gauss wire

@@ -4,6 +4,7 @@
 
 #include "fixtures.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 
 static char dir[FX_DIR];
 static void setup(void) { fx_mkdtemp(dir); }

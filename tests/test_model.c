@@ -25,6 +25,7 @@
 #include "smc/protocol.h"
 #include "engine/section.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 #include "smc/smp.h"
 
 /* Target SMA fibre classes: (xi, sigma in MPa) chosen from the surfaces of

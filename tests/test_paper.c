@@ -10,6 +10,7 @@
 #include "smc/metrics.h"
 #include "engine/model.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 #include "engine/solver.h"
 
 typedef struct run {

@@ -15,6 +15,7 @@
 
 #include "smc/params.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 
 /* ---------- helpers (independent re-statements of the spec) ---------- */
 

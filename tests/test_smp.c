@@ -12,6 +12,7 @@
 
 #include "smc/params.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 
 static smc_smp_params smp_defaults(void)
 {

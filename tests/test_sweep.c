@@ -8,6 +8,7 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 
 /* A sweep file in dir with base = the absolute paper config and the given axes. */
 static void sweep_file(const char *dir, const char *axes, char path[FX_PATH])

@@ -13,6 +13,7 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 
 #define COARSE "[beam]\nelements = 2\n[section]\nsma_cells = 4\nsmp_thickness_cells = 8\n" \
                "[output]\nsamples_per_cycle = 60\n"

@@ -7,7 +7,7 @@
 
 #include "fixtures.h"
 #include "smc/config.h"
-#include "smc/warn.h"
+#include "studies/warn.h"
 
 static char dir[FX_DIR];
 static void setup(void) { fx_mkdtemp(dir); }

@@ -1,5 +1,5 @@
-/* smc calibrate: fit the fibre laws to characterisation data (fit.h on the
- * readers of instrument.h).
+/* Advanced tier: `smc calibrate`, fit the fibre laws to characterisation
+ * data (fit.h on the readers of instrument.h).
  *
  * SMP from DMA (spec sec. 4): storage modulus E'(T) = C_e(zeta_g(T)) with the
  * mixture asked for (smp.mixture reuss or voigt; the caller picks, nothing is

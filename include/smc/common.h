@@ -1,4 +1,4 @@
-/* smc: status codes, error messages and the caller-supplied logger.
+/* User tier: status codes, error messages and the caller-supplied logger.
  *
  * Every public function returns an int status (SMC_OK on success) and, on
  * failure, writes a human-readable message into a caller-owned smc_error.

@@ -1,4 +1,5 @@
-/* smc configuration files: INI (inih) -> smc_params through the registry.
+/* Advanced tier: configuration files, INI (inih) -> smc_params through the
+ * registry, and --set assignments.
  *
  * A config file has one [section] per registry section and one "key = value"
  * line per key; ';' or '#' start a comment line, " ;" an inline comment.
@@ -26,10 +27,6 @@ int smc_config_load(const char *path, smc_params *p, smc_error *err);
  * relative protocol.table_file resolves against the working directory). */
 int smc_config_load_string(const char *text, smc_params *p, smc_error *err);
 
-/** Apply the keys of the file at path on top of p, without validating the set
- * (for layering files or --set before smc_config_finish). */
-int smc_config_read(const char *path, smc_params *p, smc_error *err);
-
 /** Apply one command-line assignment "section.key=value" (no validation of the
  * whole set: call smc_config_finish after the last one). */
 int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err);
@@ -44,16 +41,6 @@ int smc_config_finish(const smc_params *p, smc_error *err);
 /** Write every registry key, grouped by section, each preceded by a
  * "; unit, doc" comment.  smc_config_load reads it back to the same p. */
 int smc_config_write(const smc_params *p, FILE *f, smc_error *err);
-
-/** Optimal-string-alignment (Damerau-Levenshtein) distance, ASCII
- * case-insensitive; strings longer than 63 characters compare by their first
- * 63. */
-int smc_config_distance(const char *a, const char *b);
-
-/** Index of the candidate nearest to word when it is close enough to be a
- * likely typo (distance <= 3 and less than the word's length, or a
- * case-only difference), else -1. */
-int smc_config_nearest(const char *word, const char *const *cands, size_t n);
 
 SMC_VISIBLE_END
 

@@ -1,4 +1,4 @@
-/* smc fit: bounded nonlinear least squares (GSL gsl_multifit_nlinear) with
+/* Advanced tier: bounded nonlinear least squares (GSL gsl_multifit_nlinear) with
  * multi-start, covariance and identifiability diagnostics.
  *
  * The model is a residual function r(x) of the parameters x in their own
@@ -117,9 +117,6 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
 
 /** Free the arrays res holds and zero it (res itself is the caller's; NULL is a no-op). */
 void smc_fit_result_free(smc_fit_result *res);
-
-/** "at bound, se > |value|" etc. for flags (empty for none). */
-void smc_fit_flags_text(int flags, char *buf, size_t len);
 
 SMC_VISIBLE_END
 

@@ -1,6 +1,8 @@
-/* smc instrument data: readers for characterisation tests (DMA, isobaric
- * thermal cycling, DSC) and the curve analyses calibration applies to
- * measured and modelled curves alike (tan-delta peak, tangent construction).
+/* Advanced tier: the inputs of smc/calibrate.h -- readers for
+ * characterisation tests (DMA, isobaric thermal cycling, DSC) and the curve
+ * analyses calibration applies to measured and modelled curves alike
+ * (tan-delta peak, tangent construction on a DSC run; on a strain cycle:
+ * private, src/studies/instrument_impl.h).
  *
  * Files are CSV (smc_csv_read) with units in the column names.  Every reader
  * checks, before anything is used, and names FILE:LINE and the column:
@@ -101,17 +103,6 @@ int smc_dma_tan_delta_peak(const smc_dma *d, double *T_peak_C, double *peak, smc
 typedef struct smc_ttemps {
     double Ms_C, Mf_C, As_C, Af_C;
 } smc_ttemps;
-
-/** Tangent construction on a strain-temperature cycle (T, strain in time
- * order, branches split at row turn, heating_first as in smc_isobaric): on
- * each branch the tangent at the steepest point (local linear regression over
- * +-1 degC) is
- * intersected with the martensite line (least squares over the cold-side rows
- * within 10 % of the cold plateau) and the austenite line (hot side, within
- * 10 % of the hot plateau).  Heating gives A_s (cold) and A_f (hot), cooling
- * M_s (hot) and M_f (cold).  SMC_EINVAL when a branch does not transform. */
-int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, size_t turn,
-                            int heating_first, smc_ttemps *t, smc_error *err);
 
 /** Tangent construction on a DSC run (the paper's Fig. 3, ASTM F2004): per
  * segment (the last heating and the last cooling one) a straight baseline

@@ -1,5 +1,5 @@
-/* Measured runs (the diagnosis' input, and what smc synth writes): CSV with
- * time_s,deflection_mm and optional current_A, temperature_C (other columns
+/* Advanced tier: measured runs (the diagnosis' input, and what smc synth
+ * writes): CSV with time_s,deflection_mm and optional current_A, temperature_C (other columns
  * ignored); '#' lines may carry "key = value" metadata and per-run config
  * overrides "set section.key = value". */
 #ifndef SMC_MEASURED_H

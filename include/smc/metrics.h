@@ -1,5 +1,5 @@
-/* Metrics of a simulated run: per-cycle maximum and settled deflection and
- * the stroke (max - settled), and per-cycle diagnostics (the wire's
+/* Advanced tier: the metrics of a simulated run: per-cycle maximum and
+ * settled deflection and the stroke (max - settled), and per-cycle diagnostics (the wire's
  * temperature range, the martensite fraction reached, whether the
  * transformation completed), from the sampled trajectory. */
 #ifndef SMC_METRICS_H

@@ -1,9 +1,9 @@
-/* smc parameter set and the parameter registry.
+/* User tier: the parameter set and the parameter registry.
  *
  * smc_params is plain data: every config key of every section is one field.
  * The registry (smc_param_table) lists each key once with its type, unit,
  * default, bounds and a doc line; the INI reader, --set, the docs table and
- * later smc_model_set/get all read it, so a key's unit and bounds live in one
+ * the embedding API all read it, so a key's unit and bounds live in one
  * place only.  Internal units: mm, N, MPa, s, degC. */
 #ifndef SMC_PARAMS_H
 #define SMC_PARAMS_H
@@ -153,9 +153,6 @@ typedef struct smc_param_info {
 /** The registry: n entries. */
 const smc_param_info *smc_param_table(size_t *n);
 
-/** The entry whose field is at offsetof(smc_params, ...) = offset; NULL if none. */
-const smc_param_info *smc_param_by_offset(size_t offset);
-
 /** Look up "section.key" (or section and key separately). NULL if unknown. */
 const smc_param_info *smc_param_find(const char *section, const char *key);
 
@@ -175,13 +172,6 @@ size_t smc_param_get_text(const smc_params *p, const smc_param_info *info, char 
 
 /** Numeric view of a field (enum/bool/int as double); string fields give NAN. */
 double smc_param_get_number(const smc_params *p, const smc_param_info *info);
-
-/** Human-readable allowed range, e.g. "[0, 1e+06] MPa" or "one of square|round". */
-void smc_param_range_text(const smc_param_info *info, char *buf, size_t len);
-
-/** The plausible band, e.g. "[500, 5000] MPa" or "<= 250 degC" (a side at
- * +-HUGE_VAL has no limit); "" for a key without one. */
-void smc_param_warn_text(const smc_param_info *info, char *buf, size_t len);
 
 /** Temperatures at which the materials degrade (the run's temperatures are
  * checked against them, smc_warn_run): NiTi loses its shape set when held

@@ -1,7 +1,8 @@
-/* Temperature drives: the paper's linear ramp cycles or a CSV table
- * time_s,temperature_C.  T(t) is piecewise linear; its rate is taken
- * right-continuous, so at a breakpoint T_dot is that of the next segment,
- * except on the segment a step integrates (the _from variants). */
+/* Advanced tier: temperature drives, the paper's linear ramp cycles, current
+ * pulses or a CSV table time_s,temperature_C, as the metrics (smc/metrics.h)
+ * read a run's cycles from them.  T(t) is piecewise linear; its rate is taken
+ * right-continuous, so at a breakpoint T_dot is that of the next segment
+ * (the solver's per-step variants are private: src/engine/protocol_impl.h). */
 #ifndef SMC_PROTOCOL_H
 #define SMC_PROTOCOL_H
 
@@ -38,19 +39,8 @@ void smc_protocol_free(smc_protocol *pr);
 /** Temperature (uniform, or the ambient of a current drive) at t and its rate
  * (right-continuous). */
 double smc_protocol_eval(const smc_protocol *pr, double t, double *T_dot);
-/** Wire current at t (A); 0 for temperature protocols. */
-double smc_protocol_current(const smc_protocol *pr, double t);
-/** As smc_protocol_eval and smc_protocol_current, on the segment a step that
- * starts at t_from integrates: a knot at t > t_from belongs to the segment
- * before it (left-continuous: the drive of the step that ends there), at
- * t <= t_from to the one after (right-continuous, as without _from, which
- * is t_from = INFINITY). */
-double smc_protocol_eval_from(const smc_protocol *pr, double t_from, double t, double *T_dot);
-double smc_protocol_current_from(const smc_protocol *pr, double t_from, double t);
 /** Time of the last knot (s): the end of the drive. */
 double smc_protocol_t_end(const smc_protocol *pr);
-/** First knot strictly after t (t_end if none). */
-double smc_protocol_next_break(const smc_protocol *pr, double t);
 
 SMC_VISIBLE_END
 

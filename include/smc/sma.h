@@ -1,4 +1,8 @@
-/* SMA fibre law: 1D Lagoudas-family model (spec sec. 3).
+/* Advanced tier: the SMA fibre law's material point (`smc material`): the
+ * incremental return maps under strain or stress control, with the branch
+ * memory and the effective temperatures its loop tests need.
+ *
+ * The law: 1D Lagoudas-family model (spec sec. 3).
  *
  * State per fibre: martensite fraction xi in [0,1] and transformation strain
  * eps_t.  Strain split eps = eps_mem + S(xi) sigma + eps_t with the compliance
@@ -15,8 +19,9 @@
  * Forward: d eps_t = H_cur(sigma) sgn(sigma) d xi; reverse: d eps_t = eps_t/xi d xi.
  *
  * Two interfaces share these definitions:
- *  - smc_sma_update*: incremental return map for a material point (CLI tests);
- *  - smc_sma_rates: residual of the rate form used inside the IDA system. */
+ *  - smc_sma_update*: incremental return map for a material point (here);
+ *  - the rate form used inside the IDA system, with the surfaces, H_cur and
+ *    the other pieces of the law (private: src/engine/sma_impl.h). */
 #ifndef SMC_SMA_H
 #define SMC_SMA_H
 
@@ -34,26 +39,7 @@ typedef struct smc_sma_state {
     double eps_t; /* transformation strain */
 } smc_sma_state;
 
-#define SMC_SMA_NSTATE 2
-
 enum smc_sma_mode { SMC_SMA_ELASTIC = 0, SMC_SMA_FORWARD = 1, SMC_SMA_REVERSE = 2 };
-
-/** Smoothed |sigma| and its derivative. */
-double smc_sma_abs(const smc_sma_params *p, double sigma);
-/** d smc_sma_abs / d sigma: tanh(x) + x (1 - tanh^2 x), x = sigma / abs_smoothing_MPa. */
-double smc_sma_dabs(const smc_sma_params *p, double sigma);
-
-/** Compliance S(xi) (1/MPa). */
-double smc_sma_compliance(const smc_sma_params *p, double xi);
-
-/** Memory strain at temperature T for a fibre whose full shape-set strain is
- * eps_mem_full (prestrain memory: eps_mem_full; comsol_ramp: ramped A_s -> A_f). */
-double smc_sma_eps_mem(const smc_sma_params *p, double eps_mem_full, double T);
-/** d eps_mem / dT */
-double smc_sma_deps_mem_dT(const smc_sma_params *p, double eps_mem_full, double T);
-
-/** Stress of a fibre with total strain eps. */
-double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double eps, double eps_mem);
 
 /** Effective temperatures (T itself when stress_dependent_temps is off).
  * Forward: T - |sigma|/C_M.  Reverse (reverse_shift = directional, default):
@@ -64,19 +50,6 @@ double smc_sma_stress(const smc_sma_params *p, const smc_sma_state *s, double ep
 double smc_sma_teff_fwd(const smc_sma_params *p, double T, double sigma);
 /** Reverse effective temperature T_eff,A (degC) as above; s NULL: T - |sigma|/C_A. */
 double smc_sma_teff_rev(const smc_sma_params *p, double T, double sigma, const smc_sma_state *s);
-
-/** Surface temperatures for a given xi, and their inverses X(T_eff) in [0,1]. */
-double smc_sma_surface_fwd(const smc_sma_params *p, double xi);
-/** Reverse surface A_f + (A_s - A_f) (1 + xi^n3 - (1-xi)^n4)/2 (degC). */
-double smc_sma_surface_rev(const smc_sma_params *p, double xi);
-/** xi on the forward branch at teff (degC): 0 above M_s, 1 below M_f. */
-double smc_sma_xi_fwd(const smc_sma_params *p, double teff);
-/** xi on the reverse branch at teff (degC): 1 below A_s, 0 above A_f. */
-double smc_sma_xi_rev(const smc_sma_params *p, double teff);
-/** dX/dT_eff on each branch, evaluated at T_eff (zero outside the band). */
-double smc_sma_dxi_fwd(const smc_sma_params *p, double teff);
-/** dX_rev/dT_eff at teff (1/K; 0 outside the open band A_s..A_f). */
-double smc_sma_dxi_rev(const smc_sma_params *p, double teff);
 
 /** Branch memory of a fibre for the kinetics with rescaled minor loops
  * (sma.kinetics = brinson | tanaka; lagoudas ignores it: its surfaces are
@@ -96,30 +69,6 @@ typedef struct smc_sma_branch {
 
 /** The major-loop anchors, with both branches starting from xi. */
 void smc_sma_branch_init(const smc_sma_params *p, double xi, smc_sma_branch *b);
-/** A transformation in direction mode (FORWARD or REVERSE) has just left the
- * fibre at xi with effective temperatures te_fwd, te_rev: the opposite branch
- * now starts there (forward anchor (xi, min(M_s, te_fwd)) after a reverse one,
- * reverse anchor (xi, max(A_s, te_rev)) after a forward one). */
-void smc_sma_branch_mark(const smc_sma_params *p, int mode, double xi, double te_fwd, double te_rev,
-                         smc_sma_branch *b);
-/** xi on the branch of mode (FORWARD/REVERSE) at teff; b NULL: the major loop.
- * lagoudas: smc_sma_xi_fwd / smc_sma_xi_rev. */
-double smc_sma_branch_xi(const smc_sma_params *p, int mode, const smc_sma_branch *b, double teff);
-/** dX/dT_eff of that branch at teff (1/K). */
-double smc_sma_branch_dxi(const smc_sma_params *p, int mode, const smc_sma_branch *b, double teff);
-/** T_eff (degC) at which the branch of mode reaches xi; a xi the branch has
- * not got to yet from its anchor gives the anchor's temperature. */
-double smc_sma_branch_surface(const smc_sma_params *p, int mode, const smc_sma_branch *b, double xi);
-/** 1 if the branch of mode has a finite far edge (M_f, A_f): lagoudas and
- * brinson; tanaka's exponentials only approach 1 and 0. */
-int smc_sma_has_band_end(const smc_sma_params *p);
-
-/** Current maximum transformation strain H_cur(|sigma|). */
-double smc_sma_hcur(const smc_sma_params *p, double sigma);
-
-/** Prestrained flat start: xi = 1, eps_t = -eps_mem_full (stress free when flat);
- * with comsol_ramp memory, eps_t = 0 (the memory is carried by the ramp). */
-void smc_sma_state_init_flat(const smc_sma_params *p, double eps_mem_full, smc_sma_state *s);
 
 /** Material-point results of an increment. */
 typedef struct smc_sma_result {
@@ -147,27 +96,6 @@ int smc_sma_update_strain_b(const smc_sma_params *p, smc_sma_state *s, smc_sma_b
 /** Stress-controlled increment with branch memory (see smc_sma_update_strain_b). */
 int smc_sma_update_stress_b(const smc_sma_params *p, smc_sma_state *s, smc_sma_branch *b, double sigma,
                             double eps_mem_full, double T, smc_sma_result *out, smc_error *err);
-
-/** Inputs of the rate form at one fibre. */
-typedef struct smc_sma_point {
-    double eps, eps_dot;   /* total strain and its rate */
-    double T, T_dot;       /* temperature and its rate */
-    double eps_mem_full;   /* shape-set strain of this fibre */
-    const smc_sma_branch *branch; /* branch memory (NULL: the major loop; lagoudas ignores it) */
-} smc_sma_point;
-
-/** Residual of the rate form in the given mode:
- *   r[0] = xi' - X'(T_eff) T_eff'   (0 rate in elastic mode)
- *   r[1] = eps_t' - (dir) xi'
- * Linear in the rates (s_dot, eps_dot, T_dot) for fixed values, as the
- * consistent-rate projection of the solver assumes.  Returns sigma. */
-double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
-                     const smc_sma_state *s_dot, const smc_sma_point *pt, double r[2]);
-
-/** The driving rate T_eff' of the active branch (forward: T_eff,M', reverse:
- * T_eff,A'); used for mode exit events. */
-double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
-                         const smc_sma_state *s_dot, const smc_sma_point *pt);
 
 SMC_VISIBLE_END
 

@@ -1,4 +1,5 @@
-/* Parameter sweeps: a sweep file names a base config and axes
+/* Advanced tier: parameter sweeps, run on threads and resumable, and the
+ * ranking of their results.  A sweep file names a base config and axes
  *
  *   [sweep]
  *   base = paper.ini             ; relative to the sweep file
@@ -68,9 +69,6 @@ void smc_sweep_free(smc_sweep *s);
 /** Parameters and axis values (naxes) of point i. */
 int smc_sweep_point(const smc_sweep *s, size_t i, smc_params *p, double *inputs, smc_error *err);
 
-/** Volume fraction of SMA in the strip (derived input reported by sweeps). */
-double smc_sma_volume_ratio(const smc_params *p);
-
 /** The limit (last) cycle of a design: its deflection and the diagnostics
  * of cycles.csv (smc_metrics: wire temperatures, xi range, complete 1, 0 or
  * -1 without a wire); NAN and -1 for a failed point. */
@@ -93,17 +91,12 @@ typedef struct smc_point_result {
     double wall_s;
 } smc_point_result;
 
-/** Simulate p over its whole protocol and fill r; never fails itself: an error
- * goes into r->status and r->error, with NAN metrics.  wall_s is the solver's. */
-void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r);
-
-/** Point i of s: its parameters, then smc_point_evaluate; a point whose set
- * does not validate becomes an invalid result (status < 0) carrying the
- * validation message. */
+/** Point i of s: its parameters, simulated over the whole protocol into r;
+ * never fails itself: a run's error goes into r->status and r->error with
+ * NAN metrics (wall_s is the solver's), and a point whose set does not
+ * validate becomes an invalid result (status < 0) carrying the validation
+ * message. */
 void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r);
-
-/** "ok", "failed" or "invalid": sweep.csv's status of r. */
-const char *smc_point_status_name(const smc_point_result *r);
 
 /** Running a sweep: every point not yet in DIR/sweep.journal is computed on
  * `threads` threads and appended to the journal (flushed and synced) as it
@@ -138,22 +131,6 @@ typedef struct smc_sweep_stats {
  *         points are journaled) */
 int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
                   smc_sweep_stats *st, smc_error *err);
-
-/** Journal of finished points (also used by smc-mpi). */
-typedef struct smc_sweep_journal smc_sweep_journal;
-/** Open DIR/sweep.journal for s, reading the points already there into res
- * and done[] (n = npoints); refuses a journal of another sweep. */
-int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result *res,
-                           unsigned char *done, smc_sweep_journal **out, smc_error *err);
-/** Append point i's result r as one row, flushed and fsynced (not locked:
- * callers serialise).  @return SMC_OK or SMC_EIO */
-int smc_sweep_journal_append(smc_sweep_journal *j, size_t i, const smc_point_result *r,
-                             smc_error *err);
-/** Close the journal file and free j (NULL is a no-op). */
-void smc_sweep_journal_close(smc_sweep_journal *j);
-
-/** The header line of s's sweep.csv (with its newline). */
-void smc_sweep_csv_header(const smc_sweep *s, FILE *f);
 
 /** DIR/sweep.csv from a complete result set (atomic). */
 int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const char *dir,

@@ -1,7 +1,7 @@
-/* What a simulation returns: samples of the cycle (deflection, temperature,
- * phase fractions, heat flows), the kept shapes, the SMP cells' temperature
- * maps, forward sensitivities and the solver's counters.  Public (advanced
- * tier): the studies, the report and the measured-data writers take it. */
+/* Advanced tier: what a simulation returns, samples of the cycle
+ * (deflection, temperature, phase fractions, heat flows), the kept shapes,
+ * the SMP cells' temperature maps, forward sensitivities and the solver's
+ * counters; the metrics and the measured-data writer take it. */
 #ifndef SMC_TRAJECTORY_H
 #define SMC_TRAJECTORY_H
 

@@ -1,4 +1,4 @@
-/* The library's version: the one place it is written (the Makefile reads
+/* User tier (through smc/common.h): the library's version, the one place it is written (the Makefile reads
  * SMC_VERSION from here).  smc_version() (smc/common.h) returns the version
  * the library was built as, which a program can compare with the macros it
  * was compiled against. */

@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "smc/calibrate.h"
 #include "smc/config.h"
+#include "studies/fit_impl.h"
 
 #define MAX_KEYS SMC_CAL_MAX_PARAMS
 #define MAX_ARGS 64

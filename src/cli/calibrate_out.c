@@ -8,7 +8,9 @@
 #include "cli.h"
 #include "smc/config.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/smp.h"
+#include "studies/fit_impl.h"
 
 const char *cal_role_name(int role)
 {

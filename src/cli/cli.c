@@ -13,6 +13,9 @@
 
 #include "commands.h"
 #include "smc/config.h"
+#include "util/config_impl.h"
+#include "util/io_impl.h"
+#include "studies/warn.h"
 
 int smc_cli_usage(const char *cmd, const char *fmt, ...)
 {

@@ -9,9 +9,10 @@
 #include <stdio.h>
 #include "smc/common.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/params.h"
 #include "smc/sweep.h"
-#include "smc/warn.h"
+#include "studies/warn.h"
 
 #define SMC_CLI_MAX_POS 8
 #define SMC_CLI_MAX_SETS 256

@@ -13,8 +13,12 @@
 #include "cli.h"
 #include "commands.h"
 #include "smc/diagnose.h"
+#include "studies/diagnose_impl.h"
 #include "smc/fit.h"
+#include "studies/fit_impl.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
+#include "studies/warn.h"
 
 #define MAX_RUNS 64
 

@@ -4,7 +4,8 @@
 
 #include "cli.h"
 #include "commands.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
+#include "util/params_impl.h"
 
 static void print_key(const char *key)
 {

@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "smc/config.h"
+#include "util/config_impl.h"
 
 typedef struct command {
     const char *name;

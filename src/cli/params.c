@@ -4,6 +4,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "util/params_impl.h"
 
 #define NCELL 7
 

@@ -10,8 +10,10 @@
 #include "smc/metrics.h"
 #include "engine/model.h"
 #include "smc/protocol.h"
-#include "smc/report.h"
+#include "studies/report.h"
 #include "engine/solver.h"
+#include "util/io_impl.h"
+#include "studies/warn.h"
 
 #define MAX_SHAPES 64
 #define SHAPE_CYCLES ((MAX_SHAPES - 1) / 3) /* cycles "auto" samples: 3 times each */

@@ -10,6 +10,8 @@
 #include "cli.h"
 #include "commands.h"
 #include "smc/sweep.h"
+#include "util/io_impl.h"
+#include "studies/warn.h"
 
 static void progress(void *user, size_t done, size_t failed, size_t total, double eta)
 {

@@ -13,6 +13,7 @@
 #include "smc/metrics.h"
 #include "engine/model.h"
 #include "engine/solver.h"
+#include "studies/warn.h"
 
 static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
                       double noise, unsigned long seed, int blind)

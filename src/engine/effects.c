@@ -1,5 +1,5 @@
 /* The table of switchable effects and the measurement model. */
-#include "smc/effects.h"
+#include "engine/effects.h"
 
 #include <math.h>
 #include <stdlib.h>

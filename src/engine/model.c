@@ -8,8 +8,12 @@
 
 #include "engine/jac.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 #include "engine/thermal.h"
+#include "util/params_impl.h"
+#include "engine/protocol_impl.h"
 
 #define XI_PIN 1e-6   /* xi this close to 0 or 1 is pinned: its entry root is off */
 #define T_ON 1e-4     /* degC: a fibre this close to a surface is on it */

@@ -1,5 +1,6 @@
 /* Piecewise-linear temperature protocols. */
 #include "smc/protocol.h"
+#include "engine/protocol_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

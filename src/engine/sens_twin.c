@@ -1,5 +1,6 @@
 /* Twin models: F_p for parameters the model builds in at allocation. */
 #include "engine/sens_twin.h"
+#include "util/params_impl.h"
 
 #include <math.h>
 #include <stddef.h>

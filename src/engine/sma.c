@@ -1,6 +1,7 @@
 /* SMA fibre law (spec sec. 3): transformation surfaces, return map for a
  * material point and the rate form used in the DAE. */
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 
 #include <math.h>
 #include <gsl/gsl_errno.h>

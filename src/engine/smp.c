@@ -1,5 +1,6 @@
 /* SMP fibre law (spec sec. 4): Bodaghi glassy fraction and frozen strain. */
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
 
 #include <math.h>
 

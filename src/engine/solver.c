@@ -15,7 +15,8 @@
 #include "engine/jac.h"
 #include "engine/kernels.h"
 #include "engine/sens_twin.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
+#include "engine/protocol_impl.h"
 
 #define MAX_MODE_ITERS 8
 #define MAX_EVENTS_SAME_T 200

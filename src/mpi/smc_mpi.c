@@ -16,6 +16,7 @@
 #include <mpi.h>
 
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 
 
 enum { EXIT_OK = 0, EXIT_RUNTIME = 1, EXIT_USAGE = 2, EXIT_IO = 3 };

@@ -7,8 +7,12 @@
 #include <string.h>
 
 #include "smc/config.h"
+#include "util/config_impl.h"
 #include "smc/sma.h"
+#include "engine/sma_impl.h"
 #include "smc/smp.h"
+#include "engine/smp_impl.h"
+#include "studies/instrument_impl.h"
 
 #define LEVEL_TOL_MPa 5.0 /* sets whose mean stresses differ less are one stress level */
 #define TEMP_BOX_C 60.0   /* SMA temperatures: fit bounds around the tangent-construction start */

@@ -11,7 +11,7 @@
 
 #include "smc/config.h"
 #include "engine/model.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
 #include "smc/fit.h"
 
 #include <gsl/gsl_linalg.h>

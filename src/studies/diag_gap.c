@@ -8,9 +8,10 @@
 #include <string.h>
 
 #include "smc/config.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
 #include "engine/model.h"
 #include "engine/solver.h"
+#include "studies/diagnose_impl.h"
 
 static const char *const phase_names[SMC_DIAG_NPHASE] = {
     "heating_below_As", "sma_reverse", "hot_hold", "cooling_above_Ms", "sma_forward", "smp_glass_transition",

@@ -10,6 +10,8 @@
 #include <string.h>
 
 #include "smc/fit.h"
+#include "studies/fit_impl.h"
+#include "studies/diagnose_impl.h"
 
 /* Append to buf (NUL-terminated, len > 0), truncating. */
 static void appendf(char *buf, size_t len, const char *fmt, ...) __attribute__((format(printf, 3, 4)));

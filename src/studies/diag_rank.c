@@ -4,6 +4,7 @@
  * the margin to the best rival explanation, the verdict and its confidence
  * (smc/diagnose.h). */
 #include "studies/diag.h"
+#include "studies/diagnose_impl.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -10,8 +10,9 @@
 #include <string.h>
 
 #include "smc/config.h"
-#include "smc/effects.h"
+#include "engine/effects.h"
 #include "smc/fit.h"
+#include "studies/diagnose_impl.h"
 
 #define OUTLIER_SIGMA 6.0    /* a sample this far from its neighbours' mean (in noise sd) is a spike */
 #define DRIFT_STROKE 0.05    /* a cycle-to-cycle change of the data's peak above this fraction of the stroke */

@@ -1,5 +1,6 @@
 /* Bounded nonlinear least squares with multi-start and covariance (fit.h). */
 #include "smc/fit.h"
+#include "studies/fit_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

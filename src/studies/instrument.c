@@ -1,5 +1,6 @@
 /* Instrument data readers (DMA, isobaric, DSC) and curve analyses (instrument.h). */
 #include "smc/instrument.h"
+#include "studies/instrument_impl.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -7,6 +8,7 @@
 #include <strings.h>
 
 #include "smc/io.h"
+#include "util/io_impl.h"
 
 #define MAX_SPECS 6
 #define ISOBARIC_MIN_ROWS 10

@@ -12,6 +12,7 @@
 
 #include "smc/config.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 
 
 /* "# key = value" and "# set key = value" lines.  A "set" line changes the

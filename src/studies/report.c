@@ -1,11 +1,13 @@
 /* CSV and JSON result files of a run. */
-#include "smc/report.h"
+#include "studies/report.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "smc/io.h"
+#include "util/io_impl.h"
+#include "studies/warn.h"
 
 /* Everything a result file may be written from; one writer signature for all. */
 typedef struct {

@@ -1,5 +1,6 @@
 /* Sweep files, their points, and the evaluation of one design point. */
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -11,7 +12,9 @@
 #include <gsl/gsl_rng.h>
 
 #include "smc/config.h"
+#include "util/config_impl.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/metrics.h"
 #include "engine/model.h"
 #include "engine/solver.h"

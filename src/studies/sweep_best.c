@@ -7,8 +7,11 @@
 #include <string.h>
 
 #include "smc/config.h"
+#include "util/config_impl.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 
 #define MAX_COLS 256
 #define MAX_CLAUSES 16

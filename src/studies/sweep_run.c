@@ -11,7 +11,9 @@
 
 #include "smc/config.h"
 #include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 #include "util/internal.h"
 
 #define MAX_AXES SMC_SWEEP_MAX_AXES

@@ -1,6 +1,7 @@
 /* Physical-limit warnings on the inputs and on a run's temperatures and
  * transformation. */
-#include "smc/warn.h"
+#include "studies/warn.h"
+#include "util/params_impl.h"
 
 #include <math.h>
 #include <stdarg.h>

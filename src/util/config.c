@@ -5,8 +5,10 @@
  * see raw lines for checks inih cannot report (empty unknown sections, lines
  * longer than inih's buffer, indented lines taken as continuations). */
 #include "smc/config.h"
+#include "util/config_impl.h"
 
 #include "util/config_suggest.h"
+#include "util/params_impl.h"
 
 #include <ctype.h>
 #include <errno.h>

@@ -1,5 +1,6 @@
 /* Atomic output files, mkdir -p and a numeric CSV table reader. */
 #include "smc/io.h"
+#include "util/io_impl.h"
 
 #include <ctype.h>
 #include <dirent.h>

@@ -1,6 +1,7 @@
 /* The parameter registry: every config key once, with type, unit, default,
  * bounds and a doc line.  Defaults describe the paper's actuator (spec sec. 1). */
 #include "smc/params.h"
+#include "util/params_impl.h"
 
 #include <errno.h>
 #include <math.h>

@@ -12,6 +12,7 @@
 #include <math.h>
 
 #include "smc/instrument.h"
+#include "studies/instrument_impl.h"
 
 static fz_file in;
 

@@ -15,6 +15,7 @@
 
 #include "smc/params.h"
 #include "smc/sweep.h"
+#include "studies/sweep_impl.h"
 
 static char dir[64], sweep_path[128], csv_path[128];
 

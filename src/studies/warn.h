@@ -1,4 +1,5 @@
-/* Physical-limit warnings: inputs outside the registry's plausible bands
+/* Private (studies): physical-limit warnings of smc's commands (run, cycles,
+ * sweep): inputs outside the registry's plausible bands
  * (smc_param_info.warn_min, warn_max, warn_source), and a run that heated
  * the wire or the SMP past the temperatures at which they degrade
  * (SMC_WIRE_LIMIT_C, SMC_SMP_LIMIT_C) or whose transformation did not
@@ -16,7 +17,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-SMC_VISIBLE_BEGIN
 
 #define SMC_WARN_MAX 16   /* messages kept; later ones are counted in dropped */
 #define SMC_WARN_LEN 480
@@ -56,7 +56,6 @@ int smc_warnings_count(const smc_warnings *w);
  * counting those dropped since the last call. */
 void smc_warnings_log(smc_warnings *w, const smc_logger *lg);
 
-SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -1,4 +1,4 @@
-/* Switchable physical effects beyond the paper's model (all off in
+/* Private (engine): switchable physical effects beyond the paper's model (all off in
  * configs/paper.ini).  Each is an [effects] (or [thermal]) switch with its
  * parameters in the registry; this table names them, says what they model and
  * where their typical values come from: `smc effects` prints it and the
@@ -13,7 +13,6 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
-SMC_VISIBLE_BEGIN
 
 typedef struct smc_effect_info {
     const char *name;          /* e.g. "self_weight" */
@@ -38,7 +37,6 @@ int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *er
  * linear between samples, y(t0) = u(t0); tau = 0 copies. */
 void smc_lag_filter(const double *t, const double *u, size_t n, double tau, double *y);
 
-SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }

@@ -1,4 +1,4 @@
-/* Result files of a run: timeseries.csv, shapes.csv, cycles.csv
+/* Private (studies): the result files of `smc run`: timeseries.csv, shapes.csv, cycles.csv
  * (cycle,max_deflection_mm,settled_deflection_mm,stroke_mm,wire_T_min_C,
  * wire_T_max_C,xi_min,xi_max,transformation_complete) and summary.json, all
  * written through atomic files and committed together only when every one
@@ -7,16 +7,15 @@
 #define SMC_REPORT_H
 
 #include "smc/common.h"
-#include "smc/io.h"
+#include "util/io_impl.h"
 #include "smc/metrics.h"
 #include "smc/params.h"
 #include "smc/trajectory.h"
-#include "smc/warn.h"
+#include "studies/warn.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
-SMC_VISIBLE_BEGIN
 
 typedef struct smc_report_info {
     const char *config_path; /* recorded in summary.json */
@@ -32,7 +31,6 @@ typedef struct smc_report_info {
 int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metrics *mt,
                      const smc_report_info *info, smc_error *err);
 
-SMC_VISIBLE_END
 
 #ifdef __cplusplus
 }
