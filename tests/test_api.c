@@ -794,24 +794,34 @@ static int sanitized(void)
 
 /* libsmc.so exports the API of include/smc and nothing else: every smc_
  * function in its dynamic symbol table is declared in a public header (the
- * private ones carry SMC_INTERNAL), and every function the headers declare,
- * but for their static inline helpers, is there (203 of them). */
+ * user and advanced tiers; the private headers under src/ stay hidden, the
+ * library being built with -fvisibility=hidden), and every function the
+ * headers declare, but for their static inline helpers, is there: at most
+ * 120 of them (103 at the header split of issue 20, from 244), and none of
+ * the functions only the library calls (the model's root events and bands,
+ * the Jacobian, the beam residual, the SMA law's rates). */
 Test(api, the_shared_library_exports_exactly_the_public_headers, .timeout = 30)
 {
-    char dir[FX_DIR], cmd[1024], *out;
+    char dir[FX_DIR], cmd[2048], *out;
     fx_mkdtemp(dir);
     snprintf(cmd, sizeof cmd,
              "(nm -D --defined-only %s/libsmc.so | awk '$2 == \"T\" {print $3}' | grep '^smc_' | sort -u > %s/lib.txt && "
              "cat include/smc/*.h | grep -v 'static inline' | grep -oE '\\bsmc_[A-Za-z0-9_]+\\(' | tr -d '(' | "
-             "sort -u > %s/api.txt && wc -l < %s/api.txt && comm -3 %s/lib.txt %s/api.txt)",
-             build_dir(), dir, dir, dir, dir, dir);
+             "sort -u > %s/api.txt && echo $(wc -l < %s/lib.txt) $(wc -l < %s/api.txt) && "
+             "{ grep -xE 'smc_model_apply_roots|smc_model_band_time|smc_jac_add|smc_beam_residual|smc_sma_dxi_fwd' "
+             "%s/lib.txt | sed 's/^/internal-only: /' || true; } && comm -3 %s/lib.txt %s/api.txt)",
+             build_dir(), dir, dir, dir, dir, dir, dir, dir);
     cr_assert_eq(fx_shell(dir, cmd, &out), 0, "%s", out ? out : "");
-    long n = strtol(out, NULL, 10);
-    const char *diff = strchr(out, '\n');
-    cr_log_info("%ld public functions", n);
-    cr_expect(n > 150, "the headers' functions were found: %s", out);
-    cr_expect(diff && diff[1] == '\0', "exported but not public (left) or public but not exported (right):\n%s",
-              diff ? diff + 1 : out);
+    long exported = -1, public_n = -1;
+    cr_assert_eq(sscanf(out, "%ld %ld", &exported, &public_n), 2, "%s", out);
+    const char *rest = strchr(out, '\n');
+    cr_log_info("%ld exported functions, %ld public", exported, public_n);
+    cr_expect(public_n > 50, "the headers' functions were found: %s", out);
+    cr_expect(exported <= 120, "libsmc.so exports %ld functions (at most 120)", exported);
+    cr_expect(rest && !strstr(rest, "internal-only: "), "functions only the library calls are exported:\n%s",
+              rest ? rest + 1 : out);
+    cr_expect(rest && rest[1] == '\0', "exported but not public (left) or public but not exported (right):\n%s",
+              rest ? rest + 1 : out);
     free(out);
     fx_rmtree(dir);
 }
