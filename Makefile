@@ -3,14 +3,28 @@ PREFIX  ?= /usr/local
 CC      ?= cc
 VERSION := $(shell sed -n 's/^#define SMC_VERSION "\(.*\)"/\1/p' include/smc/version.h)
 
-CPPFLAGS += -Iinclude -Isrc -I/usr/include/suitesparse -D_POSIX_C_SOURCE=200809L
+# Flags of a library from its pkg-config file, or the fallback where the
+# package ships none.  Evaluated once (:=), not per compile.
+pkg = $(shell pkg-config $(1) $(2) 2>/dev/null || echo '$(3)')
+# KLU's header (klu.h, included by SUNDIALS' sunlinsol_klu.h): SuiteSparse 7
+# ships KLU.pc; Debian 12's SuiteSparse 5.12 ships no .pc file at all, so the
+# fallback is its install folder.  Debian 12's SUNDIALS 6.4 ships none either
+# (its headers and libraries are in the default paths).
+KLU_CFLAGS  := $(call pkg,--cflags,KLU,-I/usr/include/suitesparse)
+GSL_CFLAGS  := $(call pkg,--cflags,gsl,)
+GSL_LIBS    := $(call pkg,--libs,gsl,-lgsl -lgslcblas -lm)
+INIH_CFLAGS := $(call pkg,--cflags,inih,)
+INIH_LIBS   := $(call pkg,--libs,inih,-linih)
+CRITERION_LIBS := $(call pkg,--libs,criterion,-lcriterion)
+
+CPPFLAGS += -Iinclude -Isrc $(KLU_CFLAGS) $(GSL_CFLAGS) $(INIH_CFLAGS) -D_POSIX_C_SOURCE=200809L
 CFLAGS   ?= -O2 -g
 # Required flags live apart from CFLAGS so `make CFLAGS=...` (check-mem) keeps them.
 # -fvisibility=hidden: libsmc.so exports only the public headers' declarations
 # (SMC_VISIBLE_BEGIN/END in include/smc/common.h).
 SMC_CFLAGS := -std=c11 -Wall -Wextra -Werror -fPIC -fvisibility=hidden
 LDLIBS   += -lsundials_idas -lsundials_nvecserial -lsundials_sunlinsolklu \
-            -lsundials_sunmatrixsparse -lklu -lgsl -lgslcblas -linih -lpthread -lm
+            -lsundials_sunmatrixsparse -lklu $(GSL_LIBS) $(INIH_LIBS) -lpthread -lm
 
 BUILD   ?= build
 # The library's layers, lowest first; a file includes only headers of its own
@@ -56,7 +70,7 @@ $(BUILD)/smc: $(CLI_OBJ) $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(BUILD)/libsmc.a $(LDLIBS)
 
 $(BUILD)/test_%: $(BUILD)/tests/test_%.o $(BUILD)/libsmc.a
-	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a -lcriterion $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(CRITERION_LIBS) $(LDLIBS)
 
 TEST_BINS := $(TST_SRC:tests/%.c=$(BUILD)/%)
 
@@ -120,7 +134,7 @@ blind-same: deps all $(BUILD)/blind
 
 # The diagnosis tests run a small blind set (bench/blind.c).
 $(BUILD)/test_diagnose: $(BUILD)/tests/test_diagnose.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
-	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/bench/blind.o $(BUILD)/libsmc.a -lcriterion $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/bench/blind.o $(BUILD)/libsmc.a $(CRITERION_LIBS) $(LDLIBS)
 
 plots: run
 	@sh plots/make-plots.sh out/paper
