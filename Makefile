@@ -112,10 +112,12 @@ docs:
 	@if command -v doxygen >/dev/null; then doxygen Doxyfile && echo "build/docs/html/index.html"; \
 	else echo "make docs: doxygen is not installed (apt-get install doxygen); the API is documented in include/smc/api.h"; fi
 
-# Examples of the embedding API (examples/*.c), built against the library.
+# Examples of the embedding API (examples/*.c), built against the library;
+# tests/test_examples.c runs each that has an expected output (examples/*.out).
 examples: $(EXAMPLES)
 $(EXAMPLES): $(BUILD)/%: $(BUILD)/examples/%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
+$(BUILD)/test_examples: $(EXAMPLES)
 
 # The gap diagnosis on data it did not make: the 12 runs of an independent
 # simulator (../shared/data/blind-dev) scored by ../shared/tools/score-blind.py.
@@ -126,21 +128,21 @@ blind: deps all
 # the inverse problem, kept as a regression test): 24 seeded cases
 # (BLIND_CASES=N for more).
 BLIND_CASES ?= 24
-$(BUILD)/blind: $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
-	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/blind_main.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a $(LDLIBS)
+$(BUILD)/blind: $(BUILD)/bench/blind_main.o $(BUILD)/tests/support/blind.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $(BUILD)/bench/blind_main.o $(BUILD)/tests/support/blind.o $(BUILD)/libsmc.a $(LDLIBS)
 
 blind-same: deps all $(BUILD)/blind
 	$(BUILD)/blind $(BLIND_CASES) out/blind
 
-# The diagnosis tests run a small blind set (bench/blind.c).
-$(BUILD)/test_diagnose: $(BUILD)/tests/test_diagnose.o $(BUILD)/bench/blind.o $(BUILD)/libsmc.a
-	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/bench/blind.o $(BUILD)/libsmc.a $(CRITERION_LIBS) $(LDLIBS)
+# The diagnosis tests run a small blind set (tests/support/blind.c).
+$(BUILD)/test_diagnose: $(BUILD)/tests/test_diagnose.o $(BUILD)/tests/support/blind.o $(BUILD)/libsmc.a
+	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/tests/support/blind.o $(BUILD)/libsmc.a $(CRITERION_LIBS) $(LDLIBS)
 
 plots: run
 	@sh plots/make-plots.sh out/paper
 
 # Whole test suite under ASan + UBSan in a separate build tree, then the
-# threaded parts under ThreadSanitizer (check-tsan, mk/fuzz.mk).
+# threaded parts under ThreadSanitizer (check-tsan, mk/hardening.mk).
 check-mem: deps
 	LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp ASAN_OPTIONS=detect_leaks=1 $(MAKE) BUILD=build-asan CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	        LDFLAGS="-fsanitize=address,undefined" test
@@ -162,9 +164,10 @@ install: all
 	install -m 644 plots/*.gp plots/*.gpi $(SHARE)/plots/
 	install -m 755 plots/make-plots.sh $(SHARE)/plots/
 	install -m 644 configs/*.ini configs/README.md $(SHARE)/configs/
-	install -m 644 examples/*.c examples/*.py $(SHARE)/examples/
+	install -m 644 examples/*.c examples/*.out examples/*.py $(SHARE)/examples/
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' smc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/smc.pc
 
 clean:
 	rm -rf build build-asan out
 include mk/fuzz.mk
+include mk/hardening.mk

@@ -5,7 +5,7 @@
 
 #include <gsl/gsl_errno.h>
 
-#include "blind.h"
+#include "../tests/support/blind.h"
 
 int main(int argc, char **argv)
 {

@@ -15,13 +15,13 @@ $(BUILD)/api_threads: $(BUILD)/tests/tsan/api_threads.o $(BUILD)/libsmc.a
 # TSan (Snaipe/Criterion#274).  Reports go to build-tsan/tsan.PID and a
 # racing smc exits 66; either fails the target.
 TSAN_DIR  := build-tsan
-TSAN_RUNS := "test_sweep" "test_hardening --filter threads/*" "test_hardening --filter forced/failing_points*" \
+TSAN_RUNS := "test_sweep" "test_threads" "test_forced --filter forced/failing_points*" \
              "test_diagnose --filter diagnose/command*"
 .PHONY: check-tsan
 check-tsan:
 	$(MAKE) BUILD=$(TSAN_DIR) CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
 	        $(TSAN_DIR)/smc
-	$(MAKE) $(BUILD)/test_sweep $(BUILD)/test_hardening $(BUILD)/test_diagnose
+	$(MAKE) $(BUILD)/test_sweep $(BUILD)/test_threads $(BUILD)/test_forced $(BUILD)/test_diagnose
 	$(MAKE) BUILD=$(TSAN_DIR) CFLAGS="-O1 -g -fno-omit-frame-pointer -fsanitize=thread" LDFLAGS="-fsanitize=thread" \
 	        $(TSAN_DIR)/api_threads
 	@rm -f $(TSAN_DIR)/tsan.*; set -ef; export TSAN_OPTIONS="exitcode=66 log_path=$(CURDIR)/$(TSAN_DIR)/tsan"; \

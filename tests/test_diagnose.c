@@ -11,7 +11,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
-#include "../bench/blind.h"
+#include "support/blind.h"
 #include "studies/diag.h"
 #include "fixtures.h"
 #include "smc/config.h"

@@ -8,7 +8,7 @@
 
 #include <gsl/gsl_rng.h>
 
-#include "timer.h"
+#include "../../bench/timer.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
 #include "smc/measured.h"
