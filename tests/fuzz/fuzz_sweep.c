@@ -89,7 +89,7 @@ static void write_csv(const smc_sweep *s)
 /* A generous estimate of the points the text asks for (factorial product of
  * the axes' value counts, or lhs samples).  Loading a sweep checks every
  * point, so a legitimate 10-million-point sweep takes a minute under the
- * sanitizers: such inputs are left out (tests/test_hardening.c loads a
+ * sanitizers: such inputs are left out (tests/test_fuzz_regressions.c loads a
  * million-point sweep against a time limit instead). */
 static double estimated_points(const uint8_t *data, size_t size)
 {
