@@ -28,9 +28,12 @@ FUZZ_RUNS    := $(FUZZ_NAMES:%=fuzz-run-%)
 
 .PHONY: fuzz fuzz-smoke fuzz-build fuzz-clean $(FUZZ_RUNS)
 
-$(FUZZ_DIR)/src/%.o: src/%.c $(wildcard include/smc/*.h) $(wildcard src/*/*.h)
+# Each object depends on the headers it includes (-MMD -MP: build-fuzz/*.d).
+$(FUZZ_DIR)/src/%.o: src/%.c
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(CPPFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -c $< -o $@
+	$(FUZZ_CC) $(CPPFLAGS) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link,$(FUZZ_SAN) -MMD -MP -c $< -o $@
+
+-include $(shell find $(FUZZ_DIR) -name '*.d' 2>/dev/null)
 
 $(FUZZ_DIR)/libsmc.a: $(FUZZ_LIB_OBJ)
 	@rm -f $@
