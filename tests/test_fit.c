@@ -3,7 +3,7 @@
  * standard errors, correlation, the summary statistics), a log-scaled
  * parameter found from a far start by the stratified multi-start,
  * parameters only their sum determines, and every refused input with its
- * message.  (test_calibrate.c holds the exponential within its standard
+ * message (through include/smc/fit.h only: smc_fit_flags_text is private).  (test_calibrate.c holds the exponential within its standard
  * errors, a parameter without effect, one pushed onto its bound, the
  * caller's Jacobian and too few points.)  Each fit takes milliseconds. */
 #include <criterion/criterion.h>
@@ -187,11 +187,8 @@ Test(fit, parameters_seen_only_as_a_sum_are_undetermined)
     smc_fit_result r;
     smc_error err = {0, ""};
     cr_assert_eq(smc_fit_run(par, 2, NPT, sum_residuals, &d, &o, &r, &err), SMC_OK, "%s", err.msg);
-    char f[2][96];
-    smc_fit_flags_text(r.flags[0], f[0], sizeof f[0]);
-    smc_fit_flags_text(r.flags[1], f[1], sizeof f[1]);
-    cr_log_info("a + b = %.17g (least squares %.17g); flags '%s', '%s'; cond %g", r.x[0] + r.x[1], sty / stt, f[0], f[1],
-                r.cond);
+    cr_log_info("a + b = %.17g (least squares %.17g); flags %d, %d; cond %g", r.x[0] + r.x[1], sty / stt, r.flags[0],
+                r.flags[1], r.cond);
     cr_expect(fabs((r.x[0] + r.x[1]) / (sty / stt) - 1) < 1e-9);
     for (int j = 0; j < 2; j++)
         cr_expect((r.flags[j] & SMC_FIT_UNDETERMINED) && isnan(r.se[j]), "%s: flags %d se %g", par[j].name,
@@ -259,18 +256,4 @@ Test(fit, bad_inputs_are_refused_with_a_message)
         smc_fit_result_free(&r);
     }
     smc_fit_result_free(NULL);
-}
-
-Test(fit, flags_text_names_each_flag_in_a_fixed_order)
-{
-    char buf[128];
-    smc_fit_flags_text(0, buf, sizeof buf);
-    cr_expect_str_eq(buf, "");
-    smc_fit_flags_text(SMC_FIT_SE_LARGE | SMC_FIT_AT_BOUND, buf, sizeof buf);
-    cr_expect_str_eq(buf, "at bound, se > |value|");
-    smc_fit_flags_text(SMC_FIT_FIXED | SMC_FIT_NO_EFFECT | SMC_FIT_UNDETERMINED, buf, sizeof buf);
-    cr_expect_str_eq(buf, "fixed, no effect on the data, not identifiable");
-    char small[6];
-    smc_fit_flags_text(SMC_FIT_AT_BOUND | SMC_FIT_SE_LARGE, small, sizeof small);
-    cr_expect_str_eq(small, "at bo", "a short buffer holds a terminated prefix");
 }
