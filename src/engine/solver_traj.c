@@ -1,0 +1,123 @@
+/* Output of a solve: the sample times, the trajectory's samples and shapes
+ * (solver_impl.h), and smc_trajectory_free. */
+#include <stdlib.h>
+
+#include "engine/solver_impl.h"
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n)
+{
+    double te = smc_protocol_t_end(pr), t0 = pr->t[0];
+    size_t ns = o->samples < 2 ? 2 : o->samples, k = 0;
+    double *t = malloc((ns + 1 + o->nshape_times) * sizeof *t);
+    if (!t)
+        return SMC_ENOMEM;
+    for (size_t i = 0; i <= ns; i++)
+        t[k++] = t0 + (te - t0) * (double)i / ns;
+    for (size_t i = 0; i < o->nshape_times; i++)
+        if (o->shape_times[i] >= t0 && o->shape_times[i] <= te)
+            t[k++] = o->shape_times[i];
+    qsort(t, k, sizeof *t, cmp_double);
+    size_t u = 0;
+    for (size_t i = 0; i < k; i++)
+        if (u == 0 || t[i] - t[u - 1] > smc_solver_same_t_tol(t[i]))
+            t[u++] = t[i];
+    *out = t;
+    *n = u;
+    return SMC_OK;
+}
+
+static int traj_alloc_map(smc_trajectory *tr, const smc_section *sec, size_t nshape)
+{
+    tr->ncell = sec->n_cell;
+    tr->cell_y = calloc(tr->ncell + 1, sizeof(double));
+    tr->cell_z = calloc(tr->ncell + 1, sizeof(double));
+    tr->cell_T = calloc(tr->ncell * nshape + 1, sizeof(double));
+    if (!tr->cell_y || !tr->cell_z || !tr->cell_T)
+        return SMC_ENOMEM;
+    for (size_t c = 0; c < tr->ncell; c++) {
+        tr->cell_y[c] = sec->cell[c].y_mm;
+        tr->cell_z[c] = sec->cell[c].z_mm;
+    }
+    return SMC_OK;
+}
+
+static int traj_alloc_samples(smc_trajectory *tr, size_t nsamp, size_t nshape, size_t npts)
+{
+    tr->s = calloc(nsamp, sizeof *tr->s);
+    tr->shape_t = calloc(nshape + 1, sizeof(double));
+    tr->shape_s = calloc(npts, sizeof(double));
+    tr->shape_x = calloc(nshape * npts + 1, sizeof(double));
+    tr->shape_y = calloc(nshape * npts + 1, sizeof(double));
+    tr->npts = npts;
+    return tr->s && tr->shape_t && tr->shape_s && tr->shape_x && tr->shape_y ? SMC_OK : SMC_ENOMEM;
+}
+
+/* The shape points: 4 per element, both ends included. */
+int smc_solver_traj_alloc(smc_trajectory *tr, const smc_model *m, size_t nsamp, size_t nshape)
+{
+    if (traj_alloc_samples(tr, nsamp, nshape, 4 * (size_t)smc_model_beam(m)->ne + 1))
+        return SMC_ENOMEM;
+    return traj_alloc_map(tr, smc_model_section(m), nshape);
+}
+
+void smc_trajectory_free(smc_trajectory *tr)
+{
+    if (!tr)
+        return;
+    free(tr->s);
+    free(tr->shape_t);
+    free(tr->shape_s);
+    free(tr->shape_x);
+    free(tr->shape_y);
+    free(tr->cell_y);
+    free(tr->cell_z);
+    free(tr->cell_T);
+    free(tr->ddefl_dp);
+    free(tr);
+}
+
+static int is_shape_time(const smc_solve_opts *o, double t)
+{
+    for (size_t i = 0; i < o->nshape_times; i++)
+        if (fabs(o->shape_times[i] - t) <= smc_solver_same_t_tol(t))
+            return 1;
+    return 0;
+}
+
+void smc_solver_record(smc_solver_ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t)
+{
+    const smc_beam *b = smc_model_beam(w->m);
+    const double *y = N_VGetArrayPointer(w->y);
+    smc_sample *s = &tr->s[tr->n++];
+    if (w->sens)
+        smc_sens_record(w, tr, t);
+    s->t_s = t;
+    s->T_C = smc_model_temperature(w->m, t, NULL);
+    s->current_A = w->pr ? smc_protocol_current(w->pr, t) : 0.0;
+    s->deflection_mm = smc_beam_deflection(b, y);
+    s->kappa_mid_per_mm = smc_beam_kappa(b, y, b->ne / 2);
+    smc_model_means(w->m, t, y, &s->xi_mean, &s->zeta_mean);
+    /* a sample at a knot reports the drive after it, as current_A (the step
+     * that ended there integrated the one before) */
+    double t_from = smc_model_drive_from(w->m);
+    smc_model_set_drive_from(w->m, t);
+    smc_model_thermal_sample(w->m, t, y, N_VGetArrayPointer(w->yp), &s->heat);
+    if (o->on_sample)
+        o->on_sample(o->progress_user, w->m, t, y, N_VGetArrayPointer(w->yp));
+    smc_model_set_drive_from(w->m, t_from);
+    if (!is_shape_time(o, t))
+        return;
+    size_t k = tr->nshape++;
+    tr->shape_t[k] = t;
+    smc_model_cell_temperatures(w->m, t, y, tr->cell_T + k * tr->ncell);
+    for (size_t j = 0; j < tr->npts; j++) {
+        tr->shape_s[j] = b->L * j / (tr->npts - 1);
+        smc_beam_point(b, y, tr->shape_s[j], &tr->shape_x[k * tr->npts + j], &tr->shape_y[k * tr->npts + j]);
+    }
+}
