@@ -112,10 +112,10 @@ int smc_model_atol_scale(const smc_model *m, double *scale);
 /** Residual; returns SMC_ENUMERIC if any component is not finite. */
 int smc_model_residual(smc_model *m, double t, const double *y, const double *yp, double *F);
 
-/** Jacobian a_diff dF/dy + b dF/dy' on the differential rows and dF/dy on the
+/** Jacobian a_diff dF/dy + b_rate dF/dy' on the differential rows and dF/dy on the
  * algebraic rows, accumulated into J (pattern mode records the structure). */
 void smc_model_jacobian(smc_model *m, double t, const double *y, const double *yp,
-                        double a_diff, double b, smc_jac *J);
+                        double a_diff, double b_rate, smc_jac *J);
 
 /** Root functions: 2 per SMA fibre; every event is a crossing from + to -.
  * Elastic fibre: entry into the forward / reverse surface of its current xi.
