@@ -80,6 +80,9 @@ static void sma_point(const smc_model *m, size_t q, const smc_model_drive *d, co
     pt->branch = fibre_branch(m, e, i);
 }
 
+/* The root pair of one SMA fibre (g[0], g[1]; each event a crossing from +
+ * to -): an elastic fibre's forward and reverse surfaces (1 while pinned),
+ * a transforming fibre's driving-rate reversal and its band's far edge. */
 static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_state *s,
                       const smc_sma_state *sd, const smc_sma_point *pt, double g[2])
 {
@@ -108,6 +111,8 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
                                           (s->xi - XI_PIN) * (p->Af_C - p->As_C));
 }
 
+/* Root parity: SMA fibre q owns roots 2q (its g[0]) and 2q + 1 (its g[1]);
+ * smc_model_root_kind, smc_model_apply_roots and the solver's log read them so. */
 void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, double *g)
 {
     smc_model_drive d;
