@@ -129,21 +129,44 @@ static int check_params(const smc_fit_param *par, size_t np, size_t n, size_t *n
 typedef struct fit_ctx {
     const smc_fit_param *par;
     size_t np, n, nfree;
-    size_t *idx;    /* free parameter k is par[idx[k]] */
-    double *x;      /* full parameter vector (fixed values in place) */
     smc_fit_fn fn;
     void *user;
     double penalty; /* residual value of a refused point */
     int (*adjust)(double *x, void *user);
-    double *zt, *fp, *fm; /* Jacobian work: nfree, n, n */
-    double *zlast, *flast; /* the last residual evaluation (nfree, n) */
-    int have_last;
+    int have_last;         /* zlast, flast hold an evaluation */
     double h_fwd, h_ctr;   /* difference steps in z */
     double xtol;           /* step-size convergence test */
     smc_fit_jac_fn jac;    /* the caller's Jacobian (NULL: differences only) */
-    double *Jx;            /* its n x np values in x */
+    /* scratch arrays, carved from one block (scratch_alloc; free(scratch)) */
+    void *scratch;
+    double *x;             /* np: full parameter vector (fixed values in place) */
+    double *zt, *fp, *fm;  /* Jacobian work: nfree, n, n */
+    double *zlast, *flast; /* the last residual evaluation (nfree, n) */
+    double *Jx;            /* n x np values of the caller's Jacobian in x (NULL without one) */
+    size_t *idx;           /* nfree: free parameter k is par[idx[k]] */
     int *want, *have;      /* np: columns asked for, columns it filled */
 } fit_ctx;
+
+/* The scratch arrays of c in one zeroed block: the doubles first, then the
+ * size_t and int arrays, so that each starts at its type's alignment. */
+static int scratch_alloc(fit_ctx *c)
+{
+    size_t nJ = c->jac ? c->n * c->np : 0, nd = c->np + 2 * c->nfree + 3 * c->n + nJ;
+    double *d = c->scratch = calloc(1, nd * sizeof(double) + c->nfree * sizeof(size_t) + 2 * c->np * sizeof(int) + 1);
+    if (!d)
+        return -1;
+    c->x = d;
+    c->zt = c->x + c->np;
+    c->zlast = c->zt + c->nfree;
+    c->fp = c->zlast + c->nfree;
+    c->fm = c->fp + c->n;
+    c->flast = c->fm + c->n;
+    c->Jx = c->jac ? c->flast + c->n : NULL;
+    c->idx = (size_t *)(c->flast + c->n + nJ);
+    c->want = (int *)(c->idx + c->nfree);
+    c->have = c->want + c->np;
+    return 0;
+}
 
 static void z_to_full(fit_ctx *c, const double *z)
 {
@@ -277,7 +300,7 @@ typedef struct run_out {
 static int solve_once(fit_ctx *c, gsl_multifit_nlinear_workspace *w, const double *z0, int max_iter,
                       run_out *o)
 {
-    gsl_multifit_nlinear_fdf fdf = {gsl_f, gsl_df, NULL, c->n, c->nfree, c, 0, 0, 0};
+    gsl_multifit_nlinear_fdf fdf = {.f = gsl_f, .df = gsl_df, .fvv = NULL, .n = c->n, .p = c->nfree, .params = c};
     gsl_vector_const_view zv = gsl_vector_const_view_array(z0, c->nfree);
     int info = 0;
     if (gsl_multifit_nlinear_init(&zv.vector, &fdf, w) != GSL_SUCCESS)
@@ -589,10 +612,16 @@ static void keep_if_better(fit_work *k)
     k->cur = t;
 }
 
+/* The solutions smc_fit_result keeps (opts.keep, at least 1). */
+static size_t kept_runs(const smc_fit_opts *o)
+{
+    return o->keep > 0 ? (size_t)o->keep : 1;
+}
+
 /* All runs; the best one ends in k->best.  Returns the number of runs made. */
 static int multistart(fit_ctx *c, fit_work *k, const smc_fit_opts *o, smc_fit_result *res)
 {
-    size_t keep = o->keep > 0 ? (size_t)o->keep : 1;
+    size_t keep = kept_runs(o);
     int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : 200, ns = o->starts > 0 ? o->starts : 1;
     double *q = ns > 1 ? malloc(c->nfree * (size_t)(ns - 1) * sizeof *q) : NULL;
     if (ns > 1 && !q)
@@ -652,74 +681,78 @@ static void finish(fit_ctx *c, const fit_work *k, smc_fit_result *res)
     res->iterations = k->best.iterations;
 }
 
+/* The full parameter vector at the start values, and where the free ones are. */
+static void index_params(fit_ctx *c)
+{
+    for (size_t j = 0, q = 0; j < c->np; j++) {
+        c->x[j] = c->par[j].value;
+        if (!c->par[j].fixed)
+            c->idx[q++] = j;
+    }
+}
+
+static int alloc_candidates(smc_fit_result *res, size_t keep, size_t np)
+{
+    res->cand_x = malloc(keep * np * sizeof *res->cand_x);
+    res->cand_rss = malloc(keep * sizeof *res->cand_rss);
+    return res->cand_x && res->cand_rss ? 0 : -1;
+}
+
+/* The multi-start runs, then the best one's residuals, statistics,
+ * covariance and flags. */
+static int fit_best(fit_ctx *c, fit_work *k, const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
+{
+    res->starts = multistart(c, k, opts, res);
+    if (res->starts == 0 || !isfinite(k->best.rss))
+        return smc_error_set(err, SMC_ESOLVER, "fit: no solver run produced finite residuals");
+    finish(c, k, res);
+    central_jacobian(c, k->best.z, k->best.J);
+    double cond_max = opts->cond_max > 0 ? opts->cond_max : 1e10;
+    int rc = covariance(c, &k->best, cond_max, res, err);
+    if (rc == SMC_OK)
+        summarise(c->par, cond_max, res);
+    return rc;
+}
+
+static double fd_step_fwd(const smc_fit_opts *opts)
+{
+    return opts->fd_step > 0 ? opts->fd_step : FD_STEP_FWD;
+}
+
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err)
 {
-    fit_ctx c = {.par = par, .np = np, .n = n, .fn = fn, .user = user, .adjust = opts->adjust_start,
-                 .jac = opts->jacobian};
-    c.h_fwd = opts->fd_step > 0 ? opts->fd_step : FD_STEP_FWD;
-    c.h_ctr = fmax(c.h_fwd, FD_STEP_CTR);
-    c.xtol = opts->xtol > 0 ? opts->xtol : 1e-9;
-    fit_work k;
-    memset(&k, 0, sizeof k);
+    fit_ctx c = {
+        .par = par,
+        .np = np,
+        .n = n,
+        .fn = fn,
+        .user = user,
+        .adjust = opts->adjust_start,
+        .h_fwd = fd_step_fwd(opts),
+        .h_ctr = fmax(fd_step_fwd(opts), FD_STEP_CTR),
+        .xtol = opts->xtol > 0 ? opts->xtol : 1e-9,
+        .jac = opts->jacobian,
+    };
+    fit_work k = {.w = NULL};
     if (alloc_result(res, np, n, 0))
         return smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
     int rc = check_params(par, np, n, &c.nfree, err);
     if (rc)
         return rc;
     res->nfree = c.nfree;
-    c.idx = malloc(c.nfree * sizeof *c.idx);
-    c.x = malloc(np * sizeof *c.x);
-    c.zt = malloc(c.nfree * sizeof *c.zt);
-    c.fp = malloc(n * sizeof *c.fp);
-    c.fm = malloc(n * sizeof *c.fm);
-    c.zlast = malloc(c.nfree * sizeof *c.zlast);
-    c.flast = malloc(n * sizeof *c.flast);
-    c.Jx = c.jac ? malloc(n * np * sizeof *c.Jx) : NULL;
-    c.want = malloc(np * sizeof *c.want);
-    c.have = calloc(np, sizeof *c.have);
-    if (!c.idx || !c.x || !c.zt || !c.fp || !c.fm || !c.zlast || !c.flast || (c.jac && !c.Jx) || !c.want || !c.have ||
-        work_alloc(&k, &c, opts->seed)) {
+    if (scratch_alloc(&c) || work_alloc(&k, &c, opts->seed))
         rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-        goto done;
+    if (!rc) {
+        index_params(&c);
+        rc = start_point(&c, k.z0, res->r, err);
     }
-    for (size_t j = 0, q = 0; j < np; j++) {
-        c.x[j] = par[j].value;
-        if (!par[j].fixed)
-            c.idx[q++] = j;
-    }
-    if ((rc = start_point(&c, k.z0, res->r, err)))
-        goto done;
-    size_t keep = opts->keep > 0 ? (size_t)opts->keep : 1;
-    res->cand_x = malloc(keep * np * sizeof *res->cand_x);
-    res->cand_rss = malloc(keep * sizeof *res->cand_rss);
-    if (!res->cand_x || !res->cand_rss) {
+    if (!rc && alloc_candidates(res, kept_runs(opts), np))
         rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-        goto done;
-    }
-    res->starts = multistart(&c, &k, opts, res);
-    if (res->starts == 0 || !isfinite(k.best.rss)) {
-        rc = smc_error_set(err, SMC_ESOLVER, "fit: no solver run produced finite residuals");
-        goto done;
-    }
-    finish(&c, &k, res);
-    central_jacobian(&c, k.best.z, k.best.J);
-    double cond_max = opts->cond_max > 0 ? opts->cond_max : 1e10;
-    rc = covariance(&c, &k.best, cond_max, res, err);
-    if (rc == SMC_OK)
-        summarise(par, cond_max, res);
-done:
+    if (!rc)
+        rc = fit_best(&c, &k, opts, res, err);
     work_free(&k);
-    free(c.idx);
-    free(c.x);
-    free(c.zt);
-    free(c.fp);
-    free(c.fm);
-    free(c.zlast);
-    free(c.flast);
-    free(c.Jx);
-    free(c.want);
-    free(c.have);
+    free(c.scratch);
     return rc;
 }
 
