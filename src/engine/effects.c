@@ -1,5 +1,6 @@
 /* The table of switchable effects and the measurement model. */
 #include "smc/effects.h"
+#include "util/internal.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -87,9 +88,9 @@ int smc_measurement_apply(const smc_params *p, smc_trajectory *tr, smc_error *er
         tr->s[k].true_deflection_mm = tr->s[k].deflection_mm;
     if (!p->effects.measurement || tr->n == 0)
         return SMC_OK;
-    double *t = malloc(3 * tr->n * sizeof *t);
-    if (!t)
-        return smc_error_set(err, SMC_ENOMEM, "measurement effect: out of memory");
+    double *t;
+    if (smc_alloc(&t, 3 * tr->n, sizeof *t, err, "measurement effect"))
+        return SMC_ENOMEM;
     double *u = t + tr->n, *y = u + tr->n, c = p->effects.measurement_scale;
     for (size_t k = 0; k < tr->n; k++) {
         t[k] = tr->s[k].t_s;

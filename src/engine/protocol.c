@@ -6,15 +6,18 @@
 #include <string.h>
 
 #include "smc/io.h"
+#include "util/internal.h"
 
-static int alloc_arrays(smc_protocol *pr, size_t n, int cycles)
+static int alloc_arrays(smc_protocol *pr, size_t n, int cycles, smc_error *err)
 {
-    pr->t = malloc(n * sizeof *pr->t);
-    pr->T = malloc(n * sizeof *pr->T);
-    pr->cycle_start = malloc((size_t)cycles * sizeof(double));
-    pr->cycle_heat_end = malloc((size_t)cycles * sizeof(double));
+    int rc = SMC_OK;
     pr->cycles = cycles;
-    return pr->t && pr->T && pr->cycle_start && pr->cycle_heat_end ? SMC_OK : SMC_ENOMEM;
+    SMC_TRY(smc_alloc(&pr->t, n, sizeof *pr->t, err, "protocol"));
+    SMC_TRY(smc_alloc(&pr->T, n, sizeof *pr->T, err, "protocol"));
+    SMC_TRY(smc_alloc(&pr->cycle_start, (size_t)cycles, sizeof *pr->cycle_start, err, "protocol"));
+    SMC_TRY(smc_alloc(&pr->cycle_heat_end, (size_t)cycles, sizeof *pr->cycle_heat_end, err, "protocol"));
+done:
+    return rc;
 }
 
 /* Knot list with zero-length segments dropped. */
@@ -27,11 +30,10 @@ static void push(smc_protocol *pr, double t, double T)
     pr->n++;
 }
 
-static int alloc_ramp(const smc_params *p, smc_protocol *pr)
+static int alloc_ramp(const smc_params *p, smc_protocol *pr, smc_error *err)
 {
-    int nc = p->protocol.cycles;
-    if (alloc_arrays(pr, 4 * (size_t)nc + 1, nc))
-        return SMC_ENOMEM;
+    int nc = p->protocol.cycles, rc = SMC_OK;
+    SMC_TRY(alloc_arrays(pr, 4 * (size_t)nc + 1, nc, err));
     double Tr = p->protocol.room_temperature_C, Tm = p->protocol.T_max_C, t = 0;
     push(pr, 0, Tr);
     for (int c = 0; c < nc; c++) {
@@ -46,53 +48,51 @@ static int alloc_ramp(const smc_params *p, smc_protocol *pr)
         t += p->protocol.hold_cold_s;
         push(pr, t, Tr);
     }
-    return SMC_OK;
+done:
+    return rc;
 }
 
 static int fill_knots(smc_protocol *pr, const double *t, const double *T, size_t n, smc_error *err)
 {
-    if (n < 2)
-        return smc_error_set(err, SMC_EINVAL, "temperature table needs at least 2 rows, got %zu", n);
-    if (alloc_arrays(pr, n, 1))
-        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
+    size_t imax = 0; /* heating ends at the hottest knot */
+    int rc = SMC_OK;
+    SMC_CHECK(n >= 2, err, SMC_EINVAL, "temperature table needs at least 2 rows, got %zu", n);
+    SMC_TRY(alloc_arrays(pr, n, 1, err));
     for (size_t i = 0; i < n; i++) {
-        if (!isfinite(t[i]) || !isfinite(T[i]))
-            return smc_error_set(err, SMC_EINVAL, "temperature table row %zu: non-finite value", i + 1);
-        if (i > 0 && t[i] <= t[i - 1])
-            return smc_error_set(err, SMC_EINVAL, "temperature table row %zu: time_s %g not after %g",
-                                 i + 1, t[i], t[i - 1]);
+        SMC_CHECK(isfinite(t[i]) && isfinite(T[i]), err, SMC_EINVAL, "temperature table row %zu: non-finite value",
+                  i + 1);
+        SMC_CHECK(i == 0 || t[i] > t[i - 1], err, SMC_EINVAL, "temperature table row %zu: time_s %g not after %g",
+                  i + 1, t[i], t[i - 1]);
         push(pr, t[i], T[i]);
     }
     pr->cycle_start[0] = t[0];
-    size_t imax = 0; /* heating ends at the hottest knot */
     for (size_t i = 1; i < n; i++)
         if (T[i] > T[imax])
             imax = i;
     pr->cycle_heat_end[0] = t[imax];
-    return SMC_OK;
+done:
+    return rc;
 }
 
 int smc_protocol_alloc_knots(const double *t, const double *T, size_t n, smc_protocol **out,
                              smc_error *err)
 {
-    smc_protocol *pr = calloc(1, sizeof *pr);
-    if (!pr)
-        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
-    int rc = fill_knots(pr, t, T, n, err);
-    if (rc) {
-        smc_protocol_free(pr);
-        return rc;
-    }
+    smc_protocol *pr = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&pr, 1, sizeof *pr, err, "protocol"));
+    SMC_TRY(fill_knots(pr, t, T, n, err));
     *out = pr;
-    return SMC_OK;
+    pr = NULL;
+done:
+    smc_protocol_free(pr);
+    return rc;
 }
 
 /* On/off current cycles: piecewise constant, on for heating (+hold), off after. */
-static int alloc_current(const smc_params *p, smc_protocol *pr)
+static int alloc_current(const smc_params *p, smc_protocol *pr, smc_error *err)
 {
-    int nc = p->protocol.cycles;
-    if (alloc_arrays(pr, 2 * (size_t)nc + 1, nc))
-        return SMC_ENOMEM;
+    int nc = p->protocol.cycles, rc = SMC_OK;
+    SMC_TRY(alloc_arrays(pr, 2 * (size_t)nc + 1, nc, err));
     double t = 0;
     for (int c = 0; c < nc; c++) {
         pr->cycle_start[c] = t;
@@ -104,7 +104,18 @@ static int alloc_current(const smc_params *p, smc_protocol *pr)
     }
     push(pr, t, 0.0);
     pr->step = 1;
-    return SMC_OK;
+done:
+    return rc;
+}
+
+/* Status rc, with err's message prefixed by the table file's name when it failed. */
+static int named_by_file(const char *path, int rc, smc_error *err)
+{
+    if (rc && err) {
+        smc_error inner = *err; /* the message is both source and target */
+        smc_error_set(err, rc, "%s: %s", path, inner.msg);
+    }
+    return rc;
 }
 
 static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
@@ -113,19 +124,15 @@ static int alloc_table(const smc_params *p, smc_protocol **out, smc_error *err)
     int cur = p->protocol.kind == SMC_PROTOCOL_CURRENT_TABLE;
     const char *const *cols = cur ? cols_I : cols_T;
     smc_table *tab = NULL;
-    int rc = smc_csv_read(p->protocol.table_file, cols, 2, &tab, err);
-    if (rc)
-        return rc;
-    rc = smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, cols[1]),
-                                  smc_table_rows(tab), out, err);
-    if (!rc) {
-        (*out)->is_current = cur;
-        (*out)->room_C = p->protocol.room_temperature_C;
-    }
-    if (rc && err) {
-        smc_error inner = *err; /* the message is both source and target */
-        smc_error_set(err, rc, "%s: %s", p->protocol.table_file, inner.msg);
-    }
+    int rc = SMC_OK;
+    SMC_TRY(smc_csv_read(p->protocol.table_file, cols, 2, &tab, err));
+    SMC_TRY(named_by_file(p->protocol.table_file,
+                          smc_protocol_alloc_knots(smc_table_col(tab, "time_s"), smc_table_col(tab, cols[1]),
+                                                   smc_table_rows(tab), out, err),
+                          err));
+    (*out)->is_current = cur;
+    (*out)->room_C = p->protocol.room_temperature_C;
+done:
     smc_table_free(tab);
     return rc;
 }
@@ -134,17 +141,17 @@ int smc_protocol_alloc(const smc_params *p, smc_protocol **out, smc_error *err)
 {
     if (p->protocol.kind == SMC_PROTOCOL_TABLE || p->protocol.kind == SMC_PROTOCOL_CURRENT_TABLE)
         return alloc_table(p, out, err);
-    smc_protocol *pr = calloc(1, sizeof *pr);
-    if (pr) {
-        pr->room_C = p->protocol.room_temperature_C;
-        pr->is_current = p->protocol.kind == SMC_PROTOCOL_CURRENT;
-    }
-    if (!pr || (pr->is_current ? alloc_current(p, pr) : alloc_ramp(p, pr))) {
-        smc_protocol_free(pr);
-        return smc_error_set(err, SMC_ENOMEM, "protocol: out of memory");
-    }
+    smc_protocol *pr = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&pr, 1, sizeof *pr, err, "protocol"));
+    pr->room_C = p->protocol.room_temperature_C;
+    pr->is_current = p->protocol.kind == SMC_PROTOCOL_CURRENT;
+    SMC_TRY(pr->is_current ? alloc_current(p, pr, err) : alloc_ramp(p, pr, err));
     *out = pr;
-    return SMC_OK;
+    pr = NULL;
+done:
+    smc_protocol_free(pr);
+    return rc;
 }
 
 void smc_protocol_free(smc_protocol *pr)

@@ -1,5 +1,6 @@
 /* Fibre grid of the composite cross-section. */
 #include "engine/section.h"
+#include "util/internal.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -100,14 +101,6 @@ static int fibres_per_cell(const smc_params *p)
     return p->section.layer_rule == SMC_LAYER_GAUSS ? 2 : 1;
 }
 
-static int alloc_fibres(smc_section *s, size_t n, smc_error *err)
-{
-    s->fib = calloc(n, sizeof *s->fib);
-    if (!s->fib)
-        return smc_error_set(err, SMC_ENOMEM, "section: out of memory for %zu fibres", n);
-    return SMC_OK;
-}
-
 /* SMA layers across each wire's thickness (stress varies with z only). */
 static void add_wire_fibres(const smc_params *p, smc_section *s)
 {
@@ -194,15 +187,13 @@ static void add_matrix_fibres(const smc_params *p, smc_section *s)
 
 int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err)
 {
-    smc_section *s = calloc(1, sizeof *s);
+    smc_section *s = NULL;
     size_t ncell = (size_t)p->section.smp_width_cells * p->section.smp_thickness_cells;
     size_t nmax = (size_t)fibres_per_cell(p) * ((size_t)p->sma.wire_count * p->section.sma_cells + ncell);
-    if (s)
-        s->cell = calloc(ncell + 1, sizeof *s->cell);
-    if (!s || !s->cell || alloc_fibres(s, nmax, err)) {
-        smc_section_free(s);
-        return smc_error_set(err, SMC_ENOMEM, "section: out of memory");
-    }
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&s, 1, sizeof *s, err, "section"));
+    SMC_TRY(smc_alloc(&s->cell, ncell + 1, sizeof *s->cell, err, "section cells"));
+    SMC_TRY(smc_alloc(&s->fib, nmax, sizeof *s->fib, err, "section fibres"));
     s->ny = p->section.smp_width_cells;
     s->nz = p->section.smp_thickness_cells;
     s->dy_mm = p->geometry.width_mm / s->ny;
@@ -215,7 +206,10 @@ int smc_section_alloc(const smc_params *p, smc_section **out, smc_error *err)
     s->nstate = 2 * s->n_sma + per_smp * s->n_smp;
     s->smp_states = (int)per_smp;
     *out = s;
-    return SMC_OK;
+    s = NULL;
+done:
+    smc_section_free(s);
+    return rc;
 }
 
 int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
@@ -223,11 +217,10 @@ int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
 {
     if (nz < 1 || !(b_mm > 0) || !(h_mm > 0) || !(E_MPa > 0))
         return smc_error_set(err, SMC_EINVAL, "elastic section: need nz >= 1 and positive b, h, E");
-    smc_section *s = calloc(1, sizeof *s);
-    if (!s || alloc_fibres(s, (size_t)nz, err)) {
-        free(s);
-        return smc_error_set(err, SMC_ENOMEM, "section: out of memory");
-    }
+    smc_section *s = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&s, 1, sizeof *s, err, "section"));
+    SMC_TRY(smc_alloc(&s->fib, (size_t)nz, sizeof *s->fib, err, "section fibres"));
     for (int j = 0; j < nz; j++) {
         smc_fibre *f = &s->fib[s->n++];
         f->material = SMC_MAT_ELASTIC;
@@ -238,7 +231,10 @@ int smc_section_alloc_elastic(double b_mm, double h_mm, int nz, double E_MPa,
     }
     s->n_el = s->n;
     *out = s;
-    return SMC_OK;
+    s = NULL;
+done:
+    smc_section_free(s);
+    return rc;
 }
 
 void smc_section_free(smc_section *s)

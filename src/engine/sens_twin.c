@@ -121,32 +121,29 @@ static int twin_pair(smc_twins *tw, const smc_model *m, const smc_protocol *pr, 
 int smc_twins_alloc(const smc_model *m, const smc_protocol *pr, const double *y0, const size_t *offsets,
                     size_t ns, smc_twins **out, smc_error *err)
 {
-    smc_twins *tw = calloc(1, sizeof *tw);
+    const char *what = "sensitivity twins";
+    smc_twins *tw = NULL;
+    int rc = SMC_OK;
     *out = NULL;
-    if (!tw)
-        return smc_error_set(err, SMC_ENOMEM, "sensitivity twins: out of memory");
+    SMC_TRY(smc_alloc(&tw, 1, sizeof *tw, err, what));
     tw->ns = ns;
     tw->n = smc_model_size(m);
     tw->nr = smc_model_nroots(m);
-    tw->m = calloc(2 * ns + 1, sizeof *tw->m);
-    tw->pr = calloc(2 * ns + 1, sizeof *tw->pr);
-    tw->dp = calloc(2 * ns + 1, sizeof *tw->dp);
-    tw->y0 = calloc(2 * ns * tw->n + 1, sizeof *tw->y0);
-    tw->F = calloc(2 * (tw->n + tw->nr) + 1, sizeof *tw->F);
-    tw->yps = calloc(tw->n + 1, sizeof *tw->yps);
-    int rc = tw->m && tw->pr && tw->dp && tw->y0 && tw->F && tw->yps
-                 ? SMC_OK
-                 : smc_error_set(err, SMC_ENOMEM, "sensitivity twins: out of memory");
-    tw->g = tw->F ? tw->F + 2 * tw->n : NULL;
-    for (size_t i = 0; !rc && i < ns; i++)
+    SMC_TRY(smc_alloc(&tw->m, 2 * ns + 1, sizeof *tw->m, err, what));
+    SMC_TRY(smc_alloc(&tw->pr, 2 * ns + 1, sizeof *tw->pr, err, what));
+    SMC_TRY(smc_alloc(&tw->dp, 2 * ns + 1, sizeof *tw->dp, err, what));
+    SMC_TRY(smc_alloc(&tw->y0, 2 * ns * tw->n + 1, sizeof *tw->y0, err, what));
+    SMC_TRY(smc_alloc(&tw->F, 2 * (tw->n + tw->nr) + 1, sizeof *tw->F, err, what));
+    SMC_TRY(smc_alloc(&tw->yps, tw->n + 1, sizeof *tw->yps, err, what));
+    tw->g = tw->F + 2 * tw->n;
+    for (size_t i = 0; i < ns; i++)
         if (smc_model_param_sens_kind(offsets[i]) == SMC_SENS_TWIN)
-            rc = twin_pair(tw, m, pr, y0, i, offsets[i], err);
-    if (rc) {
-        smc_twins_free(tw);
-        return rc;
-    }
+            SMC_TRY(twin_pair(tw, m, pr, y0, i, offsets[i], err));
     *out = tw;
-    return SMC_OK;
+    tw = NULL;
+done:
+    smc_twins_free(tw);
+    return rc;
 }
 
 int smc_twins_has(const smc_twins *tw, size_t i)
@@ -218,16 +215,14 @@ int smc_twins_probe(const smc_params *p, size_t offset)
     smc_twins *tw = NULL;
     smc_error e = {0, ""};
     double *y0 = NULL;
-    int rc = smc_protocol_alloc(p, &pr, &e);
-    if (!rc)
-        rc = smc_model_alloc(p, &m, &e);
-    if (!rc && !(y0 = calloc(smc_model_size(m) + 1, sizeof *y0)))
-        rc = SMC_ENOMEM;
-    if (!rc) {
-        smc_model_set_temperature(m, pr, 0.0);
-        smc_model_initial_state(m, y0);
-        rc = smc_twins_alloc(m, pr, y0, &offset, 1, &tw, &e);
-    }
+    int rc = SMC_OK;
+    SMC_TRY(smc_protocol_alloc(p, &pr, &e));
+    SMC_TRY(smc_model_alloc(p, &m, &e));
+    SMC_TRY(smc_alloc(&y0, smc_model_size(m) + 1, sizeof *y0, &e, "sensitivity twins"));
+    smc_model_set_temperature(m, pr, 0.0);
+    smc_model_initial_state(m, y0);
+    SMC_TRY(smc_twins_alloc(m, pr, y0, &offset, 1, &tw, &e));
+done:
     smc_twins_free(tw);
     free(y0);
     smc_model_free(m);

@@ -1,5 +1,6 @@
 /* Cross-section heat network (see thermal.h). */
 #include "engine/thermal.h"
+#include "util/internal.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -13,24 +14,23 @@
 static double h_mm(double W_per_m2K) { return 1e-3 * W_per_m2K; }         /* mW/(mm^2 K) */
 static double rhoc_mm(double g_cm3, double cp) { return 1e-3 * g_cm3 * cp; } /* mJ/(mm^3 K) */
 
-static int alloc_arrays(smc_thermal *th, size_t nfib, size_t maxlink)
+static int alloc_arrays(smc_thermal *th, size_t nfib, size_t maxlink, smc_error *err)
 {
     size_t n = th->n;
-    th->C = calloc(n, sizeof(double));
-    th->G_amb = calloc(n, sizeof(double));
-    th->P_rad = calloc(n, sizeof(double));
-    th->P_top = calloc(n, sizeof(double));
-    th->la = calloc(maxlink + 1, sizeof(size_t));
-    th->lb = calloc(maxlink + 1, sizeof(size_t));
-    th->lg = calloc(maxlink + 1, sizeof(double));
-    th->A_w = calloc(th->nwire + 1, sizeof(double));
-    th->A_e = calloc(th->nwire + 1, sizeof(double));
-    th->latent = calloc(th->nwire + 1, sizeof(double));
-    th->node_of_fibre = calloc(nfib + 1, sizeof(size_t));
-    return th->C && th->G_amb && th->P_rad && th->P_top && th->la && th->lb && th->lg && th->A_w && th->A_e &&
-                   th->latent && th->node_of_fibre
-               ? SMC_OK
-               : SMC_ENOMEM;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&th->C, n, sizeof *th->C, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->G_amb, n, sizeof *th->G_amb, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->P_rad, n, sizeof *th->P_rad, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->P_top, n, sizeof *th->P_top, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->la, maxlink + 1, sizeof *th->la, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->lb, maxlink + 1, sizeof *th->lb, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->lg, maxlink + 1, sizeof *th->lg, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->A_w, th->nwire + 1, sizeof *th->A_w, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->A_e, th->nwire + 1, sizeof *th->A_e, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->latent, th->nwire + 1, sizeof *th->latent, err, "thermal"));
+    SMC_TRY(smc_alloc(&th->node_of_fibre, nfib + 1, sizeof *th->node_of_fibre, err, "thermal"));
+done:
+    return rc;
 }
 
 static void link(smc_thermal *th, size_t a, size_t b, double g)
@@ -122,23 +122,17 @@ static void build_wires(smc_thermal *th, const smc_params *p, const smc_section 
 
 int smc_thermal_alloc(const smc_params *p, const smc_section *s, smc_thermal **out, smc_error *err)
 {
-    smc_thermal *th = calloc(1, sizeof *th);
-    int *node_at = calloc((size_t)s->ny * s->nz + 1, sizeof *node_at);
-    if (!th || !node_at) {
-        free(th);
-        free(node_at);
-        return smc_error_set(err, SMC_ENOMEM, "thermal: out of memory");
-    }
+    smc_thermal *th = NULL;
+    int *node_at = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&th, 1, sizeof *th, err, "thermal"));
+    SMC_TRY(smc_alloc(&node_at, (size_t)s->ny * s->nz + 1, sizeof *node_at, err, "thermal"));
     th->ncell = s->n_cell;
     th->nwire = (size_t)p->sma.wire_count;
     th->n = th->ncell + th->nwire;
     th->rho_M = 1e-5 * p->thermal.resistivity_M_uohm_cm; /* uOhm cm -> Ohm mm */
     th->rho_A = 1e-5 * p->thermal.resistivity_A_uohm_cm;
-    if (alloc_arrays(th, s->n, 3 * th->ncell + th->nwire)) {
-        free(node_at);
-        smc_thermal_free(th);
-        return smc_error_set(err, SMC_ENOMEM, "thermal: out of memory");
-    }
+    SMC_TRY(alloc_arrays(th, s->n, 3 * th->ncell + th->nwire, err));
     for (size_t c = 0; c < (size_t)s->ny * s->nz; c++)
         node_at[c] = -1;
     for (size_t c = 0; c < th->ncell; c++)
@@ -153,9 +147,12 @@ int smc_thermal_alloc(const smc_params *p, const smc_section *s, smc_thermal **o
         if (f->overlap_wire >= 0 && !p->thermal.bare_wire)
             link(th, c, th->ncell + (size_t)f->overlap_wire, wire_cell_g(p, s, f, th->A_w[f->overlap_wire]));
     }
-    free(node_at);
     *out = th;
-    return SMC_OK;
+    th = NULL;
+done:
+    free(node_at);
+    smc_thermal_free(th);
+    return rc;
 }
 
 void smc_thermal_free(smc_thermal *th)

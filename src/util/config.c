@@ -7,6 +7,7 @@
 #include "smc/config.h"
 
 #include "util/config_suggest.h"
+#include "util/internal.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -515,9 +516,10 @@ static int ctx_parse(cfg_ctx *c, smc_error *err)
 int smc_config_read(const char *path, smc_params *p, smc_error *err)
 {
     cfg_ctx c;
-    int rc = ctx_open(&c, path, p, err);
-    if (rc == SMC_OK)
-        rc = ctx_parse(&c, err);
+    int rc = SMC_OK;
+    SMC_TRY(ctx_open(&c, path, p, err)); /* c is closable even when this fails */
+    SMC_TRY(ctx_parse(&c, err));
+done:
     ctx_close(&c);
     return rc;
 }
@@ -552,16 +554,18 @@ static int invalid_set(const cfg_ctx *c, const smc_error *v, smc_error *err)
                          used ? " [" : "", lines, used ? "]" : "");
 }
 
-/* Defaults, the keys of the opened context, validation; p untouched on failure. */
-static int load_ctx(cfg_ctx *c, int rc, smc_params *tmp, smc_params *p, smc_error *err)
+/* Defaults, the keys of the context opened with status opened, validation;
+ * p untouched on failure. */
+static int load_ctx(cfg_ctx *c, int opened, smc_params *tmp, smc_params *p, smc_error *err)
 {
     smc_error v = {0, ""};
-    if (rc == SMC_OK)
-        rc = ctx_parse(c, err);
-    if (rc == SMC_OK && smc_params_validate(tmp, &v) != SMC_OK)
-        rc = invalid_set(c, &v, err);
-    if (rc == SMC_OK)
-        *p = *tmp;
+    int rc = SMC_OK;
+    SMC_TRY(opened);
+    SMC_TRY(ctx_parse(c, err));
+    if (smc_params_validate(tmp, &v) != SMC_OK)
+        SMC_TRY(invalid_set(c, &v, err));
+    *p = *tmp;
+done:
     ctx_close(c);
     return rc;
 }
@@ -623,14 +627,12 @@ int smc_config_apply_set(smc_params *p, const char *assignment, smc_error *err)
 
 int smc_config_apply_sets(smc_params *p, const char *list, smc_error *err)
 {
-    size_t len = strlen(list);
-    char *buf = malloc(len + 1), *save = NULL;
-    if (!buf)
-        return smc_error_set(err, SMC_ENOMEM, "out of memory for %zu characters of settings", len);
-    memcpy(buf, list, len + 1);
+    char *buf = NULL, *save = NULL;
     int rc = SMC_OK;
-    for (char *tok = strtok_r(buf, " ", &save); tok && !rc; tok = strtok_r(NULL, " ", &save))
-        rc = smc_config_apply_set(p, tok, err);
+    SMC_TRY(smc_strdup(&buf, list, err, "settings"));
+    for (char *tok = strtok_r(buf, " ", &save); tok; tok = strtok_r(NULL, " ", &save))
+        SMC_TRY(smc_config_apply_set(p, tok, err));
+done:
     free(buf);
     return rc;
 }

@@ -1,5 +1,6 @@
 /* Atomic output files, mkdir -p and a numeric CSV table reader. */
 #include "smc/io.h"
+#include "util/internal.h"
 
 #include <ctype.h>
 #include <dirent.h>
@@ -23,6 +24,8 @@ struct smc_atomic_file {
 
 static void atomic_free(smc_atomic_file *af)
 {
+    if (!af)
+        return;
     free(af->path);
     free(af->tmp);
     free(af);
@@ -65,36 +68,40 @@ static void remove_stale(const char *path)
     closedir(d);
 }
 
-int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err)
+/* Create a->tmp (a tl-byte buffer) as path's temporary and open it as a->fp. */
+static int open_tmp(smc_atomic_file *a, const char *path, size_t tl, smc_error *err)
 {
-    smc_atomic_file *a = calloc(1, sizeof *a);
-    size_t l = strlen(path), tl = l + 40;
-    *af = NULL;
-    *fp = NULL;
-    if (!a || !(a->path = strdup(path)) || !(a->tmp = malloc(tl))) {
-        if (a)
-            atomic_free(a);
-        return smc_error_set(err, SMC_ENOMEM, "out of memory opening '%s'", path);
-    }
-    remove_stale(path);
     snprintf(a->tmp, tl, "%s.tmp.%ld.XXXXXX", path, (long)getpid());
     int fd = mkstemp(a->tmp);
-    if (fd < 0) {
-        int e = errno;
-        atomic_free(a);
-        return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(e));
-    }
+    if (fd < 0)
+        return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(errno));
     /* mkstemp makes 0600; outputs are ordinary files others may read. */
-    if (fchmod(fd, 0644) != 0 || !(a->fp = fdopen(fd, "w"))) {
-        int e = errno;
-        close(fd);
-        unlink(a->tmp);
-        atomic_free(a);
-        return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(e));
-    }
+    if (fchmod(fd, 0644) == 0 && (a->fp = fdopen(fd, "w")))
+        return SMC_OK;
+    int e = errno;
+    close(fd);
+    unlink(a->tmp);
+    return smc_error_set(err, SMC_EIO, "cannot create '%s': %s", path, strerror(e));
+}
+
+int smc_atomic_open(const char *path, smc_atomic_file **af, FILE **fp, smc_error *err)
+{
+    smc_atomic_file *a = NULL;
+    size_t tl = strlen(path) + 40;
+    int rc = SMC_OK;
+    *af = NULL;
+    *fp = NULL;
+    SMC_TRY(smc_alloc(&a, 1, sizeof *a, err, path));
+    SMC_TRY(smc_strdup(&a->path, path, err, path));
+    SMC_TRY(smc_alloc(&a->tmp, tl, 1, err, path));
+    remove_stale(path);
+    SMC_TRY(open_tmp(a, path, tl, err));
     *af = a;
     *fp = a->fp;
-    return SMC_OK;
+    a = NULL;
+done:
+    atomic_free(a);
+    return rc;
 }
 
 int smc_atomic_commit(smc_atomic_file *af, smc_error *err)
@@ -147,18 +154,17 @@ int smc_mkdir_p(const char *dir, smc_error *err)
 {
     if (!dir[0])
         return smc_error_set(err, SMC_EINVAL, "empty directory name");
-    char *buf = strdup(dir);
-    if (!buf)
-        return smc_error_set(err, SMC_ENOMEM, "out of memory creating '%s'", dir);
+    char *buf = NULL;
     int rc = SMC_OK;
-    for (char *s = buf + 1; rc == SMC_OK && *s; s++)
+    SMC_TRY(smc_strdup(&buf, dir, err, dir));
+    for (char *s = buf + 1; *s; s++)
         if (*s == '/' && s[-1] != '/') {
             *s = '\0';
-            rc = mkdir_one(buf, dir, err);
+            SMC_TRY(mkdir_one(buf, dir, err));
             *s = '/';
         }
-    if (rc == SMC_OK)
-        rc = mkdir_one(buf, dir, err);
+    SMC_TRY(mkdir_one(buf, dir, err));
+done:
     free(buf);
     return rc;
 }
@@ -278,30 +284,25 @@ static int read_header(csv_reader *r, smc_table *t, smc_error *err)
     t->ncols = 0;
     t->header_line = r->lineno;
     size_t n = count_fields(line);
-    char **f = calloc(n, sizeof *f);
-    t->names = calloc(n, sizeof *t->names);
-    t->cols = calloc(n, sizeof *t->cols);
-    if (!f || !t->names || !t->cols) {
-        free(f);
-        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
-    }
-    split(line, f, n);
+    char **f = NULL;
     int rc = SMC_OK;
-    for (size_t j = 0; j < n && rc == SMC_OK; j++) {
+    SMC_TRY(smc_alloc(&f, n, sizeof *f, err, r->path));
+    SMC_TRY(smc_alloc(&t->names, n, sizeof *t->names, err, r->path));
+    SMC_TRY(smc_alloc(&t->cols, n, sizeof *t->cols, err, r->path));
+    split(line, f, n);
+    for (size_t j = 0; j < n; j++) {
         size_t l = strlen(f[j]);
         if (l >= 2 && f[j][0] == '"' && f[j][l - 1] == '"') {
             f[j][l - 1] = '\0';
             f[j]++;
         }
-        if (!f[j][0])
-            rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column %zu has no name", r->path, r->lineno, j + 1);
-        else if (col_index(t, f[j]) < t->ncols)
-            rc = smc_error_set(err, SMC_EPARSE, "%s:%d: column '%s' appears twice", r->path, r->lineno, f[j]);
-        else if (!(t->names[j] = strdup(f[j])))
-            rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
-        else
-            t->ncols++;
+        SMC_CHECK(f[j][0], err, SMC_EPARSE, "%s:%d: column %zu has no name", r->path, r->lineno, j + 1);
+        SMC_CHECK(col_index(t, f[j]) == t->ncols, err, SMC_EPARSE, "%s:%d: column '%s' appears twice", r->path,
+                  r->lineno, f[j]);
+        SMC_TRY(smc_strdup(&t->names[j], f[j], err, r->path));
+        t->ncols++;
     }
+done:
     free(f);
     return rc;
 }
@@ -327,18 +328,13 @@ static int check_required(const csv_reader *r, const smc_table *t, const char *c
 static int grow(smc_table *t, const char *path, smc_error *err)
 {
     size_t cap = t->cap ? 2 * t->cap : 64;
-    for (size_t j = 0; j < t->ncols; j++) {
-        double *c = realloc(t->cols[j], cap * sizeof *c);
-        if (!c)
-            return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
-        t->cols[j] = c;
-    }
-    int *l = realloc(t->lines, cap * sizeof *l);
-    if (!l)
-        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
-    t->lines = l;
+    int rc = SMC_OK;
+    for (size_t j = 0; j < t->ncols; j++)
+        SMC_TRY(smc_realloc(&t->cols[j], cap, sizeof *t->cols[j], err, path));
+    SMC_TRY(smc_realloc(&t->lines, cap, sizeof *t->lines, err, path));
     t->cap = cap;
-    return SMC_OK;
+done:
+    return rc;
 }
 
 static int parse_row(const csv_reader *r, smc_table *t, char *line, char **f, smc_error *err)
@@ -366,22 +362,17 @@ static int parse_row(const csv_reader *r, smc_table *t, char *line, char **f, sm
 static int read_table(csv_reader *r, const char *const *req, size_t nreq, smc_table *t,
                       smc_error *err)
 {
-    int rc = read_header(r, t, err);
-    if (rc == SMC_OK)
-        rc = check_required(r, t, req, nreq, err);
-    if (rc != SMC_OK)
-        return rc;
-    char **f = calloc(t->ncols, sizeof *f);
-    if (!f)
-        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", r->path);
-    char *line;
-    while (rc == SMC_OK && (line = next_line(r)))
-        rc = parse_row(r, t, line, f, err);
+    char **f = NULL, *line;
+    int rc = SMC_OK;
+    SMC_TRY(read_header(r, t, err));
+    SMC_TRY(check_required(r, t, req, nreq, err));
+    SMC_TRY(smc_alloc(&f, t->ncols, sizeof *f, err, r->path));
+    while ((line = next_line(r)))
+        SMC_TRY(parse_row(r, t, line, f, err));
+    SMC_CHECK(!ferror(r->f), err, SMC_EIO, "%s: read error", r->path);
+    SMC_CHECK(t->nrows > 0, err, SMC_EPARSE, "%s: no data rows", r->path);
+done:
     free(f);
-    if (rc == SMC_OK && ferror(r->f))
-        rc = smc_error_set(err, SMC_EIO, "%s: read error", r->path);
-    if (rc == SMC_OK && t->nrows == 0)
-        rc = smc_error_set(err, SMC_EPARSE, "%s: no data rows", r->path);
     return rc;
 }
 
@@ -392,15 +383,16 @@ int smc_csv_read(const char *path, const char *const *required_cols, size_t ncol
     *out = NULL;
     if (!r.f)
         return smc_error_set(err, SMC_EIO, "cannot open '%s': %s", path, strerror(errno));
-    smc_table *t = calloc(1, sizeof *t);
-    int rc = t ? read_table(&r, required_cols, ncols, t, err)
-               : smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+    smc_table *t = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&t, 1, sizeof *t, err, path));
+    SMC_TRY(read_table(&r, required_cols, ncols, t, err));
+    *out = t;
+    t = NULL;
+done:
     fclose(r.f);
     free(r.buf);
-    if (rc == SMC_OK)
-        *out = t;
-    else
-        smc_table_free(t);
+    smc_table_free(t);
     return rc;
 }
 
