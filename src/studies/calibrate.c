@@ -9,6 +9,7 @@
 #include "smc/config.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
+#include "util/internal.h"
 
 #define LEVEL_TOL_MPa 5.0 /* sets whose mean stresses differ less are one stress level */
 #define TEMP_BOX_C 60.0   /* SMA temperatures: fit bounds around the tangent-construction start */
@@ -81,26 +82,24 @@ static int apply_roles(smc_calibration *c, const smc_params *base, const smc_cal
                        smc_error *err)
 {
     size_t j;
+    int rc = SMC_OK;
     for (size_t i = 0; i < o->nfix; i++) {
-        int rc = find_param(c, o->fix[i], "--fix", law, &j, err);
-        if (rc)
-            return rc;
+        SMC_TRY(find_param(c, o->fix[i], "--fix", law, &j, err));
         c->par[j].role = SMC_CAL_FIXED;
         c->par[j].value = base_value(base, &c->par[j]);
         snprintf(c->par[j].note, sizeof c->par[j].note, "at the base config's value (--fix)");
     }
     for (size_t i = 0; i < o->nfree; i++) {
-        int rc = find_param(c, o->free_keys[i], "--free", law, &j, err);
-        for (size_t k = 0; rc == SMC_OK && k < o->nfix; k++)
-            if (!strcmp(o->fix[k], o->free_keys[i]))
-                rc = smc_error_set(err, SMC_EINVAL, "%s is given to both --fix and --free", o->free_keys[i]);
-        if (rc)
-            return rc;
+        SMC_TRY(find_param(c, o->free_keys[i], "--free", law, &j, err));
+        for (size_t k = 0; k < o->nfix; k++)
+            SMC_CHECK(strcmp(o->fix[k], o->free_keys[i]), err, SMC_EINVAL, "%s is given to both --fix and --free",
+                      o->free_keys[i]);
         c->par[j].role = SMC_CAL_FREE;
         c->par[j].value = fmin(fmax(c->par[j].value, c->par[j].lo), c->par[j].hi);
         snprintf(c->par[j].note, sizeof c->par[j].note, "fitted (--free)");
     }
-    return SMC_OK;
+done:
+    return rc;
 }
 
 /* ---- the generic fit of a calibration ----------------------------------------- */
@@ -180,20 +179,22 @@ static int cal_run(smc_calibration *c, cal_ctx *k, const smc_cal_opts *o, smc_er
     k->c = c;
     smc_fit_opts fo = {.starts = o->starts, .seed = o->seed, .max_iter = o->max_iter, .log = o->log,
                        .adjust_start = k->adjust, .keep = k->keep};
-    int rc = smc_fit_run(fp, c->npar, k->n, cal_residuals, k, &fo, &c->fit, err);
-    if (rc != SMC_OK)
-        return rc;
+    int rc = SMC_OK;
+    SMC_TRY(smc_fit_run(fp, c->npar, k->n, cal_residuals, k, &fo, &c->fit, err));
     place_values(c, c->fit.x);
     c->n = k->n;
-    if (!(c->model = malloc(k->n * sizeof *c->model)))
-        return smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
+    SMC_TRY(smc_alloc(&c->model, k->n, sizeof *c->model, err, "calibration"));
     for (size_t i = 0; i < k->n; i++)
         c->model[i] = c->fit.r[i] + k->obs[i];
-    return smc_params_validate(&c->params, err);
+    rc = smc_params_validate(&c->params, err);
+done:
+    return rc;
 }
 
 void smc_calibration_free(smc_calibration *c)
 {
+    if (!c)
+        return;
     smc_fit_result_free(&c->fit);
     free(c->model);
     c->model = NULL;
@@ -262,21 +263,20 @@ static void smp_setup(smc_calibration *c, const smc_params *base, const smc_dma 
 int smc_calibrate_smp(const smc_params *base, const smc_dma *d, int mixture, const smc_cal_opts *o,
                       smc_calibration *c, smc_error *err)
 {
+    cal_ctx k = {.predict = smp_predict, .feasible = smp_feasible, .data = d, .nsets = 1, .n = d->n};
+    double *obs = NULL;
+    int rc = SMC_OK;
     cal_init(c, base);
     c->params.smp.mixture = mixture;
     smp_setup(c, base, d);
-    int rc = apply_roles(c, base, o, "smp", err);
-    if (rc)
-        return rc;
-    double *obs = malloc(d->n * sizeof *obs);
-    if (!obs)
-        return smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
+    SMC_TRY(apply_roles(c, base, o, "smp", err));
+    SMC_TRY(smc_alloc(&obs, d->n, sizeof *obs, err, "calibration"));
     for (size_t i = 0; i < d->n; i++)
         obs[i] = log10(d->storage_MPa[i]);
-    cal_ctx k = {.predict = smp_predict, .feasible = smp_feasible, .data = d, .nsets = 1, .n = d->n, .obs = obs};
-    rc = check_count(c, d->n, d->path, err);
-    if (rc == SMC_OK)
-        rc = cal_run(c, &k, o, err);
+    k.obs = obs;
+    SMC_TRY(check_count(c, d->n, d->path, err));
+    SMC_TRY(cal_run(c, &k, o, err));
+done:
     free(obs);
     return rc;
 }
@@ -554,29 +554,29 @@ static void set_names(const smc_isobaric *s, size_t n, char *buf, size_t len)
         snprintf(buf + strlen(buf), len - strlen(buf), "%s%s", j ? " + " : "", s[j].path);
 }
 
-static double *concat_strains(const smc_isobaric *s, size_t nsets, size_t *n)
+/* The strains of the nsets sets one after the other into *obs (*n values). */
+static int concat_strains(const smc_isobaric *s, size_t nsets, double **obs, size_t *n, smc_error *err)
 {
     *n = 0;
     for (size_t j = 0; j < nsets; j++)
         *n += s[j].n;
-    double *obs = malloc(*n * sizeof *obs);
-    for (size_t j = 0, off = 0; obs && j < nsets; off += s[j].n, j++)
-        memcpy(obs + off, s[j].strain, s[j].n * sizeof *obs);
-    return obs;
+    int rc = smc_alloc(obs, *n, sizeof **obs, err, "calibration");
+    for (size_t j = 0, off = 0; rc == SMC_OK && j < nsets; off += s[j].n, j++)
+        memcpy(*obs + off, s[j].strain, s[j].n * sizeof **obs);
+    return rc;
 }
 
 /* The rows of s at least THIN_C apart in temperature (and the first, the
  * turning and the last row): the same law path, several times cheaper. */
-static int thin_set(const smc_isobaric *s, smc_isobaric *t)
+static int thin_set(const smc_isobaric *s, smc_isobaric *t, smc_error *err)
 {
+    int rc = SMC_OK;
     *t = (smc_isobaric){.n = 0, .stress_mean_MPa = s->stress_mean_MPa, .stress_min_MPa = s->stress_min_MPa,
                         .stress_max_MPa = s->stress_max_MPa, .stress_followed = s->stress_followed,
                         .heating_first = s->heating_first};
-    t->T_C = malloc(s->n * sizeof *t->T_C);
-    t->strain = malloc(s->n * sizeof *t->strain);
-    t->stress_MPa = malloc(s->n * sizeof *t->stress_MPa);
-    if (!t->T_C || !t->strain || !t->stress_MPa)
-        return -1;
+    SMC_TRY(smc_alloc(&t->T_C, s->n, sizeof *t->T_C, err, "calibration"));
+    SMC_TRY(smc_alloc(&t->strain, s->n, sizeof *t->strain, err, "calibration"));
+    SMC_TRY(smc_alloc(&t->stress_MPa, s->n, sizeof *t->stress_MPa, err, "calibration"));
     for (size_t i = 0; i < s->n; i++) {
         int keep = i == 0 || i == s->turn || i + 1 == s->n || fabs(s->T_C[i] - t->T_C[t->n - 1]) >= THIN_C;
         if (!keep)
@@ -586,7 +586,8 @@ static int thin_set(const smc_isobaric *s, smc_isobaric *t)
         t->stress_MPa[t->n] = s->stress_MPa[i];
         t->strain[t->n++] = s->strain[i];
     }
-    return 0;
+done:
+    return rc;
 }
 
 /* Polish each kept solution of the exploration on the full data; the best
@@ -620,43 +621,60 @@ static int polish(smc_calibration *c, cal_ctx *k, size_t ncand, const double *ca
     return rc;
 }
 
+/* The multi-start on k1's thinned paths, then its kept solutions polished on
+ * k2's full data. */
+static int explore_and_polish(smc_calibration *c, cal_ctx *k1, cal_ctx *k2, const smc_cal_opts *o, smc_error *err)
+{
+    smc_cal_opts explore = *o;
+    double *cand = NULL;
+    size_t ncand;
+    int rc = SMC_OK;
+    explore.max_iter = o->max_iter > 0 ? o->max_iter : EXPLORE_ITER;
+    SMC_TRY(cal_run(c, k1, &explore, err));
+    ncand = c->fit.ncand;
+    if (ncand) {
+        SMC_TRY(smc_alloc(&cand, ncand * c->npar, sizeof *cand, err, "calibration"));
+        memcpy(cand, c->fit.cand_x, ncand * c->npar * sizeof *cand);
+    }
+    SMC_TRY(polish(c, k2, ncand, cand, o, err));
+done:
+    free(cand);
+    return rc;
+}
+
 /* Multi-start on thinned paths (EXPLORE_ITER iterations each), then the best
  * POLISH_KEEP distinct solutions fitted again on the full data. */
 static int sma_fit(smc_calibration *c, const smc_isobaric *sets, size_t nsets, const sma_guess *g,
                    const smc_cal_opts *o, smc_error *err)
 {
     smc_isobaric thin[SMC_CAL_MAX_SETS];
-    size_t n = 0, nt = 0; /* concat_strains leaves them unset when it fails */
-    double *obs = concat_strains(sets, nsets, &n), *obst = NULL, *cand = NULL;
-    int rc = obs ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
-    for (size_t j = 0; j < nsets; j++)
-        if (thin_set(&sets[j], &thin[j]) && rc == SMC_OK)
-            rc = smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
-    if (rc == SMC_OK && !(obst = concat_strains(thin, nsets, &nt)))
-        rc = smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
-    cal_ctx k1 = {.predict = sma_predict, .feasible = sma_feasible, .data = thin, .nsets = nsets, .n = nt, .obs = obst,
+    size_t n = 0, nt = 0;
+    double *obs = NULL, *obst = NULL;
+    cal_ctx k1 = {.predict = sma_predict, .feasible = sma_feasible, .data = thin, .nsets = nsets,
                   .adjust = sma_adjust, .keep = POLISH_KEEP};
-    cal_ctx k2 = {.predict = sma_predict, .feasible = sma_feasible, .data = sets, .nsets = nsets, .n = n, .obs = obs,
+    cal_ctx k2 = {.predict = sma_predict, .feasible = sma_feasible, .data = sets, .nsets = nsets,
                   .adjust = sma_adjust};
+    int rc = SMC_OK;
+    memset(thin, 0, sizeof thin); /* each freed below, also those a failure leaves unfilled */
     memcpy(k1.band_t, g->T0, sizeof k1.band_t);
     memcpy(k2.band_t, g->T0, sizeof k2.band_t);
-    smc_cal_opts explore = *o;
-    explore.max_iter = o->max_iter > 0 ? o->max_iter : EXPLORE_ITER;
-    int staged = rc == SMC_OK && o->starts > 1 && nt >= 3 * c->npar && nt < n;
-    if (rc == SMC_OK && staged)
-        rc = cal_run(c, &k1, &explore, err);
-    size_t ncand = staged && rc == SMC_OK ? c->fit.ncand : 0;
-    if (ncand && !(cand = malloc(ncand * c->npar * sizeof *cand)))
-        rc = smc_error_set(err, SMC_ENOMEM, "calibration: out of memory");
-    if (cand)
-        memcpy(cand, c->fit.cand_x, ncand * c->npar * sizeof *cand);
-    if (rc == SMC_OK)
-        rc = staged ? polish(c, &k2, ncand, cand, o, err) : cal_run(c, &k2, o, err);
+    SMC_TRY(concat_strains(sets, nsets, &obs, &n, err));
+    for (size_t j = 0; j < nsets; j++)
+        SMC_TRY(thin_set(&sets[j], &thin[j], err));
+    SMC_TRY(concat_strains(thin, nsets, &obst, &nt, err));
+    k1.n = nt;
+    k1.obs = obst;
+    k2.n = n;
+    k2.obs = obs;
+    if (o->starts > 1 && nt >= 3 * c->npar && nt < n) /* thinning leaves enough rows: two stages */
+        SMC_TRY(explore_and_polish(c, &k1, &k2, o, err));
+    else
+        SMC_TRY(cal_run(c, &k2, o, err));
+done:
     for (size_t j = 0; j < nsets; j++)
         smc_isobaric_free(&thin[j]);
     free(obs);
     free(obst);
-    free(cand);
     return rc;
 }
 
@@ -675,19 +693,19 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
                  "determine H_cur(sigma)", levels);
         c->params.sma.H_model = SMC_H_STRESS;
     }
-    int rc = sma_guess_from_data(&c->params, sets, nsets, dsc, &g, err);
-    if (rc)
-        return rc;
-    sma_setup(c, &c->params, &g, levels, dsc != NULL);
-    if ((rc = apply_roles(c, &c->params, o, "sma", err)))
-        return rc;
     char what[4 * SMC_PATH_LEN];
     size_t n = 0;
+    int rc = SMC_OK;
+    SMC_TRY(sma_guess_from_data(&c->params, sets, nsets, dsc, &g, err));
+    sma_setup(c, &c->params, &g, levels, dsc != NULL);
+    SMC_TRY(apply_roles(c, &c->params, o, "sma", err));
     set_names(sets, nsets, what, sizeof what);
     for (size_t j = 0; j < nsets; j++)
         n += sets[j].n;
-    rc = check_count(c, n, what, err);
-    return rc ? rc : sma_fit(c, sets, nsets, &g, o, err);
+    SMC_TRY(check_count(c, n, what, err));
+    SMC_TRY(sma_fit(c, sets, nsets, &g, o, err));
+done:
+    return rc;
 }
 
 /* The model along d's temperature path at stress sig[i * stride] against
@@ -697,21 +715,22 @@ static int compare_along(const smc_sma_params *p, const double *sig, size_t stri
 {
     if (!d->n)
         return smc_error_set(err, SMC_EINVAL, "%s: no samples to compare", d->path);
-    double *m = malloc(d->n * sizeof *m);
-    if (!m)
-        return smc_error_set(err, SMC_ENOMEM, "comparison: out of memory");
-    int rc = stride ? smc_isobaric_simulate_path(p, sig, d->T_C, d->n, d->heating_first, m, err)
-                    : smc_isobaric_simulate(p, sig[0], d->T_C, d->n, d->heating_first, m, err);
-    double ss = 0;
+    double *m = NULL, ss = 0;
+    smc_error e;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&m, d->n, sizeof *m, err, "comparison"));
+    rc = stride ? smc_isobaric_simulate_path(p, sig, d->T_C, d->n, d->heating_first, m, err)
+                : smc_isobaric_simulate(p, sig[0], d->T_C, d->n, d->heating_first, m, err);
     for (size_t i = 0; rc == SMC_OK && i < d->n; i++)
         ss += (m[i] - d->strain[i]) * (m[i] - d->strain[i]);
     out->n = d->n;
     out->rms_strain = rc == SMC_OK ? sqrt(ss / (double)d->n) : NAN; /* no 0 from a failed run */
-    smc_error e;
-    if (rc == SMC_OK && smc_tangent_temps_cycle(d->T_C, d->strain, d->n, d->turn, d->heating_first, &out->measured, &e))
-        rc = smc_error_set(err, SMC_EINVAL, "%s (measured): %s", d->path, e.msg);
-    if (rc == SMC_OK && smc_tangent_temps_cycle(d->T_C, m, d->n, d->turn, d->heating_first, &out->model, &e))
-        rc = smc_error_set(err, SMC_EINVAL, "model %s along %s: %s", what, d->path, e.msg);
+    SMC_TRY(rc);
+    SMC_CHECK(!smc_tangent_temps_cycle(d->T_C, d->strain, d->n, d->turn, d->heating_first, &out->measured, &e), err,
+              SMC_EINVAL, "%s (measured): %s", d->path, e.msg);
+    SMC_CHECK(!smc_tangent_temps_cycle(d->T_C, m, d->n, d->turn, d->heating_first, &out->model, &e), err, SMC_EINVAL,
+              "model %s along %s: %s", what, d->path, e.msg);
+done:
     free(m);
     return rc;
 }

@@ -7,6 +7,7 @@
 #include <strings.h>
 
 #include "smc/io.h"
+#include "util/internal.h"
 
 #define MAX_SPECS 6
 #define ISOBARIC_MIN_ROWS 10
@@ -92,13 +93,15 @@ static int check_increasing(const smc_table *t, const char *path, const double *
 static int open_table(const char *path, const col_spec *specs, size_t ns, smc_table **t, table_cols *c,
                       smc_error *err)
 {
+    int rc = SMC_OK;
     memset(c, 0, sizeof *c);
-    int rc = smc_csv_read(path, NULL, 0, t, err);
-    for (size_t k = 0; rc == SMC_OK && k < ns; k++)
-        rc = resolve_one(*t, path, &specs[k], c, k, err);
-    for (size_t k = 0; rc == SMC_OK && k < ns; k++)
+    SMC_TRY(smc_csv_read(path, NULL, 0, t, err));
+    for (size_t k = 0; k < ns; k++)
+        SMC_TRY(resolve_one(*t, path, &specs[k], c, k, err));
+    for (size_t k = 0; k < ns; k++)
         if (specs[k].increasing && c->v[k])
-            rc = check_increasing(*t, path, c->v[k], c->idx[k], err);
+            SMC_TRY(check_increasing(*t, path, c->v[k], c->idx[k], err));
+done:
     return rc;
 }
 
@@ -113,21 +116,23 @@ static int check_values(const smc_table *t, const char *path, const table_cols *
     return SMC_OK;
 }
 
-static double *copy_col(const double *v, size_t n)
+/* n values into *out, copied from v (if not NULL); path names a failure. */
+static int copy_col(const double *v, size_t n, double **out, const char *path, smc_error *err)
 {
-    double *d = malloc(n * sizeof *d);
-    if (d && v)
-        memcpy(d, v, n * sizeof *d);
-    return d;
+    int rc = smc_alloc(out, n, sizeof **out, err, path);
+    if (rc == SMC_OK && v)
+        memcpy(*out, v, n * sizeof **out);
+    return rc;
 }
 
-static int *copy_lines(const smc_table *t)
+/* The source line of each of t's rows into *out. */
+static int copy_lines(const smc_table *t, int **out, const char *path, smc_error *err)
 {
     size_t n = smc_table_rows(t);
-    int *l = malloc(n * sizeof *l);
-    for (size_t i = 0; l && i < n; i++)
-        l[i] = smc_table_line(t, i);
-    return l;
+    int rc = smc_alloc(out, n, sizeof **out, err, path);
+    for (size_t i = 0; rc == SMC_OK && i < n; i++)
+        (*out)[i] = smc_table_line(t, i);
+    return rc;
 }
 
 /* ---- DMA --------------------------------------------------------------------- */
@@ -153,42 +158,39 @@ void smc_dma_free(smc_dma *d)
     d->n = 0;
 }
 
-static int dma_fill(smc_dma *d, const smc_table *t, const table_cols *c)
+static int dma_fill(smc_dma *d, const smc_table *t, const table_cols *c, smc_error *err)
 {
     size_t n = smc_table_rows(t);
+    int rc = SMC_OK;
     d->n = n;
-    d->T_C = copy_col(c->v[DMA_T], n);
-    d->storage_MPa = copy_col(c->v[DMA_E1], n);
-    d->line = copy_lines(t);
+    SMC_TRY(copy_col(c->v[DMA_T], n, &d->T_C, d->path, err));
+    SMC_TRY(copy_col(c->v[DMA_E1], n, &d->storage_MPa, d->path, err));
+    SMC_TRY(copy_lines(t, &d->line, d->path, err));
     if (c->v[DMA_TAN] || c->v[DMA_E2]) {
-        d->tan_delta = copy_col(c->v[DMA_TAN], n);
-        for (size_t i = 0; d->tan_delta && !c->v[DMA_TAN] && i < n; i++)
+        SMC_TRY(copy_col(c->v[DMA_TAN], n, &d->tan_delta, d->path, err));
+        for (size_t i = 0; !c->v[DMA_TAN] && i < n; i++)
             d->tan_delta[i] = c->v[DMA_E2][i] / c->v[DMA_E1][i];
-        if (!d->tan_delta)
-            return -1;
     }
-    return d->T_C && d->storage_MPa && d->line ? 0 : -1;
+done:
+    return rc;
 }
 
 int smc_dma_read(const char *path, smc_dma *d, smc_error *err)
 {
     smc_table *t = NULL;
     table_cols c;
+    int rc = SMC_OK;
     memset(d, 0, sizeof *d);
     snprintf(d->path, sizeof d->path, "%s", path);
-    int rc = open_table(path, dma_specs, DMA_NSPEC, &t, &c, err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, DMA_T, -273.15, 1000, "degC is not a temperature", err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, DMA_E1, 1e-300, INFINITY, "MPa: a storage modulus must be positive", err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, DMA_E2, 0, INFINITY, "MPa: a loss modulus cannot be negative", err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, DMA_TAN, 0, INFINITY, ": tan delta cannot be negative", err);
-    if (rc == SMC_OK && smc_table_rows(t) < 3)
-        rc = smc_error_set(err, SMC_EINVAL, "%s: %zu data rows; a DMA sweep needs at least 3", path, smc_table_rows(t));
-    if (rc == SMC_OK && dma_fill(d, t, &c))
-        rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+    SMC_TRY(open_table(path, dma_specs, DMA_NSPEC, &t, &c, err));
+    SMC_TRY(check_values(t, path, &c, DMA_T, -273.15, 1000, "degC is not a temperature", err));
+    SMC_TRY(check_values(t, path, &c, DMA_E1, 1e-300, INFINITY, "MPa: a storage modulus must be positive", err));
+    SMC_TRY(check_values(t, path, &c, DMA_E2, 0, INFINITY, "MPa: a loss modulus cannot be negative", err));
+    SMC_TRY(check_values(t, path, &c, DMA_TAN, 0, INFINITY, ": tan delta cannot be negative", err));
+    SMC_CHECK(smc_table_rows(t) >= 3, err, SMC_EINVAL, "%s: %zu data rows; a DMA sweep needs at least 3", path,
+              smc_table_rows(t));
+    SMC_TRY(dma_fill(d, t, &c, err));
+done:
     smc_table_free(t);
     return rc;
 }
@@ -297,43 +299,39 @@ static int iso_find_turn(smc_isobaric *d, smc_error *err)
     return SMC_OK;
 }
 
-static int iso_fill(smc_isobaric *d, const smc_table *t, const table_cols *c)
+static int iso_fill(smc_isobaric *d, const smc_table *t, const table_cols *c, smc_error *err)
 {
     size_t n = smc_table_rows(t);
-    d->n = n;
-    d->T_C = copy_col(c->v[ISO_T], n);
-    d->strain = copy_col(c->v[ISO_EPS], n);
-    d->stress_MPa = copy_col(c->v[ISO_SIG], n);
-    d->line = copy_lines(t);
-    if (!d->T_C || !d->strain || !d->stress_MPa || !d->line)
-        return -1;
     double sum = 0;
+    int rc = SMC_OK;
+    d->n = n;
+    SMC_TRY(copy_col(c->v[ISO_T], n, &d->T_C, d->path, err));
+    SMC_TRY(copy_col(c->v[ISO_EPS], n, &d->strain, d->path, err));
+    SMC_TRY(copy_col(c->v[ISO_SIG], n, &d->stress_MPa, d->path, err));
+    SMC_TRY(copy_lines(t, &d->line, d->path, err));
     for (size_t i = 0; i < n; i++)
         sum += d->stress_MPa[i];
     d->stress_mean_MPa = sum / n;
-    return 0;
+done:
+    return rc;
 }
 
 int smc_isobaric_read(const char *path, smc_isobaric *d, smc_error *err)
 {
     smc_table *t = NULL;
     table_cols c;
+    int rc = SMC_OK;
     memset(d, 0, sizeof *d);
     snprintf(d->path, sizeof d->path, "%s", path);
-    int rc = open_table(path, iso_specs, ISO_NSPEC, &t, &c, err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, ISO_T, -273.15, 1000, "degC is not a temperature", err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, ISO_EPS, -0.5, 0.5, "is not a strain (a fraction: 4.4 % is 0.044)", err);
-    if (rc == SMC_OK && smc_table_rows(t) < ISOBARIC_MIN_ROWS)
-        rc = smc_error_set(err, SMC_EINVAL, "%s: %zu data rows; a thermal cycle needs at least %d", path,
-                           smc_table_rows(t), ISOBARIC_MIN_ROWS);
-    if (rc == SMC_OK && iso_fill(d, t, &c))
-        rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
-    if (rc == SMC_OK)
-        rc = iso_classify_stress(d, err);
-    if (rc == SMC_OK)
-        rc = iso_find_turn(d, err);
+    SMC_TRY(open_table(path, iso_specs, ISO_NSPEC, &t, &c, err));
+    SMC_TRY(check_values(t, path, &c, ISO_T, -273.15, 1000, "degC is not a temperature", err));
+    SMC_TRY(check_values(t, path, &c, ISO_EPS, -0.5, 0.5, "is not a strain (a fraction: 4.4 % is 0.044)", err));
+    SMC_CHECK(smc_table_rows(t) >= ISOBARIC_MIN_ROWS, err, SMC_EINVAL,
+              "%s: %zu data rows; a thermal cycle needs at least %d", path, smc_table_rows(t), ISOBARIC_MIN_ROWS);
+    SMC_TRY(iso_fill(d, t, &c, err));
+    SMC_TRY(iso_classify_stress(d, err));
+    SMC_TRY(iso_find_turn(d, err));
+done:
     smc_table_free(t);
     return rc;
 }
@@ -386,41 +384,41 @@ static void dsc_directions(smc_dsc *d)
         d->heating[i] = first < d->n ? d->heating[first] : 1;
 }
 
-static int dsc_fill(smc_dsc *d, const smc_table *t, const table_cols *c)
+static int dsc_fill(smc_dsc *d, const smc_table *t, const table_cols *c, smc_error *err)
 {
     size_t n = smc_table_rows(t);
+    int rc = SMC_OK;
     d->n = n;
-    d->T_C = copy_col(c->v[DSC_T], n);
-    d->heat_flow_W_per_g = copy_col(c->v[DSC_Q], n);
-    d->heating = malloc(n * sizeof *d->heating);
-    d->line = copy_lines(t);
-    if (!d->T_C || !d->heat_flow_W_per_g || !d->heating || !d->line)
-        return -1;
+    SMC_TRY(copy_col(c->v[DSC_T], n, &d->T_C, d->path, err));
+    SMC_TRY(copy_col(c->v[DSC_Q], n, &d->heat_flow_W_per_g, d->path, err));
+    SMC_TRY(smc_alloc(&d->heating, n, sizeof *d->heating, err, d->path));
+    SMC_TRY(copy_lines(t, &d->line, d->path, err));
     if (!c->v[DSC_HEAT])
         dsc_directions(d);
     for (size_t i = 0; c->v[DSC_HEAT] && i < n; i++)
         d->heating[i] = c->v[DSC_HEAT][i] == 1.0;
-    return 0;
+done:
+    return rc;
 }
 
 int smc_dsc_read(const char *path, smc_dsc *d, smc_error *err)
 {
     smc_table *t = NULL;
     table_cols c;
+    int rc = SMC_OK;
     memset(d, 0, sizeof *d);
     snprintf(d->path, sizeof d->path, "%s", path);
-    int rc = open_table(path, dsc_specs, DSC_NSPEC, &t, &c, err);
-    if (rc == SMC_OK)
-        rc = check_values(t, path, &c, DSC_T, -273.15, 1000, "degC is not a temperature", err);
-    for (size_t i = 0; rc == SMC_OK && c.v[DSC_HEAT] && i < smc_table_rows(t); i++)
-        if (c.v[DSC_HEAT][i] != 0.0 && c.v[DSC_HEAT][i] != 1.0)
-            rc = smc_error_set(err, SMC_EINVAL, "%s:%d: column 'heating' (column %zu): %g: expected 1 (heating) or 0 (cooling)",
-                               path, smc_table_line(t, i), c.idx[DSC_HEAT] + 1, c.v[DSC_HEAT][i]);
-    if (rc == SMC_OK && smc_table_rows(t) < 2 * ISOBARIC_MIN_ROWS)
-        rc = smc_error_set(err, SMC_EINVAL, "%s: %zu data rows; a DSC heating and cooling run needs at least %d", path,
-                           smc_table_rows(t), 2 * ISOBARIC_MIN_ROWS);
-    if (rc == SMC_OK && dsc_fill(d, t, &c))
-        rc = smc_error_set(err, SMC_ENOMEM, "%s: out of memory", path);
+    SMC_TRY(open_table(path, dsc_specs, DSC_NSPEC, &t, &c, err));
+    SMC_TRY(check_values(t, path, &c, DSC_T, -273.15, 1000, "degC is not a temperature", err));
+    for (size_t i = 0; c.v[DSC_HEAT] && i < smc_table_rows(t); i++)
+        SMC_CHECK(c.v[DSC_HEAT][i] == 0.0 || c.v[DSC_HEAT][i] == 1.0, err, SMC_EINVAL,
+                  "%s:%d: column 'heating' (column %zu): %g: expected 1 (heating) or 0 (cooling)", path,
+                  smc_table_line(t, i), c.idx[DSC_HEAT] + 1, c.v[DSC_HEAT][i]);
+    SMC_CHECK(smc_table_rows(t) >= 2 * ISOBARIC_MIN_ROWS, err, SMC_EINVAL,
+              "%s: %zu data rows; a DSC heating and cooling run needs at least %d", path, smc_table_rows(t),
+              2 * ISOBARIC_MIN_ROWS);
+    SMC_TRY(dsc_fill(d, t, &c, err));
+done:
     smc_table_free(t);
     return rc;
 }
@@ -525,12 +523,14 @@ static int tangent_branch(pt *p, size_t m, double *T_cold, double *T_hot)
     return isfinite(*T_cold) && isfinite(*T_hot) ? 0 : -1;
 }
 
-static pt *branch_points(const double *T, const double *y, size_t from, size_t to)
+/* The points (T, y) of rows from..to-1 into *out; what names a failure. */
+static int branch_points(const double *T, const double *y, size_t from, size_t to, pt **out, const char *what,
+                         smc_error *err)
 {
-    pt *p = malloc((to - from) * sizeof *p);
-    for (size_t i = from; p && i < to; i++)
-        p[i - from] = (pt){T[i], y[i]};
-    return p;
+    int rc = smc_alloc(out, to - from, sizeof **out, err, what);
+    for (size_t i = from; rc == SMC_OK && i < to; i++)
+        (*out)[i - from] = (pt){T[i], y[i]};
+    return rc;
 }
 
 int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, size_t turn,
@@ -539,16 +539,16 @@ int smc_tangent_temps_cycle(const double *T, const double *strain, size_t n, siz
     if (turn < 4 || turn + 5 > n)
         return smc_error_set(err, SMC_EINVAL, "tangent construction: branches of %zu and %zu points are too short",
                              turn + 1, n - turn);
-    pt *a = branch_points(T, strain, 0, turn + 1), *b = branch_points(T, strain, turn, n);
-    pt *heat = heating_first ? a : b, *cool = heating_first ? b : a;
+    pt *a = NULL, *b = NULL;
     size_t mh = heating_first ? turn + 1 : n - turn, mc = heating_first ? n - turn : turn + 1;
     int rc = SMC_OK;
-    if (!a || !b)
-        rc = smc_error_set(err, SMC_ENOMEM, "tangent construction: out of memory");
-    else if (tangent_branch(heat, mh, &t->As_C, &t->Af_C))
-        rc = smc_error_set(err, SMC_EINVAL, "tangent construction: the heating branch does not transform");
-    else if (tangent_branch(cool, mc, &t->Mf_C, &t->Ms_C))
-        rc = smc_error_set(err, SMC_EINVAL, "tangent construction: the cooling branch does not transform");
+    SMC_TRY(branch_points(T, strain, 0, turn + 1, &a, "tangent construction", err));
+    SMC_TRY(branch_points(T, strain, turn, n, &b, "tangent construction", err));
+    SMC_CHECK(!tangent_branch(heating_first ? a : b, mh, &t->As_C, &t->Af_C), err, SMC_EINVAL,
+              "tangent construction: the heating branch does not transform");
+    SMC_CHECK(!tangent_branch(heating_first ? b : a, mc, &t->Mf_C, &t->Ms_C), err, SMC_EINVAL,
+              "tangent construction: the cooling branch does not transform");
+done:
     free(a);
     free(b);
     return rc;
@@ -605,17 +605,17 @@ static int dsc_segment_temps(const smc_dsc *d, int h, double *T_lo, double *T_hi
 {
     size_t from, to;
     const char *what = h ? "heating" : "cooling";
-    if (last_segment(d, h, &from, &to))
-        return smc_error_set(err, SMC_EINVAL, "%s: no %s segment of at least 10 rows", d->path, what);
-    pt *p = branch_points(d->T_C, d->heat_flow_W_per_g, from, to);
-    if (!p)
-        return smc_error_set(err, SMC_ENOMEM, "%s: out of memory", d->path);
-    int bad = dsc_peak(p, to - from, T_lo, T_hi);
+    pt *p = NULL;
+    int rc = SMC_OK;
+    SMC_CHECK(!last_segment(d, h, &from, &to), err, SMC_EINVAL, "%s: no %s segment of at least 10 rows", d->path,
+              what);
+    SMC_TRY(branch_points(d->T_C, d->heat_flow_W_per_g, from, to, &p, d->path, err));
+    SMC_CHECK(!dsc_peak(p, to - from, T_lo, T_hi), err, SMC_EINVAL,
+              "%s: the %s segment (lines %d-%d) has no transformation peak above its baseline", d->path, what,
+              d->line[from], d->line[to - 1]);
+done:
     free(p);
-    if (bad)
-        return smc_error_set(err, SMC_EINVAL, "%s: the %s segment (lines %d-%d) has no transformation peak above its "
-                             "baseline", d->path, what, d->line[from], d->line[to - 1]);
-    return SMC_OK;
+    return rc;
 }
 
 int smc_dsc_temps(const smc_dsc *d, smc_ttemps *t, smc_error *err)

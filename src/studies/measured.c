@@ -12,6 +12,7 @@
 
 #include "smc/config.h"
 #include "smc/io.h"
+#include "util/internal.h"
 
 
 /* "# key = value" and "# set key = value" lines.  A "set" line changes the
@@ -26,7 +27,7 @@ static int read_meta(smc_measured *m, smc_error *err)
     char *line = NULL;
     size_t cap = 0;
     int ln = 0, rc = SMC_OK;
-    while (rc == SMC_OK && getline(&line, &cap, f) >= 0) {
+    while (getline(&line, &cap, f) >= 0) {
         ln++;
         char *l = smc_trim(line), *eq;
         if (*l != '#' || !(eq = strchr(l, '=')))
@@ -34,70 +35,63 @@ static int read_meta(smc_measured *m, smc_error *err)
         *eq = '\0';
         char *key = smc_trim(l + 1), *val = smc_trim(eq + 1);
         if (!strncmp(key, "set ", 4)) {
-            if (m->nsets == SMC_MEASURED_MAX_META)
-                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: more than %d '# set' lines", m->path, ln,
-                                   SMC_MEASURED_MAX_META);
-            else if (snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", smc_trim(key + 4), val) >=
-                     (int)sizeof m->sets[0])
-                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: '# set' override longer than %zu characters", m->path, ln,
-                                   sizeof m->sets[0] - 1);
-            else
-                m->set_line[m->nsets++] = ln;
+            SMC_CHECK(m->nsets < SMC_MEASURED_MAX_META, err, SMC_EPARSE, "%s:%d: more than %d '# set' lines", m->path,
+                      ln, SMC_MEASURED_MAX_META);
+            SMC_CHECK(snprintf(m->sets[m->nsets], sizeof m->sets[0], "%s=%s", smc_trim(key + 4), val) <
+                          (int)sizeof m->sets[0],
+                      err, SMC_EPARSE, "%s:%d: '# set' override longer than %zu characters", m->path, ln,
+                      sizeof m->sets[0] - 1);
+            m->set_line[m->nsets++] = ln;
         } else if (m->nmeta < SMC_MEASURED_MAX_META) {
             snprintf(m->meta_key[m->nmeta], sizeof m->meta_key[0], "%s", key);
             snprintf(m->meta_value[m->nmeta++], sizeof m->meta_value[0], "%s", val);
         }
     }
-    if (rc == SMC_OK && ferror(f))
-        rc = smc_error_set(err, SMC_EIO, "%s: read error", m->path);
+    SMC_CHECK(!ferror(f), err, SMC_EIO, "%s: read error", m->path);
+done:
     free(line);
     fclose(f);
     return rc;
 }
 
-/* Copy a column (NULL if absent). */
-static double *column(const smc_table *t, const char *name, size_t n)
+/* Copy of column name's n values into *out (NULL if the column is absent). */
+static int column(const smc_table *t, const char *name, size_t n, double **out, smc_error *err)
 {
     const double *c = smc_table_col(t, name);
-    double *out = c ? malloc((n + 1) * sizeof *out) : NULL;
-    if (out)
-        memcpy(out, c, n * sizeof *out);
-    return out;
+    *out = NULL;
+    if (!c)
+        return SMC_OK;
+    int rc = smc_alloc(out, n + 1, sizeof **out, err, "measured data");
+    if (rc == SMC_OK)
+        memcpy(*out, c, n * sizeof **out);
+    return rc;
 }
 
 int smc_measured_read(const char *path, smc_measured **out, smc_error *err)
 {
     static const char *const required[] = {"time_s", "deflection_mm"};
-    smc_measured *m = calloc(1, sizeof *m);
-    if (!m)
-        return smc_error_set(err, SMC_ENOMEM, "measured data: out of memory");
-    snprintf(m->path, sizeof m->path, "%s", path);
+    smc_measured *m = NULL;
     smc_table *t = NULL;
-    int rc = smc_csv_read(path, required, 2, &t, err);
-    if (!rc) {
-        m->n = smc_table_rows(t);
-        m->t_s = column(t, "time_s", m->n);
-        m->deflection_mm = column(t, "deflection_mm", m->n);
-        m->current_A = column(t, "current_A", m->n);
-        m->temperature_C = column(t, "temperature_C", m->n);
-        if (!m->t_s || !m->deflection_mm)
-            rc = smc_error_set(err, SMC_ENOMEM, "measured data: out of memory");
-        for (size_t k = 1; !rc && k < m->n; k++)
-            if (!(m->t_s[k] > m->t_s[k - 1]))
-                rc = smc_error_set(err, SMC_EPARSE, "%s:%d: time_s = %g does not increase (previous row %g)", path,
-                                   smc_table_line(t, k), m->t_s[k], m->t_s[k - 1]);
-        if (!rc && m->n < 2)
-            rc = smc_error_set(err, SMC_EPARSE, "%s: needs at least 2 data rows", path);
-    }
-    if (!rc)
-        rc = read_meta(m, err);
-    smc_table_free(t);
-    if (rc) {
-        smc_measured_free(m);
-        return rc;
-    }
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&m, 1, sizeof *m, err, "measured data"));
+    snprintf(m->path, sizeof m->path, "%s", path);
+    SMC_TRY(smc_csv_read(path, required, 2, &t, err));
+    m->n = smc_table_rows(t);
+    SMC_TRY(column(t, "time_s", m->n, &m->t_s, err));
+    SMC_TRY(column(t, "deflection_mm", m->n, &m->deflection_mm, err));
+    SMC_TRY(column(t, "current_A", m->n, &m->current_A, err));
+    SMC_TRY(column(t, "temperature_C", m->n, &m->temperature_C, err));
+    for (size_t k = 1; k < m->n; k++)
+        SMC_CHECK(m->t_s[k] > m->t_s[k - 1], err, SMC_EPARSE, "%s:%d: time_s = %g does not increase (previous row %g)",
+                  path, smc_table_line(t, k), m->t_s[k], m->t_s[k - 1]);
+    SMC_CHECK(m->n >= 2, err, SMC_EPARSE, "%s: needs at least 2 data rows", path);
+    SMC_TRY(read_meta(m, err));
     *out = m;
-    return SMC_OK;
+    m = NULL;
+done:
+    smc_table_free(t);
+    smc_measured_free(m);
+    return rc;
 }
 
 void smc_measured_free(smc_measured *m)

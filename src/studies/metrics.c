@@ -1,5 +1,6 @@
 /* Per-cycle deflection metrics. */
 #include "smc/metrics.h"
+#include "util/internal.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -17,17 +18,13 @@ static int periodic_from(const double *stroke, int n, double tol)
 }
 
 /* The per-cycle arrays of m (nc cycles), extremes at their neutral start. */
-static int alloc_cycles(smc_metrics *m, int nc)
+static int alloc_cycles(smc_metrics *m, int nc, smc_error *err)
 {
     enum { NARR = 7 };
-    double *a = calloc(NARR * (size_t)nc, sizeof(double));
-    m->cycle_complete = calloc((size_t)nc, sizeof(int));
-    if (!a || !m->cycle_complete) {
-        free(a);
-        free(m->cycle_complete);
-        m->cycle_complete = NULL;
-        return SMC_ENOMEM;
-    }
+    double *a = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&a, NARR * (size_t)nc, sizeof *a, err, "metrics"));
+    SMC_TRY(smc_alloc(&m->cycle_complete, (size_t)nc, sizeof *m->cycle_complete, err, "metrics"));
     double **arr[NARR] = {&m->cycle_max_mm, &m->cycle_settled_mm, &m->cycle_stroke_mm, &m->cycle_wire_T_min_C,
                           &m->cycle_wire_T_max_C, &m->cycle_xi_min, &m->cycle_xi_max};
     for (int j = 0; j < NARR; j++)
@@ -38,7 +35,10 @@ static int alloc_cycles(smc_metrics *m, int nc)
         m->cycle_xi_max[c] = -INFINITY;
     }
     m->max_deflection_mm = m->wire_T_max_C = m->smp_T_max_C = -INFINITY;
-    return SMC_OK;
+    a = NULL; /* m's now, freed through cycle_max_mm */
+done:
+    free(a);
+    return rc;
 }
 
 /* Sample s into cycle c of m. */
@@ -82,8 +82,9 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
         return smc_error_set(err, SMC_EINVAL, "metrics: empty trajectory");
     int nc = pr->cycles;
     m->cycles = nc;
-    if (alloc_cycles(m, nc))
-        return smc_error_set(err, SMC_ENOMEM, "metrics: out of memory");
+    int rc = alloc_cycles(m, nc, err);
+    if (rc)
+        return rc;
     int c = 0;
     double tol = 1e-9 * (1 + smc_protocol_t_end(pr));
     for (size_t k = 0; k < tr->n; k++) {
