@@ -194,6 +194,12 @@ typedef struct smc_diag_opts {
     double progress_s;       /* while a candidate runs, a line on log at least this often (0: 10 s; < 0: none) */
 } smc_diag_opts;
 
+/** The options smc_diagnose uses for opts == NULL: 2 starts, 15 iterations
+ * per fit, 1 thread, seed 0, pairs tried, every candidate, no logger, a
+ * progress line every 10 s.  (A 0 in starts, max_iter, threads or
+ * progress_s still means that default.) */
+smc_diag_opts smc_diag_opts_default(void);
+
 /** A candidate the diagnosis can switch on: an effect of smc/effects.h (or
  * the nominal refit) with the parameters it fits and their bounds. */
 typedef struct smc_diag_param_info {

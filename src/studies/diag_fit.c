@@ -251,12 +251,12 @@ static int fit_jacobian(const double *x, const int *want, int central, double *J
     size_t nmax = 0, row = 0;
     for (size_t i = 0; i < c->nr; i++)
         nmax = c->d->runs[c->r0 + i]->n > nmax ? c->d->runs[c->r0 + i]->n : nmax;
-    double *work = malloc(nmax * (s.noff + 3) * sizeof *work);
-    int rc = work ? SMC_OK : smc_error_set(&c->err, SMC_ENOMEM, "diagnosis: out of memory");
-    for (size_t i = 0; !rc && i < c->nr; row += c->d->runs[c->r0 + i]->n, i++)
-        rc = sens_run_rows(c, &s, i, x, row, J, work);
-    free(work);
-    for (size_t a = 0; !rc && a < c->np; a++) {
+    double *work = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&work, nmax * (s.noff + 3), sizeof *work, &c->err, "diagnosis"));
+    for (size_t i = 0; i < c->nr; row += c->d->runs[c->r0 + i]->n, i++)
+        SMC_TRY(sens_run_rows(c, &s, i, x, row, J, work));
+    for (size_t a = 0; a < c->np; a++) {
         if (!(c->sd[a] > 0))
             continue;
         for (size_t j = 0; j < c->np; j++)
@@ -264,13 +264,16 @@ static int fit_jacobian(const double *x, const int *want, int central, double *J
                 J[row * c->np + j] = j == a ? c->d->prior_w / c->sd[a] : 0.0;
         row++;
     }
-    for (size_t j = 0; !rc && j < c->np; j++)
+    for (size_t j = 0; j < c->np; j++)
         have[j] = s.use[j];
+done:
+    free(work);
     return rc;
 }
 
 static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate *cd, size_t r0, size_t nr)
 {
+    int rc = SMC_OK;
     memset(c, 0, sizeof *c);
     c->d = d;
     c->r0 = r0;
@@ -289,24 +292,19 @@ static int fit_ctx_init(fit_ctx *c, const diag_ctx *d, const smc_diag_candidate 
         c->nprior += c->sd[j] > 0;
     }
     size_t n = run_samples(c);
-    c->base = calloc(nr, sizeof *c->base);
-    c->cache = malloc(n * sizeof *c->cache);
-    c->y = malloc(2 * n * sizeof *c->y);
-    if (!c->base || !c->cache || !c->y)
-        return smc_error_set(&c->err, SMC_ENOMEM, "diagnosis: out of memory");
+    SMC_TRY(smc_alloc(&c->base, nr, sizeof *c->base, &c->err, "diagnosis"));
+    SMC_TRY(smc_alloc(&c->cache, n, sizeof *c->cache, &c->err, "diagnosis"));
+    SMC_TRY(smc_alloc(&c->y, 2 * n, sizeof *c->y, &c->err, "diagnosis"));
     for (size_t i = 0; i < nr; i++) {
         smc_params *p = &c->base[i];
         *p = *d->nominal;
-        int rc = smc_config_apply_sets(p, cd->sets, &c->err);
-        if (!rc)
-            rc = smc_measured_apply_sets(d->runs[r0 + i], p, &c->err);
-        if (!rc)
-            rc = smc_config_finish(p, &c->err);
-        if (rc)
-            return rc;
+        SMC_TRY(smc_config_apply_sets(p, cd->sets, &c->err));
+        SMC_TRY(smc_measured_apply_sets(d->runs[r0 + i], p, &c->err));
+        SMC_TRY(smc_config_finish(p, &c->err));
         c->measure = p->effects.measurement;
     }
-    return SMC_OK;
+done:
+    return rc;
 }
 
 static void fit_ctx_free(fit_ctx *c)
@@ -320,11 +318,9 @@ static void fit_ctx_free(fit_ctx *c)
 static double rss_at(fit_ctx *c, const double *x, int *rc)
 {
     size_t n = run_samples(c);
-    double *res = malloc((n + c->nprior) * sizeof *res), s = 0;
-    if (!res) {
-        *rc = SMC_ENOMEM;
+    double *res, s = 0;
+    if ((*rc = smc_alloc(&res, n + c->nprior, sizeof *res, &c->err, "diagnosis")))
         return NAN;
-    }
     *rc = fit_residual(x, res, c);
     for (size_t k = 0; !*rc && k < n; k++)
         s += res[k] * res[k];
@@ -406,10 +402,11 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
                       .fd_step = 1e-3, /* above the integrator's noise (rtol 1e-6) */
                       .jacobian = fit_jacobian};
     smc_fit_result res;
+    int rc = SMC_OK;
     memset(&res, 0, sizeof res);
-    int rc = smc_fit_run(par, cd->np, c->d->ntot + c->nprior, fit_residual, c, &fo, &res, &c->err);
-    if (!rc)
-        store_fit(cd, &res);
+    SMC_TRY(smc_fit_run(par, cd->np, c->d->ntot + c->nprior, fit_residual, c, &fo, &res, &c->err));
+    store_fit(cd, &res);
+done:
     smc_fit_result_free(&res);
     return rc;
 }
@@ -534,9 +531,10 @@ static int rebalance(fit_ctx *c, smc_diag_candidate *cd)
 static int holdout_rss(const diag_ctx *d, smc_diag_candidate *cd, smc_error *err)
 {
     fit_ctx h;
-    int rc = fit_ctx_init(&h, d, cd, d->ntrain, d->nhold);
-    if (!rc)
-        cd->rss_hold = rss_at(&h, cd->x, &rc);
+    int rc = SMC_OK;
+    SMC_TRY(fit_ctx_init(&h, d, cd, d->ntrain, d->nhold));
+    cd->rss_hold = rss_at(&h, cd->x, &rc);
+done:
     if (rc)
         smc_error_set(err, rc, "held-out runs: %s", h.err.msg);
     cd->model_runs += h.runs;
@@ -568,25 +566,28 @@ void smc_diag_run_candidate(const diag_ctx *d, smc_diag_candidate *cd, int polis
 {
     double t0 = smc_now_s();
     fit_ctx c;
-    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
     size_t neffect = 0;
+    int rc = SMC_OK;
     for (size_t j = 0; j < cd->np; j++)
         neffect += !cd->nuisance[j];
-    if (!rc && neffect && !strchr(cd->name, '+') && !polish)
+    SMC_TRY(fit_ctx_init(&c, d, cd, 0, d->ntrain)); /* c is freeable even when this fails */
+    if (neffect && !strchr(cd->name, '+') && !polish) {
         cd->no_signature = screen(&c, cd, &rc);
-    if (!rc && cd->np && !cd->no_signature && !cd->evaluate_only)
-        rc = fit_candidate(&c, cd, polish);
-    if (!rc && cd->evaluate_only)
-        rc = fit_post(&c, cd);
-    if (!rc && cd->evaluate_only)
-        rc = rebalance(&c, cd);
-    cd->polished |= polish;
-    if (!rc) {
-        cd->rss = rss_at(&c, cd->x, &rc);
-        gap_of(&c, &cd->after);
+        SMC_TRY(rc);
     }
-    if (!rc && d->nhold)
-        rc = holdout_rss(d, cd, &c.err);
+    if (cd->np && !cd->no_signature && !cd->evaluate_only)
+        SMC_TRY(fit_candidate(&c, cd, polish));
+    if (cd->evaluate_only) {
+        SMC_TRY(fit_post(&c, cd));
+        SMC_TRY(rebalance(&c, cd));
+    }
+    cd->rss = rss_at(&c, cd->x, &rc);
+    gap_of(&c, &cd->after);
+    SMC_TRY(rc);
+    if (d->nhold)
+        SMC_TRY(holdout_rss(d, cd, &c.err));
+done:
+    cd->polished |= polish;
     cd->status = rc;
     if (rc)
         snprintf(cd->msg, sizeof cd->msg, "%.255s", c.err.msg);
@@ -600,9 +601,10 @@ double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd)
 {
     double t0 = smc_now_s(), cost = NAN;
     fit_ctx c;
-    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
-    if (!rc)
-        cost = rss_at(&c, cd->x, &rc) + smc_diag_prior_cost(d, cd);
+    int rc = SMC_OK;
+    SMC_TRY(fit_ctx_init(&c, d, cd, 0, d->ntrain));
+    cost = rss_at(&c, cd->x, &rc) + smc_diag_prior_cost(d, cd);
+done:
     cd->model_runs += c.runs;
     cd->wall_s += smc_now_s() - t0;
     fit_ctx_free(&c);
@@ -612,13 +614,13 @@ double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd)
 int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr, double *y, smc_error *err)
 {
     fit_ctx c;
-    int rc = fit_ctx_init(&c, d, cd, 0, nr);
-    if (!rc)
-        rc = fit_eval(&c, cd->x);
+    int rc = SMC_OK;
+    SMC_TRY(fit_ctx_init(&c, d, cd, 0, nr));
+    SMC_TRY(fit_eval(&c, cd->x));
+    memcpy(y, c.y, run_samples(&c) * sizeof *y);
+done:
     if (rc)
         smc_error_set(err, rc, "diagnosis: %s on all runs: %s", cd->name, c.err.msg);
-    else
-        memcpy(y, c.y, run_samples(&c) * sizeof *y);
     fit_ctx_free(&c);
     return rc;
 }
@@ -628,11 +630,12 @@ int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *cd, const int
 {
     fit_ctx c;
     int want[SMC_DIAG_MAX_PAR];
-    int rc = fit_ctx_init(&c, d, cd, 0, d->ntrain);
+    int rc = SMC_OK;
     for (size_t j = 0; j < cd->np; j++)
         want[j] = !(hold && hold[j]), have[j] = 0;
-    if (!rc)
-        rc = fit_jacobian(cd->x, want, central, J, have, &c);
+    SMC_TRY(fit_ctx_init(&c, d, cd, 0, d->ntrain));
+    SMC_TRY(fit_jacobian(cd->x, want, central, J, have, &c));
+done:
     if (rc)
         smc_error_set(err, rc, "diagnosis: %s: %s", cd->name, c.err.msg);
     fit_ctx_free(&c);

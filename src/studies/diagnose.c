@@ -373,10 +373,13 @@ static void polish_finalists(const diag_ctx *d, smc_diagnosis *r)
 
 static void ctx_free(diag_ctx *d, size_t nruns)
 {
-    for (size_t i = 0; i < nruns && d->y_nom; i++) {
-        free(d->y_nom[i]);
-        free(d->phase[i]);
-        free(d->T[i]);
+    for (size_t i = 0; i < nruns; i++) { /* any of the three may be missing after a failed allocation */
+        if (d->y_nom)
+            free(d->y_nom[i]);
+        if (d->phase)
+            free(d->phase[i]);
+        if (d->T)
+            free(d->T[i]);
     }
     free(d->y_nom);
     free(d->phase);
@@ -387,36 +390,33 @@ static void ctx_free(diag_ctx *d, size_t nruns)
 /* The nominal model on every run: deflection, drive temperature and phases. */
 static int nominal_runs(diag_ctx *d, size_t nruns, smc_error *err)
 {
-    d->y_nom = calloc(nruns, sizeof *d->y_nom);
-    d->phase = calloc(nruns, sizeof *d->phase);
-    d->T = calloc(nruns, sizeof *d->T);
-    if (!d->y_nom || !d->phase || !d->T)
-        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
+    const char *what = "diagnosis";
+    double *xi = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&d->y_nom, nruns, sizeof *d->y_nom, err, what));
+    SMC_TRY(smc_alloc(&d->phase, nruns, sizeof *d->phase, err, what));
+    SMC_TRY(smc_alloc(&d->T, nruns, sizeof *d->T, err, what));
     for (size_t i = 0; i < nruns; i++) {
         const smc_measured *r = d->runs[i];
         smc_params p = *d->nominal;
-        int rc = smc_measured_apply_sets(r, &p, err);
-        if (!rc)
-            rc = smc_config_finish(&p, err);
-        if (rc)
-            return rc;
-        d->y_nom[i] = malloc(r->n * sizeof(double));
-        d->T[i] = malloc(r->n * sizeof(double));
-        d->phase[i] = malloc(r->n * sizeof(int));
-        double *xi = malloc(2 * r->n * sizeof *xi);
-        if (!d->y_nom[i] || !d->T[i] || !d->phase[i] || !xi) {
-            free(xi);
-            return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-        }
+        SMC_TRY(smc_measured_apply_sets(r, &p, err));
+        SMC_TRY(smc_config_finish(&p, err));
+        SMC_TRY(smc_alloc(&d->y_nom[i], r->n, sizeof *d->y_nom[i], err, what));
+        SMC_TRY(smc_alloc(&d->T[i], r->n, sizeof *d->T[i], err, what));
+        SMC_TRY(smc_alloc(&d->phase[i], r->n, sizeof *d->phase[i], err, what));
+        SMC_TRY(smc_alloc(&xi, 2 * r->n, sizeof *xi, err, what));
         smc_diag_eval_out o = {.y = d->y_nom[i], .T = d->T[i], .xi = xi, .zeta = xi + r->n, .phase = d->phase[i]};
         rc = smc_diag_eval(&p, r, &o, err);
         free(xi);
+        xi = NULL;
         if (rc) {
             smc_error inner = *err;
-            return smc_error_set(err, rc, "nominal model on %s: %s", r->path, inner.msg);
+            SMC_TRY(smc_error_set(err, rc, "nominal model on %s: %s", r->path, inner.msg));
         }
     }
-    return SMC_OK;
+done:
+    free(xi);
+    return rc;
 }
 
 static void nominal_gap(const diag_ctx *d, size_t r0, size_t nr, smc_diag_gap *g)
@@ -479,31 +479,27 @@ static double prior_weight(const smc_diag_gap *g)
     return g->rms_mm * sqrt((1 + rho) / (1 - rho));
 }
 
-static int cand_alloc(size_t n, smc_diag_candidate **c, smc_error *err)
-{
-    *c = calloc(n, sizeof **c);
-    return *c ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-}
-
 /* d deflection / d nuisance of the nominal model at nominal_refit's fit,
  * by forward differences of 0.5 degC (for the evaluated-only candidates). */
 static int nuisance_jacobian(diag_ctx *d, const smc_diag_candidate *refit, smc_error *err)
 {
     size_t n = d->ntot, m = refit->np;
-    double *y0 = malloc(n * sizeof *y0), *y1 = malloc(n * sizeof *y1);
-    d->J_nuis = malloc(n * m * sizeof *d->J_nuis);
+    double *y0 = NULL, *y1 = NULL;
+    int rc = SMC_OK;
     d->nnuis = m;
-    int rc = !y0 || !y1 || !d->J_nuis ? smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory") : SMC_OK;
-    if (!rc)
-        rc = smc_diag_predict(d, refit, d->ntrain, y0, err);
-    for (size_t j = 0; !rc && j < m; j++) {
+    SMC_TRY(smc_alloc(&y0, n, sizeof *y0, err, "diagnosis"));
+    SMC_TRY(smc_alloc(&y1, n, sizeof *y1, err, "diagnosis"));
+    SMC_TRY(smc_alloc(&d->J_nuis, n * m, sizeof *d->J_nuis, err, "diagnosis"));
+    SMC_TRY(smc_diag_predict(d, refit, d->ntrain, y0, err));
+    for (size_t j = 0; j < m; j++) {
         smc_diag_candidate t = *refit;
         double h = t.x[j] + 0.5 <= t.hi[j] ? 0.5 : -0.5;
         t.x[j] += h;
-        rc = smc_diag_predict(d, &t, d->ntrain, y1, err);
-        for (size_t k = 0; !rc && k < n; k++)
+        SMC_TRY(smc_diag_predict(d, &t, d->ntrain, y1, err));
+        for (size_t k = 0; k < n; k++)
             d->J_nuis[k * m + j] = (y1[k] - y0[k]) / h;
     }
+done:
     free(y0);
     free(y1);
     return rc;
@@ -588,10 +584,11 @@ static void refit_multistart(const diag_ctx *d, smc_diag_candidate *c0)
     size_t nstart = d->o->starts > 0 ? (size_t)d->o->starts : 2, best = 0;
     nstart = nstart < TG_SCAN ? nstart : TG_SCAN;
     long runs = 0;
-    smc_diag_candidate *s = calloc(TG_SCAN + nstart, sizeof *s);
-    if (!s) {
+    smc_diag_candidate *s;
+    smc_error e = {0, ""};
+    if (smc_alloc(&s, TG_SCAN + nstart, sizeof *s, &e, "diagnosis")) {
         c0->status = SMC_ENOMEM;
-        snprintf(c0->msg, sizeof c0->msg, "diagnosis: out of memory");
+        snprintf(c0->msg, sizeof c0->msg, "%.*s", (int)sizeof c0->msg - 1, e.msg);
         return;
     }
     size_t ns = refit_starts(d, c0, s, s + TG_SCAN, nstart, &runs);
@@ -632,9 +629,8 @@ static int run_singles(const diag_ctx *d, smc_diag_candidate *c, size_t n, const
         return SMC_OK;
     }
     smc_diag_candidate *all;
-    int rc = cand_alloc(2 * n, &all, err);
-    if (rc)
-        return rc;
+    if (smc_alloc(&all, 2 * n, sizeof *all, err, "diagnosis"))
+        return SMC_ENOMEM;
     for (size_t i = 0; i < n; i++) {
         all[i] = all[n + i] = c[i];
         for (size_t j = 0; j < c[i].np; j++)
@@ -664,30 +660,27 @@ static int singles(diag_ctx *d, smc_diag_candidate **out, size_t *n, smc_error *
     const smc_diag_candidate_info *t = smc_diag_candidate_table(&nt);
     while (refit + 1 < nt && strcmp(t[refit].name, "nominal_refit"))
         refit++;
-    smc_diag_candidate *c;
-    int rc = cand_alloc(nt + 3, &c, err); /* room for the three pairs of the best three */
-    if (rc)
-        return rc;
+    smc_diag_candidate *c = NULL;
+    double start[NNUIS];
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&c, nt + 3, sizeof *c, err, "diagnosis")); /* room for the three pairs of the best three */
     init_single(d, &t[refit], NULL, &c[0]);
     refit_multistart(d, &c[0]);
     d->rms_refit = c[0].status == SMC_OK ? c[0].after.rms_mm : 0;
-    double start[NNUIS];
     for (size_t i = 0; i < NNUIS; i++)
         start[i] = c[0].status == SMC_OK ? c[0].x[i] : c[0].prior_mean[i];
-    if (c[0].status == SMC_OK && (rc = nuisance_jacobian(d, &c[0], err))) {
-        free(c);
-        return rc;
-    }
+    if (c[0].status == SMC_OK)
+        SMC_TRY(nuisance_jacobian(d, &c[0], err));
     *n = 1;
     for (size_t i = 0; i < nt; i++)
         if (i != refit && (t[i].on_request ? d->o->only && wanted(d->o->only, t[i].name) : wanted(d->o->only, t[i].name)))
             init_single(d, &t[i], start, &c[(*n)++]);
-    if ((rc = run_singles(d, c + 1, *n - 1, &c[0], err))) {
-        free(c);
-        return rc;
-    }
+    SMC_TRY(run_singles(d, c + 1, *n - 1, &c[0], err));
     *out = c;
-    return SMC_OK;
+    c = NULL;
+done:
+    free(c);
+    return rc;
 }
 
 /* Pairs among the three best effects that help beyond the nuisances. */
@@ -713,27 +706,20 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
     const smc_diag_candidate *w = r->best >= 0 ? &r->cand[r->best] : (r->ncand && r->cand[0].status == SMC_OK ? &r->cand[0] : NULL);
     for (size_t i = 0; i < nr; i++)
         ns += d->runs[i]->n;
-    double *y = malloc((ns ? ns : 1) * sizeof *y);
-    if (!y)
-        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-    int rc = w ? smc_diag_predict(d, w, nr, y, err) : SMC_OK;
-    if (rc) {
-        free(y);
-        return rc;
-    }
+    double *y = NULL;
     size_t off = 0;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&y, ns, sizeof *y, err, "diagnosis"));
+    if (w)
+        SMC_TRY(smc_diag_predict(d, w, nr, y, err));
     memset(&r->hold_after, 0, sizeof r->hold_after);
     for (size_t i = 0; i < nr; i++) {
         const smc_measured *m = d->runs[i];
         smc_diag_series *s = &r->series[i];
         snprintf(s->path, sizeof s->path, "%s", m->path);
         s->n = m->n;
-        s->t_s = malloc(5 * m->n * sizeof(double));
-        s->phase = malloc(m->n * sizeof(int));
-        if (!s->t_s || !s->phase) {
-            free(y);
-            return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-        }
+        SMC_TRY(smc_alloc(&s->t_s, 5 * m->n, sizeof *s->t_s, err, "diagnosis"));
+        SMC_TRY(smc_alloc(&s->phase, m->n, sizeof *s->phase, err, "diagnosis"));
         s->data_mm = s->t_s + m->n;
         s->nominal_mm = s->data_mm + m->n;
         s->corrected_mm = s->nominal_mm + m->n;
@@ -751,13 +737,14 @@ static int predict(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
         off += m->n;
     }
     smc_diag_gap_finish(&r->hold_after);
-    free(y);
     if (d->nhold) {
         r->hold_noise_mm = pooled_noise(d, d->ntrain, d->nhold);
         r->hold_shrink_pct = w ? smc_diag_shrink_pct(r->hold_before.rms_mm, r->hold_after.rms_mm, r->hold_noise_mm) : NAN;
         r->hold_not_transferred = w && r->hold_shrink_pct < 0.5 * w->shrink_pct;
     }
-    return SMC_OK;
+done:
+    free(y);
+    return rc;
 }
 
 /* The winner's drift over the cycles: the model at its fitted x against the
@@ -766,24 +753,23 @@ static int winner_drift(smc_diagnosis *r, const diag_ctx *d, smc_error *err)
 {
     if (r->best < 0)
         return SMC_OK;
-    double *y = malloc(d->ntot * sizeof *y), stroke = 0;
-    if (!y)
-        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-    int rc = smc_diag_predict(d, &r->cand[r->best], d->ntrain, y, err);
-    if (!rc) {
-        r->cycle_drift_mm = smc_diag_cycle_drift(d, y, &stroke);
-        r->cycle_drift = r->cycle_drift_mm > DRIFT_STROKE * stroke && r->cycle_drift_mm > 3 * d->noise_mm;
-    }
+    double *y = NULL, stroke = 0;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&y, d->ntot, sizeof *y, err, "diagnosis"));
+    SMC_TRY(smc_diag_predict(d, &r->cand[r->best], d->ntrain, y, err));
+    r->cycle_drift_mm = smc_diag_cycle_drift(d, y, &stroke);
+    r->cycle_drift = r->cycle_drift_mm > DRIFT_STROKE * stroke && r->cycle_drift_mm > 3 * d->noise_mm;
+done:
     free(y);
     return rc;
 }
 
 static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
 {
-    int rc = nominal_runs(d, d->ntrain + d->nhold, err);
-    if (rc)
-        return rc;
-    double noise = pooled_noise(d, 0, d->ntrain);
+    double noise;
+    int rc = SMC_OK;
+    SMC_TRY(nominal_runs(d, d->ntrain + d->nhold, err));
+    noise = pooled_noise(d, 0, d->ntrain);
     for (size_t i = 0; i < d->ntrain + d->nhold; i++)
         r->noutliers += replace_spikes(d->runs[i], d->y_nom[i], noise);
     nominal_gap(d, 0, d->ntrain, &r->before);
@@ -794,8 +780,7 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
     d->prior_w = prior_weight(&r->before);
     smc_log(d->o->log, SMC_LOG_INFO, "nominal gap %.4f mm RMS over %zu samples (noise %.4f mm, %zu spikes replaced), dominant phase %s",
             r->before.rms_mm, d->ntot, d->noise_mm, r->noutliers, smc_diag_phase_name(r->before.dominant_phase));
-    if ((rc = singles(d, &r->cand, &r->ncand, err)))
-        return rc;
+    SMC_TRY(singles(d, &r->cand, &r->ncand, err));
     smc_diag_rank(r, d);
     polish_finalists(d, r);
     smc_diag_rank(r, d);
@@ -805,16 +790,14 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
         r->ncand += np;
         smc_diag_rank(r, d);
     }
-    if ((rc = winner_drift(r, d, err)))
-        return rc;
+    SMC_TRY(winner_drift(r, d, err));
     if (r->cycle_drift) {
         snprintf(r->downgrade, sizeof r->downgrade, "the data's peak deflection changes by %.2f mm from cycle to "
                  "cycle and %s does not follow it", r->cycle_drift_mm, r->cand[r->best].name);
         r->best = -1;
         r->verdict = SMC_DIAG_UNEXPLAINED;
     }
-    if ((rc = predict(r, d, err)))
-        return rc;
+    SMC_TRY(predict(r, d, err));
     if (r->hold_not_transferred && r->best >= 0) {
         size_t l = strlen(r->downgrade);
         snprintf(r->downgrade + l, sizeof r->downgrade - l, "%sthe held-out runs do not confirm it", l ? "; " : "");
@@ -823,76 +806,84 @@ static int diagnose(smc_diagnosis *r, diag_ctx *d, smc_error *err)
         r->confidence = "low";
     }
     smc_diag_log_ranking(r, d->o->log);
-    return SMC_OK;
-}
-
-/* Copies of the runs whose deflection the spike check may change. */
-static smc_measured **copy_runs(smc_measured *const *train, size_t ntrain, smc_measured *const *hold, size_t nhold)
-{
-    size_t n = ntrain + nhold;
-    smc_measured **c = calloc(n ? n : 1, sizeof *c);
-    for (size_t i = 0; c && i < n; i++) {
-        const smc_measured *src = i < ntrain ? train[i] : hold[i - ntrain];
-        c[i] = malloc(sizeof *c[i]);
-        double *y = c[i] ? malloc(src->n * sizeof *y) : NULL;
-        if (!y) {
-            for (size_t j = 0; j <= i; j++)
-                free(c[j]);
-            free(c);
-            return NULL;
-        }
-        *c[i] = *src;
-        memcpy(y, src->deflection_mm, src->n * sizeof *y);
-        c[i]->deflection_mm = y;
-    }
-    return c;
+done:
+    return rc;
 }
 
 static void free_copies(smc_measured **c, size_t n)
 {
-    for (size_t i = 0; c && i < n; i++) {
+    for (size_t i = 0; c && i < n && c[i]; i++) {
         free(c[i]->deflection_mm);
         free(c[i]);
     }
     free(c);
 }
 
+/* Copies of the runs whose deflection the spike check may change (each
+ * shares its other columns with the original). */
+static int copy_runs(smc_measured *const *train, size_t ntrain, smc_measured *const *hold, size_t nhold,
+                     smc_measured ***out, smc_error *err)
+{
+    size_t n = ntrain + nhold;
+    smc_measured **c = NULL;
+    double *y = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&c, n, sizeof *c, err, "diagnosis"));
+    for (size_t i = 0; i < n; i++) {
+        const smc_measured *src = i < ntrain ? train[i] : hold[i - ntrain];
+        SMC_TRY(smc_alloc(&y, src->n, sizeof *y, err, "diagnosis"));
+        SMC_TRY(smc_alloc(&c[i], 1, sizeof *c[i], err, "diagnosis"));
+        *c[i] = *src;
+        memcpy(y, src->deflection_mm, src->n * sizeof *y);
+        c[i]->deflection_mm = y;
+        y = NULL;
+    }
+    *out = c;
+    c = NULL;
+done:
+    free(y);
+    free_copies(c, n);
+    return rc;
+}
+
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,
                  size_t nhold, const smc_diag_opts *opts, smc_diagnosis **out, smc_error *err)
 {
     double t0 = smc_now_s();
-    smc_diag_opts o0 = {0};
-    if (!opts)
-        opts = &o0;
+    smc_diag_opts o0 = smc_diag_opts_default();
+    smc_diagnosis *r = NULL;
+    smc_measured **runs = NULL;
+    diag_ctx d = {.nominal = p, .ntrain = ntrain, .nhold = nhold, .o = opts ? opts : &o0};
+    int rc = SMC_OK;
     *out = NULL;
-    if (ntrain < 1)
-        return smc_error_set(err, SMC_EINVAL, "diagnosis: at least one training run is needed");
-    smc_diagnosis *r = calloc(1, sizeof *r);
-    smc_measured **runs = copy_runs(train, ntrain, hold, nhold);
-    if (r)
-        r->series = calloc(ntrain + nhold, sizeof *r->series);
-    if (!r || !runs || !r->series) {
-        free_copies(runs, ntrain + nhold);
-        smc_diagnosis_free(r);
-        return smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-    }
+    SMC_CHECK(ntrain >= 1, err, SMC_EINVAL, "diagnosis: at least one training run is needed");
+    SMC_TRY(smc_alloc(&r, 1, sizeof *r, err, "diagnosis"));
+    SMC_TRY(smc_alloc(&r->series, ntrain + nhold, sizeof *r->series, err, "diagnosis"));
+    SMC_TRY(copy_runs(train, ntrain, hold, nhold, &runs, err));
+    d.runs = runs;
     r->ntrain = ntrain;
     r->nhold = nhold;
     r->rival = -1;
     r->confidence = "low";
-    diag_ctx d = {.nominal = p, .runs = runs, .ntrain = ntrain, .nhold = nhold, .o = opts};
     for (size_t i = 0; i < ntrain; i++)
         d.ntot += train[i]->n;
-    int rc = diagnose(r, &d, err);
+    rc = diagnose(r, &d, err);
+    r->wall_s = smc_now_s() - t0;
+    if (rc == SMC_OK) {
+        *out = r;
+        r = NULL;
+    }
+done:
     ctx_free(&d, ntrain + nhold);
     free_copies(runs, ntrain + nhold);
-    r->wall_s = smc_now_s() - t0;
-    if (rc) {
-        smc_diagnosis_free(r);
-        return rc;
-    }
-    *out = r;
-    return SMC_OK;
+    smc_diagnosis_free(r);
+    return rc;
+}
+
+smc_diag_opts smc_diag_opts_default(void)
+{
+    return (smc_diag_opts){.starts = 2, .max_iter = 15, .threads = 1, .seed = 0, .no_pairs = 0, .only = NULL,
+                           .log = NULL, .progress_s = 10.0};
 }
 
 void smc_diagnosis_free(smc_diagnosis *d)
