@@ -78,6 +78,11 @@ typedef struct smc_cal_opts {
     const smc_logger *log;
 } smc_cal_opts;
 
+/** One start, seed 0, each stage's own iteration limit (max_iter 0: 200 per
+ * fit, fewer for the SMA law's exploration on thinned paths), nothing fixed
+ * or freed beyond the law's defaults, no logger. */
+smc_cal_opts smc_cal_opts_default(void);
+
 typedef struct smc_calibration {
     smc_params params;  /* the base with the fitted and data values in place */
     size_t npar;

@@ -169,6 +169,9 @@ typedef struct smc_sweep_best_opts {
     size_t top; /* rows to keep (0: 5) */
 } smc_sweep_best_opts;
 
+/** Every row in point order, the first 5 kept (a top of 0 still means 5). */
+smc_sweep_best_opts smc_sweep_best_opts_default(void);
+
 typedef struct smc_sweep_best_stats {
     size_t rows, ok, matched, shown; /* data rows, of status ok, also matching where, written */
 } smc_sweep_best_stats;

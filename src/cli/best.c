@@ -12,7 +12,10 @@ int smc_cli_best_opts(const char *cmd, const char *best, const char *where, cons
     int ex = top ? smc_cli_number(cmd, "--top", top, 1, 1e6, &n) : SMC_EXIT_OK;
     if (!ex && (double)(size_t)n != n)
         ex = smc_cli_usage(cmd, "--top %s is not a whole number", top);
-    *o = (smc_sweep_best_opts){.best = best, .where = where, .top = (size_t)n};
+    *o = smc_sweep_best_opts_default();
+    o->best = best;
+    o->where = where;
+    o->top = (size_t)n;
     return ex;
 }
 

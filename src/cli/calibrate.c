@@ -325,6 +325,7 @@ int smc_cmd_calibrate(int argc, char **argv)
         return SMC_EXIT_RUNTIME;
     }
     smc_logger lg = smc_cli_logger("calibrate", SMC_LOG_WARN);
+    c->opts = smc_cal_opts_default();
     c->opts.log = &lg;
     int rc = parse_args(argc, argv, c);
     if (rc == SMC_EXIT_OK)

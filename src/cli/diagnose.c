@@ -654,7 +654,13 @@ int smc_cmd_diagnose(int argc, char **argv)
         (progress_t && (ex = smc_cli_number("diagnose", "--progress-s", progress_t, 0.1, 3600, &progress))))
         return ex;
     smc_logger lg = {diag_log, (void *)"diagnose", quiet ? SMC_LOG_WARN : SMC_LOG_INFO};
-    smc_diag_opts o = {.starts = (int)starts, .threads = (int)threads, .seed = (unsigned long)seed,
-                       .no_pairs = nopairs != NULL, .only = only, .log = &lg, .progress_s = progress};
+    smc_diag_opts o = smc_diag_opts_default();
+    o.starts = (int)starts;
+    o.threads = (int)threads;
+    o.seed = (unsigned long)seed;
+    o.no_pairs = nopairs != NULL;
+    o.only = only;
+    o.log = &lg;
+    o.progress_s = progress;
     return run_diagnosis(&a, &rf, &o);
 }

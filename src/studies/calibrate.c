@@ -749,3 +749,9 @@ int smc_isobaric_compare_test(const smc_sma_params *p, const smc_isobaric *d, sm
         return smc_isobaric_compare(p, d->stress_mean_MPa, d, out, err);
     return compare_along(p, d->stress_MPa, 1, "at the file's stress column", d, out, err);
 }
+
+smc_cal_opts smc_cal_opts_default(void)
+{
+    return (smc_cal_opts){.starts = 1, .seed = 0, .max_iter = 0, .fix = NULL, .nfix = 0, .free_keys = NULL,
+                          .nfree = 0, .log = NULL};
+}

@@ -307,7 +307,7 @@ done:
     return rc;
 }
 
-static void fit_ctx_free(fit_ctx *c)
+static void fit_ctx_clear(fit_ctx *c)
 {
     free(c->base);
     free(c->cache);
@@ -538,7 +538,7 @@ done:
     if (rc)
         smc_error_set(err, rc, "held-out runs: %s", h.err.msg);
     cd->model_runs += h.runs;
-    fit_ctx_free(&h);
+    fit_ctx_clear(&h);
     return rc;
 }
 
@@ -594,7 +594,7 @@ done:
     cd->model_runs += c.runs;
     cd->wall_s += smc_now_s() - t0;
     log_candidate(d, cd, polish, c.runs, t0);
-    fit_ctx_free(&c);
+    fit_ctx_clear(&c);
 }
 
 double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd)
@@ -607,7 +607,7 @@ double smc_diag_objective(const diag_ctx *d, smc_diag_candidate *cd)
 done:
     cd->model_runs += c.runs;
     cd->wall_s += smc_now_s() - t0;
-    fit_ctx_free(&c);
+    fit_ctx_clear(&c);
     return rc ? NAN : cost;
 }
 
@@ -621,7 +621,7 @@ int smc_diag_predict(const diag_ctx *d, const smc_diag_candidate *cd, size_t nr,
 done:
     if (rc)
         smc_error_set(err, rc, "diagnosis: %s on all runs: %s", cd->name, c.err.msg);
-    fit_ctx_free(&c);
+    fit_ctx_clear(&c);
     return rc;
 }
 
@@ -638,6 +638,6 @@ int smc_diag_jacobian(const diag_ctx *d, const smc_diag_candidate *cd, const int
 done:
     if (rc)
         smc_error_set(err, rc, "diagnosis: %s: %s", cd->name, c.err.msg);
-    fit_ctx_free(&c);
+    fit_ctx_clear(&c);
     return rc;
 }

@@ -371,7 +371,7 @@ static void polish_finalists(const diag_ctx *d, smc_diagnosis *r)
 
 /* ---- the diagnosis ---- */
 
-static void ctx_free(diag_ctx *d, size_t nruns)
+static void ctx_clear(diag_ctx *d, size_t nruns)
 {
     for (size_t i = 0; i < nruns; i++) { /* any of the three may be missing after a failed allocation */
         if (d->y_nom)
@@ -874,7 +874,7 @@ int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain,
         r = NULL;
     }
 done:
-    ctx_free(&d, ntrain + nhold);
+    ctx_clear(&d, ntrain + nhold);
     free_copies(runs, ntrain + nhold);
     smc_diagnosis_free(r);
     return rc;

@@ -9,6 +9,7 @@
 #include "smc/config.h"
 #include "smc/io.h"
 #include "smc/sweep.h"
+#include "util/internal.h"
 
 #define MAX_COLS 256
 #define MAX_CLAUSES 16
@@ -173,7 +174,7 @@ typedef struct {
     char *hbuf;      /* its split copy (names point into it) */
 } table;
 
-static void table_free(table *t)
+static void table_clear(table *t)
 {
     for (size_t i = 0; t->line && i < t->nrows; i++)
         free(t->line[i]);
@@ -195,8 +196,9 @@ static double number(const char *s)
 static int table_row(table *t, char *text, size_t i, size_t status, const char *path, int ln, smc_error *err)
 {
     char *f[MAX_COLS];
-    if (!(t->line[i] = strdup(text)))
-        return smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
+    int rc = smc_strdup(&t->line[i], text, err, "sweep best");
+    if (rc)
+        return rc;
     int n = split_fields(text, f, MAX_COLS);
     if (n != (int)t->ncols)
         return smc_error_set(err, SMC_EPARSE, "%s:%d: %d fields, the header has %zu", path, ln, n, t->ncols);
@@ -209,8 +211,9 @@ static int table_row(table *t, char *text, size_t i, size_t status, const char *
 static int table_header(table *t, char *line, const char *path, size_t *status, smc_error *err)
 {
     t->header = line;
-    if (!(t->hbuf = strdup(line)))
-        return smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
+    int rc = smc_strdup(&t->hbuf, line, err, "sweep best");
+    if (rc)
+        return rc;
     int n = split_fields(t->hbuf, t->names, MAX_COLS);
     if (n < 0)
         return smc_error_set(err, SMC_EPARSE, "%s:1: more than %d columns", path, MAX_COLS);
@@ -229,23 +232,22 @@ static int slurp(const char *path, char **text, smc_error *err)
     if (!f)
         return smc_error_set(err, SMC_EIO, "%s: %s", path, strerror(errno));
     size_t cap = 4096, n = 0, got;
-    char *b = malloc(cap);
-    while (b && (got = fread(b + n, 1, cap - n - 1, f)) > 0)
+    char *b = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&b, cap, 1, err, path));
+    while ((got = fread(b + n, 1, cap - n - 1, f)) > 0)
         if ((n += got) + 1 == cap) {
-            char *nb = realloc(b, cap *= 2);
-            if (!nb)
-                free(b);
-            b = nb;
+            cap *= 2;
+            SMC_TRY(smc_realloc(&b, cap, 1, err, path));
         }
-    int bad = ferror(f);
-    fclose(f);
-    if (!b || bad) {
-        free(b);
-        return smc_error_set(err, b ? SMC_EIO : SMC_ENOMEM, "%s: %s", path, b ? "read failed" : "out of memory");
-    }
+    SMC_CHECK(!ferror(f), err, SMC_EIO, "%s: read failed", path);
     b[n] = '\0';
     *text = b;
-    return SMC_OK;
+    b = NULL;
+done:
+    fclose(f);
+    free(b);
+    return rc;
 }
 
 /* The next line of *at, cut off in place (NULL at the end); *ln counts. */
@@ -265,22 +267,23 @@ static char *next_line(char **at, int *ln)
 static int table_read(const char *path, table *t, smc_error *err)
 {
     size_t status = 0, cap = 1;
-    int ln = 0;
+    int ln = 0, rc = SMC_OK;
+    char *at, *l;
     memset(t, 0, sizeof *t);
-    int rc = slurp(path, &t->text, err);
-    for (const char *c = rc ? "" : t->text; *c; c++)
+    SMC_TRY(slurp(path, &t->text, err));
+    for (const char *c = t->text; *c; c++)
         cap += *c == '\n';
-    char *at = t->text, *l = rc ? NULL : next_line(&at, &ln);
-    if (!rc && !l)
-        rc = smc_error_set(err, SMC_EPARSE, "%s: empty file", path);
-    if (!rc)
-        rc = table_header(t, l, path, &status, err);
-    if (!rc && (!(t->line = calloc(cap, sizeof *t->line)) || !(t->cell = malloc(cap * t->ncols * sizeof *t->cell)) ||
-                !(t->ok = calloc(cap, 1))))
-        rc = smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
-    while (!rc && (l = next_line(&at, &ln)))
+    at = t->text;
+    l = next_line(&at, &ln);
+    SMC_CHECK(l, err, SMC_EPARSE, "%s: empty file", path);
+    SMC_TRY(table_header(t, l, path, &status, err));
+    SMC_TRY(smc_alloc(&t->line, cap, sizeof *t->line, err, "sweep best"));
+    SMC_TRY(smc_alloc(&t->cell, cap * t->ncols, sizeof *t->cell, err, "sweep best"));
+    SMC_TRY(smc_alloc(&t->ok, cap, sizeof *t->ok, err, "sweep best"));
+    while ((l = next_line(&at, &ln)))
         if (*l && *l != '\r')
-            rc = table_row(t, l, t->nrows++, status, path, ln, err);
+            SMC_TRY(table_row(t, l, t->nrows++, status, path, ln, err));
+done:
     return rc;
 }
 
@@ -324,21 +327,19 @@ int smc_sweep_best(const char *path, const smc_sweep_best_opts *o, FILE *out, sm
     query q;
     ranked *r = NULL;
     size_t n = 0;
+    int rc = SMC_OK;
     memset(st, 0, sizeof *st);
-    int rc = table_read(path, &t, err);
-    if (!rc)
-        rc = make_query(o, t.names, t.ncols, path, &q, err);
-    if (!rc && !(r = malloc((t.nrows + 1) * sizeof *r)))
-        rc = smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
-    if (!rc) {
-        select_rows(&t, &q, r, &n, st);
-        st->rows = t.nrows;
-        fprintf(out, "%s\n", t.header);
-        for (; st->shown < n && st->shown < q.top; st->shown++)
-            fprintf(out, "%s\n", t.line[r[st->shown].row]);
-    }
+    SMC_TRY(table_read(path, &t, err)); /* t is freeable even when this fails */
+    SMC_TRY(make_query(o, t.names, t.ncols, path, &q, err));
+    SMC_TRY(smc_alloc(&r, t.nrows + 1, sizeof *r, err, "sweep best"));
+    select_rows(&t, &q, r, &n, st);
+    st->rows = t.nrows;
+    fprintf(out, "%s\n", t.header);
+    for (; st->shown < n && st->shown < q.top; st->shown++)
+        fprintf(out, "%s\n", t.line[r[st->shown].row]);
+done:
     free(r);
-    table_free(&t);
+    table_clear(&t);
     return rc;
 }
 
@@ -360,4 +361,9 @@ int smc_sweep_best_check(const smc_sweep *s, const smc_sweep_best_opts *o, smc_e
                    : make_query(o, names, (size_t)n, "the sweep's sweep.csv", &q, err);
     free(text);
     return rc;
+}
+
+smc_sweep_best_opts smc_sweep_best_opts_default(void)
+{
+    return (smc_sweep_best_opts){.best = NULL, .where = NULL, .top = DEFAULT_TOP};
 }
