@@ -126,6 +126,8 @@ void smc_jac_zero(struct smc_jac *J)
 
 void smc_jac_release(struct smc_jac *J)
 {
+    if (!J)
+        return;
     free(J->ti);
     free(J->tj);
     free(J->rowptr);

@@ -149,6 +149,8 @@ static const col_spec dma_specs[DMA_NSPEC] = {
 
 void smc_dma_free(smc_dma *d)
 {
+    if (!d)
+        return;
     free(d->T_C);
     free(d->storage_MPa);
     free(d->tan_delta);
@@ -235,6 +237,8 @@ static const col_spec iso_specs[ISO_NSPEC] = {
 
 void smc_isobaric_free(smc_isobaric *d)
 {
+    if (!d)
+        return;
     free(d->T_C);
     free(d->strain);
     free(d->stress_MPa);
@@ -349,6 +353,8 @@ static const col_spec dsc_specs[DSC_NSPEC] = {
 
 void smc_dsc_free(smc_dsc *d)
 {
+    if (!d)
+        return;
     free(d->T_C);
     free(d->heat_flow_W_per_g);
     free(d->heating);

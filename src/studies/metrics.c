@@ -102,6 +102,8 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
 
 void smc_metrics_release(smc_metrics *m)
 {
+    if (!m)
+        return;
     free(m->cycle_max_mm);
     free(m->cycle_complete);
     memset(m, 0, sizeof *m);
