@@ -209,7 +209,8 @@ static int sens_run_rows(fit_ctx *c, const sens_cols *s, size_t i, const double 
                            .progress_user = c};
     rc = smc_diag_eval(&q, r, &o, &c->err);
     c->runs++;
-    for (size_t j = 0; !rc && j < c->np; j++) {
+    SMC_TRY(rc);
+    for (size_t j = 0; j < c->np; j++) {
         if (!s->use[j])
             continue;
         for (size_t k = 0; k < n; k++) {
@@ -222,6 +223,7 @@ static int sens_run_rows(fit_ctx *c, const sens_cols *s, size_t i, const double 
         for (size_t k = 0; k < n; k++)
             J[(row0 + k) * c->np + j] = col[k];
     }
+done:
     return rc;
 }
 

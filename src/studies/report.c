@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "smc/io.h"
+#include "util/internal.h"
 
 /* Everything a result file may be written from; one writer signature for all. */
 typedef struct {
@@ -151,20 +152,19 @@ int smc_report_write(const char *dir, const smc_trajectory *tr, const smc_metric
     static const writer_fn fns[NF] = {write_timeseries, write_shapes, write_cycles, write_map, write_summary};
     const report_src src = {tr, mt, info};
     smc_atomic_file *af[NF] = {NULL, NULL, NULL, NULL, NULL};
-    int rc = smc_mkdir_p(dir, err), k;
-    for (k = 0; !rc && k < NF; k++) {
+    int rc = SMC_OK, k;
+    SMC_TRY(smc_mkdir_p(dir, err));
+    for (k = 0; k < NF; k++) {
         char path[SMC_PATH_LEN + 32];
         FILE *fp;
         snprintf(path, sizeof path, "%s/%s", dir, names[k]);
-        rc = smc_atomic_open(path, &af[k], &fp, err);
-        if (!rc) {
-            fns[k](fp, &src);
-            if (ferror(fp))
-                rc = smc_error_set(err, SMC_EIO, "%s: write failed", path);
-        }
+        SMC_TRY(smc_atomic_open(path, &af[k], &fp, err));
+        fns[k](fp, &src);
+        SMC_CHECK(!ferror(fp), err, SMC_EIO, "%s: write failed", path);
     }
-    for (k = 0; !rc && k < NF; k++) /* every file complete on disk before any replaces its old version */
-        rc = smc_atomic_sync(af[k], err);
+    for (k = 0; k < NF; k++) /* every file complete on disk before any replaces its old version */
+        SMC_TRY(smc_atomic_sync(af[k], err));
+done:
     for (k = 0; k < NF; k++) { /* then all renames, or none */
         if (af[k] && !rc)
             rc = smc_atomic_commit(af[k], err);
