@@ -20,9 +20,12 @@
 #include "smc/calibrate.h"
 #include "smc/config.h"
 #include "smc/fit.h"
+#include "smc/diagnose.h"
 #include "smc/instrument.h"
+#include "smc/metrics.h"
 #include "smc/sma.h"
 #include "smc/smp.h"
+#include "smc/sweep.h"
 
 #define DMA_FILE "../shared/data/dma/mm4520_dma_q800_1Hz_3Cmin.csv"
 #define ISO_100 "../shared/data/isobaric/flexinol_isobaric_100MPa.csv"
@@ -869,4 +872,25 @@ Test(calibrate, cli_fix_or_free_of_an_unknown_key_exits_2_with_did_you_mean)
     cr_expect(strstr(err, "--free smp.Tg: not a parameter of the smp calibration; did you mean smp.Tg_C?"), "%s", err);
     free(err);
     cr_expect_not(fx_exists(out));
+}
+
+/* One convention each (issue 20): the options' defaults are explicit, and
+ * every free or clear takes NULL. */
+Test(calibrate, opts_defaults_are_explicit_and_every_clear_accepts_null)
+{
+    smc_cal_opts co = smc_cal_opts_default();
+    cr_assert_eq(co.starts, 1);
+    cr_assert_eq(co.max_iter, 0, "each stage's own limit");
+    cr_assert(co.nfix == 0 && co.nfree == 0 && !co.log);
+    smc_diag_opts dopt = smc_diag_opts_default();
+    cr_assert(dopt.starts == 2 && dopt.max_iter == 15 && dopt.threads == 1 && dopt.progress_s == 10.0);
+    cr_assert(!dopt.no_pairs && !dopt.only && !dopt.log);
+    smc_sweep_best_opts bo = smc_sweep_best_opts_default();
+    cr_assert(bo.top == 5 && !bo.best && !bo.where);
+    smc_calibration_free(NULL);
+    smc_dma_free(NULL);
+    smc_isobaric_free(NULL);
+    smc_dsc_free(NULL);
+    smc_metrics_release(NULL);
+    smc_fit_result_free(NULL);
 }

@@ -1,9 +1,13 @@
 /* Atomic output files, mkdir -p and the CSV table reader. */
 #include <criterion/criterion.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 
 #include "fixtures.h"
 #include "smc/io.h"
+#include "util/internal.h"
 
 static char dir[FX_DIR];
 static void setup(void) { fx_mkdtemp(dir); }
@@ -208,4 +212,33 @@ Test(io, csv_missing_file_is_an_io_error)
     smc_error err = {0, ""};
     cr_assert_eq(smc_csv_read("no/such.csv", need, 2, &t, &err), SMC_EIO);
     cr_assert(strstr(err.msg, "no/such.csv"), "%s", err.msg);
+}
+
+/* ---- allocation helpers (util/internal.h) -------------------------------- */
+
+/* The library's one out-of-memory message: a failed allocation names what it
+ * was for and its size, and leaves the caller's pointer as documented. */
+Test(io, allocation_failure_writes_the_one_out_of_memory_message)
+{
+    smc_error err = {0, ""};
+    double *p = (double *)&err, *q = NULL;
+    cr_assert_eq(smc_alloc(&p, SIZE_MAX / 4, sizeof *p, &err, "section"), SMC_ENOMEM);
+    cr_assert_null(p);
+    cr_assert_eq(err.code, SMC_ENOMEM);
+    cr_assert(!strncmp(err.msg, "section: out of memory (", 24), "%s", err.msg);
+    cr_assert_eq(smc_alloc(&q, 3, sizeof *q, &err, "x"), SMC_OK);
+    cr_assert(q[0] == 0 && q[2] == 0, "smc_alloc zeroes");
+    double *keep = q;
+    cr_assert_eq(smc_realloc(&q, SIZE_MAX / 2, sizeof *q, &err, "grow"), SMC_ENOMEM, "n * size overflows");
+    cr_assert_eq(q, keep, "a failed realloc leaves the pointer");
+    cr_assert(strstr(err.msg, "grow: out of memory"), "%s", err.msg);
+    cr_assert_eq(smc_realloc(&q, 1000, sizeof *q, NULL, "grow"), SMC_OK, "err may be NULL");
+    q[999] = 1;
+    free(q);
+    char *s = NULL;
+    cr_assert_eq(smc_strdup(&s, "abc", NULL, "copy"), SMC_OK);
+    cr_assert_str_eq(s, "abc");
+    free(s);
+    cr_assert_eq(smc_alloc(&q, 0, sizeof *q, NULL, "empty"), SMC_OK, "n == 0 is not a failure");
+    free(q);
 }

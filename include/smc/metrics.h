@@ -43,7 +43,7 @@ typedef struct smc_metrics {
 /** periodic_tol_mm: the stroke change below which the cycle counts as periodic. */
 int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double periodic_tol_mm,
                         smc_metrics *m, smc_error *err);
-/** Free the per-cycle arrays of m and zero it (m itself is the caller's, not NULL). */
+/** Free the per-cycle arrays of m and zero it (m itself is the caller's; NULL is a no-op). */
 void smc_metrics_release(smc_metrics *m);
 
 SMC_VISIBLE_END
