@@ -150,7 +150,7 @@ static int bench_layers(const smc_params *p)
     }
     hot = mt.max_deflection_mm;
     settled = mt.settled_deflection_mm;
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
     smc_trajectory_free(tr);
     printf("accuracy per fibre (section.layer_rule): reference 64 + 64 gauss fibres at rtol 1e-10: hot %.6f mm, "
            "settled %.3e mm\n", hot, settled);
@@ -173,7 +173,7 @@ static int bench_layers(const smc_params *p)
                 printf("%10s %6d %6d %8zu %12.2e %12.2e %8ld %10.1f\n", rule ? "gauss" : "midpoint", nf * wc[j],
                        nf * zc[j], tr->nstates, mt.max_deflection_mm - hot, mt.settled_deflection_mm - settled,
                        tr->stats.steps, 1e3 * med);
-            smc_metrics_release(&mt);
+            smc_metrics_clear(&mt);
             smc_trajectory_free(tr);
         }
     smc_protocol_free(pr);

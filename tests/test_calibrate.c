@@ -101,7 +101,7 @@ Test(calibrate, fit_recovers_exponential_within_standard_errors_and_flags_no_eff
     cr_expect(r.flags[3] & SMC_FIT_NO_EFFECT, "a parameter the residuals ignore must be flagged");
     cr_expect_not(r.identifiable);
     cr_expect(fabs(r.corr[0 * 4 + 1]) <= 1.0 && r.corr[0] == 1.0);
-    smc_fit_result_free(&r);
+    smc_fit_result_clear(&r);
 }
 
 /* The caller's Jacobian (smc_fit_opts.jacobian) for some columns, the rest
@@ -164,7 +164,7 @@ Test(calibrate, fit_takes_the_callers_jacobian_columns_and_differences_for_the_r
     cr_expect_lt(calls[1], calls[0]);
     cr_expect_eq(calls[2], calls[0]);
     for (int m = 0; m < 3; m++)
-        smc_fit_result_free(&r[m]);
+        smc_fit_result_clear(&r[m]);
 }
 
 Test(calibrate, fit_reports_a_parameter_pushed_onto_its_bound)
@@ -180,7 +180,7 @@ Test(calibrate, fit_reports_a_parameter_pushed_onto_its_bound)
     cr_expect(r.flags[1] & SMC_FIT_AT_BOUND, "k = %g should sit on its bound 0.5 (flags %d)", r.x[1], r.flags[1]);
     cr_expect(isnan(r.se[1]));
     cr_expect(r.x[1] <= 0.5);
-    smc_fit_result_free(&r);
+    smc_fit_result_clear(&r);
 }
 
 Test(calibrate, fit_refuses_fewer_points_than_free_parameters)
@@ -193,7 +193,7 @@ Test(calibrate, fit_refuses_fewer_points_than_free_parameters)
     smc_error err = {0, ""};
     cr_expect_eq(smc_fit_run(par, 3, 3, expo_residuals, &e, &o, &r, &err), SMC_EINVAL);
     cr_expect(strstr(err.msg, "3 data points for 3 fitted parameters"), "%s", err.msg);
-    smc_fit_result_free(&r);
+    smc_fit_result_clear(&r);
 }
 
 /* ---- SMP: synthetic DMA ------------------------------------------------------------ */
@@ -236,8 +236,8 @@ static void recover_smp(int mixture)
     cr_expect(c.fit.identifiable);
     cr_expect(fabs(c.params.smp.Tg_C - 45) < 1e-3, "T_g from the tan delta peak: %g", c.params.smp.Tg_C);
     expect_recovered(&c, &truth, 3.0);
-    smc_calibration_free(&c);
-    smc_dma_free(&d);
+    smc_calibration_clear(&c);
+    smc_dma_clear(&d);
 }
 
 Test(calibrate, smp_fit_recovers_synthetic_reuss_law_within_standard_errors)
@@ -268,8 +268,8 @@ Test(calibrate, smp_fit_reports_u_and_Tg_as_not_identifiable_together)
     cr_expect(c.fit.cond > 1e10, "cond %g", c.fit.cond);
     cr_expect(c.fit.flags[0] & SMC_FIT_UNDETERMINED, "smp.u_per_C flags %d", c.fit.flags[0]);
     cr_expect(c.fit.flags[2] & SMC_FIT_UNDETERMINED, "smp.Tg_C flags %d", c.fit.flags[2]);
-    smc_calibration_free(&c);
-    smc_dma_free(&d);
+    smc_calibration_clear(&c);
+    smc_dma_clear(&d);
 }
 
 /* ---- SMP: the shared MM4520 DMA ------------------------------------------------------- */
@@ -300,8 +300,8 @@ Test(calibrate, shared_mm4520_dma_reuss_and_voigt_log10_rms)
     cr_expect(fabs(c[0].params.smp.v_per_C - c[1].params.smp.v_per_C) < 1e-5);
     cr_expect(c[0].params.smp.u_per_C > 1.5 * c[1].params.smp.u_per_C, "the mixtures differ in zeta_g (u)");
     for (int k = 0; k < 2; k++)
-        smc_calibration_free(&c[k]);
-    smc_dma_free(&d);
+        smc_calibration_clear(&c[k]);
+    smc_dma_clear(&d);
 }
 
 /* ---- SMA: synthetic isobaric cycles -------------------------------------------------- */
@@ -354,9 +354,9 @@ Test(calibrate, sma_fit_recovers_synthetic_law_at_two_stresses_within_standard_e
     cr_expect(c.params.sma.H_model == SMC_H_STRESS && c.note[0], "two stress levels: H_cur(sigma), said so");
     cr_expect(c.fit.identifiable, "flags or cond %g", c.fit.cond);
     expect_recovered(&c, &truth, 3.0);
-    smc_calibration_free(&c);
-    smc_isobaric_free(&s[0]);
-    smc_isobaric_free(&s[1]);
+    smc_calibration_clear(&c);
+    smc_isobaric_clear(&s[0]);
+    smc_isobaric_clear(&s[1]);
 }
 
 /* ---- SMA: a varying stress (bias spring) ------------------------------------------------ */
@@ -475,13 +475,13 @@ static void bias_fit(const smc_params *truth, unsigned long seed, recovery *foll
     cr_assert_eq(smc_isobaric_compare_test(&truth->sma, &s, &k, &err), SMC_OK, "%s", err.msg);
     cr_expect(c.fit.rms <= k.rms_strain, "seed %lu: the fit (rms %g) stops short of the true law's %g", seed, c.fit.rms,
               k.rms_strain);
-    smc_calibration_free(&c);
+    smc_calibration_clear(&c);
     m = s;
     m.stress_followed = 0; /* the constant-stress assumption */
     cr_assert_eq(smc_calibrate_sma(truth, &m, 1, NULL, &OPTS, &c, &err), SMC_OK, "%s", err.msg);
     *mean = recovery_of(&c, truth);
-    smc_calibration_free(&c);
-    smc_isobaric_free(&s);
+    smc_calibration_clear(&c);
+    smc_isobaric_clear(&s);
 }
 
 /* Ten bias-spring runs (37 -> 66 MPa) of a known law: the loader follows
@@ -545,8 +545,8 @@ Test(calibrate, constant_stress_path_is_the_constant_model_and_dead_weight_runs_
     free(sig);
     free(a);
     free(b);
-    smc_isobaric_free(&s[0]);
-    smc_isobaric_free(&s[1]);
+    smc_isobaric_clear(&s[0]);
+    smc_isobaric_clear(&s[1]);
 }
 
 /* ---- SMA: the shared Flexinol cycles, fit and cross-prediction --------------------------- */
@@ -591,11 +591,11 @@ Test(calibrate, shared_flexinol_isobaric_fit_and_cross_prediction_100_200MPa, .t
         cr_expect(one[j].fit.rms < 1e-3, "own rms %g", one[j].fit.rms);
         cr_expect(k.rms_strain < 5e-3 && max_temp_error(&k) < 6.0, "cross-prediction rms %g, temperatures %g degC",
                   k.rms_strain, max_temp_error(&k));
-        smc_calibration_free(&one[j]);
+        smc_calibration_clear(&one[j]);
     }
-    smc_calibration_free(&both);
-    smc_isobaric_free(&s[0]);
-    smc_isobaric_free(&s[1]);
+    smc_calibration_clear(&both);
+    smc_isobaric_clear(&s[0]);
+    smc_isobaric_clear(&s[1]);
 }
 
 /* ---- DSC -------------------------------------------------------------------------------- */
@@ -634,7 +634,7 @@ static void expect_dsc_temps(const char *name, int with_heating_col)
     cr_log_info("DSC tangents: A_s %.3f A_f %.3f M_s %.3f M_f %.3f (exact 72 88 66 54)", t.As_C, t.Af_C, t.Ms_C, t.Mf_C);
     cr_expect(fabs(t.As_C - 72) < 0.3 && fabs(t.Af_C - 88) < 0.3, "A_s %g A_f %g", t.As_C, t.Af_C);
     cr_expect(fabs(t.Ms_C - 66) < 0.3 && fabs(t.Mf_C - 54) < 0.3, "M_s %g M_f %g", t.Ms_C, t.Mf_C);
-    smc_dsc_free(&d);
+    smc_dsc_clear(&d);
 }
 
 /* A comparison against a cycle without samples is refused (it divided by
@@ -677,9 +677,9 @@ Test(calibrate, sma_fit_with_dsc_holds_its_zero_stress_temperatures_and_fits_C_f
             cr_expect_eq(c.par[j].role, SMC_CAL_FREE, "%s: one stress level plus a DSC determine C", c.par[j].key);
     cr_log_info("100 MPa + DSC: rms %.3g, C_M %.3g C_A %.3g MPa/degC", c.fit.rms, c.params.sma.CM_MPa_per_C,
                 c.params.sma.CA_MPa_per_C);
-    smc_calibration_free(&c);
-    smc_isobaric_free(&s);
-    smc_dsc_free(&d);
+    smc_calibration_clear(&c);
+    smc_isobaric_clear(&s);
+    smc_dsc_clear(&d);
 }
 
 /* ---- the smc program ----------------------------------------------------------------------- */
@@ -887,10 +887,10 @@ Test(calibrate, opts_defaults_are_explicit_and_every_clear_accepts_null)
     cr_assert(!dopt.no_pairs && !dopt.only && !dopt.log);
     smc_sweep_best_opts bo = smc_sweep_best_opts_default();
     cr_assert(bo.top == 5 && !bo.best && !bo.where);
-    smc_calibration_free(NULL);
-    smc_dma_free(NULL);
-    smc_isobaric_free(NULL);
-    smc_dsc_free(NULL);
-    smc_metrics_release(NULL);
-    smc_fit_result_free(NULL);
+    smc_calibration_clear(NULL);
+    smc_dma_clear(NULL);
+    smc_isobaric_clear(NULL);
+    smc_dsc_clear(NULL);
+    smc_metrics_clear(NULL);
+    smc_fit_result_clear(NULL);
 }

@@ -188,7 +188,7 @@ static double weighted_max(smc_params p, int ne, double rtol, int manual, double
     cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
     double d = mt.max_deflection_mm;
     weighted_roots = tr->stats.root_events;
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
     smc_trajectory_free(tr);
     smc_protocol_free(pr);
     smc_model_free(m);
@@ -291,7 +291,7 @@ Test(effects, fibres_at_a_band_end_leave_it_together, .timeout = 60)
         smc_metrics mt = run_metrics_stats(&p, &st);
         cr_log_info("%s: %ld root events, %ld mode changes", cfg[k], st.root_events, st.mode_changes);
         cr_expect(st.root_events < bound[k], "%s: %ld root events", cfg[k], st.root_events);
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
     }
 }
 
@@ -390,8 +390,8 @@ Test(effects, thermal_expansion_bends_an_off_centre_wire_strip, .timeout = 60)
                 "thermoelastic section %.5f mm", off.max_deflection_mm, on.max_deflection_mm, want);
     cr_expect(fabs(off.max_deflection_mm) < 1e-6);
     cr_expect(fabs(on.max_deflection_mm - want) < 1e-3 * want);
-    smc_metrics_release(&off);
-    smc_metrics_release(&on);
+    smc_metrics_clear(&off);
+    smc_metrics_clear(&on);
 }
 
 /* Thermal expansion must not make the SMA mode logic chatter: the roots and
@@ -422,8 +422,8 @@ Test(effects, thermal_expansion_does_not_make_the_sma_modes_chatter, .timeout = 
     cr_expect(s_on.mode_changes < 3 * s_off.mode_changes);
     cr_expect(fabs(on.cycle_max_mm[1] - on.cycle_max_mm[0]) < 0.01);
     cr_expect(fabs(on.cycle_settled_mm[1] - on.cycle_settled_mm[0]) < 0.01);
-    smc_metrics_release(&off);
-    smc_metrics_release(&on);
+    smc_metrics_clear(&off);
+    smc_metrics_clear(&on);
 }
 
 /* Imperfect bond, shear-lag (Newmark partial interaction): with N = M = 0 in
@@ -467,7 +467,7 @@ static double bond_deflection(smc_params p, double k_N_per_mm2, int ne)
     p.beam.elements = ne;
     smc_metrics mt = run_metrics(&p);
     double w = mt.max_deflection_mm;
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
     return w;
 }
 
@@ -532,7 +532,7 @@ Test(effects, series_bond_is_a_series_spring_in_a_linear_section, .timeout = 60)
             cr_expect(fabs(mt.max_deflection_mm - perfect) < 1e-9 * perfect);
         else
             cr_expect(mt.max_deflection_mm < 0.99 * perfect);
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
     }
 }
 
@@ -619,8 +619,8 @@ Test(effects, measurement_scale_and_offset_act_on_the_observation, .timeout = 60
     smc_metrics b = run_metrics(&p);
     cr_log_info("settled: true %.4f mm, observed %.4f mm", a.settled_deflection_mm, b.settled_deflection_mm);
     cr_expect(fabs(b.settled_deflection_mm - (1.05 * a.settled_deflection_mm + 0.3)) < 1e-3);
-    smc_metrics_release(&a);
-    smc_metrics_release(&b);
+    smc_metrics_clear(&a);
+    smc_metrics_clear(&b);
 }
 
 /* Maxwell branch after a strain step d_eps at fixed temperature: the residual
@@ -679,9 +679,9 @@ Test(effects, viscoelastic_overstress_tolerance_is_a_strains, .timeout = 60)
     cr_expect(ve.err_fails < 1.5 * el.err_fails);
     cr_expect(fabs(b.max_deflection_mm - c.max_deflection_mm) < 1e-4);
     cr_expect(fabs(b.settled_deflection_mm - c.settled_deflection_mm) < 5e-4);
-    smc_metrics_release(&a);
-    smc_metrics_release(&b);
-    smc_metrics_release(&c);
+    smc_metrics_clear(&a);
+    smc_metrics_clear(&b);
+    smc_metrics_clear(&c);
 }
 
 /* WLF shift: a_T(T_g) = 1 and a_T(T_g + 10 K) = 10^(-C1 10/(C2 + 10)) (1e-12). */
@@ -728,7 +728,7 @@ Test(effects, viscoelastic_cycle_depends_on_the_rate, .timeout = 60)
             p.solver.atol = v ? 1e-9 : 1e-8;
             smc_metrics mt = run_metrics(&p);
             settled[v][k] = mt.settled_deflection_mm;
-            smc_metrics_release(&mt);
+            smc_metrics_clear(&mt);
         }
     cr_log_info("settled deflection, 60 s / 6 s cycles: elastic %.6f / %.6f mm, viscoelastic %.6f / %.6f mm",
                 settled[0][0], settled[0][1], settled[1][0], settled[1][1]);
@@ -796,8 +796,8 @@ Test(effects, paper_cycle_on_the_ground_is_lower, .timeout = 120)
                 a.max_deflection_mm, a.settled_deflection_mm, b.max_deflection_mm, b.settled_deflection_mm);
     cr_expect(fabs(b.max_deflection_mm - GROUND_MAX_MM) < GROUND_TOL_MM, "max %.6f", b.max_deflection_mm);
     cr_expect(fabs(b.settled_deflection_mm - GROUND_SETTLED_MM) < GROUND_TOL_MM, "settled %.6f", b.settled_deflection_mm);
-    smc_metrics_release(&a);
-    smc_metrics_release(&b);
+    smc_metrics_clear(&a);
+    smc_metrics_clear(&b);
 }
 
 /* Apply "k=v k=v" assignments. */
@@ -827,7 +827,7 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
         cr_assert_eq(smc_config_finish(&p, &e), SMC_OK, "%s: %s", t[i].name, e.msg);
         smc_metrics mt = run_metrics(&p);
         cr_log_info("%-20s max %.4f settled %.4f mm", t[i].name, mt.max_deflection_mm, mt.settled_deflection_mm);
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
         /* combined: everything on, except the stress-free switch (it removes a
          * mechanism rather than adding one) and ground contact (its penalty on
          * 16 elements with heat transfer costs minutes; it is combined with
@@ -844,7 +844,7 @@ Test(effects, every_effect_runs_alone_and_combined, .timeout = 240)
     smc_metrics mt = run_metrics(&p);
     cr_log_info("all effects together: max %.6f settled %.6f mm", mt.max_deflection_mm, mt.settled_deflection_mm);
     cr_expect(isfinite(mt.max_deflection_mm) && mt.max_deflection_mm > 0);
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
 }
 
 /* Independent reference for a temperature cycle of the unloaded pin-roller
@@ -983,8 +983,8 @@ Test(effects, minor_loop_when_heating_stops_before_Af, .timeout = 60)
     cr_expect(fabs(full.settled_deflection_mm - fend) < MINOR_TOL_MM, "full cycle settled vs the section reference");
     cr_expect(fabs(part.max_deflection_mm - MINOR_MAX_MM) < MINOR_TOL_MM, "max %.6f", part.max_deflection_mm);
     cr_expect(fabs(part.settled_deflection_mm - MINOR_SETTLED_MM) < MINOR_TOL_MM, "settled %.6f", part.settled_deflection_mm);
-    smc_metrics_release(&full);
-    smc_metrics_release(&part);
+    smc_metrics_clear(&full);
+    smc_metrics_clear(&part);
 }
 
 /* Independent reference for ground contact: a heavy strip (weight w per

@@ -57,7 +57,7 @@ static double check(smc_params *p, const char *name)
                 worst = fmax(worst, fabs(an - fd) / colmax);
         }
     }
-    smc_jac_release(&J);
+    smc_jac_clear(&J);
     free(y);
     free(yp);
     free(Fp);

@@ -246,7 +246,7 @@ static void sparse_jacobian(fixture *fx, double a, double b, double *Jd, int *nn
         for (size_t k = J.rowptr[i]; k < J.rowptr[i + 1]; k++)
             Jd[i * n + J.col[k]] = J.val[k];
     *nnz_out = (int)J.nnz;
-    smc_jac_release(&J);
+    smc_jac_clear(&J);
     free(y0);
     free(z);
 }

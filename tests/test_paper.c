@@ -60,7 +60,7 @@ static run simulate(const smc_params *p)
 
 static void release(run *r)
 {
-    smc_metrics_release(&r->mt);
+    smc_metrics_clear(&r->mt);
     smc_trajectory_free(r->tr);
 }
 

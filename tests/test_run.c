@@ -86,7 +86,7 @@ Test(run, table_protocol_matches_the_ramp_it_samples, .timeout = 60)
         cr_assert_eq(smc_metrics_compute(tr, pr, p.cycles.periodic_tol_mm, &mt, &e), SMC_OK);
         res[k][0] = mt.max_deflection_mm;
         res[k][1] = mt.settled_deflection_mm;
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
         smc_trajectory_free(tr);
         smc_protocol_free(pr);
         smc_model_free(m);

@@ -63,7 +63,7 @@ static run simulate(const smc_params *p0) { return simulate_rtol(p0, 0); }
 
 static void release(run *r)
 {
-    smc_metrics_release(&r->mt);
+    smc_metrics_clear(&r->mt);
     smc_trajectory_free(r->tr);
 }
 
@@ -418,7 +418,7 @@ Test(thermal, gauss_wire_cells_keep_xi_in_range_in_the_paper_experiment, .timeou
         cr_expect_geq(lo, -1e-6, "%d cells: xi %.3e", cells[k], lo);
         cr_expect_lt(fabs(mt.max_deflection_mm - hot), 1e-3, "%d cells: hot %.6f vs %.6f mm", cells[k],
                      mt.max_deflection_mm, hot);
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
         smc_trajectory_free(tr);
         smc_protocol_free(pr);
         smc_model_free(m);

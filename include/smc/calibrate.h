@@ -105,7 +105,7 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
 
 /** Free the buffers c owns (fit result, model) and NULL them; c itself is the
  * caller's (NULL is a no-op).  Safe to call again. */
-void smc_calibration_free(smc_calibration *c);
+void smc_calibration_clear(smc_calibration *c);
 
 /** Strain along a temperature path at constant stress, relative to the
  * hottest row (the isobaric model above).  strain has n entries. */

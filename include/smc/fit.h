@@ -111,12 +111,12 @@ typedef struct smc_fit_result {
 /** Fit np parameters to n residuals.  Fails (SMC_EINVAL) on bad bounds or
  * starts, n <= number of free parameters, or a start the function refuses;
  * SMC_ESOLVER when no run produced finite residuals.  res is owned by the
- * caller: release with smc_fit_result_free (also after a failure). */
+ * caller: release with smc_fit_result_clear (also after a failure). */
 int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, void *user,
                 const smc_fit_opts *opts, smc_fit_result *res, smc_error *err);
 
 /** Free the arrays res holds and zero it (res itself is the caller's; NULL is a no-op). */
-void smc_fit_result_free(smc_fit_result *res);
+void smc_fit_result_clear(smc_fit_result *res);
 
 /** "at bound, se > |value|" etc. for flags (empty for none). */
 void smc_fit_flags_text(int flags, char *buf, size_t len);

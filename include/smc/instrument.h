@@ -76,22 +76,22 @@ typedef struct smc_dsc {
     int *line;
 } smc_dsc;
 
-/** Each reader fills *d (release with the matching _free, also after a
+/** Each reader fills *d (release with the matching _clear, also after a
  * failure) or fails with SMC_EPARSE / SMC_EINVAL (bad content), SMC_EIO or
  * SMC_ENOMEM.  This one reads a DMA sweep (at least 3 rows). */
 int smc_dma_read(const char *path, smc_dma *d, smc_error *err);
 /** Free d's arrays and zero d->n (d itself is the caller's; NULL is a no-op); safe to repeat. */
-void smc_dma_free(smc_dma *d);
+void smc_dma_clear(smc_dma *d);
 /** Read an isobaric cycle, as smc_dma_read; also sets stress_mean_MPa,
  * stress_min_MPa, stress_max_MPa, stress_followed, turn and heating_first. */
 int smc_isobaric_read(const char *path, smc_isobaric *d, smc_error *err);
 /** Free d's arrays and zero d->n (d itself is the caller's; NULL is a no-op); safe to repeat. */
-void smc_isobaric_free(smc_isobaric *d);
+void smc_isobaric_clear(smc_isobaric *d);
 /** Read a DSC heating and cooling run, as smc_dma_read; heating is taken from
  * the column or from the temperature trend. */
 int smc_dsc_read(const char *path, smc_dsc *d, smc_error *err);
 /** Free d's arrays and zero d->n (d itself is the caller's; NULL is a no-op); safe to repeat. */
-void smc_dsc_free(smc_dsc *d);
+void smc_dsc_clear(smc_dsc *d);
 
 /** Temperature of the tan-delta maximum (parabola through the peak row and
  * its neighbours) and the peak value.  SMC_EINVAL without tan delta. */

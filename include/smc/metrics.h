@@ -44,7 +44,7 @@ typedef struct smc_metrics {
 int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double periodic_tol_mm,
                         smc_metrics *m, smc_error *err);
 /** Free the per-cycle arrays of m and zero it (m itself is the caller's; NULL is a no-op). */
-void smc_metrics_release(smc_metrics *m);
+void smc_metrics_clear(smc_metrics *m);
 
 SMC_VISIBLE_END
 

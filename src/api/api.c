@@ -86,7 +86,7 @@ static int same_params(const smc_params *p, const smc_params *q)
 static void drop_result(smc_actuator *a)
 {
     smc_trajectory_free(a->tr);
-    smc_metrics_release(&a->mt);
+    smc_metrics_clear(&a->mt);
     a->tr = NULL;
     a->stale = 0;
 }
@@ -324,7 +324,7 @@ int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc
     if (rc) {
         smc_protocol_free(pr);
         smc_trajectory_free(tr);
-        smc_metrics_release(&mt);
+        smc_metrics_clear(&mt);
         return rc;
     }
     drop_result(a);

@@ -273,9 +273,9 @@ static int calibrate_smp(cal_args *c)
     for (int k = 0; rc == SMC_OK && k < 2; k++)
         rc = smc_calibrate_smp(&c->base, &d, k == 0 ? SMC_MIX_REUSS : SMC_MIX_VOIGT, &c->opts, &fits[k], &err);
     int ex = rc ? fail(&err, rc) : finish(c, &r, print_smp);
-    smc_calibration_free(&fits[0]);
-    smc_calibration_free(&fits[1]);
-    smc_dma_free(&d);
+    smc_calibration_clear(&fits[0]);
+    smc_calibration_clear(&fits[1]);
+    smc_dma_clear(&d);
     return ex;
 }
 
@@ -310,10 +310,10 @@ static int calibrate_sma(cal_args *c)
     for (size_t j = 0; rc == SMC_OK && j < c->niso; j++)
         rc = smc_isobaric_compare_test(&fit.params.sma, &sets[j], &cmp[j], &err);
     int ex = rc ? fail(&err, rc) : finish(c, &r, print_sma);
-    smc_calibration_free(&fit);
+    smc_calibration_clear(&fit);
     for (size_t j = 0; j < c->niso; j++)
-        smc_isobaric_free(&sets[j]);
-    smc_dsc_free(&dsc);
+        smc_isobaric_clear(&sets[j]);
+    smc_dsc_clear(&dsc);
     return ex;
 }
 

@@ -333,7 +333,7 @@ static int run_with_compare(const smc_cli_args *a, const mtest *test, const mopt
         rc = smc_cli_fail(a->cmd, &err, smc_cli_exit_code(st));
     else if ((rc = run_test(a, test, o, p)) == SMC_EXIT_OK)
         rc = run_compare(a->cmd, p, o, &d);
-    smc_isobaric_free(&d);
+    smc_isobaric_clear(&d);
     return rc;
 }
 

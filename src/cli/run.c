@@ -207,7 +207,7 @@ static int simulate(const run_job *j, const char *ini)
         plot(j->out, j->p, pr, tr, j->cycle_plot);
         print_results(j, tr, &mt);
     }
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
     smc_trajectory_free(tr);
     smc_protocol_free(pr);
     return ex;

@@ -124,7 +124,7 @@ void smc_jac_zero(struct smc_jac *J)
     memset(J->val, 0, J->nnz * sizeof *J->val);
 }
 
-void smc_jac_release(struct smc_jac *J)
+void smc_jac_clear(struct smc_jac *J)
 {
     if (!J)
         return;

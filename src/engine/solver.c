@@ -143,7 +143,7 @@ static void ws_free(ws *w)
     free(w->last);
     free(w->last_gen);
     free(w->zero);
-    smc_jac_release(&w->J);
+    smc_jac_clear(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
 }

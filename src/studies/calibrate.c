@@ -169,7 +169,7 @@ static int check_count(const smc_calibration *c, size_t n, const char *what, smc
 static int cal_run(smc_calibration *c, cal_ctx *k, const smc_cal_opts *o, smc_error *err)
 {
     smc_fit_param fp[SMC_CAL_MAX_PARAMS];
-    smc_calibration_free(c);
+    smc_calibration_clear(c);
     for (size_t j = 0; j < c->npar; j++)
         fp[j] = (smc_fit_param){c->par[j].key, c->par[j].value, c->par[j].lo, c->par[j].hi,
                                 c->par[j].role != SMC_CAL_FREE, c->par[j].log_scale, c->par[j].spread,
@@ -191,11 +191,11 @@ done:
     return rc;
 }
 
-void smc_calibration_free(smc_calibration *c)
+void smc_calibration_clear(smc_calibration *c)
 {
     if (!c)
         return;
-    smc_fit_result_free(&c->fit);
+    smc_fit_result_clear(&c->fit);
     free(c->model);
     c->model = NULL;
 }
@@ -604,7 +604,7 @@ static int polish(smc_calibration *c, cal_ctx *k, size_t ncand, const double *ca
             c->par[j].value = cand[i * c->npar + j];
         int r = cal_run(c, k, &one, err);
         if (r == SMC_OK && (!have || c->fit.rss < best.fit.rss)) {
-            smc_calibration_free(&best);
+            smc_calibration_clear(&best);
             best = *c; /* takes over the result's buffers */
             memset(&c->fit, 0, sizeof c->fit);
             c->model = NULL;
@@ -615,7 +615,7 @@ static int polish(smc_calibration *c, cal_ctx *k, size_t ncand, const double *ca
         }
     }
     if (have) {
-        smc_calibration_free(c);
+        smc_calibration_clear(c);
         *c = best;
     }
     return rc;
@@ -672,7 +672,7 @@ static int sma_fit(smc_calibration *c, const smc_isobaric *sets, size_t nsets, c
         SMC_TRY(cal_run(c, &k2, o, err));
 done:
     for (size_t j = 0; j < nsets; j++)
-        smc_isobaric_free(&thin[j]);
+        smc_isobaric_clear(&thin[j]);
     free(obs);
     free(obst);
     return rc;

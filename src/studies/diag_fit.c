@@ -409,7 +409,7 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
     SMC_TRY(smc_fit_run(par, cd->np, c->d->ntot + c->nprior, fit_residual, c, &fo, &res, &c->err));
     store_fit(cd, &res);
 done:
-    smc_fit_result_free(&res);
+    smc_fit_result_clear(&res);
     return rc;
 }
 

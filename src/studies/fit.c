@@ -509,7 +509,7 @@ static int alloc_result(smc_fit_result *res, size_t np, size_t n, size_t nfree)
     return 0;
 }
 
-void smc_fit_result_free(smc_fit_result *res)
+void smc_fit_result_clear(smc_fit_result *res)
 {
     if (!res)
         return;

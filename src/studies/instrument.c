@@ -147,7 +147,7 @@ static const col_spec dma_specs[DMA_NSPEC] = {
     {"time", {"time_s", "time_min"}, "time_s or time_min", 0, 1},
 };
 
-void smc_dma_free(smc_dma *d)
+void smc_dma_clear(smc_dma *d)
 {
     if (!d)
         return;
@@ -235,7 +235,7 @@ static const col_spec iso_specs[ISO_NSPEC] = {
     {"time", {"time_s", "time_min"}, "time_s or time_min", 0, 1},
 };
 
-void smc_isobaric_free(smc_isobaric *d)
+void smc_isobaric_clear(smc_isobaric *d)
 {
     if (!d)
         return;
@@ -351,7 +351,7 @@ static const col_spec dsc_specs[DSC_NSPEC] = {
     {"time", {"time_s", "time_min"}, "time_s or time_min", 0, 1},
 };
 
-void smc_dsc_free(smc_dsc *d)
+void smc_dsc_clear(smc_dsc *d)
 {
     if (!d)
         return;

@@ -100,7 +100,7 @@ int smc_metrics_compute(const smc_trajectory *tr, const smc_protocol *pr, double
     return SMC_OK;
 }
 
-void smc_metrics_release(smc_metrics *m)
+void smc_metrics_clear(smc_metrics *m)
 {
     if (!m)
         return;

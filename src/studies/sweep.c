@@ -542,7 +542,7 @@ void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_r
         limit_cycle(&mt, &r->limit);
         r->wall_s = tr->stats.wall_s;
     }
-    smc_metrics_release(&mt);
+    smc_metrics_clear(&mt);
     smc_trajectory_free(tr);
     smc_model_free(m);
     smc_protocol_free(pr);

@@ -46,7 +46,7 @@ static void dma(void)
         rc = smc_dma_tan_delta_peak(&d, &T, &peak, &err);
         fz_check_status(rc, err.msg, sizeof err.msg);
     }
-    smc_dma_free(&d);
+    smc_dma_clear(&d);
 }
 
 static void isobaric(void)
@@ -65,7 +65,7 @@ static void isobaric(void)
         rc = smc_tangent_temps_cycle(d.T_C, d.strain, d.n, d.turn, d.heating_first, &t, &err);
         fz_check_status(rc, err.msg, sizeof err.msg);
     }
-    smc_isobaric_free(&d);
+    smc_isobaric_clear(&d);
 }
 
 static void dsc(void)
@@ -83,7 +83,7 @@ static void dsc(void)
         rc = smc_dsc_temps(&d, &t, &err);
         fz_check_status(rc, err.msg, sizeof err.msg);
     }
-    smc_dsc_free(&d);
+    smc_dsc_clear(&d);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
