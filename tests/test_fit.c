@@ -99,7 +99,7 @@ Test(fit, straight_line_matches_the_closed_form_least_squares)
     cr_expect(r.identifiable && r.flags[0] == 0 && r.flags[1] == 0 && isfinite(r.cond), "flags %d %d cond %g",
               r.flags[0], r.flags[1], r.cond);
     cr_expect(r.starts == 1 && r.converged == 1 && r.best_start == 0 && r.iterations >= 1);
-    smc_fit_result_free(&r);
+    smc_fit_result_clear(&r);
 }
 
 /* ---- a log-scaled time constant from far away ---------------------------------- */
@@ -151,8 +151,8 @@ Test(fit, log_scaled_time_constant_is_found_from_a_far_start)
     for (size_t c = 1; c < r[0].ncand; c++)
         cr_expect_geq(r[0].cand_rss[c], r[0].cand_rss[c - 1], "kept solutions not best first at %zu", c);
     cr_expect(r[0].x[0] == r[1].x[0] && r[0].x[1] == r[1].x[1] && r[0].rss == r[1].rss, "the same seed, another fit");
-    smc_fit_result_free(&r[0]);
-    smc_fit_result_free(&r[1]);
+    smc_fit_result_clear(&r[0]);
+    smc_fit_result_clear(&r[1]);
 }
 
 /* ---- parameters only their sum determines -------------------------------------- */
@@ -195,7 +195,7 @@ Test(fit, parameters_seen_only_as_a_sum_are_undetermined)
                   r.flags[j], r.se[j]);
     cr_expect_not(r.identifiable);
     cr_expect(!(r.cond <= 1e10), "cond %g of a rank-1 problem", r.cond);
-    smc_fit_result_free(&r);
+    smc_fit_result_clear(&r);
 }
 
 /* ---- refused inputs -------------------------------------------------------------- */
@@ -253,7 +253,7 @@ Test(fit, bad_inputs_are_refused_with_a_message)
         cr_expect_eq(smc_fit_run(par, 3, cases[k].n, cases[k].fn, &d, &o, &r, &err), SMC_EINVAL, "case %zu: %s", k,
                      err.msg);
         cr_expect(strstr(err.msg, cases[k].expect), "case %zu: '%s' lacks '%s'", k, err.msg, cases[k].expect);
-        smc_fit_result_free(&r);
+        smc_fit_result_clear(&r);
     }
-    smc_fit_result_free(NULL);
+    smc_fit_result_clear(NULL);
 }

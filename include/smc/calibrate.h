@@ -78,6 +78,11 @@ typedef struct smc_cal_opts {
     const smc_logger *log;
 } smc_cal_opts;
 
+/** One start, seed 0, each stage's own iteration limit (max_iter 0: 200 per
+ * fit, fewer for the SMA law's exploration on thinned paths), nothing fixed
+ * or freed beyond the law's defaults, no logger. */
+smc_cal_opts smc_cal_opts_default(void);
+
 typedef struct smc_calibration {
     smc_params params;  /* the base with the fitted and data values in place */
     size_t npar;
@@ -99,8 +104,8 @@ int smc_calibrate_sma(const smc_params *base, const smc_isobaric *sets, size_t n
                       smc_error *err);
 
 /** Free the buffers c owns (fit result, model) and NULL them; c itself is the
- * caller's and must not be NULL.  Safe to call again. */
-void smc_calibration_free(smc_calibration *c);
+ * caller's (NULL is a no-op).  Safe to call again. */
+void smc_calibration_clear(smc_calibration *c);
 
 /** Strain along a temperature path at constant stress, relative to the
  * hottest row (the isobaric model above).  strain has n entries. */

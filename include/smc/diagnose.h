@@ -195,6 +195,12 @@ typedef struct smc_diag_opts {
     double progress_s;       /* while a candidate runs, a line on log at least this often (0: 10 s; < 0: none) */
 } smc_diag_opts;
 
+/** The options smc_diagnose uses for opts == NULL: 2 starts, 15 iterations
+ * per fit, 1 thread, seed 0, pairs tried, every candidate, no logger, a
+ * progress line every 10 s.  (A 0 in starts, max_iter, threads or
+ * progress_s still means that default.) */
+smc_diag_opts smc_diag_opts_default(void);
+
 /** Diagnose the gap of the nominal model p on the training runs (ntrain >= 1),
  * and check the winner on the held-out runs (nhold >= 0). */
 int smc_diagnose(const smc_params *p, smc_measured *const *train, size_t ntrain, smc_measured *const *hold,

@@ -274,9 +274,9 @@ static int calibrate_smp(cal_args *c)
     for (int k = 0; rc == SMC_OK && k < 2; k++)
         rc = smc_calibrate_smp(&c->base, &d, k == 0 ? SMC_MIX_REUSS : SMC_MIX_VOIGT, &c->opts, &fits[k], &err);
     int ex = rc ? fail(&err, rc) : finish(c, &r, print_smp);
-    smc_calibration_free(&fits[0]);
-    smc_calibration_free(&fits[1]);
-    smc_dma_free(&d);
+    smc_calibration_clear(&fits[0]);
+    smc_calibration_clear(&fits[1]);
+    smc_dma_clear(&d);
     return ex;
 }
 
@@ -311,10 +311,10 @@ static int calibrate_sma(cal_args *c)
     for (size_t j = 0; rc == SMC_OK && j < c->niso; j++)
         rc = smc_isobaric_compare_test(&fit.params.sma, &sets[j], &cmp[j], &err);
     int ex = rc ? fail(&err, rc) : finish(c, &r, print_sma);
-    smc_calibration_free(&fit);
+    smc_calibration_clear(&fit);
     for (size_t j = 0; j < c->niso; j++)
-        smc_isobaric_free(&sets[j]);
-    smc_dsc_free(&dsc);
+        smc_isobaric_clear(&sets[j]);
+    smc_dsc_clear(&dsc);
     return ex;
 }
 
@@ -326,6 +326,7 @@ int smc_cmd_calibrate(int argc, char **argv)
         return SMC_EXIT_RUNTIME;
     }
     smc_logger lg = smc_cli_logger("calibrate", SMC_LOG_WARN);
+    c->opts = smc_cal_opts_default();
     c->opts.log = &lg;
     int rc = parse_args(argc, argv, c);
     if (rc == SMC_EXIT_OK)

@@ -45,7 +45,7 @@ void smc_solver_ws_free(smc_solver_ws *w)
     free(w->F0);
     free(w->F1);
     smc_sens_free(w->sens);
-    smc_jac_release(&w->J);
+    smc_jac_clear(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
 }
