@@ -227,7 +227,7 @@ static void hot_strip(const smc_params *p, double *EI, double *kn, double *w)
  * distributed load, which is refused below it.  The switch and the manual
  * load agree to 1e-9 mm (the switch's weight is the fibres' sum).  (The
  * 64-element run stopped with "mode switches chatter" at M_f before the two
- * band-end rules of model.c: 593 fibres reached M_f one restart each; either
+ * band-end rules of model_modes.c: 593 fibres reached M_f one restart each; either
  * rule alone lets it through at the default rtol, and rtol 1e-10 needs the
  * reverse branch's end at xi = XI_PIN.) */
 Test(effects, self_weight_hot_deflection_converges_to_the_elastica, .timeout = 240)

@@ -377,7 +377,7 @@ static void lowest_xi(void *user, const smc_model *m, double t, const double *y,
  * (section.layer_rule = gauss) against 16 at rtol 1e-8: xi of every fibre
  * stays >= -1e-6 at every sample, the hot deflection within 1e-3 mm (measured
  * 3e-9 mm).  Before fibres had to turn between the branches through the
- * elastic state (src/engine/model.c decide_sma), a fibre that left the reverse band
+ * elastic state (src/engine/model_modes.c decide_sma), a fibre that left the reverse band
  * at A_f with xi = 0.025 went forward with xi' < 0: xi -0.078 (2 cells) and
  * -0.062 with a 27.56 mm hot deflection (4 cells).  20 midpoint wire layers
  * (the registry's) are logged beside (measured 0.030 mm off). */

@@ -126,7 +126,7 @@ static int alloc_thermal(smc_model *m, smc_error *err)
     return SMC_OK;
 }
 
-/* Effects that change the section or the loads once (smc/effects.h lists them). */
+/* Effects that change the section or the loads once (engine/effects.h lists them). */
 static void apply_static_effects(smc_model *m)
 {
     const smc_params *p = &m->p;

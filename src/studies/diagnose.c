@@ -18,7 +18,7 @@
 #define DRIFT_STROKE 0.05    /* a cycle-to-cycle change of the data's peak above this fraction of the stroke */
 
 /* Fit ranges: what an effect's parameters plausibly are in a printed strip
- * (sources in smc/effects.h).  wire_offset and strip_thickness are
+ * (sources in engine/effects.h).  wire_offset and strip_thickness are
  * fabrication tolerances of the nominal geometry, not switches. */
 static const smc_diag_candidate_info table[] = {
     {"self_weight", "", {{0}}, 0, 0, 0, 1},    /* pin-roller under its weight, 16 elements */
