@@ -289,6 +289,15 @@ Test(effects, fibres_at_a_band_end_leave_it_together, .timeout = 60)
     const long bound[2] = {38, 51};
     for (int k = 0; k < 2; k++) {
         smc_params p = load(cfg[k]);
+        /* 20 midpoint wire layers (and 24 SMP cells), the section this rule
+         * was made for: each layer reaches its band end on its own.  The
+         * shipped 2 gauss wire cells have 4 fibres, where batching changes
+         * nothing (12 / 16 events with and without it), so the mutant
+         * no-band-end-batching would go unseen; here 25 / 34 against 56 / 94
+         * without the batching. */
+        p.section.sma_cells = 20;
+        p.section.smp_thickness_cells = 24;
+        p.section.layer_rule = SMC_LAYER_MIDPOINT;
         smc_solver_stats st;
         smc_metrics mt = run_metrics_stats(&p, &st);
         cr_log_info("%s: %ld root events, %ld mode changes", cfg[k], st.root_events, st.mode_changes);
