@@ -21,7 +21,7 @@ public_layer() {
     case $1 in
     common | version | params | config | io) echo util ;;
     sma | smp | protocol | trajectory | effects) echo engine ;;
-    metrics | measured | instrument | fit | calibrate | diagnose | sweep | report | warn) echo studies ;;
+    metrics | measured | instrument | fit | calibrate | diagnose | sweep | report | warn | simulate) echo studies ;;
     api) echo api ;;
     *) echo unknown ;;
     esac

@@ -114,11 +114,15 @@ const char *smc_param_doc(size_t i);
 int smc_actuator_run(smc_actuator *a, smc_error *err);
 
 /** smc_actuator_run with IDAS forward sensitivities with respect to ns
- *  double parameters (offsetof(smc_params, ...), of a kind other than
- *  SMC_SENS_NONE: smc_model_param_sens_kind; SMC_EINVAL otherwise);
- *  smc_actuator_metric_sens then gives the metrics' derivatives.  Used by
- *  smc_actuator_gradient. */
-int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err);
+ *  double parameters by registry key ("smp.Tg_C", "geometry.thickness_mm"):
+ *  the law constants, geometry, wire layout, densities, thermal network and
+ *  drive amplitudes; smc_actuator_metric_sens then gives the metrics'
+ *  derivatives.  Used by smc_actuator_gradient, which also takes the keys
+ *  no sensitivity can carry (by differences).
+ *  @return as smc_actuator_run; SMC_EKEY (unknown key), SMC_EINVAL (not a
+ *          double key, or one no sensitivity can carry: the numerics, the
+ *          drive's durations, the measurement chain) */
+int smc_actuator_run_sens(smc_actuator *a, const char *const *keys, size_t ns, smc_error *err);
 
 /** d metric / d parameter (ns values, in the order of the last
  *  smc_actuator_run_sens) for max_deflection_mm, settled_deflection_mm,

@@ -1,5 +1,5 @@
-/* Embedding API (smc/api.h): an actuator object over the registry, the
- * model, the solver and the metrics. */
+/* Embedding API (smc/api.h): an actuator object over the registry and the
+ * simulation driver (smc/simulate.h). */
 #include "smc/api.h"
 
 #include <math.h>
@@ -13,15 +13,12 @@
 #include "util/config_suggest.h"
 #include "util/internal.h"
 #include "smc/config.h"
-#include "smc/metrics.h"
-#include "engine/model.h"
-#include "engine/solver.h"
+#include "smc/simulate.h"
 
 struct smc_actuator {
     smc_params p;
     smc_logger log;
-    smc_trajectory *tr; /* last run, NULL before */
-    smc_metrics mt;
+    smc_result *res; /* last run, NULL before */
     double wall_s;
     size_t kmax, klast_max; /* samples of the max deflection, overall and in the last cycle */
     smc_params run_p;       /* the parameters of the run of tr */
@@ -85,30 +82,28 @@ static int same_params(const smc_params *p, const smc_params *q)
 
 static void drop_result(smc_actuator *a)
 {
-    smc_trajectory_free(a->tr);
-    smc_metrics_release(&a->mt);
-    a->tr = NULL;
+    smc_result_free(a->res);
+    a->res = NULL;
     a->stale = 0;
 }
 
 void smc_actuator_adopt_result(smc_actuator *a, smc_actuator *from)
 {
-    smc_trajectory *tr = from->tr;
-    if (!tr)
+    smc_result *res = from->res;
+    if (!res)
         return;
     drop_result(a);
+    smc_trajectory *tr = res->trajectory;
     free(tr->ddefl_dp); /* the sensitivities of from's keys, not of a's request */
     tr->ddefl_dp = NULL;
     tr->nsens = 0;
-    a->tr = tr;
-    a->mt = from->mt;
+    a->res = res;
     a->wall_s = from->wall_s;
     a->kmax = from->kmax;
     a->klast_max = from->klast_max;
     a->run_p = from->run_p;
     a->stale = !same_params(&a->p, &a->run_p);
-    from->tr = NULL;
-    memset(&from->mt, 0, sizeof from->mt);
+    from->res = NULL;
 }
 
 void smc_actuator_free(smc_actuator *a)
@@ -145,7 +140,7 @@ static const smc_param_info *find(const char *key, smc_error *err)
 static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text, smc_error *err)
 {
     int rc = smc_param_set_text(&a->p, pi, text, err);
-    if (!rc && a->tr)
+    if (!rc && a->res)
         a->stale = !same_params(&a->p, &a->run_p);
     return rc;
 }
@@ -153,7 +148,7 @@ static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text,
 /* SMC_OK when the last run's results stand for the current parameters. */
 static int check_result(const smc_actuator *a, const char *what, const char *name, smc_error *err)
 {
-    if (!a->tr)
+    if (!a->res)
         return smc_error_set(err, SMC_EINVAL, "%s %s: no run yet (smc_actuator_run)", what, name);
     if (a->stale)
         return smc_error_set(err, SMC_ESTALE, "%s %s: the parameters changed since the last run "
@@ -281,9 +276,10 @@ int smc_param_bounds(size_t i, double *lo, double *hi)
 
 /* Samples of the overall and the last cycle's max (as smc_metrics_compute
  * assigns samples to cycles). */
-static void argmax_samples(smc_actuator *a, const smc_protocol *pr)
+static void argmax_samples(smc_actuator *a)
 {
-    const smc_trajectory *tr = a->tr;
+    const smc_trajectory *tr = a->res->trajectory;
+    const smc_protocol *pr = a->res->protocol;
     int nc = pr->cycles, c = 0;
     double tol = 1e-9 * (1 + smc_protocol_t_end(pr)), best = -INFINITY, last = -INFINITY;
     for (size_t k = 0; k < tr->n; k++) {
@@ -297,42 +293,23 @@ static void argmax_samples(smc_actuator *a, const smc_protocol *pr)
     }
 }
 
-int smc_actuator_run_sens(smc_actuator *a, const size_t *offsets, size_t ns, smc_error *err)
+int smc_actuator_run_sens(smc_actuator *a, const char *const *keys, size_t ns, smc_error *err)
 {
     double t0 = smc_now_s();
-    smc_protocol *pr = NULL;
-    smc_model *m = NULL;
-    smc_trajectory *tr = NULL;
-    smc_metrics mt;
-    memset(&mt, 0, sizeof mt);
+    smc_result *res = NULL;
+    smc_sim_opts o = smc_sim_opts_default();
+    o.log = a->log.fn ? &a->log : NULL;
+    o.sens_keys = keys;
+    o.nsens = ns;
     int rc = smc_config_finish(&a->p, err);
-    for (size_t i = 0; !rc && i < ns; i++)
-        if (smc_model_param_sens_kind(offsets[i]) == SMC_SENS_NONE)
-            rc = smc_error_set(err, SMC_EINVAL, "sensitivities: offset %zu is not a parameter a sensitivity can "
-                               "carry (see smc_model_param_sens_kind)", offsets[i]);
     if (!rc)
-        rc = smc_protocol_alloc(&a->p, &pr, err);
-    if (!rc)
-        rc = smc_model_alloc(&a->p, &m, err);
-    smc_solve_opts o = {.samples = (size_t)a->p.output.samples_per_cycle * (size_t)a->p.protocol.cycles,
-                        .log = a->log.fn ? &a->log : NULL, .sens_offsets = offsets, .nsens = ns};
-    if (!rc)
-        rc = smc_solve(m, pr, &o, &tr, err);
-    if (!rc)
-        rc = smc_metrics_compute(tr, pr, a->p.cycles.periodic_tol_mm, &mt, err);
-    smc_model_free(m);
-    if (rc) {
-        smc_protocol_free(pr);
-        smc_trajectory_free(tr);
-        smc_metrics_release(&mt);
+        rc = smc_simulate(&a->p, &o, &res, err);
+    if (rc)
         return rc;
-    }
     drop_result(a);
-    a->tr = tr;
-    a->mt = mt;
+    a->res = res;
     a->run_p = a->p;
-    argmax_samples(a, pr);
-    smc_protocol_free(pr);
+    argmax_samples(a);
     a->wall_s = smc_now_s() - t0;
     return SMC_OK;
 }
@@ -353,7 +330,6 @@ int smc_metric_sens_index(const char *name)
 
 int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d, smc_error *err)
 {
-    const smc_trajectory *tr = a->tr;
     int which = smc_metric_sens_index(name);
     if (which < 0)
         return smc_error_set(err, SMC_EINVAL, "metric %s has no derivative (" SMC_METRIC_SENS_NAMES ")",
@@ -361,6 +337,7 @@ int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d,
     int rc = check_result(a, "metric", name, err);
     if (rc)
         return rc;
+    const smc_trajectory *tr = a->res->trajectory;
     if (!tr->nsens)
         return smc_error_set(err, SMC_EINVAL, "metric %s: no run with sensitivities", name);
     size_t ns = tr->nsens, last = tr->n - 1;
@@ -375,7 +352,7 @@ int smc_actuator_metric_sens(const smc_actuator *a, const char *name, double *d,
 
 size_t smc_actuator_samples(const smc_actuator *a)
 {
-    return a->tr ? a->tr->n : 0;
+    return a->res ? a->res->trajectory->n : 0;
 }
 
 static const struct { const char *name; size_t off; } columns[] = {
@@ -397,12 +374,13 @@ int smc_actuator_series(const smc_actuator *a, const char *column, double *out, 
     int rc = check_result(a, "series", column, err);
     if (rc)
         return rc;
-    if (n != a->tr->n)
-        return smc_error_set(err, SMC_EINVAL, "series %s: the run has %zu samples, not %zu", column, a->tr->n, n);
+    const smc_trajectory *tr = a->res->trajectory;
+    if (n != tr->n)
+        return smc_error_set(err, SMC_EINVAL, "series %s: the run has %zu samples, not %zu", column, tr->n, n);
     for (size_t c = 0; c < sizeof columns / sizeof columns[0]; c++)
         if (!strcmp(columns[c].name, column)) {
             for (size_t k = 0; k < n; k++)
-                out[k] = *(const double *)((const char *)&a->tr->s[k] + columns[c].off);
+                out[k] = *(const double *)((const char *)&tr->s[k] + columns[c].off);
             return SMC_OK;
         }
     return smc_error_set(err, SMC_EKEY, "unknown series '%s' (time_s, deflection_mm, temperature_C, ...)", column);
@@ -415,7 +393,7 @@ int smc_actuator_metric(const smc_actuator *a, const char *name, double *value, 
     int rc = check_result(a, "metric", name, err);
     if (rc)
         return rc;
-    const smc_metrics *m = &a->mt;
+    const smc_metrics *m = &a->res->metrics;
     if (!strcmp(name, "max_deflection_mm"))
         *value = m->max_deflection_mm;
     else if (!strcmp(name, "settled_deflection_mm"))

@@ -151,7 +151,8 @@ static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const
 /* One group of keys: a sensitivity run on its own clone. */
 typedef struct {
     smc_actuator *a;
-    size_t off[MAX_SENS], idx[MAX_SENS], ns;
+    const char *key[MAX_SENS];
+    size_t idx[MAX_SENS], ns;
     double *d; /* [metrics][ns] */
     int rc;
     smc_error err;
@@ -166,7 +167,7 @@ static void sens_one(size_t i, void *user)
 {
     sens_jobs *j = user;
     sens_group *g = &j->g[i];
-    g->rc = smc_actuator_run_sens(g->a, g->off, g->ns, &g->err);
+    g->rc = smc_actuator_run_sens(g->a, g->key, g->ns, &g->err);
     for (size_t m = 0; !g->rc && m < j->ml->n; m++)
         g->rc = smc_actuator_metric_sens(g->a, j->ml->name[m], g->d + m * g->ns, &g->err);
 }
@@ -190,7 +191,7 @@ static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *
     for (size_t k = 0, j = 0; !rc && k < nk; k++)
         if (sens[k]) {
             sens_group *q = &g[j++ % ng];
-            q->off[q->ns] = smc_param_find(keys[k], NULL)->offset;
+            q->key[q->ns] = keys[k];
             q->idx[q->ns++] = k;
         }
     for (size_t i = 0, used = 0; !rc && i < ng; used += ml->n * g[i].ns, i++) {

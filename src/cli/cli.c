@@ -31,20 +31,6 @@ int smc_cli_fail(const char *cmd, const smc_error *err, int exit_code)
     return exit_code;
 }
 
-int smc_cli_exit_code(int status)
-{
-    switch (status) {
-    case SMC_OK: return SMC_EXIT_OK;
-    case SMC_EIO: return SMC_EXIT_IO;
-    case SMC_ECANCELED: return SMC_EXIT_INTERRUPTED;
-    case SMC_EINVAL:
-    case SMC_ERANGE:
-    case SMC_EPARSE:
-    case SMC_EKEY: return SMC_EXIT_USAGE;
-    default: return SMC_EXIT_RUNTIME;
-    }
-}
-
 /* ---- arguments --------------------------------------------------------- */
 
 static int unknown_option(const char *cmd, const char *arg, unsigned common,

@@ -12,6 +12,7 @@
 #include "smc/params.h"
 #include "smc/sweep.h"
 #include "smc/warn.h"
+#include "cli/exit_code.h"
 
 #define SMC_CLI_MAX_POS 8
 #define SMC_CLI_MAX_SETS 256
@@ -51,8 +52,7 @@ int smc_cli_usage(const char *cmd, const char *fmt, ...) __attribute__((format(p
 /* "smc CMD: err->msg"; returns exit_code. */
 int smc_cli_fail(const char *cmd, const smc_error *err, int exit_code);
 
-/* Exit code for a library status (io -> 3, config/data -> 2, others -> 1). */
-int smc_cli_exit_code(int status);
+/* smc_cli_exit_code: the exit code for a library status (cli/exit_code.h). */
 
 /* Load config, apply every --set of a, validate the result. */
 int smc_cli_load(const smc_cli_args *a, const char *config, smc_params *p);

@@ -8,10 +8,9 @@
 #include "cli.h"
 #include "commands.h"
 #include "smc/metrics.h"
-#include "engine/model.h"
 #include "smc/protocol.h"
 #include "smc/report.h"
-#include "engine/solver.h"
+#include "smc/simulate.h"
 
 #define MAX_SHAPES 64
 #define SHAPE_CYCLES ((MAX_SHAPES - 1) / 3) /* cycles "auto" samples: 3 times each */
@@ -129,27 +128,26 @@ typedef struct {
     smc_warnings *warnings; /* the inputs' so far; the run's are added */
 } run_job;
 
-/* Solve p over pr (shape times st) into *tr; a progress line unless verbose. */
-static int solve(const run_job *j, const smc_protocol *pr, const double *st, size_t ns, smc_trajectory **tr,
-                 smc_error *err)
+/* Simulate p over pr (shape times st) into *res; a progress line unless verbose. */
+static int simulate_drive(const run_job *j, const smc_protocol *pr, const double *st, size_t ns, smc_result **res)
 {
-    smc_model *m = NULL;
+    smc_error err = {0, ""};
     run_progress rp = {.pr = pr};
     int ex = j->verbose ? SMC_EXIT_OK : smc_cli_progress_init(&rp.pg, j->a->cmd);
     if (ex)
         return ex;
-    int rc = smc_model_alloc(j->p, &m, err);
-    if (rc == SMC_OK) {
-        smc_logger lg = smc_cli_logger(j->a->cmd, SMC_LOG_DEBUG);
-        smc_solve_opts o = {.samples = (size_t)j->p->output.samples_per_cycle * (size_t)pr->cycles,
-                            .shape_times = st, .nshape_times = ns, .log = j->verbose ? &lg : NULL,
-                            .progress = j->verbose ? NULL : progress, .progress_user = &rp};
-        rc = smc_solve(m, pr, &o, tr, err);
-    }
+    smc_logger lg = smc_cli_logger(j->a->cmd, SMC_LOG_DEBUG);
+    smc_sim_opts o = smc_sim_opts_default();
+    o.protocol = pr;
+    o.shape_times = st;
+    o.nshape_times = ns;
+    o.log = j->verbose ? &lg : NULL;
+    o.progress = j->verbose ? NULL : progress;
+    o.progress_user = &rp;
+    int rc = smc_simulate(j->p, &o, res, &err);
     if (!j->verbose)
         smc_cli_progress_end(&rp.pg);
-    smc_model_free(m);
-    return rc ? smc_cli_fail(j->a->cmd, err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
+    return rc ? smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
 }
 
 /* config.ini (text ini) and the report's files, committed together. */
@@ -185,30 +183,26 @@ static int simulate(const run_job *j, const char *ini)
 {
     smc_error err = {0, ""};
     smc_protocol *pr = NULL;
-    smc_trajectory *tr = NULL;
-    smc_metrics mt = {0};
+    smc_result *res = NULL;
     double st[MAX_SHAPES];
     size_t ns;
-    int rc = smc_protocol_alloc(j->p, &pr, &err);
+    int rc = smc_protocol_alloc(j->p, &pr, &err); /* first: the shape times are the drive's */
     if (rc)
         return smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc));
     int ex = shape_times(j->p, pr, st, &ns);
     if (!ex)
-        ex = solve(j, pr, st, ns, &tr, &err);
-    if (!ex && (rc = smc_metrics_compute(tr, pr, j->p->cycles.periodic_tol_mm, &mt, &err)))
-        ex = smc_cli_fail(j->a->cmd, &err, smc_cli_exit_code(rc));
+        ex = simulate_drive(j, pr, st, ns, &res);
     if (!ex) { /* the run's limits before anything is written: --strict writes nothing */
-        smc_warn_run(j->p, &mt, j->warnings);
+        smc_warn_run(j->p, &res->metrics, j->warnings);
         ex = smc_cli_warnings(j->a, j->warnings, SMC_EXIT_RUNTIME);
     }
     if (!ex)
-        ex = write_outputs(j, tr, &mt, ini);
+        ex = write_outputs(j, res->trajectory, &res->metrics, ini);
     if (!ex) {
-        plot(j->out, j->p, pr, tr, j->cycle_plot);
-        print_results(j, tr, &mt);
+        plot(j->out, j->p, pr, res->trajectory, j->cycle_plot);
+        print_results(j, res->trajectory, &res->metrics);
     }
-    smc_metrics_release(&mt);
-    smc_trajectory_free(tr);
+    smc_result_free(res);
     smc_protocol_free(pr);
     return ex;
 }

@@ -10,9 +10,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "smc/measured.h"
-#include "smc/metrics.h"
-#include "engine/model.h"
-#include "engine/solver.h"
+#include "smc/simulate.h"
 
 static int write_data(FILE *f, const smc_cli_args *a, const smc_params *p, const smc_trajectory *tr,
                       double noise, unsigned long seed, int blind)
@@ -56,28 +54,22 @@ int smc_cmd_synth(int argc, char **argv)
     if ((ex = smc_cli_load(&a, a.pos[0], &p)) || (ex = smc_cli_check_inputs(&a, &p, &w)))
         return ex;
     smc_error err = {0, ""};
-    smc_model *m = NULL;
-    smc_protocol *pr = NULL;
-    smc_trajectory *tr = NULL;
+    smc_result *res = NULL;
     smc_cli_out out;
     /* open (a temporary file next to) DATA.csv first: an unwritable place
      * fails before the simulation; a failed simulation removes it */
     if ((ex = smc_cli_out_open("synth", a.out, &out)))
         return ex;
-    int rc = smc_protocol_alloc(&p, &pr, &err);
-    if (!rc)
-        rc = smc_model_alloc(&p, &m, &err);
-    smc_solve_opts o = {.samples = (size_t)p.output.samples_per_cycle * (size_t)p.protocol.cycles};
-    if (!rc)
-        rc = smc_solve(m, pr, &o, &tr, &err);
+    smc_sim_opts o = smc_sim_opts_default();
+    o.metrics = 0; /* the data's rows only */
+    int rc = smc_simulate(&p, &o, &res, &err);
     if (!rc) {
-        ex = smc_cli_out_close("synth", &out, write_data(out.fp, &a, &p, tr, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
+        ex = smc_cli_out_close("synth", &out,
+                               write_data(out.fp, &a, &p, res->trajectory, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
     } else {
         smc_cli_out_close("synth", &out, 0);
         ex = smc_cli_fail("synth", &err, smc_cli_exit_code(rc));
     }
-    smc_trajectory_free(tr);
-    smc_model_free(m);
-    smc_protocol_free(pr);
+    smc_result_free(res);
     return ex;
 }

@@ -1037,8 +1037,6 @@ int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
         rc = integrate(&w, tr, o, tout, nout, err);
     if (w.ida)
         add_stats(&w);
-    if (!rc)
-        rc = smc_measurement_apply(smc_model_params(m), tr, err);
     /* the protocol is the caller's: do not keep pointing at it */
     smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
     smc_model_set_drive_from(m, INFINITY);

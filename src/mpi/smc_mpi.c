@@ -16,9 +16,9 @@
 #include <mpi.h>
 
 #include "smc/sweep.h"
+#include "cli/exit_code.h" /* smc's exit codes (commands.h) and smc_cli_exit_code */
 
 
-enum { EXIT_OK = 0, EXIT_RUNTIME = 1, EXIT_USAGE = 2, EXIT_IO = 3 };
 enum { TAG_WORK = 1, TAG_RESULT = 2 };
 
 static const char usage[] =
@@ -50,20 +50,6 @@ typedef struct mpi_run {
     smc_error io_err;
 } mpi_run;
 
-/* As smc_cli_exit_code (src/cli/cli.c is not part of libsmc). */
-static int exit_code(int status)
-{
-    switch (status) {
-    case SMC_OK: return EXIT_OK;
-    case SMC_EIO: return EXIT_IO;
-    case SMC_EINVAL:
-    case SMC_ERANGE:
-    case SMC_EPARSE:
-    case SMC_EKEY: return EXIT_USAGE;
-    default: return EXIT_RUNTIME;
-    }
-}
-
 /* SWEEP.ini [--out DIR | --out=DIR] [--help]; every rank parses the same argv,
  * so all reach the same verdict, and only rank 0 speaks.  -1: --help. */
 static int parse_args(int argc, char **argv, int rank, const char **sweep, const char **dir)
@@ -86,16 +72,16 @@ static int parse_args(int argc, char **argv, int rank, const char **sweep, const
             if (rank == 0)
                 fprintf(stderr, "smc-mpi: %s option '%s'\nTry 'smc-mpi --help'.\n",
                         strncmp(a, "--out", 5) ? "unknown" : "no value for", a);
-            return EXIT_USAGE;
+            return SMC_EXIT_USAGE;
         } else if (npos++ == 0)
             *sweep = a;
     }
     if (npos != 1) {
         if (rank == 0)
             fprintf(stderr, "smc-mpi: expected one SWEEP file, got %d arguments\nTry 'smc-mpi --help'.\n", npos);
-        return EXIT_USAGE;
+        return SMC_EXIT_USAGE;
     }
-    return EXIT_OK;
+    return SMC_EXIT_OK;
 }
 
 /* All ranks adopt the worst exit code, so none waits for a rank that quit.
@@ -227,14 +213,14 @@ static int open_journal(mpi_run *m, size_t *todo)
         rc = smc_error_set(&err, SMC_ENOMEM, "sweep: out of memory for %zu points", n);
     if (!rc && m->rank == 0)
         rc = smc_sweep_journal_open(m->s, m->dir, m->res, m->done, &m->j, &err);
-    int ex = agree(exit_code(rc), m->rank, &err);
+    int ex = agree(smc_cli_exit_code(rc), m->rank, &err);
     if (ex)
         return ex;
     MPI_Bcast(m->done, (int)n, MPI_UNSIGNED_CHAR, 0, MPI_COMM_WORLD);
     *todo = 0;
     for (size_t i = 0; i < n; i++)
         *todo += !m->done[i];
-    return EXIT_OK;
+    return SMC_EXIT_OK;
 }
 
 /* Rank 0: close the journal, write sweep.csv, print smc sweep's summary. */
@@ -250,14 +236,14 @@ static int finish(mpi_run *m, size_t todo, double t0)
         rc = smc_sweep_write_csv(m->s, m->res, m->dir, &err);
     if (rc) {
         fprintf(stderr, "smc-mpi: %s\n", err.msg);
-        return exit_code(rc);
+        return smc_cli_exit_code(rc);
     }
     size_t failed = 0;
     for (size_t i = 0; i < m->s->npoints; i++)
         failed += m->res[i].status != SMC_OK;
     printf("points = %zu (computed %zu, resumed %zu, failed %zu)\nwall_time_s = %.3f\nout = %s/sweep.csv\n",
            m->s->npoints, m->computed, m->s->npoints - todo, failed, MPI_Wtime() - t0, m->dir);
-    return EXIT_OK;
+    return SMC_EXIT_OK;
 }
 
 static int run(mpi_run *m)
@@ -291,16 +277,16 @@ int main(int argc, char **argv)
     const char *path;
     int ex = parse_args(argc, argv, m.rank, &path, &m.dir);
     smc_sweep *s = NULL;
-    if (ex == EXIT_OK) {
+    if (ex == SMC_EXIT_OK) {
         smc_error err = {0, ""};
-        ex = agree(exit_code(smc_sweep_load(path, &s, &err)), m.rank, &err);
+        ex = agree(smc_cli_exit_code(smc_sweep_load(path, &s, &err)), m.rank, &err);
     }
-    if (ex == EXIT_OK) {
+    if (ex == SMC_EXIT_OK) {
         m.s = s;
         ex = run(&m);
         MPI_Bcast(&ex, 1, MPI_INT, 0, MPI_COMM_WORLD); /* one exit code for the job */
     }
     smc_sweep_free(s);
     MPI_Finalize();
-    return ex < 0 ? EXIT_OK : ex;
+    return ex < 0 ? SMC_EXIT_OK : ex;
 }

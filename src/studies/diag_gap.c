@@ -9,8 +9,7 @@
 
 #include "smc/config.h"
 #include "smc/effects.h"
-#include "engine/model.h"
-#include "engine/solver.h"
+#include "studies/simulate_offsets.h"
 
 static const char *const phase_names[SMC_DIAG_NPHASE] = {
     "heating_below_As", "sma_reverse", "hot_hold", "cooling_above_Ms", "sma_forward", "smp_glass_transition",
@@ -185,16 +184,17 @@ static int classify(const smc_params *p, const double *T, const double *xi, cons
 int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out *o, smc_error *err)
 {
     smc_protocol *pr = NULL;
-    smc_model *m = NULL;
-    smc_trajectory *tr = NULL;
+    smc_result *res = NULL;
+    smc_sim_opts so = smc_sim_opts_default();
+    so.samples = r->n < 200 ? 200 : r->n;
+    so.progress = o->progress;
+    so.progress_user = o->progress_user;
+    so.metrics = 0; /* a measured run's drive has no cycles of the protocol's */
     int rc = smc_diag_drive(p, r, &pr, err);
+    so.protocol = pr;
     if (!rc)
-        rc = smc_model_alloc(p, &m, err);
-    size_t ns = r->n < 200 ? 200 : r->n;
-    smc_solve_opts so = {.samples = ns, .sens_offsets = o->sens_off, .nsens = o->nsens, .progress = o->progress,
-                         .progress_user = o->progress_user};
-    if (!rc)
-        rc = smc_solve(m, pr, &so, &tr, err);
+        rc = smc_simulate_offsets(p, &so, o->sens_off, o->nsens, &res, err);
+    const smc_trajectory *tr = rc ? NULL : res->trajectory;
     for (size_t k = 0, h = 0; !rc && k < r->n; k++) {
         double t = r->t_s[k];
         size_t h0 = h;
@@ -215,8 +215,7 @@ int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out 
     if (!rc && o->phase)
         for (size_t k = 0; k < r->n; k++)
             o->phase[k] = classify(p, o->T, o->xi, o->zeta, r->n, k);
-    smc_trajectory_free(tr);
-    smc_model_free(m);
+    smc_result_free(res);
     smc_protocol_free(pr);
     return rc;
 }

@@ -13,8 +13,7 @@
 #include "smc/config.h"
 #include "smc/io.h"
 #include "smc/metrics.h"
-#include "engine/model.h"
-#include "engine/solver.h"
+#include "smc/simulate.h"
 
 #define MAX_AXES SMC_SWEEP_MAX_AXES
 #define MAX_POINTS 10000000
@@ -515,37 +514,27 @@ static void limit_cycle(const smc_metrics *mt, smc_cycle_diag *d)
 void smc_point_evaluate(const smc_params *p, double periodic_tol_mm, smc_point_result *r)
 {
     smc_error e = {0, ""};
-    smc_model *m = NULL;
-    smc_protocol *pr = NULL;
-    smc_trajectory *tr = NULL;
-    smc_metrics mt = {0};
+    smc_result *res = NULL;
+    smc_sim_opts o = smc_sim_opts_default();
+    o.periodic_tol_mm = periodic_tol_mm;
     memset(r, 0, sizeof *r);
-    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)p->protocol.cycles};
-    int rc = smc_protocol_alloc(p, &pr, &e);
-    if (!rc)
-        rc = smc_model_alloc(p, &m, &e);
-    if (!rc)
-        rc = smc_solve(m, pr, &o, &tr, &e);
-    if (!rc)
-        rc = smc_metrics_compute(tr, pr, periodic_tol_mm, &mt, &e);
+    int rc = smc_simulate(p, &o, &res, &e);
     r->status = rc;
     if (rc) {
         snprintf(r->error, sizeof r->error, "%.250s", e.msg);
         r->max_mm = r->settled_mm = r->stroke_mm = r->limit_stroke_mm = NAN;
         no_limit_cycle(&r->limit);
     } else {
-        r->max_mm = mt.max_deflection_mm;
-        r->settled_mm = mt.settled_deflection_mm;
-        r->stroke_mm = mt.cycle_stroke_mm[0];
-        r->limit_stroke_mm = mt.limit_stroke_mm;
-        r->periodic_from_cycle = mt.periodic_from_cycle;
-        limit_cycle(&mt, &r->limit);
-        r->wall_s = tr->stats.wall_s;
+        const smc_metrics *mt = &res->metrics;
+        r->max_mm = mt->max_deflection_mm;
+        r->settled_mm = mt->settled_deflection_mm;
+        r->stroke_mm = mt->cycle_stroke_mm[0];
+        r->limit_stroke_mm = mt->limit_stroke_mm;
+        r->periodic_from_cycle = mt->periodic_from_cycle;
+        limit_cycle(mt, &r->limit);
+        r->wall_s = res->trajectory->stats.wall_s;
     }
-    smc_metrics_release(&mt);
-    smc_trajectory_free(tr);
-    smc_model_free(m);
-    smc_protocol_free(pr);
+    smc_result_free(res);
 }
 
 void smc_sweep_point_evaluate(const smc_sweep *s, size_t i, smc_point_result *r)

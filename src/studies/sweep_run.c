@@ -1,4 +1,5 @@
-/* Sweep execution: journal of finished points, thread pool, sweep.csv. */
+/* Sweep execution: journal of finished points, the points on the library's
+ * thread pool (util/pool.h), sweep.csv. */
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -13,6 +14,7 @@
 #include "smc/io.h"
 #include "smc/sweep.h"
 #include "util/internal.h"
+#include "util/pool.h"
 
 #define MAX_AXES SMC_SWEEP_MAX_AXES
 
@@ -233,84 +235,74 @@ int smc_sweep_write_csv(const smc_sweep *s, const smc_point_result *res, const c
     return smc_atomic_commit(af, err);
 }
 
-/* ---- thread pool ------------------------------------------------------------ */
+/* ---- the points on the pool ------------------------------------------------- */
 
-typedef struct pool {
+typedef struct sweep_jobs {
     const smc_sweep *s;
     const smc_sweep_run_opts *o;
     smc_point_result *res;
     unsigned char *done;
     smc_sweep_journal *j;
-    pthread_mutex_t mu;
-    size_t next, finished, failed, todo, computed;
+    pthread_mutex_t mu; /* res, done, the counters, the journal and io_rc */
+    size_t finished, failed, todo, computed;
     double t0;
     int io_rc;
     smc_error io_err;
-} pool;
+} sweep_jobs;
 
-/* Next point not yet done, or npoints. */
-static size_t take(pool *pl)
+/* Is point i to be computed: not journaled yet, no journal error, no cancel? */
+static int wanted(sweep_jobs *sj, size_t i)
 {
-    pthread_mutex_lock(&pl->mu);
-    int stop = pl->io_rc || (pl->o->cancel && *pl->o->cancel);
-    while (pl->next < pl->s->npoints && (pl->done[pl->next] || stop))
-        pl->next = stop ? pl->s->npoints : pl->next + 1;
-    size_t i = pl->next < pl->s->npoints ? pl->next++ : pl->s->npoints;
-    pthread_mutex_unlock(&pl->mu);
-    return i;
+    pthread_mutex_lock(&sj->mu);
+    int stop = sj->io_rc || (sj->o->cancel && *sj->o->cancel);
+    int want = !stop && !sj->done[i];
+    pthread_mutex_unlock(&sj->mu);
+    return want;
 }
 
-static void finish(pool *pl, size_t i, const smc_point_result *r)
+static void finish(sweep_jobs *sj, size_t i, const smc_point_result *r)
 {
-    pthread_mutex_lock(&pl->mu);
-    pl->res[i] = *r;
-    pl->done[i] = 1;
-    pl->computed++;
-    pl->failed += r->status != SMC_OK; /* for progress: failed or invalid */
-    if (!pl->io_rc)
-        pl->io_rc = smc_sweep_journal_append(pl->j, i, r, &pl->io_err);
-    if (pl->o->progress) {
-        double el = smc_now_s() - pl->t0, eta = el / pl->computed * (double)(pl->todo - pl->computed);
-        pl->o->progress(pl->o->user, pl->finished + pl->computed, pl->failed, pl->s->npoints, eta);
+    pthread_mutex_lock(&sj->mu);
+    sj->res[i] = *r;
+    sj->done[i] = 1;
+    sj->computed++;
+    sj->failed += r->status != SMC_OK; /* for progress: failed or invalid */
+    if (!sj->io_rc)
+        sj->io_rc = smc_sweep_journal_append(sj->j, i, r, &sj->io_err);
+    if (sj->o->progress) {
+        double el = smc_now_s() - sj->t0, eta = el / sj->computed * (double)(sj->todo - sj->computed);
+        sj->o->progress(sj->o->user, sj->finished + sj->computed, sj->failed, sj->s->npoints, eta);
     }
-    pthread_mutex_unlock(&pl->mu);
+    pthread_mutex_unlock(&sj->mu);
 }
 
-static void *worker(void *arg)
+/* Job i of the pool: point i, unless it is done or the sweep stops. */
+static void point_job(size_t i, void *user)
 {
-    pool *pl = arg;
-    for (size_t i; (i = take(pl)) < pl->s->npoints;) {
-        smc_point_result r;
-        smc_sweep_point_evaluate(pl->s, i, &r);
-        finish(pl, i, &r);
-    }
-    return NULL;
+    sweep_jobs *sj = user;
+    if (!wanted(sj, i))
+        return;
+    smc_point_result r;
+    smc_sweep_point_evaluate(sj->s, i, &r);
+    finish(sj, i, &r);
 }
 
-static int run_pool(pool *pl, int threads, smc_error *err)
+static int run_points(sweep_jobs *sj, int threads, smc_error *err)
 {
-    pthread_t th[64];
-    int n = threads < 1 ? 1 : (threads > 64 ? 64 : threads), started = 0;
-    for (; started < n; started++)
-        if (pthread_create(&th[started], NULL, worker, pl))
-            break;
-    if (started == 0)
-        worker(pl); /* no thread could start: do the work here */
-    for (int k = 0; k < started; k++)
-        pthread_join(th[k], NULL);
-    if (pl->io_rc)
-        return smc_error_set(err, pl->io_rc, "%s", pl->io_err.msg);
-    size_t kept = pl->finished + pl->computed;
-    if (kept < pl->s->npoints && pl->o->cancel && *pl->o->cancel)
+    smc_pool_run(sj->s->npoints, threads < 1 ? 1 : threads, point_job, sj);
+    if (sj->io_rc)
+        return smc_error_set(err, sj->io_rc, "%s", sj->io_err.msg);
+    size_t kept = sj->finished + sj->computed;
+    if (kept < sj->s->npoints && sj->o->cancel && *sj->o->cancel)
         return smc_error_set(err, SMC_ECANCELED, "interrupted: %zu of %zu points journaled in %s; rerun the same "
-                             "command to resume", kept, pl->s->npoints, pl->j->path);
+                             "command to resume", kept, sj->s->npoints, sj->j->path);
     return SMC_OK;
 }
 
 int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
                   smc_sweep_stats *st, smc_error *err)
 {
-    pool pl;
+    sweep_jobs pl;
     memset(&pl, 0, sizeof pl);
     memset(st, 0, sizeof *st);
     pl.s = s;
@@ -329,7 +321,7 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
     pl.todo = s->npoints - pl.finished;
     pthread_mutex_init(&pl.mu, NULL);
     if (!rc)
-        rc = run_pool(&pl, o->threads, err);
+        rc = run_points(&pl, o->threads, err);
     pthread_mutex_destroy(&pl.mu);
     smc_sweep_journal_close(pl.j);
     if (!rc)
