@@ -10,35 +10,27 @@
 
 #include "timer.h"
 #include "smc/config.h"
-#include "engine/model.h"
-#include "smc/protocol.h"
-#include "engine/solver.h"
+#include "smc/simulate.h"
 
 #include <gsl/gsl_errno.h>
 
-static const size_t keys[5] = {offsetof(smc_params, smp.Tg_C), offsetof(smc_params, sma.As_C),
-                               offsetof(smc_params, sma.Af_C), offsetof(smc_params, sma.Ms_C),
-                               offsetof(smc_params, sma.Mf_C)};
+static const char *const keys[5] = {"smp.Tg_C", "sma.As_C", "sma.Af_C", "sma.Ms_C", "sma.Mf_C"};
 
 /* Mean wall time of one run with k sensitivities (ms); < 0 on failure. */
 static double run_ms(const smc_params *p, size_t k, int reps, long *steps, smc_error *e)
 {
     double t0 = bench_now_s();
     for (int r = 0; r < reps; r++) {
-        smc_model *m = NULL;
-        smc_protocol *pr = NULL;
-        smc_trajectory *tr = NULL;
-        smc_solve_opts o = {.samples = 360, .sens_offsets = k ? keys : NULL, .nsens = k};
-        int rc = smc_model_alloc(p, &m, e);
+        smc_result *res = NULL;
+        smc_sim_opts o = smc_sim_opts_default();
+        o.samples = 360;
+        o.sens_keys = keys;
+        o.nsens = k;
+        o.metrics = 0; /* the solve's cost alone */
+        int rc = smc_simulate(p, &o, &res, e);
         if (!rc)
-            rc = smc_protocol_alloc(p, &pr, e);
-        if (!rc)
-            rc = smc_solve(m, pr, &o, &tr, e);
-        if (!rc)
-            *steps = tr->stats.steps;
-        smc_trajectory_free(tr);
-        smc_protocol_free(pr);
-        smc_model_free(m);
+            *steps = res->trajectory->stats.steps;
+        smc_result_free(res);
         if (rc)
             return -1;
     }

@@ -11,6 +11,7 @@
 #include "timer.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
+#include "smc/effects.h"
 #include "smc/measured.h"
 #include "engine/model.h"
 #include "engine/solver.h"
@@ -97,6 +98,8 @@ static int simulate(const smc_params *nom, const char *hidden, int drive, smc_tr
     int rc = smc_protocol_alloc(&p, &pr, &e);
     if (!rc && !(rc = smc_model_alloc(&p, &m, &e)))
         rc = smc_solve(m, pr, &so, tr, &e);
+    if (!rc)
+        rc = smc_measurement_apply(&p, *tr, &e);
     smc_model_free(m);
     smc_protocol_free(pr);
     return rc;

@@ -17,6 +17,8 @@
 #include "fixtures.h"
 #include "smc/api.h"
 #include "smc/config.h"
+#include "smc/effects.h"
+#include "smc/simulate.h"
 #include "engine/model.h"
 #include "engine/section.h"
 #include "engine/solver.h"
@@ -647,9 +649,13 @@ Test(api, twin_keys_at_bounds_and_under_self_weight, .timeout = 120)
     double gw;
     cr_assert_eq(smc_actuator_gradients_how(a, &mx, 1, &wd, 1, 0, 1, &gw, &how, &e), SMC_OK, "%s", e.msg);
     cr_expect_eq(how, SMC_GRAD_DIFFERENCES, "twins that cannot be built are reported as differences");
-    size_t bad[2] = {offsetof(smc_params, sma.wire_count), offsetof(smc_params, effects.measurement_scale)};
-    for (int k = 0; k < 2; k++)
-        cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), SMC_EINVAL, "%s", e.msg);
+    /* an integer key, a key no sensitivity carries, a key that does not exist */
+    const char *bad[3] = {"sma.wire_count", "effects.measurement_scale", "sma.no_such_key"};
+    const int bad_rc[3] = {SMC_EINVAL, SMC_EINVAL, SMC_EKEY};
+    for (int k = 0; k < 3; k++) {
+        cr_expect_eq(smc_actuator_run_sens(a, &bad[k], 1, &e), bad_rc[k], "%s: %s", bad[k], e.msg);
+        cr_expect(strstr(e.msg, bad[k]), "the message names %s: %s", bad[k], e.msg);
+    }
     smc_actuator_free(a);
 }
 
@@ -890,4 +896,140 @@ Test(api, the_python_ctypes_example_runs, .timeout = 120)
     cr_expect(strstr(out, "d max_deflection_mm / d smp.E_r_MPa = -1.41"), "%s", out);
     free(out);
     fx_rmtree(dir);
+}
+
+/* ---- the driver (smc/simulate.h) ---------------------------------------- */
+
+TestSuite(simulate, .init = setup);
+
+/* The pipeline the driver replaced, written out: drive, model, solve,
+ * measurement chain, metrics. */
+static smc_trajectory *pipeline_by_hand(const smc_params *p, const size_t *off, size_t ns, smc_metrics *mt)
+{
+    smc_error e = {0, ""};
+    smc_protocol *pr;
+    smc_model *m;
+    smc_trajectory *tr;
+    cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
+    smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)p->protocol.cycles,
+                        .sens_offsets = off, .nsens = ns};
+    cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_measurement_apply(p, tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, mt, &e), SMC_OK, "%s", e.msg);
+    smc_model_free(m);
+    smc_protocol_free(pr);
+    return tr;
+}
+
+/* "key": number of a summary.json (NAN when missing). */
+static double json_number(const char *text, const char *key)
+{
+    char k[96];
+    snprintf(k, sizeof k, "\"%s\": ", key);
+    const char *at = text ? strstr(text, k) : NULL;
+    return at ? strtod(at + strlen(k), NULL) : NAN;
+}
+
+/* smc_simulate on the paper's actuator gives what smc run writes in
+ * summary.json (to its 9 digits), what the actuator's run gives, and, bit
+ * for bit, what the pipeline it replaced gave (series and metrics); with the
+ * measurement chain on too (applied after the solve now).  A NULL result
+ * frees as nothing. */
+Test(simulate, the_driver_equals_the_old_paths_and_the_cli, .timeout = 60)
+{
+    smc_result_free(NULL);
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK, "%s", e.msg);
+    smc_result *r = NULL;
+    cr_assert_eq(smc_simulate(&p, NULL, &r, &e), SMC_OK, "%s", e.msg);
+    cr_assert(r && r->trajectory && r->protocol && r->own_protocol == r->protocol);
+    char dir[FX_DIR], path[FX_PATH];
+    fx_mkdtemp(dir);
+    const char *args[] = {"run", "configs/paper.ini", "--out", dir, NULL};
+    cr_assert_eq(fx_run_smc(dir, args), 0);
+    snprintf(path, sizeof path, "%s/summary.json", dir);
+    char *json = fx_slurp(path);
+    const char *keys[3] = {"max_deflection_mm", "settled_deflection_mm", "limit_stroke_mm"};
+    const double mine[3] = {r->metrics.max_deflection_mm, r->metrics.settled_deflection_mm, r->metrics.limit_stroke_mm};
+    for (int k = 0; k < 3; k++) {
+        char a[64], b[64];
+        snprintf(a, sizeof a, "%.9g", mine[k]);
+        snprintf(b, sizeof b, "%.9g", json_number(json, keys[k]));
+        cr_log_info("%s: driver %s, smc run %s", keys[k], a, b);
+        cr_expect_str_eq(a, b, "%s", keys[k]);
+    }
+    free(json);
+    fx_rmtree(dir);
+    smc_actuator *act;
+    double v;
+    cr_assert_eq(smc_actuator_alloc_file("configs/paper.ini", &act, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_run(act, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_actuator_metric(act, "max_deflection_mm", &v, &e), SMC_OK);
+    cr_expect_eq(v, r->metrics.max_deflection_mm);
+    smc_actuator_free(act);
+    for (int chain = 0; chain < 2; chain++) {
+        p.effects.measurement = chain;
+        p.effects.measurement_lag_s = 2;
+        p.effects.measurement_scale = 1.5;
+        smc_result_free(r);
+        cr_assert_eq(smc_simulate(&p, NULL, &r, &e), SMC_OK, "%s", e.msg);
+        smc_metrics mt;
+        smc_trajectory *tr = pipeline_by_hand(&p, NULL, 0, &mt);
+        cr_assert_eq(tr->n, r->trajectory->n);
+        for (size_t k = 0; k < tr->n; k++) {
+            cr_expect_eq(tr->s[k].deflection_mm, r->trajectory->s[k].deflection_mm, "chain %d, sample %zu", chain, k);
+            cr_expect_eq(tr->s[k].true_deflection_mm, r->trajectory->s[k].true_deflection_mm, "chain %d", chain);
+        }
+        cr_expect_eq(mt.max_deflection_mm, r->metrics.max_deflection_mm, "chain %d", chain);
+        cr_expect_eq(mt.settled_deflection_mm, r->metrics.settled_deflection_mm, "chain %d", chain);
+        cr_expect_eq(mt.limit_stroke_mm, r->metrics.limit_stroke_mm, "chain %d", chain);
+        smc_metrics_release(&mt);
+        smc_trajectory_free(tr);
+    }
+    smc_result_free(r);
+}
+
+/* Sensitivities by registry key equal the solver's by offset, through the
+ * measurement chain, bit for bit; a caller's drive is used and stays the
+ * caller's; metrics off leaves them zero; bad keys are refused by name. */
+Test(simulate, sensitivities_by_key_and_the_callers_drive, .timeout = 60)
+{
+    smc_params p;
+    smc_error e = {0, ""};
+    cr_assert_eq(smc_config_load("configs/paper.ini", &p, &e), SMC_OK, "%s", e.msg);
+    p.effects.measurement = 1;
+    p.effects.measurement_lag_s = 2;
+    const char *keys[2] = {"smp.Tg_C", "geometry.thickness_mm"};
+    const size_t off[2] = {offsetof(smc_params, smp.Tg_C), offsetof(smc_params, geometry.thickness_mm)};
+    smc_protocol *pr;
+    cr_assert_eq(smc_protocol_alloc(&p, &pr, &e), SMC_OK, "%s", e.msg);
+    smc_sim_opts o = smc_sim_opts_default();
+    o.sens_keys = keys;
+    o.nsens = 2;
+    o.protocol = pr;
+    o.metrics = 0;
+    smc_result *r = NULL;
+    cr_assert_eq(smc_simulate(&p, &o, &r, &e), SMC_OK, "%s", e.msg);
+    cr_expect(r->protocol == pr && !r->own_protocol && r->metrics.cycles == 0 && !r->metrics.cycle_max_mm);
+    smc_metrics mt;
+    smc_trajectory *tr = pipeline_by_hand(&p, off, 2, &mt);
+    cr_assert_eq(r->trajectory->nsens, 2);
+    for (size_t k = 0; k < 2 * tr->n; k++)
+        cr_expect_eq(tr->ddefl_dp[k], r->trajectory->ddefl_dp[k], "entry %zu", k);
+    smc_metrics_release(&mt);
+    smc_trajectory_free(tr);
+    smc_result_free(r);
+    smc_protocol_free(pr);
+    const char *bad[3] = {"smp.no_such_key", "beam.elements", "solver.rtol"};
+    const int want[3] = {SMC_EKEY, SMC_EINVAL, SMC_EINVAL};
+    for (int k = 0; k < 3; k++) {
+        o = smc_sim_opts_default();
+        o.sens_keys = &bad[k];
+        o.nsens = 1;
+        r = (smc_result *)&o; /* overwritten: NULL on failure */
+        cr_expect_eq(smc_simulate(&p, &o, &r, &e), want[k], "%s: %s", bad[k], e.msg);
+        cr_expect(strstr(e.msg, bad[k]) && !r, "%s: %s", bad[k], e.msg);
+    }
 }

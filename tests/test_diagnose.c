@@ -16,6 +16,7 @@
 #include "fixtures.h"
 #include "smc/config.h"
 #include "smc/diagnose.h"
+#include "smc/effects.h"
 #include "smc/fit.h"
 #include "engine/model.h"
 #include "engine/solver.h"
@@ -59,6 +60,7 @@ static smc_trajectory *simulate(const smc_params *p)
     cr_assert_eq(smc_model_alloc(p, &m, &e), SMC_OK, "%s", e.msg);
     smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * (size_t)p->protocol.cycles};
     cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_measurement_apply(p, tr, &e), SMC_OK, "%s", e.msg);
     smc_model_free(m);
     smc_protocol_free(pr);
     return tr;

@@ -69,6 +69,7 @@ static smc_metrics run_metrics_stats(const smc_params *p0, smc_solver_stats *sta
     cr_assert_eq(smc_protocol_alloc(p, &pr, &e), SMC_OK, "%s", e.msg);
     smc_solve_opts o = {.samples = (size_t)p->output.samples_per_cycle * p->protocol.cycles};
     cr_assert_eq(smc_solve(m, pr, &o, &tr, &e), SMC_OK, "%s", e.msg);
+    cr_assert_eq(smc_measurement_apply(p, tr, &e), SMC_OK, "%s", e.msg);
     cr_assert_eq(smc_metrics_compute(tr, pr, p->cycles.periodic_tol_mm, &mt, &e), SMC_OK);
     if (stats)
         *stats = tr->stats;
