@@ -19,7 +19,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test mutants bench blind blind-same examples docs plots check-mem install clean
+.PHONY: all deps run test mutants bench compare-builds blind blind-same examples docs plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -78,6 +78,12 @@ $(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
 
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
+
+# Every output of the working tree byte for byte against a reference commit
+# (issue 20: a refactor leaves behaviour unchanged; COMPARE_REF=..., default
+# 55f82dc; timing and version fields masked; about 3 minutes).
+compare-builds:
+	sh scripts/compare-builds.sh
 
 bench: deps all $(BUILD)/bench_cycle $(BUILD)/bench_diagnose $(BUILD)/bench_gradient $(BUILD)/bench_sens_cost
 	$(BUILD)/bench_cycle configs/paper.ini
