@@ -604,3 +604,151 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
     }
     return sig;
 }
+
+/* ---- analytic Jacobian of the rate form -------------------------------------- */
+
+/* A quantity of the rate form with its derivatives with respect to the inputs
+ * (xi, eps_t, eps) in d[] and their rates (xi', eps_t', eps') in dr[]. */
+typedef struct {
+    double v, d[SMC_SMA_JAC_IN], dr[SMC_SMA_JAC_IN];
+} sma_lin;
+
+static inline sma_lin lin_const(double v)
+{
+    sma_lin x = {v, {0, 0, 0}, {0, 0, 0}};
+    return x;
+}
+
+/* a x + b y */
+static inline sma_lin lin_comb(double a, sma_lin x, double b, sma_lin y)
+{
+    sma_lin z = {a * x.v + b * y.v, {0, 0, 0}, {0, 0, 0}};
+    for (int j = 0; j < SMC_SMA_JAC_IN; j++) {
+        z.d[j] = a * x.d[j] + b * y.d[j];
+        z.dr[j] = a * x.dr[j] + b * y.dr[j];
+    }
+    return z;
+}
+
+static inline sma_lin lin_mul(sma_lin x, sma_lin y)
+{
+    sma_lin z = lin_comb(y.v, x, x.v, y);
+    z.v = x.v * y.v;
+    return z;
+}
+
+/* f(x) with f(x.v) = f and f'(x.v) = df */
+static inline sma_lin lin_fn(double f, double df, sma_lin x)
+{
+    sma_lin z = lin_comb(df, x, 0, x);
+    z.v = f;
+    return z;
+}
+
+static inline sma_lin lin_div(sma_lin x, sma_lin y)
+{
+    return lin_mul(x, lin_fn(1.0 / y.v, -1.0 / (y.v * y.v), y));
+}
+
+/* d^2 |sigma|_smooth / d sigma^2 */
+static double smooth_abs_dd(const smc_sma_params *p, double sigma)
+{
+    double w = p->abs_smoothing_MPa, x = sigma / w, t = smooth_sign(p, sigma);
+    return fabs(x) > 20 ? 0.0 : 2.0 * (1.0 - t * t) * (1.0 - x * t) / w;
+}
+
+/* d/d sigma of the forward direction H_cur(sigma) sgn(sigma) */
+static double fwd_direction_d(const smc_sma_params *p, double sigma)
+{
+    double w = p->abs_smoothing_MPa, t = smooth_sign(p, sigma);
+    double dsgn = fabs(sigma / w) > 20 ? 0.0 : (1.0 - t * t) / w, dh = 0;
+    double s = smc_sma_abs(p, sigma);
+    if (p->H_model != SMC_H_CONSTANT && s > p->sigma_crit_MPa)
+        dh = (p->H_sat - p->H_min) * p->k_t_per_MPa * exp(-p->k_t_per_MPa * (s - p->sigma_crit_MPa)) *
+             smc_sma_dabs(p, sigma);
+    return smc_sma_hcur(p, sigma) * dsgn + dh * t;
+}
+
+/* g''(xi) of the hardening shape */
+static double hard_ddg(double xi, double a, double b)
+{
+    double d1 = a == 1 ? 0.0 : a * (a - 1.0) * pow(xi, a - 2.0);
+    double d2 = b == 1 ? 0.0 : b * (b - 1.0) * pow(1.0 - xi, b - 2.0);
+    return 0.5 * (d1 - d2);
+}
+
+/* d/dT_eff of dxi_branch: -g''/(g'^3 (T1 - T0)^2) at xi = X(T_eff) inside the band. */
+static double ddxi_branch(double teff, double T0, double T1, double a, double b)
+{
+    double tau = (teff - T0) / (T1 - T0);
+    if (tau <= 0 || tau >= 1)
+        return 0.0;
+    double xi = hard_ginv(tau, a, b), dg = hard_dg(xi, a, b), W = T1 - T0;
+    return isfinite(dg) && dg > 0 ? -hard_ddg(xi, a, b) / (dg * dg * dg * W * W) : 0.0;
+}
+
+/* d/dT_eff of smc_sma_branch_dxi: closed form for lagoudas, a central
+ * difference in T_eff alone for the Liang-Rogers and Tanaka branches. */
+static double branch_ddxi(const smc_sma_params *p, int mode, const smc_sma_branch *b, double teff)
+{
+    if (p->kinetics == SMC_KINETICS_LAGOUDAS)
+        return mode == SMC_SMA_FORWARD ? ddxi_branch(teff, p->Ms_C, p->Mf_C, p->n1, p->n2)
+                                       : ddxi_branch(teff, p->Af_C, p->As_C, p->n3, p->n4);
+    double h = 1e-5;
+    return (smc_sma_branch_dxi(p, mode, b, teff + h) - smc_sma_branch_dxi(p, mode, b, teff - h)) / (2 * h);
+}
+
+/* The shifted temperature of a transforming branch and its rate, with
+ * derivatives (teff_fwd / teff_rev and teff_rate as linear forms). */
+static void teff_lin(const smc_sma_params *p, int mode, sma_lin xi, sma_lin et, sma_lin sig, sma_lin sigd,
+                     const smc_sma_point *pt, sma_lin *te, sma_lin *ted)
+{
+    *te = lin_const(pt->T);
+    *ted = lin_const(pt->T_dot);
+    if (!p->stress_dependent_temps)
+        return;
+    if (mode == SMC_SMA_FORWARD || p->reverse_shift == SMC_REVERSE_ABS) {
+        double C = mode == SMC_SMA_FORWARD ? p->CM_MPa_per_C : p->CA_MPa_per_C;
+        sma_lin a = lin_fn(smc_sma_abs(p, sig.v), smc_sma_dabs(p, sig.v), sig);
+        sma_lin da = lin_fn(smc_sma_dabs(p, sig.v), smooth_abs_dd(p, sig.v), sig);
+        *te = lin_comb(1, *te, -1.0 / C, a);
+        *ted = lin_comb(1, *ted, -1.0 / C, lin_mul(da, sigd));
+        return;
+    }
+    sma_lin rho = xi.v > 1e-12 ? lin_div(et, xi) : lin_const(0.0); /* rev_direction */
+    double k = 1.0 / (hmax(p) * p->CA_MPa_per_C);
+    *te = lin_comb(1, *te, -k, lin_mul(sig, rho));
+    *ted = lin_comb(1, *ted, -k, lin_mul(sigd, rho));
+}
+
+void smc_sma_rates_jac(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_state *sd,
+                       const smc_sma_point *pt, double dr[2][SMC_SMA_JAC_IN], double drr[2][SMC_SMA_JAC_IN])
+{
+    sma_lin xi = lin_const(s->xi), et = lin_const(s->eps_t), eps = lin_const(pt->eps);
+    sma_lin xid = lin_const(sd->xi), etd = lin_const(sd->eps_t), epsd = lin_const(pt->eps_dot);
+    xi.d[SMC_SMA_JAC_XI] = et.d[SMC_SMA_JAC_ET] = eps.d[SMC_SMA_JAC_EPS] = 1;
+    xid.dr[SMC_SMA_JAC_XI] = etd.dr[SMC_SMA_JAC_ET] = epsd.dr[SMC_SMA_JAC_EPS] = 1;
+    double em = smc_sma_eps_mem(p, pt->eps_mem_full, pt->T);
+    double em_dot = smc_sma_deps_mem_dT(p, pt->eps_mem_full, pt->T) * pt->T_dot;
+    double dS = 1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa;
+    sma_lin S = lin_comb(dS, xi, 0, xi);
+    S.v = smc_sma_compliance(p, s->xi);
+    /* stress_and_rate */
+    sma_lin sig = lin_div(lin_comb(1, lin_comb(1, eps, -1, et), -em, lin_const(1.0)), S);
+    sma_lin num = lin_comb(1, lin_comb(1, epsd, -1, etd), -dS, lin_mul(sig, xid));
+    sma_lin sigd = lin_div(lin_comb(1, num, -em_dot, lin_const(1.0)), S);
+    sma_lin r0 = xid, r1 = etd;
+    if (mode != SMC_SMA_ELASTIC) {
+        sma_lin te, ted;
+        teff_lin(p, mode, xi, et, sig, sigd, pt, &te, &ted);
+        sma_lin D = lin_fn(smc_sma_branch_dxi(p, mode, pt->branch, te.v), branch_ddxi(p, mode, pt->branch, te.v), te);
+        r0 = lin_comb(1, xid, -1, lin_mul(D, ted));
+        sma_lin dir = mode == SMC_SMA_FORWARD ? lin_fn(fwd_direction(p, sig.v), fwd_direction_d(p, sig.v), sig)
+                                              : (s->xi > XI_TINY ? lin_div(et, xi) : lin_const(0.0));
+        r1 = lin_comb(1, etd, -1, lin_mul(dir, xid));
+    }
+    for (int j = 0; j < SMC_SMA_JAC_IN; j++) {
+        dr[0][j] = r0.d[j], drr[0][j] = r0.dr[j];
+        dr[1][j] = r1.d[j], drr[1][j] = r1.dr[j];
+    }
+}
