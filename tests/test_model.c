@@ -383,25 +383,6 @@ Test(model, jacobian_matches_finite_differences_brinson_tanaka_issue22)
     }
 }
 
-/* The SMA fibre rows in closed form (smc_sma_rates_jac, issue 21) against
- * central differences at a cj of IDA's small steps (4.3e4, where a one-sided
- * difference along (h, cj h) is off by O(cj h) of the mixed derivative:
- * docs/performance.md), every kinetics, heating and cooling through 65 C.
- * On this fixture's stresses (far outside the 0.5 MPa smoothing of |sigma|)
- * the former differences pass it too, up to cj = 1e6. */
-Test(model, sma_rows_exact_at_large_cj_issue21)
-{
-    for (int k = SMC_KINETICS_LAGOUDAS; k <= SMC_KINETICS_TANAKA; k++)
-        for (int drive = DRIVE_HEAT; drive <= DRIVE_COOL; drive++) {
-            fixture fx;
-            fixture_init_k(&fx, SMC_SUPPORT_PIN_ROLLER, drive, k);
-            char what[160];
-            snprintf(what, sizeof what, "kinetics %d, %s, (a, b) = (1, 4.3e4)", k, DRIVE_NAME[drive]);
-            cr_expect_leq(compare(&fx, 1.0, 4.3e4, what), 1.0, "%s", what);
-            fixture_free(&fx);
-        }
-}
-
 /* Sparse Jacobian vs dense central differences, pin-roller (the actuator's
  * supports), all three SMA modes, SMP in hold / heating / cooling. */
 Test(model, jacobian_matches_finite_differences_constant_T)

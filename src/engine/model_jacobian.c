@@ -5,13 +5,6 @@
 #include "engine/jac.h"
 #include "engine/model_impl.h"
 
-/* d alpha / d xi of a wire's thermal expansion (0 without it): its thermal
- * strain is alpha(xi) (T - T_r), the strain's rate alpha T' + d alpha/d xi xi' (T - T_r). */
-static double sma_deth_dxi(const smc_model *m)
-{
-    return m->p.effects.thermal_expansion ? m->p.effects.alpha_sma_M_per_K - m->p.effects.alpha_sma_A_per_K : 0.0;
-}
-
 /* d sigma / d eps and d sigma / d state_j at fixed temperature. */
 static double stress_derivs(const smc_model *m, const smc_fibre *f, const double *s, double eps,
                             double T, const smc_smp_thermo *th, double dsig_ds[2])
@@ -21,7 +14,10 @@ static double stress_derivs(const smc_model *m, const smc_fibre *f, const double
         double S = smc_sma_compliance(p, s[0]), zero[2] = {0, 0}, rate;
         double eth = smc_model_thermal_strain(m, f, s, zero, T, 0, th, &rate);
         double sig = (eps - eth - smc_sma_eps_mem(p, f->eps_mem_full, T) - s[1]) / S;
-        double deth_dxi = sma_deth_dxi(m) * (T - m->p.protocol.room_temperature_C);
+        double deth_dxi = m->p.effects.thermal_expansion
+                              ? (m->p.effects.alpha_sma_M_per_K - m->p.effects.alpha_sma_A_per_K) *
+                                    (T - m->p.protocol.room_temperature_C)
+                              : 0;
         dsig_ds[0] = -sig * (1.0 / p->E_M_MPa - 1.0 / p->E_A_MPa) / S - deth_dxi / S;
         dsig_ds[1] = -1.0 / S;
         return 1.0 / S;
@@ -147,61 +143,25 @@ static void add_input_cols(smc_model *m, int e, const smc_fibre *f, size_t first
         smc_jac_add(J, row, m->toff + slot, v);
 }
 
-/* Input j of a fibre's rows by a directional difference along (a_diff
- * value, b_rate rate): a dr/dv + b dr/dv' in one evaluation (exact in the
- * rates, which enter linearly; off by O(b h) of the mixed derivative). */
-static void diff_input_jac(smc_model *m, int e, size_t i, const fibre_in *x0, const double *r0, int nrows, int j,
-                           double a_diff, double b_rate, smc_jac *J)
-{
-    const smc_fibre *f = &m->sec->fib[i];
-    size_t first_state = smc_beam_sec(&m->beam, e) + 1 + f->state, slot = m->slot[i];
-    double r1[2];
-    int mode = fibre_mode(m, e, i);
-    double h = input_step(f, nrows, j);
-    fibre_in x = step_input(m, f, x0, nrows, j, a_diff * h, b_rate * h);
-    fibre_in_eval(m, e, i, mode, m->mode_slot[slot], &x, r1, &nrows);
-    for (int q = 0; q < nrows; q++)
-        add_input_cols(m, e, f, first_state, slot, nrows, j, first_state + (size_t)q, (r1[q] - r0[q]) / h, J);
-}
-
-/* An SMA fibre's rows in closed form (smc_sma_rates_jac) in its states and
- * strain, through the thermal strain the law sees (smc_model_fibre_eval). */
-static void sma_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x, double a_diff, double b_rate, smc_jac *J)
-{
-    const smc_fibre *f = &m->sec->fib[i];
-    size_t first_state = smc_beam_sec(&m->beam, e) + 1 + f->state;
-    double eth_dot, eth = smc_model_thermal_strain(m, f, x->s, x->sd, x->T, x->Td, &x->th, &eth_dot);
-    smc_sma_state s = {x->s[0], x->s[1]}, sd = {x->sd[0], x->sd[1]};
-    smc_sma_point pt = {x->eps - eth, x->epsd - eth_dot, x->T, x->Td, f->eps_mem_full, fibre_branch(m, e, i)};
-    double dr[2][SMC_SMA_JAC_IN], drr[2][SMC_SMA_JAC_IN];
-    smc_sma_rates_jac(&m->p.sma, fibre_mode(m, e, i), &s, &sd, &pt, dr, drr);
-    double k = sma_deth_dxi(m), dT = x->T - m->p.protocol.room_temperature_C;
-    for (int q = 0; q < 2; q++) {
-        /* eps_law = eps - alpha(xi) dT, eps_law' = eps' - alpha(xi) T' - k xi' dT */
-        dr[q][SMC_SMA_JAC_XI] -= k * (dT * dr[q][SMC_SMA_JAC_EPS] + x->Td * drr[q][SMC_SMA_JAC_EPS]);
-        drr[q][SMC_SMA_JAC_XI] -= k * dT * drr[q][SMC_SMA_JAC_EPS];
-        for (int j = 0; j < SMC_SMA_JAC_IN; j++)
-            add_input_cols(m, e, f, first_state, m->slot[i], 2, j, first_state + (size_t)q,
-                           a_diff * dr[q][j] + b_rate * drr[q][j], J);
-    }
-}
-
-/* Fibre rows, one input at a time (input_step): an SMA fibre's states and
- * strain in closed form, everything else by directional differences. */
+/* Fibre rows: directional differences along (a_diff value, b_rate rate)
+ * give a dr/dv + b dr/dv' in one evaluation (exact in the rates, which
+ * enter linearly), one per input (input_step). */
 static void fibre_rows_jac(smc_model *m, int e, size_t i, const fibre_in *x0, double a_diff, double b_rate,
                            smc_jac *J)
 {
     const smc_fibre *f = &m->sec->fib[i];
-    double r0[2];
-    int nrows;
-    fibre_in_eval(m, e, i, fibre_mode(m, e, i), m->mode_slot[m->slot[i]], x0, r0, &nrows);
-    int ninputs = nrows + 1 + (m->th != NULL), j = 0;
-    if (f->material == SMC_MAT_SMA) {
-        sma_rows_jac(m, e, i, x0, a_diff, b_rate, J);
-        j = nrows + 1; /* the temperature (heat transfer) remains */
+    size_t first_state = smc_beam_sec(&m->beam, e) + 1 + f->state, slot = m->slot[i];
+    double r0[2], r1[2];
+    int nrows, mode = fibre_mode(m, e, i), smp_mode = m->mode_slot[slot];
+    fibre_in_eval(m, e, i, mode, smp_mode, x0, r0, &nrows);
+    int ninputs = nrows + 1 + (m->th != NULL);
+    for (int j = 0; j < ninputs; j++) {
+        double h = input_step(f, nrows, j);
+        fibre_in x = step_input(m, f, x0, nrows, j, a_diff * h, b_rate * h);
+        fibre_in_eval(m, e, i, mode, smp_mode, &x, r1, &nrows);
+        for (int q = 0; q < nrows; q++)
+            add_input_cols(m, e, f, first_state, slot, nrows, j, first_state + (size_t)q, (r1[q] - r0[q]) / h, J);
     }
-    for (; j < ninputs; j++)
-        diff_input_jac(m, e, i, x0, r0, nrows, j, a_diff, b_rate, J);
 }
 
 /* d sigma / dT of a fibre (heat transfer only: T is an unknown). */

@@ -88,16 +88,6 @@ typedef struct smc_sma_point {
 double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
                      const smc_sma_state *s_dot, const smc_sma_point *pt, double r[2]);
 
-/* The inputs of smc_sma_rates_jac: xi, eps_t and the strain (with their rates). */
-enum { SMC_SMA_JAC_XI, SMC_SMA_JAC_ET, SMC_SMA_JAC_EPS, SMC_SMA_JAC_IN };
-
-/** The derivatives of smc_sma_rates' r[0], r[1] in closed form: dr[q][j] with
- * respect to input j (SMC_SMA_JAC_*: xi, eps_t, eps) and drr[q][j] with
- * respect to its rate, at fixed temperature and temperature rate (the
- * Liang-Rogers and Tanaka branch rates are differenced in T_eff alone). */
-void smc_sma_rates_jac(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_state *s_dot,
-                       const smc_sma_point *pt, double dr[2][SMC_SMA_JAC_IN], double drr[2][SMC_SMA_JAC_IN]);
-
 /** The driving rate T_eff' of the active branch (forward: T_eff,M', reverse:
  * T_eff,A'); used for mode exit events. */
 double smc_sma_teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s,
