@@ -17,6 +17,7 @@
 #include "util/io_impl.h"
 #include "smc/metrics.h"
 #include "smc/simulate.h"
+#include "util/internal.h"
 
 #define MAX_AXES SMC_SWEEP_MAX_AXES
 #define MAX_POINTS 10000000
@@ -29,20 +30,20 @@ static int axis_value(smc_params *scratch, const smc_param_info *info, const cha
                       smc_error *err)
 {
     int rc = smc_param_set_text(scratch, info, text, err);
-    if (!rc)
-        *v = smc_param_get_number(scratch, info);
-    return rc;
+    if (rc)
+        return rc;
+    *v = smc_param_get_number(scratch, info);
+    return SMC_OK;
 }
 
 /* Append v; the array doubles whenever n reaches a power of two (a range of
  * a million values must not cost a million reallocations). */
-static int push_value(smc_sweep_axis *ax, double v)
+static int push_value(smc_sweep_axis *ax, double v, smc_error *err)
 {
     if ((ax->n & (ax->n - 1)) == 0) {
-        double *nv = realloc(ax->values, (ax->n ? 2 * ax->n : 1) * sizeof *nv);
-        if (!nv)
-            return SMC_ENOMEM;
-        ax->values = nv;
+        int rc = smc_realloc(&ax->values, ax->n ? 2 * ax->n : 1, sizeof *ax->values, err, "sweep");
+        if (rc)
+            return rc;
     }
     ax->values[ax->n++] = v;
     return SMC_OK;
@@ -79,8 +80,9 @@ static int parse_list(smc_sweep_axis *ax, char *spec, smc_params *scratch, const
             return smc_error_set(err, SMC_EPARSE, "%s: empty list entry", where);
         if (axis_value(scratch, ax->info, smc_trim(tok), &v, &e))
             return smc_error_set(err, e.code, "%s: %s", where, e.msg);
-        if (push_value(ax, v))
-            return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+        int rc = push_value(ax, v, err);
+        if (rc)
+            return rc;
     }
     if (ax->n == 0)
         return smc_error_set(err, SMC_EINVAL, "%s: empty list", where);
@@ -135,24 +137,28 @@ static int parse_axis_with(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in
             smc_error e;
             if (axis_value(scratch, ax->info, t, &v, &e))
                 return smc_error_set(err, e.code, "%s: value %s: %s", where, t, e.msg);
-            if (push_value(ax, v))
-                return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+            int rc = push_value(ax, v, err);
+            if (rc)
+                return rc;
         }
         return SMC_OK;
     }
     int rc = parse_list(ax, spec, scratch, where, err);
-    if (!rc && s->mode == SMC_SWEEP_LHS && ax->n > 1)
+    if (rc)
+        return rc;
+    if (s->mode == SMC_SWEEP_LHS && ax->n > 1)
         return smc_error_set(err, SMC_EINVAL, "%s: lhs needs a range lo:hi, or one value (a constant)", where);
-    return rc;
+    return SMC_OK;
 }
 
 static int parse_axis(smc_sweep *s, smc_sweep_axis *ax, const char *spec_in, smc_error *err)
 {
-    smc_params *scratch = malloc(sizeof *scratch);
-    if (!scratch)
-        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+    smc_params *scratch = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&scratch, 1, sizeof *scratch, err, "sweep"));
     smc_params_default(scratch);
-    int rc = parse_axis_with(s, ax, spec_in, scratch, err);
+    SMC_TRY(parse_axis_with(s, ax, spec_in, scratch, err));
+done:
     free(scratch);
     return rc;
 }
@@ -256,8 +262,9 @@ static int parse_line(smc_sweep *s, int line, char *text, int *in_sweep, char **
         if (s->axes[k].info == ax->info)
             return smc_error_set(err, SMC_EINVAL, "%s:%d: %s swept twice (first on line %d)", s->path, line, key,
                                  s->axes[k].line);
-    if (!(spec[s->naxes] = strdup(val)))
-        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+    rc = smc_strdup(&spec[s->naxes], val, err, "sweep");
+    if (rc)
+        return rc;
     s->naxes++;
     return SMC_OK;
 }
@@ -291,17 +298,15 @@ static int count_points(smc_sweep *s, smc_error *err)
 }
 
 /* Latin hypercube: each axis' n strata visited once, in a random order. */
-static int draw_lhs(smc_sweep *s)
+static int draw_lhs(smc_sweep *s, smc_error *err)
 {
     size_t n = s->npoints, d = s->naxes;
-    s->lhs = malloc(n * d * sizeof *s->lhs);
-    size_t *perm = malloc(n * sizeof *perm);
-    gsl_rng *r = gsl_rng_alloc(gsl_rng_mt19937);
-    if (!s->lhs || !perm || !r) {
-        free(perm);
-        gsl_rng_free(r);
-        return SMC_ENOMEM;
-    }
+    size_t *perm = NULL;
+    gsl_rng *r = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&s->lhs, n * d, sizeof *s->lhs, err, "sweep"));
+    SMC_TRY(smc_alloc(&perm, n, sizeof *perm, err, "sweep"));
+    SMC_TRY(smc_alloc_check(r = gsl_rng_alloc(gsl_rng_mt19937), 1, gsl_rng_mt19937->size, err, "sweep"));
     gsl_rng_set(r, s->seed);
     for (size_t k = 0; k < d; k++) {
         const smc_sweep_axis *ax = &s->axes[k];
@@ -322,9 +327,10 @@ static int draw_lhs(smc_sweep *s)
             s->lhs[i * d + k] = ax->info->type == SMC_PT_DOUBLE ? v : floor(v + 0.5);
         }
     }
+done:
     free(perm);
     gsl_rng_free(r);
-    return SMC_OK;
+    return rc;
 }
 
 /* The settings first, then the axes: an axis is a list of values or an lhs
@@ -335,19 +341,18 @@ static int read_file(smc_sweep *s, FILE *f, smc_error *err)
 {
     char buf[LINE_LEN], *spec[MAX_AXES] = {NULL};
     int line = 0, in_sweep = 0, rc = SMC_OK;
-    while (!rc && fgets(buf, sizeof buf, f)) {
+    while (fgets(buf, sizeof buf, f)) {
         line++;
-        if (!strchr(buf, '\n') && !feof(f))
-            rc = smc_error_set(err, SMC_EPARSE, "%s:%d: line longer than %d characters", s->path, line, LINE_LEN - 2);
-        else
-            rc = parse_line(s, line, buf, &in_sweep, spec, err);
+        SMC_CHECK(strchr(buf, '\n') || feof(f), err, SMC_EPARSE, "%s:%d: line longer than %d characters", s->path,
+                  line, LINE_LEN - 2);
+        SMC_TRY(parse_line(s, line, buf, &in_sweep, spec, err));
     }
-    for (size_t k = 0; !rc && k < s->naxes; k++)
-        rc = parse_axis(s, &s->axes[k], spec[k], err);
+    for (size_t k = 0; k < s->naxes; k++)
+        SMC_TRY(parse_axis(s, &s->axes[k], spec[k], err));
+    SMC_CHECK(s->base_path[0], err, SMC_EINVAL, "%s: [sweep] needs base = CONFIG", s->path);
+done:
     for (size_t k = 0; k < MAX_AXES; k++)
         free(spec[k]);
-    if (!rc && !s->base_path[0])
-        rc = smc_error_set(err, SMC_EINVAL, "%s: [sweep] needs base = CONFIG", s->path);
     return rc;
 }
 
@@ -367,8 +372,7 @@ static int check_points(const smc_sweep *s, smc_error *err)
 /* The --set assignments on the base (not on a swept key), then validated. */
 static int apply_sets(smc_sweep *s, const char *const *sets, size_t nsets, smc_error *err)
 {
-    int rc = SMC_OK;
-    for (size_t i = 0; !rc && i < nsets; i++) {
+    for (size_t i = 0; i < nsets; i++) {
         char key[128];
         snprintf(key, sizeof key, "%.*s", (int)strcspn(sets[i], "="), sets[i]);
         const smc_param_info *info = smc_param_find(smc_trim(key), NULL);
@@ -376,13 +380,15 @@ static int apply_sets(smc_sweep *s, const char *const *sets, size_t nsets, smc_e
             if (s->axes[k].info == info)
                 return smc_error_set(err, SMC_EINVAL, "--set %s: %s is an axis of %s (line %d); a key is "
                                      "either swept or set", sets[i], key, s->path, s->axes[k].line);
-        rc = smc_config_apply_set(&s->base, sets[i], err);
+        int rc = smc_config_apply_set(&s->base, sets[i], err);
+        if (rc)
+            return rc;
     }
-    if (!rc && nsets && smc_config_finish(&s->base, err)) {
+    if (nsets && smc_config_finish(&s->base, err)) {
         smc_error e = *err;
-        rc = smc_error_set(err, e.code, "%s with --set: %s", s->base_path, e.msg);
+        return smc_error_set(err, e.code, "%s with --set: %s", s->base_path, e.msg);
     }
-    return rc;
+    return SMC_OK;
 }
 
 int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err)
@@ -393,39 +399,32 @@ int smc_sweep_load(const char *path, smc_sweep **out, smc_error *err)
 int smc_sweep_load_sets(const char *path, const char *const *sets, size_t nsets, smc_sweep **out,
                         smc_error *err)
 {
-    smc_sweep *s = calloc(1, sizeof *s);
-    FILE *f = fopen(path, "r");
+    smc_sweep *s = NULL;
+    FILE *f = NULL;
     int rc = SMC_OK;
-    if (!s || !f) {
-        rc = s ? smc_error_set(err, SMC_EIO, "%s: %s", path, strerror(errno)) : smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
-        if (f)
-            fclose(f);
-        free(s);
-        return rc;
-    }
+    SMC_TRY(smc_alloc(&s, 1, sizeof *s, err, "sweep"));
+    f = fopen(path, "r");
+    SMC_CHECK(f, err, SMC_EIO, "%s: %s", path, strerror(errno));
     snprintf(s->path, sizeof s->path, "%s", path);
     s->seed = 1;
-    s->axes = calloc(MAX_AXES, sizeof *s->axes);
-    rc = s->axes ? read_file(s, f, err) : smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
+    SMC_TRY(smc_alloc(&s->axes, MAX_AXES, sizeof *s->axes, err, "sweep"));
+    SMC_TRY(read_file(s, f, err));
     fclose(f);
-    if (!rc)
-        rc = smc_config_load(s->base_path, &s->base, err);
-    if (!rc)
-        rc = apply_sets(s, sets, nsets, err);
-    if (!rc)
-        s->periodic_tol_mm = s->base.cycles.periodic_tol_mm;
-    if (!rc)
-        rc = count_points(s, err);
-    if (!rc && s->mode == SMC_SWEEP_LHS && draw_lhs(s))
-        rc = smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
-    if (!rc)
-        rc = check_points(s, err);
-    if (rc) {
-        smc_sweep_free(s);
-        return rc;
-    }
+    f = NULL;
+    SMC_TRY(smc_config_load(s->base_path, &s->base, err));
+    SMC_TRY(apply_sets(s, sets, nsets, err));
+    s->periodic_tol_mm = s->base.cycles.periodic_tol_mm;
+    SMC_TRY(count_points(s, err));
+    if (s->mode == SMC_SWEEP_LHS)
+        SMC_TRY(draw_lhs(s, err));
+    SMC_TRY(check_points(s, err));
     *out = s;
-    return SMC_OK;
+    s = NULL;
+done:
+    if (f)
+        fclose(f);
+    smc_sweep_free(s);
+    return rc;
 }
 
 void smc_sweep_free(smc_sweep *s)

@@ -351,17 +351,15 @@ int smc_sweep_best_check(const smc_sweep *s, const smc_sweep_best_opts *o, smc_e
     char *text = NULL, *names[MAX_COLS];
     size_t len;
     query q;
+    int rc = SMC_OK;
     FILE *f = open_memstream(&text, &len);
-    if (!f)
-        return smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
+    SMC_TRY(smc_alloc_check(f, 1, sizeof *f, err, "sweep best"));
     smc_sweep_csv_header(s, f);
-    if (fclose(f)) {
-        free(text);
-        return smc_error_set(err, SMC_ENOMEM, "sweep best: out of memory");
-    }
+    SMC_TRY(smc_alloc_check(fclose(f) ? NULL : text, 1, len, err, "sweep best"));
     int n = split_fields(text, names, MAX_COLS);
-    int rc = n < 0 ? smc_error_set(err, SMC_ERANGE, "sweep: more than %d columns", MAX_COLS)
-                   : make_query(o, names, (size_t)n, "the sweep's sweep.csv", &q, err);
+    SMC_CHECK(n >= 0, err, SMC_ERANGE, "sweep: more than %d columns", MAX_COLS);
+    SMC_TRY(make_query(o, names, (size_t)n, "the sweep's sweep.csv", &q, err));
+done:
     free(text);
     return rc;
 }

@@ -122,27 +122,25 @@ static int journal_load(struct smc_sweep_journal *j, const smc_sweep *s, uint64_
 int smc_sweep_journal_open(const smc_sweep *s, const char *dir, smc_point_result *res,
                            unsigned char *done, smc_sweep_journal **out, smc_error *err)
 {
-    struct smc_sweep_journal *j = calloc(1, sizeof *j);
-    if (!j)
-        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory");
-    int rc = smc_mkdir_p(dir, err);
+    struct smc_sweep_journal *j = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&j, 1, sizeof *j, err, "sweep"));
+    SMC_TRY(smc_mkdir_p(dir, err));
     snprintf(j->path, sizeof j->path, "%s/sweep.journal", dir);
-    if (!rc && !(j->f = fopen(j->path, "a+")))
-        rc = smc_error_set(err, SMC_EIO, "%s: %s", j->path, strerror(errno));
+    j->f = fopen(j->path, "a+");
+    SMC_CHECK(j->f, err, SMC_EIO, "%s: %s", j->path, strerror(errno));
     uint64_t h = sweep_hash(s);
-    if (!rc && !fseek(j->f, 0, SEEK_SET))
-        rc = journal_load(j, s, h, res, done, err);
-    if (!rc && ftell(j->f) == 0) {
+    if (!fseek(j->f, 0, SEEK_SET))
+        SMC_TRY(journal_load(j, s, h, res, done, err));
+    if (ftell(j->f) == 0) {
         fprintf(j->f, "# smc sweep journal v2 %016llx %zu\n", (unsigned long long)h, s->npoints);
-        if (fflush(j->f))
-            rc = smc_error_set(err, SMC_EIO, "%s: %s", j->path, strerror(errno));
-    }
-    if (rc) {
-        smc_sweep_journal_close(j);
-        return rc;
+        SMC_CHECK(!fflush(j->f), err, SMC_EIO, "%s: %s", j->path, strerror(errno));
     }
     *out = j;
-    return SMC_OK;
+    j = NULL;
+done:
+    smc_sweep_journal_close(j);
+    return rc;
 }
 
 /* Error text safe inside one CSV field and one journal row. */
@@ -301,6 +299,42 @@ static int run_points(sweep_jobs *sj, int threads, smc_error *err)
     return SMC_OK;
 }
 
+/* The journal in dir read, the points still to compute run, the journal
+ * closed, sweep.csv written. */
+static int run_journaled(sweep_jobs *sj, const char *dir, int threads, smc_error *err)
+{
+    int rc = smc_sweep_journal_open(sj->s, dir, sj->res, sj->done, &sj->j, err);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < sj->s->npoints; i++)
+        sj->finished += sj->done[i];
+    sj->todo = sj->s->npoints - sj->finished;
+    pthread_mutex_init(&sj->mu, NULL);
+    rc = run_points(sj, threads, err);
+    pthread_mutex_destroy(&sj->mu);
+    smc_sweep_journal_close(sj->j);
+    sj->j = NULL;
+    return rc ? rc : smc_sweep_write_csv(sj->s, sj->res, dir, err);
+}
+
+/* The statistics of a run (its points, failed, invalid, incomplete, ...). */
+static void count_points(const sweep_jobs *sj, smc_sweep_stats *st)
+{
+    const smc_sweep *s = sj->s;
+    st->points = s->npoints;
+    st->computed = sj->computed;
+    st->resumed = sj->finished;
+    for (size_t i = 0; i < s->npoints; i++) {
+        const smc_point_result *r = &sj->res[i];
+        int ok = sj->done[i] && r->status == SMC_OK;
+        st->failed += sj->done[i] && r->status > 0;
+        st->invalid += sj->done[i] && r->status < 0;
+        st->incomplete += ok && r->limit.complete == 0;
+        st->overheated += ok && r->limit.wire_T_max_C > SMC_WIRE_LIMIT_C;
+    }
+    st->wall_s = smc_now_s() - sj->t0;
+}
+
 int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts *o,
                   smc_sweep_stats *st, smc_error *err)
 {
@@ -310,36 +344,12 @@ int smc_sweep_run(const smc_sweep *s, const char *dir, const smc_sweep_run_opts 
     pl.s = s;
     pl.o = o;
     pl.t0 = smc_now_s();
-    pl.res = calloc(s->npoints, sizeof *pl.res);
-    pl.done = calloc(s->npoints, 1);
-    if (!pl.res || !pl.done) {
-        free(pl.res);
-        free(pl.done);
-        return smc_error_set(err, SMC_ENOMEM, "sweep: out of memory for %zu points", s->npoints);
-    }
-    int rc = smc_sweep_journal_open(s, dir, pl.res, pl.done, &pl.j, err);
-    for (size_t i = 0; !rc && i < s->npoints; i++)
-        pl.finished += pl.done[i];
-    pl.todo = s->npoints - pl.finished;
-    pthread_mutex_init(&pl.mu, NULL);
-    if (!rc)
-        rc = run_points(&pl, o->threads, err);
-    pthread_mutex_destroy(&pl.mu);
-    smc_sweep_journal_close(pl.j);
-    if (!rc)
-        rc = smc_sweep_write_csv(s, pl.res, dir, err);
-    st->points = s->npoints;
-    st->computed = pl.computed;
-    st->resumed = pl.finished;
-    for (size_t i = 0; i < s->npoints; i++) {
-        const smc_point_result *r = &pl.res[i];
-        int ok = pl.done[i] && r->status == SMC_OK;
-        st->failed += pl.done[i] && r->status > 0;
-        st->invalid += pl.done[i] && r->status < 0;
-        st->incomplete += ok && r->limit.complete == 0;
-        st->overheated += ok && r->limit.wire_T_max_C > SMC_WIRE_LIMIT_C;
-    }
-    st->wall_s = smc_now_s() - pl.t0;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&pl.res, s->npoints, sizeof *pl.res, err, "sweep points"));
+    SMC_TRY(smc_alloc(&pl.done, s->npoints, 1, err, "sweep points"));
+    rc = run_journaled(&pl, dir, o->threads, err);
+    count_points(&pl, st);
+done:
     free(pl.res);
     free(pl.done);
     return rc;

@@ -85,6 +85,11 @@ int smc_realloc(void *pp, size_t n, size_t size, smc_error *err, const char *wha
     return SMC_OK;
 }
 
+int smc_alloc_check(const void *p, size_t n, size_t size, smc_error *err, const char *what)
+{
+    return p ? SMC_OK : out_of_memory(err, what, n, size);
+}
+
 int smc_strdup(char **out, const char *s, smc_error *err, const char *what)
 {
     size_t n = strlen(s) + 1;

@@ -59,4 +59,10 @@ SMC_INTERNAL int smc_realloc(void *pp, size_t n, size_t size, smc_error *err, co
 /* strdup(s) into *out (NULL on failure). */
 SMC_INTERNAL int smc_strdup(char **out, const char *s, smc_error *err, const char *what);
 
+/* The same message for another allocator (a GSL object, a memory stream):
+ * SMC_OK when p is not NULL, else SMC_ENOMEM with "WHAT: out of memory (N x
+ * SIZE bytes)" in err, N x SIZE the request as far as the caller knows it:
+ * SMC_TRY(smc_alloc_check(r = gsl_rng_alloc(...), 1, sizeof *r, err, "what")). */
+SMC_INTERNAL int smc_alloc_check(const void *p, size_t n, size_t size, smc_error *err, const char *what);
+
 #endif
