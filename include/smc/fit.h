@@ -75,6 +75,12 @@ typedef struct smc_fit_opts {
     smc_fit_jac_fn jacobian; /* optional (NULL: every column by differences), also for the covariance */
 } smc_fit_opts;
 
+/** The options with every default explicit: one start, seed 0, max_iter 200,
+ * cond_max 1e10, keep 1, fd_step 1e-7, xtol 1e-9, no logger, no start
+ * adjustment, no Jacobian.  (A 0 in max_iter, cond_max, keep, fd_step or
+ * xtol still means that default.) */
+smc_fit_opts smc_fit_opts_default(void);
+
 /** Per-parameter diagnostics (bit flags). */
 enum {
     SMC_FIT_FIXED = 1,        /* held, not fitted */

@@ -181,8 +181,13 @@ static int cal_run(smc_calibration *c, cal_ctx *k, const smc_cal_opts *o, smc_er
     place_values(c, NULL);
     k->p = c->params;
     k->c = c;
-    smc_fit_opts fo = {.starts = o->starts, .seed = o->seed, .max_iter = o->max_iter, .log = o->log,
-                       .adjust_start = k->adjust, .keep = k->keep};
+    smc_fit_opts fo = smc_fit_opts_default();
+    fo.starts = o->starts;
+    fo.seed = o->seed;
+    fo.max_iter = o->max_iter;
+    fo.log = o->log;
+    fo.adjust_start = k->adjust;
+    fo.keep = k->keep;
     int rc = SMC_OK;
     SMC_TRY(smc_fit_run(fp, c->npar, k->n, cal_residuals, k, &fo, &c->fit, err));
     place_values(c, c->fit.x);

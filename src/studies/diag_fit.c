@@ -400,9 +400,13 @@ static int fit_once(fit_ctx *c, smc_diag_candidate *cd, const int *hold, int sta
         par[j] = (smc_fit_param){.name = cd->key[j], .value = cd->x[j], .lo = cd->lo[j], .hi = cd->hi[j],
                                  .fixed = hold[j], .log_scale = cd->lo[j] > 0 && cd->hi[j] / cd->lo[j] > 50,
                                  .spread = spread};
-    smc_fit_opts fo = {.starts = starts, .xtol = 1e-4, .seed = c->d->o->seed, .max_iter = max_iter,
-                      .fd_step = 1e-3, /* above the integrator's noise (rtol 1e-6) */
-                      .jacobian = fit_jacobian};
+    smc_fit_opts fo = smc_fit_opts_default();
+    fo.starts = starts;
+    fo.xtol = 1e-4;
+    fo.seed = c->d->o->seed;
+    fo.max_iter = max_iter;
+    fo.fd_step = 1e-3; /* above the integrator's noise (rtol 1e-6) */
+    fo.jacobian = fit_jacobian;
     smc_fit_result res;
     int rc = SMC_OK;
     memset(&res, 0, sizeof res);

@@ -11,6 +11,7 @@
 #include "engine/effects.h"
 #include "studies/diagnose_impl.h"
 #include "studies/simulate_offsets.h"
+#include "util/internal.h"
 
 static const char *const phase_names[SMC_DIAG_NPHASE] = {
     "heating_below_As", "sma_reverse", "hot_hold", "cooling_above_Ms", "sma_forward", "smp_glass_transition",
@@ -65,11 +66,12 @@ double smc_diag_shrink_pct(double rms_before, double rms_after, double noise)
 
 /* Ramer-Douglas-Peucker thinning of (t, v): keep[] marks the knots whose
  * piecewise-linear interpolant stays within tol of every sample. */
-static int thin_knots(const double *t, const double *v, size_t n, double tol, char *keep)
+static int thin_knots(const double *t, const double *v, size_t n, double tol, char *keep, smc_error *err)
 {
-    size_t *stack = malloc(2 * n * sizeof *stack), top = 0;
-    if (!stack)
-        return SMC_ENOMEM;
+    size_t *stack = NULL, top = 0;
+    int rc = smc_alloc(&stack, 2 * n, sizeof *stack, err, "diagnosis");
+    if (rc)
+        return rc;
     memset(keep, 0, n);
     keep[0] = keep[n - 1] = 1;
     stack[top++] = 0;
@@ -100,23 +102,25 @@ static int drive_from_column(const smc_measured *r, const double *col, int curre
                              smc_protocol **out, smc_error *err)
 {
     size_t n = r->n, m = 0;
-    double *t = calloc(2 * n, sizeof *t);
-    char *keep = malloc(n);
-    int rc = !t || !keep ? SMC_ENOMEM : SMC_OK;
-    if (!rc && !current)
-        rc = thin_knots(r->t_s, col, n, 0.02, keep);
-    for (size_t k = 0; !rc && k < n; k++)
+    double *t = NULL;
+    char *keep = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&t, 2 * n, sizeof *t, err, "diagnosis"));
+    SMC_TRY(smc_alloc(&keep, n, 1, err, "diagnosis"));
+    if (!current)
+        SMC_TRY(thin_knots(r->t_s, col, n, 0.02, keep, err));
+    for (size_t k = 0; k < n; k++)
         if (current ? (k == 0 || k == n - 1 || fabs(col[k] - col[k - 1]) > 1e-9) : keep[k]) {
             t[m] = r->t_s[k];
             t[n + m++] = col[k];
         }
-    if (rc)
-        rc = smc_error_set(err, SMC_ENOMEM, "diagnosis: out of memory");
-    else if ((rc = smc_protocol_alloc_knots(t, t + n, m, out, err)) == SMC_OK && current) {
+    SMC_TRY(smc_protocol_alloc_knots(t, t + n, m, out, err));
+    if (current) {
         (*out)->is_current = 1;
         (*out)->step = 1;
         (*out)->room_C = room_C;
     }
+done:
     free(t);
     free(keep);
     return rc;
@@ -182,21 +186,11 @@ static int classify(const smc_params *p, const double *T, const double *xi, cons
     return xi[k] < 0.5 || T[k] > p->sma.As_C ? SMC_PH_HOT_HOLD : SMC_PH_COLD_SETTLE;
 }
 
-int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out *o, smc_error *err)
+/* The run tr at the data's times: deflection, its sensitivities and (o->T
+ * set) the wire temperature, xi and zeta. */
+static void sample_at_data(const smc_trajectory *tr, const smc_measured *r, smc_diag_eval_out *o)
 {
-    smc_protocol *pr = NULL;
-    smc_result *res = NULL;
-    smc_sim_opts so = smc_sim_opts_default();
-    so.samples = r->n < 200 ? 200 : r->n;
-    so.progress = o->progress;
-    so.progress_user = o->progress_user;
-    so.metrics = 0; /* a measured run's drive has no cycles of the protocol's */
-    int rc = smc_diag_drive(p, r, &pr, err);
-    so.protocol = pr;
-    if (!rc)
-        rc = smc_simulate_offsets(p, &so, o->sens_off, o->nsens, &res, err);
-    const smc_trajectory *tr = rc ? NULL : res->trajectory;
-    for (size_t k = 0, h = 0; !rc && k < r->n; k++) {
+    for (size_t k = 0, h = 0; k < r->n; k++) {
         double t = r->t_s[k];
         size_t h0 = h;
         o->y[k] = interp(tr, offsetof(smc_sample, true_deflection_mm), t, &h);
@@ -213,9 +207,26 @@ int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out 
             o->zeta[k] = interp(tr, offsetof(smc_sample, zeta_mean), t, &h);
         }
     }
-    if (!rc && o->phase)
+}
+
+int smc_diag_eval(const smc_params *p, const smc_measured *r, smc_diag_eval_out *o, smc_error *err)
+{
+    smc_protocol *pr = NULL;
+    smc_result *res = NULL;
+    smc_sim_opts so = smc_sim_opts_default();
+    so.samples = r->n < 200 ? 200 : r->n;
+    so.progress = o->progress;
+    so.progress_user = o->progress_user;
+    so.metrics = 0; /* a measured run's drive has no cycles of the protocol's */
+    int rc = SMC_OK;
+    SMC_TRY(smc_diag_drive(p, r, &pr, err));
+    so.protocol = pr;
+    SMC_TRY(smc_simulate_offsets(p, &so, o->sens_off, o->nsens, &res, err));
+    sample_at_data(res->trajectory, r, o);
+    if (o->phase)
         for (size_t k = 0; k < r->n; k++)
             o->phase[k] = classify(p, o->T, o->xi, o->zeta, r->n, k);
+done:
     smc_result_free(res);
     smc_protocol_free(pr);
     return rc;

@@ -13,12 +13,18 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
+#include "util/internal.h"
+
 #define PENALTY_FACTOR 1e3 /* refused points: residuals this many start RMS */
 #define MAX_DRAWS 100      /* redraws of a refused multi-start point */
 #define BOUND_TOL 1e-4     /* distance to a bound, in parts of the mapped range, that counts as "at" it */
 #define NULL_PART 0.3      /* |V_jk| above which parameter j takes part in direction k */
 #define FD_STEP_FWD 1e-7   /* Jacobian steps in z (times max(1, |z|)): forward differences in */
 #define FD_STEP_CTR 1e-5   /* the iterations, central ones for the covariance */
+#define MAX_ITER 200       /* smc_fit_opts defaults (smc_fit_opts_default; also for a 0 there) */
+#define COND_MAX 1e10
+#define XTOL 1e-9
+#define KEEP 1
 
 /* ---- parameter transforms ------------------------------------------------ */
 
@@ -87,18 +93,31 @@ static double to_z(const smc_fit_param *p, double x)
     }
 }
 
-static int at_bound(const smc_fit_param *p, double x)
+/* Distances of x to its lower and upper bound (in the mapped coordinate
+ * when both are finite; INFINITY for none) and the length they are measured
+ * in: the mapped range, or max(1, |bound|) for a one-sided one. */
+typedef struct bound_gap {
+    double lo, hi, unit;
+} bound_gap;
+
+static bound_gap gaps(const smc_fit_param *p, double x)
 {
     double a, b, m;
     switch (map_kind(p)) {
     case MAP_BOTH:
         mapped_bounds(p, &a, &b);
         m = p->log_scale ? log(x) : x;
-        return m - a <= BOUND_TOL * (b - a) || b - m <= BOUND_TOL * (b - a);
-    case MAP_LO: return x - p->lo <= BOUND_TOL * fmax(1.0, fabs(p->lo));
-    case MAP_HI: return p->hi - x <= BOUND_TOL * fmax(1.0, fabs(p->hi));
-    default: return 0;
+        return (bound_gap){.lo = m - a, .hi = b - m, .unit = b - a};
+    case MAP_LO: return (bound_gap){.lo = x - p->lo, .hi = INFINITY, .unit = fmax(1.0, fabs(p->lo))};
+    case MAP_HI: return (bound_gap){.lo = INFINITY, .hi = p->hi - x, .unit = fmax(1.0, fabs(p->hi))};
+    default: return (bound_gap){.lo = INFINITY, .hi = INFINITY, .unit = 1.0};
     }
+}
+
+static int at_bound(const smc_fit_param *p, double x)
+{
+    bound_gap g = gaps(p, x);
+    return g.lo <= BOUND_TOL * g.unit || g.hi <= BOUND_TOL * g.unit;
 }
 
 static int check_params(const smc_fit_param *par, size_t np, size_t n, size_t *nfree, smc_error *err)
@@ -150,13 +169,14 @@ typedef struct fit_ctx {
 
 /* The scratch arrays of c in one zeroed block: the doubles first, then the
  * size_t and int arrays, so that each starts at its type's alignment. */
-static int scratch_alloc(fit_ctx *c)
+static int scratch_alloc(fit_ctx *c, smc_error *err)
 {
     size_t nJ = c->jac ? c->n * c->np : 0, nd = c->np + 2 * c->nfree + 3 * c->n + nJ;
-    double *d = c->scratch = calloc(1, nd * sizeof(double) + c->nfree * sizeof(size_t) + 2 * c->np * sizeof(int) + 1);
-    if (!d)
-        return -1;
-    c->x = d;
+    int rc = smc_alloc(&c->scratch, 1, nd * sizeof(double) + c->nfree * sizeof(size_t) + 2 * c->np * sizeof(int) + 1,
+                       err, "fit");
+    if (rc)
+        return rc;
+    c->x = c->scratch;
     c->zt = c->x + c->np;
     c->zlast = c->zt + c->nfree;
     c->fp = c->zlast + c->nfree;
@@ -166,7 +186,7 @@ static int scratch_alloc(fit_ctx *c)
     c->idx = (size_t *)(c->flast + c->n + nJ);
     c->want = (int *)(c->idx + c->nfree);
     c->have = c->want + c->np;
-    return 0;
+    return SMC_OK;
 }
 
 static void z_to_full(fit_ctx *c, const double *z)
@@ -458,25 +478,26 @@ static void fill_correlations(size_t m, const size_t *col, const double *cov, sm
 static int covariance(const fit_ctx *c, const run_out *best, double cond_max, smc_fit_result *res,
                       smc_error *err)
 {
-    size_t nf = c->nfree, *col = malloc(nf * sizeof *col);
-    double *scale = malloc(nf * sizeof *scale), *cov = malloc(nf * nf * sizeof *cov);
-    gsl_matrix *Js = gsl_matrix_alloc(c->n, nf), *V = gsl_matrix_alloc(nf, nf);
-    gsl_vector *S = gsl_vector_alloc(nf), *work = gsl_vector_alloc(nf);
+    size_t nf = c->nfree, *col = NULL;
+    double *scale = NULL, *cov = NULL;
+    gsl_matrix *Js = NULL, *V = NULL;
+    gsl_vector *S = NULL, *work = NULL;
     int rc = SMC_OK;
-    if (!col || !scale || !cov || !Js || !V || !S || !work) {
-        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-        goto done;
-    }
+    SMC_TRY(smc_alloc(&col, nf, sizeof *col, err, "fit"));
+    SMC_TRY(smc_alloc(&scale, nf, sizeof *scale, err, "fit"));
+    SMC_TRY(smc_alloc(&cov, nf * nf, sizeof *cov, err, "fit"));
+    SMC_TRY(smc_alloc_check(Js = gsl_matrix_alloc(c->n, nf), c->n * nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(V = gsl_matrix_alloc(nf, nf), nf * nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(S = gsl_vector_alloc(nf), nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(work = gsl_vector_alloc(nf), nf, sizeof(double), err, "fit"));
     size_t m = cov_columns(c, best, res, col, scale, Js);
     res->cond = m ? INFINITY : NAN;
     if (m > 0) {
         gsl_matrix_view A = gsl_matrix_submatrix(Js, 0, 0, c->n, m);
         gsl_matrix_view Vm = gsl_matrix_submatrix(V, 0, 0, m, m);
         gsl_vector_view Sm = gsl_vector_subvector(S, 0, m), wm = gsl_vector_subvector(work, 0, m);
-        if (gsl_linalg_SV_decomp(&A.matrix, &Vm.matrix, &Sm.vector, &wm.vector) != GSL_SUCCESS) {
-            rc = smc_error_set(err, SMC_ENUMERIC, "fit: SVD of the Jacobian failed");
-            goto done;
-        }
+        SMC_CHECK(gsl_linalg_SV_decomp(&A.matrix, &Vm.matrix, &Sm.vector, &wm.vector) == GSL_SUCCESS, err,
+                  SMC_ENUMERIC, "fit: SVD of the Jacobian failed");
         double smax = gsl_vector_get(&Sm.vector, 0), smin = gsl_vector_get(&Sm.vector, m - 1);
         res->cond = smin > 0 ? (smax / smin) * (smax / smin) : INFINITY;
         flag_null_directions(&Vm.matrix, &Sm.vector, m, SMC_FIT_RCOND * smax, col, res);
@@ -513,24 +534,25 @@ static void summarise(const smc_fit_param *par, double cond_max, smc_fit_result 
 
 /* ---- driver ------------------------------------------------------------------ */
 
-static int alloc_result(smc_fit_result *res, size_t np, size_t n, size_t nfree)
+/* res's arrays (the caller clears res also on failure). */
+static int alloc_result(smc_fit_result *res, size_t np, size_t n, size_t nfree, smc_error *err)
 {
     memset(res, 0, sizeof *res);
     res->n = n;
     res->np = np;
     res->nfree = nfree;
-    res->x = malloc(np * sizeof *res->x);
-    res->se = malloc(np * sizeof *res->se);
-    res->corr = malloc(np * np * sizeof *res->corr);
-    res->flags = calloc(np, sizeof *res->flags);
-    res->r = malloc(n * sizeof *res->r);
-    if (!res->x || !res->se || !res->corr || !res->flags || !res->r)
-        return -1;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&res->x, np, sizeof *res->x, err, "fit"));
+    SMC_TRY(smc_alloc(&res->se, np, sizeof *res->se, err, "fit"));
+    SMC_TRY(smc_alloc(&res->corr, np * np, sizeof *res->corr, err, "fit"));
+    SMC_TRY(smc_alloc(&res->flags, np, sizeof *res->flags, err, "fit"));
+    SMC_TRY(smc_alloc(&res->r, n, sizeof *res->r, err, "fit"));
     for (size_t j = 0; j < np; j++)
         res->se[j] = NAN;
     for (size_t j = 0; j < np * np; j++)
         res->corr[j] = j % (np + 1) == 0 ? 1.0 : NAN;
-    return 0;
+done:
+    return rc;
 }
 
 void smc_fit_result_clear(smc_fit_result *res)
@@ -554,7 +576,8 @@ typedef struct fit_work {
     run_out cur, best;
 } fit_work;
 
-static void work_free(fit_work *k)
+/* Free what k holds (k itself is the caller's). */
+static void work_clear(fit_work *k)
 {
     gsl_multifit_nlinear_free(k->w);
     gsl_rng_free(k->rng);
@@ -565,21 +588,26 @@ static void work_free(fit_work *k)
     gsl_matrix_free(k->best.J);
 }
 
-static int work_alloc(fit_work *k, const fit_ctx *c, unsigned long seed)
+/* The solver's workspace, the draws' generator and two runs' buffers
+ * (work_clear frees them, also after a failure). */
+static int work_alloc(fit_work *k, const fit_ctx *c, unsigned long seed, smc_error *err)
 {
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
+    size_t n = c->n, nf = c->nfree;
+    int rc = SMC_OK;
     memset(k, 0, sizeof *k);
-    k->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, c->n, c->nfree);
-    k->rng = gsl_rng_alloc(gsl_rng_mt19937);
-    k->z0 = malloc(c->nfree * sizeof *k->z0);
-    k->cur.z = gsl_vector_alloc(c->nfree);
-    k->best.z = gsl_vector_alloc(c->nfree);
-    k->cur.J = gsl_matrix_alloc(c->n, c->nfree);
-    k->best.J = gsl_matrix_alloc(c->n, c->nfree);
-    if (k->rng)
-        gsl_rng_set(k->rng, seed);
     k->best.rss = INFINITY;
-    return k->w && k->rng && k->z0 && k->cur.z && k->best.z && k->cur.J && k->best.J ? 0 : -1;
+    SMC_TRY(smc_alloc_check(k->w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, n, nf), n * nf,
+                            sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(k->rng = gsl_rng_alloc(gsl_rng_mt19937), 1, gsl_rng_mt19937->size, err, "fit"));
+    gsl_rng_set(k->rng, seed);
+    SMC_TRY(smc_alloc(&k->z0, nf, sizeof *k->z0, err, "fit"));
+    SMC_TRY(smc_alloc_check(k->cur.z = gsl_vector_alloc(nf), nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(k->best.z = gsl_vector_alloc(nf), nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(k->cur.J = gsl_matrix_alloc(n, nf), n * nf, sizeof(double), err, "fit"));
+    SMC_TRY(smc_alloc_check(k->best.J = gsl_matrix_alloc(n, nf), n * nf, sizeof(double), err, "fit"));
+done:
+    return rc;
 }
 
 /* Insert the current run among the kept solutions (best first); a run that
@@ -616,14 +644,14 @@ static void keep_if_better(fit_work *k)
 /* The solutions smc_fit_result keeps (opts.keep, at least 1). */
 static size_t kept_runs(const smc_fit_opts *o)
 {
-    return o->keep > 0 ? (size_t)o->keep : 1;
+    return o->keep > 0 ? (size_t)o->keep : KEEP;
 }
 
 /* All runs; the best one ends in k->best.  Returns the number of runs made. */
 static int multistart(fit_ctx *c, fit_work *k, const smc_fit_opts *o, smc_fit_result *res)
 {
     size_t keep = kept_runs(o);
-    int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : 200, ns = o->starts > 0 ? o->starts : 1;
+    int runs = 0, max_iter = o->max_iter > 0 ? o->max_iter : MAX_ITER, ns = o->starts > 0 ? o->starts : 1;
     double *q = ns > 1 ? malloc(c->nfree * (size_t)(ns - 1) * sizeof *q) : NULL;
     if (ns > 1 && !q)
         return 0;
@@ -692,11 +720,10 @@ static void index_params(fit_ctx *c)
     }
 }
 
-static int alloc_candidates(smc_fit_result *res, size_t keep, size_t np)
+static int alloc_candidates(smc_fit_result *res, size_t keep, size_t np, smc_error *err)
 {
-    res->cand_x = malloc(keep * np * sizeof *res->cand_x);
-    res->cand_rss = malloc(keep * sizeof *res->cand_rss);
-    return res->cand_x && res->cand_rss ? 0 : -1;
+    int rc = smc_alloc(&res->cand_x, keep * np, sizeof *res->cand_x, err, "fit");
+    return rc ? rc : smc_alloc(&res->cand_rss, keep, sizeof *res->cand_rss, err, "fit");
 }
 
 /* The multi-start runs, then the best one's residuals, statistics,
@@ -708,11 +735,12 @@ static int fit_best(fit_ctx *c, fit_work *k, const smc_fit_opts *opts, smc_fit_r
         return smc_error_set(err, SMC_ESOLVER, "fit: no solver run produced finite residuals");
     finish(c, k, res);
     central_jacobian(c, k->best.z, k->best.J);
-    double cond_max = opts->cond_max > 0 ? opts->cond_max : 1e10;
+    double cond_max = opts->cond_max > 0 ? opts->cond_max : COND_MAX;
     int rc = covariance(c, &k->best, cond_max, res, err);
-    if (rc == SMC_OK)
-        summarise(c->par, cond_max, res);
-    return rc;
+    if (rc)
+        return rc;
+    summarise(c->par, cond_max, res);
+    return SMC_OK;
 }
 
 static double fd_step_fwd(const smc_fit_opts *opts)
@@ -732,29 +760,38 @@ int smc_fit_run(const smc_fit_param *par, size_t np, size_t n, smc_fit_fn fn, vo
         .adjust = opts->adjust_start,
         .h_fwd = fd_step_fwd(opts),
         .h_ctr = fmax(fd_step_fwd(opts), FD_STEP_CTR),
-        .xtol = opts->xtol > 0 ? opts->xtol : 1e-9,
+        .xtol = opts->xtol > 0 ? opts->xtol : XTOL,
         .jac = opts->jacobian,
     };
     fit_work k = {.w = NULL};
-    if (alloc_result(res, np, n, 0))
-        return smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-    int rc = check_params(par, np, n, &c.nfree, err);
-    if (rc)
-        return rc;
+    int rc = SMC_OK;
+    SMC_TRY(alloc_result(res, np, n, 0, err));
+    SMC_TRY(check_params(par, np, n, &c.nfree, err));
     res->nfree = c.nfree;
-    if (scratch_alloc(&c) || work_alloc(&k, &c, opts->seed))
-        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-    if (!rc) {
-        index_params(&c);
-        rc = start_point(&c, k.z0, res->r, err);
-    }
-    if (!rc && alloc_candidates(res, kept_runs(opts), np))
-        rc = smc_error_set(err, SMC_ENOMEM, "fit: out of memory");
-    if (!rc)
-        rc = fit_best(&c, &k, opts, res, err);
-    work_free(&k);
+    SMC_TRY(scratch_alloc(&c, err));
+    SMC_TRY(work_alloc(&k, &c, opts->seed, err));
+    index_params(&c);
+    SMC_TRY(start_point(&c, k.z0, res->r, err));
+    SMC_TRY(alloc_candidates(res, kept_runs(opts), np, err));
+    SMC_TRY(fit_best(&c, &k, opts, res, err));
+done:
+    work_clear(&k);
     free(c.scratch);
     return rc;
+}
+
+smc_fit_opts smc_fit_opts_default(void)
+{
+    return (smc_fit_opts){.starts = 1,
+                          .seed = 0,
+                          .max_iter = MAX_ITER,
+                          .cond_max = COND_MAX,
+                          .log = NULL,
+                          .adjust_start = NULL,
+                          .keep = KEEP,
+                          .fd_step = FD_STEP_FWD,
+                          .xtol = XTOL,
+                          .jacobian = NULL};
 }
 
 void smc_fit_flags_text(int flags, char *buf, size_t len)

@@ -10,6 +10,7 @@
 #include "engine/model.h"
 #include "engine/solver.h"
 #include "studies/simulate_offsets.h"
+#include "util/internal.h"
 
 smc_sim_opts smc_sim_opts_default(void)
 {
@@ -50,16 +51,16 @@ static int solve(const smc_params *p, const smc_sim_opts *o, const size_t *off, 
                  smc_error *err)
 {
     smc_model *m = NULL;
-    int rc = smc_model_alloc(p, &m, err);
+    int rc = SMC_OK;
+    SMC_TRY(smc_model_alloc(p, &m, err));
     smc_solve_opts so = {.samples = o->samples ? o->samples
                                                : (size_t)p->output.samples_per_cycle * (size_t)p->protocol.cycles,
                          .shape_times = o->shape_times, .nshape_times = o->nshape_times, .log = o->log,
                          .progress = o->progress, .progress_user = o->progress_user, .sens_offsets = off,
                          .nsens = ns};
-    if (!rc)
-        rc = smc_solve(m, r->protocol, &so, &r->trajectory, err);
-    if (!rc)
-        rc = smc_measurement_apply(smc_model_params(m), r->trajectory, err);
+    SMC_TRY(smc_solve(m, r->protocol, &so, &r->trajectory, err));
+    SMC_TRY(smc_measurement_apply(smc_model_params(m), r->trajectory, err));
+done:
     smc_model_free(m);
     return rc;
 }
@@ -71,24 +72,22 @@ int smc_simulate_offsets(const smc_params *p, const smc_sim_opts *o, const size_
     if (!o)
         o = &def;
     *out = NULL;
-    smc_result *r = calloc(1, sizeof *r);
-    if (!r)
-        return smc_error_set(err, SMC_ENOMEM, "simulate: out of memory");
-    int rc = check_offsets(offsets, ns, err);
-    if (!rc && !o->protocol)
-        rc = smc_protocol_alloc(p, &r->own_protocol, err);
+    smc_result *r = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&r, 1, sizeof *r, err, "simulate"));
+    SMC_TRY(check_offsets(offsets, ns, err));
+    if (!o->protocol)
+        SMC_TRY(smc_protocol_alloc(p, &r->own_protocol, err));
     r->protocol = o->protocol ? o->protocol : r->own_protocol;
-    if (!rc)
-        rc = solve(p, o, offsets, ns, r, err);
+    SMC_TRY(solve(p, o, offsets, ns, r, err));
     double tol = o->periodic_tol_mm < 0 ? p->cycles.periodic_tol_mm : o->periodic_tol_mm;
-    if (!rc && o->metrics)
-        rc = smc_metrics_compute(r->trajectory, r->protocol, tol, &r->metrics, err);
-    if (rc) {
-        smc_result_free(r);
-        return rc;
-    }
+    if (o->metrics)
+        SMC_TRY(smc_metrics_compute(r->trajectory, r->protocol, tol, &r->metrics, err));
     *out = r;
-    return SMC_OK;
+    r = NULL;
+done:
+    smc_result_free(r);
+    return rc;
 }
 
 /* The fields of the sensitivity keys (a double registry key each). */
@@ -112,11 +111,11 @@ int smc_simulate(const smc_params *p, const smc_sim_opts *o, smc_result **out, s
     if (!ns)
         return smc_simulate_offsets(p, o, NULL, 0, out, err);
     *out = NULL;
-    if (!(off = malloc(ns * sizeof *off)))
-        return smc_error_set(err, SMC_ENOMEM, "simulate: out of memory");
-    int rc = key_offsets(o->sens_keys, ns, off, err);
-    if (!rc)
-        rc = smc_simulate_offsets(p, o, off, ns, out, err);
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&off, ns, sizeof *off, err, "simulate"));
+    SMC_TRY(key_offsets(o->sens_keys, ns, off, err));
+    SMC_TRY(smc_simulate_offsets(p, o, off, ns, out, err));
+done:
     free(off);
     return rc;
 }
