@@ -27,9 +27,10 @@ struct smc_actuator {
 
 static int new_actuator(const smc_params *p, smc_actuator **out, smc_error *err)
 {
-    smc_actuator *a = calloc(1, sizeof *a);
-    if (!a)
-        return smc_error_set(err, SMC_ENOMEM, "actuator: out of memory");
+    smc_actuator *a = NULL;
+    int rc = smc_alloc(&a, 1, sizeof *a, err, "actuator");
+    if (rc)
+        return rc;
     a->p = *p;
     *out = a;
     return SMC_OK;
@@ -59,9 +60,10 @@ int smc_actuator_alloc_string(const char *ini, smc_actuator **out, smc_error *er
 int smc_actuator_clone(const smc_actuator *a, smc_actuator **out, smc_error *err)
 {
     int rc = new_actuator(&a->p, out, err);
-    if (!rc)
-        (*out)->log = a->log;
-    return rc;
+    if (rc)
+        return rc;
+    (*out)->log = a->log;
+    return SMC_OK;
 }
 
 /* Do p and q hold the same value for every registry key (by config text,
@@ -140,9 +142,11 @@ static const smc_param_info *find(const char *key, smc_error *err)
 static int set_text(smc_actuator *a, const smc_param_info *pi, const char *text, smc_error *err)
 {
     int rc = smc_param_set_text(&a->p, pi, text, err);
-    if (!rc && a->res)
+    if (rc)
+        return rc;
+    if (a->res)
         a->stale = !same_params(&a->p, &a->run_p);
-    return rc;
+    return SMC_OK;
 }
 
 /* SMC_OK when the last run's results stand for the current parameters. */
@@ -302,9 +306,7 @@ int smc_actuator_run_sens(smc_actuator *a, const char *const *keys, size_t ns, s
     o.sens_keys = keys;
     o.nsens = ns;
     int rc = smc_config_finish(&a->p, err);
-    if (!rc)
-        rc = smc_simulate(&a->p, &o, &res, err);
-    if (rc)
+    if (rc || (rc = smc_simulate(&a->p, &o, &res, err)))
         return rc;
     drop_result(a);
     a->res = res;

@@ -12,6 +12,7 @@
 #include "smc/api.h"
 #include "engine/model.h"
 #include "smc/params.h"
+#include "util/internal.h"
 
 #define MAX_SENS 64 /* keys one sensitivity run carries (more: differences) */
 
@@ -24,34 +25,60 @@ typedef struct {
 
 static int run_metrics(const smc_actuator *a, const metric_list *ml, double *out, smc_error *err)
 {
-    int rc = SMC_OK;
-    for (size_t m = 0; !rc && m < ml->n; m++)
-        rc = smc_actuator_metric(a, ml->name[m], &out[m], err);
-    return rc;
+    for (size_t m = 0; m < ml->n; m++) {
+        int rc = smc_actuator_metric(a, ml->name[m], &out[m], err);
+        if (rc)
+            return rc;
+    }
+    return SMC_OK;
+}
+
+static int sens_metrics(const smc_actuator *a, const metric_list *ml, size_t ns, double *out, smc_error *err)
+{
+    for (size_t m = 0; m < ml->n; m++) {
+        int rc = smc_actuator_metric_sens(a, ml->name[m], out + m * ns, err);
+        if (rc)
+            return rc;
+    }
+    return SMC_OK;
+}
+
+/* ---- runs on clones, in parallel ------------------------------------------ */
+
+/* One run on its own clone: a plain one (ns 0: out[m] the metrics' values)
+ * or a sensitivity run of ns keys (out[m * ns + j] their derivatives). */
+typedef struct {
+    smc_actuator *a;
+    const char *key[MAX_SENS];
+    size_t idx[MAX_SENS], ns; /* idx: the keys' columns of the gradient */
+    double *out;
+    int rc;
+    smc_error err;
+} clone_run;
+
+typedef struct {
+    clone_run *run;
+    const metric_list *ml;
+} run_set;
+
+static void run_one(size_t i, void *user)
+{
+    const run_set *set = user;
+    clone_run *r = &set->run[i];
+    r->rc = smc_actuator_run_sens(r->a, r->ns ? r->key : NULL, r->ns, &r->err);
+    if (r->rc)
+        return;
+    r->rc = r->ns ? sens_metrics(r->a, set->ml, r->ns, r->out, &r->err) : run_metrics(r->a, set->ml, r->out, &r->err);
+}
+
+/* The n runs on the library's pool with at most `threads` at a time. */
+static void run_clones(clone_run *run, size_t n, int threads, const metric_list *ml)
+{
+    run_set set = {run, ml};
+    smc_pool_run(n, threads > 1 ? threads : 1, run_one, &set);
 }
 
 /* ---- central differences ---------------------------------------------- */
-
-typedef struct {
-    smc_actuator *a; /* clone with the key perturbed */
-    double *value;   /* [metrics] of its run */
-    int rc;
-    smc_error err;
-} grad_job;
-
-typedef struct {
-    grad_job *jobs;
-    const metric_list *ml;
-} grad_jobs;
-
-static void grad_one(size_t i, void *user)
-{
-    grad_jobs *g = user;
-    grad_job *j = &g->jobs[i];
-    j->rc = smc_actuator_run(j->a, &j->err);
-    if (!j->rc)
-        j->rc = run_metrics(j->a, g->ml, j->value, &j->err);
-}
 
 /* The registry entry of a double key and its bounds. */
 static int key_bounds(const char *key, double *lo, double *hi, smc_error *err)
@@ -83,22 +110,39 @@ static int steps(const smc_actuator *a, const char *key, double rel, double *x, 
     return SMC_OK;
 }
 
-static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double rel, grad_job *jobs, double *h,
+/* The clones of a at x - hm and x + hp of each key (runs 2k, 2k + 1; h the steps). */
+static int prepare(smc_actuator *a, const char *const *keys, size_t nk, double rel, clone_run *runs, double *h,
                    smc_error *err)
 {
     for (size_t k = 0; k < nk; k++) {
         double x, hm, hp;
         int rc = steps(a, keys[k], rel, &x, &hm, &hp, err);
         for (int s = 0; !rc && s < 2; s++) {
-            grad_job *j = &jobs[2 * k + (size_t)s];
-            double v = s ? x + hp : x - hm;
-            if (!(rc = smc_actuator_clone(a, &j->a, err)))
-                rc = smc_actuator_set(j->a, keys[k], v, err);
+            clone_run *r = &runs[2 * k + (size_t)s];
+            rc = smc_actuator_clone(a, &r->a, err);
+            if (!rc)
+                rc = smc_actuator_set(r->a, keys[k], s ? x + hp : x - hm, err);
         }
         if (rc)
             return rc;
         h[2 * k] = hm;
         h[2 * k + 1] = hp;
+    }
+    return SMC_OK;
+}
+
+/* The differences of the runs into grad[m * stride + idx[k]], or the first failure. */
+static int differences(const clone_run *runs, const double *h, const metric_list *ml, const char *const *keys,
+                       const size_t *idx, size_t nk, double *grad, size_t stride, smc_error *err)
+{
+    for (size_t k = 0; k < nk; k++) {
+        const clone_run *lo = &runs[2 * k], *hi = &runs[2 * k + 1];
+        if (lo->rc || hi->rc) {
+            const clone_run *bad = lo->rc ? lo : hi;
+            return smc_error_set(err, bad->rc, "gradient along %s: %s", keys[k], bad->err.msg);
+        }
+        for (size_t m = 0; m < ml->n; m++)
+            grad[m * stride + idx[k]] = (hi->out[m] - lo->out[m]) / (h[2 * k] + h[2 * k + 1]);
     }
     return SMC_OK;
 }
@@ -109,37 +153,26 @@ static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const
                        double rel_step, int threads, double *grad, size_t stride, smc_actuator *base, smc_error *err)
 {
     size_t nj = 2 * nk + (smc_actuator_samples(base) == 0);
-    grad_job *jobs = calloc(2 * nk + 1, sizeof *jobs);
-    double *h = calloc(2 * nk + 1, sizeof *h), *vals = calloc(2 * nk * ml->n + 1, sizeof *vals);
-    int rc = jobs && h && vals ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
-    double *centre = calloc(ml->n + 1, sizeof *centre);
-    if (!rc && !centre)
-        rc = smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
-    for (size_t i = 0; !rc && i < 2 * nk; i++)
-        jobs[i].value = vals + i * ml->n;
-    if (!rc)
-        rc = prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-3, jobs, h, err);
-    if (!rc) {
-        jobs[2 * nk].a = base;
-        jobs[2 * nk].value = centre;
-        grad_jobs g = {jobs, ml};
-        smc_pool_run(nj, threads > 1 ? threads : 1, grad_one, &g);
-        if (nj > 2 * nk && jobs[2 * nk].rc)
-            rc = smc_error_set(err, jobs[2 * nk].rc, "gradient: the run at the point: %s", jobs[2 * nk].err.msg);
-    }
-    for (size_t k = 0; !rc && k < nk; k++) {
-        const grad_job *lo = &jobs[2 * k], *hi = &jobs[2 * k + 1];
-        if (lo->rc || hi->rc) {
-            const grad_job *bad = lo->rc ? lo : hi;
-            rc = smc_error_set(err, bad->rc, "gradient along %s: %s", keys[k], bad->err.msg);
-            break;
-        }
-        for (size_t m = 0; m < ml->n; m++)
-            grad[m * stride + idx[k]] = (hi->value[m] - lo->value[m]) / (h[2 * k] + h[2 * k + 1]);
-    }
-    for (size_t i = 0; jobs && i < 2 * nk; i++)
-        smc_actuator_free(jobs[i].a);
-    free(jobs);
+    clone_run *runs = NULL;
+    double *h = NULL, *vals = NULL, *centre = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&runs, 2 * nk + 1, sizeof *runs, err, "gradient"));
+    SMC_TRY(smc_alloc(&h, 2 * nk + 1, sizeof *h, err, "gradient"));
+    SMC_TRY(smc_alloc(&vals, 2 * nk * ml->n + 1, sizeof *vals, err, "gradient"));
+    SMC_TRY(smc_alloc(&centre, ml->n + 1, sizeof *centre, err, "gradient"));
+    for (size_t i = 0; i < 2 * nk; i++)
+        runs[i].out = vals + i * ml->n;
+    SMC_TRY(prepare(a, keys, nk, rel_step > 0 ? rel_step : 1e-3, runs, h, err));
+    runs[2 * nk].a = base;
+    runs[2 * nk].out = centre;
+    run_clones(runs, nj, threads, ml);
+    SMC_CHECK(nj == 2 * nk || !runs[2 * nk].rc, err, runs[2 * nk].rc, "gradient: the run at the point: %s",
+              runs[2 * nk].err.msg);
+    SMC_TRY(differences(runs, h, ml, keys, idx, nk, grad, stride, err));
+done:
+    for (size_t i = 0; runs && i < 2 * nk; i++)
+        smc_actuator_free(runs[i].a);
+    free(runs);
     free(h);
     free(vals);
     free(centre);
@@ -148,28 +181,29 @@ static int fd_gradient(smc_actuator *a, const metric_list *ml, const char *const
 
 /* ---- sensitivities ------------------------------------------------------ */
 
-/* One group of keys: a sensitivity run on its own clone. */
-typedef struct {
-    smc_actuator *a;
-    const char *key[MAX_SENS];
-    size_t idx[MAX_SENS], ns;
-    double *d; /* [metrics][ns] */
-    int rc;
-    smc_error err;
-} sens_group;
-
-typedef struct {
-    sens_group *g;
-    const metric_list *ml;
-} sens_jobs;
-
-static void sens_one(size_t i, void *user)
+/* The keys with sens[k] set dealt round-robin to the ng groups. */
+static void deal_keys(clone_run *g, size_t ng, const char *const *keys, const int *sens, size_t nk)
 {
-    sens_jobs *j = user;
-    sens_group *g = &j->g[i];
-    g->rc = smc_actuator_run_sens(g->a, g->key, g->ns, &g->err);
-    for (size_t m = 0; !g->rc && m < j->ml->n; m++)
-        g->rc = smc_actuator_metric_sens(g->a, j->ml->name[m], g->d + m * g->ns, &g->err);
+    for (size_t k = 0, j = 0; k < nk; k++)
+        if (sens[k]) {
+            clone_run *q = &g[j++ % ng];
+            q->key[q->ns] = keys[k];
+            q->idx[q->ns++] = k;
+        }
+}
+
+/* The groups' derivatives into grad[m * nk + idx], or the first failure. */
+static int gather_sens(const clone_run *g, size_t ng, const metric_list *ml, size_t nk, double *grad,
+                       smc_error *err)
+{
+    for (size_t i = 0; i < ng; i++) {
+        if (g[i].rc)
+            return smc_error_set(err, g[i].rc, "gradient: %s", g[i].err.msg);
+        for (size_t m = 0; m < ml->n; m++)
+            for (size_t j = 0; j < g[i].ns; j++)
+                grad[m * nk + g[i].idx[j]] = g[i].out[m * g[i].ns + j];
+    }
+    return SMC_OK;
 }
 
 /* The keys' derivatives by sensitivities (sens[k] set), split into one group
@@ -185,32 +219,20 @@ static int sens_part(smc_actuator *a, const metric_list *ml, const char *const *
     size_t ng = nl < nt ? nl : nt;
     if (!ng)
         return SMC_OK;
-    sens_group *g = calloc(ng, sizeof *g);
-    double *d = calloc(nl * ml->n + 1, sizeof *d);
-    int rc = g && d ? SMC_OK : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
-    for (size_t k = 0, j = 0; !rc && k < nk; k++)
-        if (sens[k]) {
-            sens_group *q = &g[j++ % ng];
-            q->key[q->ns] = keys[k];
-            q->idx[q->ns++] = k;
-        }
-    for (size_t i = 0, used = 0; !rc && i < ng; used += ml->n * g[i].ns, i++) {
-        g[i].d = d + used;
-        rc = smc_actuator_clone(a, &g[i].a, err);
+    clone_run *g = NULL;
+    double *d = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&g, ng, sizeof *g, err, "gradient"));
+    SMC_TRY(smc_alloc(&d, nl * ml->n + 1, sizeof *d, err, "gradient"));
+    deal_keys(g, ng, keys, sens, nk);
+    for (size_t i = 0, used = 0; i < ng; used += ml->n * g[i].ns, i++) {
+        g[i].out = d + used;
+        SMC_TRY(smc_actuator_clone(a, &g[i].a, err));
     }
-    if (!rc) {
-        sens_jobs jobs = {g, ml};
-        smc_pool_run(ng, (int)ng, sens_one, &jobs);
-    }
-    for (size_t i = 0; !rc && i < ng; i++) {
-        if (g[i].rc)
-            rc = smc_error_set(err, g[i].rc, "gradient: %s", g[i].err.msg);
-        for (size_t m = 0; !rc && m < ml->n; m++)
-            for (size_t j = 0; j < g[i].ns; j++)
-                grad[m * nk + g[i].idx[j]] = g[i].d[m * g[i].ns + j];
-    }
-    if (!rc)
-        smc_actuator_adopt_result(base, g[0].a); /* the run at the point, for smc_actuator_metric */
+    run_clones(g, ng, (int)ng, ml);
+    SMC_TRY(gather_sens(g, ng, ml, nk, grad, err));
+    smc_actuator_adopt_result(base, g[0].a); /* the run at the point, for smc_actuator_metric */
+done:
     for (size_t i = 0; g && i < ng; i++)
         smc_actuator_free(g[i].a);
     free(g);
@@ -244,14 +266,18 @@ int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size
                                size_t nk, double rel_step, int threads, double *grad, int *how, smc_error *err)
 {
     metric_list ml = {metrics, nm};
-    int *sens = calloc(nk + 1, sizeof *sens);
-    const char **fd = calloc(nk + 1, sizeof *fd);
-    size_t nfd = 0, nsens = 0, *fdi = calloc(nk + 1, sizeof *fdi);
-    int rc = sens && fd && fdi ? check_metrics(&ml, err) : smc_error_set(err, SMC_ENOMEM, "gradient: out of memory");
-    for (size_t k = 0; !rc && k < nk; k++) {
+    int *sens = NULL;
+    const char **fd = NULL;
+    size_t nfd = 0, nsens = 0, *fdi = NULL;
+    smc_actuator *base = NULL; /* the run at the point, handed to a on success */
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&sens, nk + 1, sizeof *sens, err, "gradient"));
+    SMC_TRY(smc_alloc(&fd, nk + 1, sizeof *fd, err, "gradient"));
+    SMC_TRY(smc_alloc(&fdi, nk + 1, sizeof *fdi, err, "gradient"));
+    SMC_TRY(check_metrics(&ml, err));
+    for (size_t k = 0; k < nk; k++) {
         double lo, hi;
-        if ((rc = key_bounds(keys[k], &lo, &hi, err)))
-            break;
+        SMC_TRY(key_bounds(keys[k], &lo, &hi, err));
         sens[k] = nsens < MAX_SENS * (size_t)(threads > 1 ? threads : 1) && by_sens(a, keys[k]);
         nsens += sens[k] != 0;
         if (!sens[k]) {
@@ -259,17 +285,14 @@ int smc_actuator_gradients_how(smc_actuator *a, const char *const *metrics, size
             fd[nfd++] = keys[k];
         }
     }
-    for (size_t k = 0; !rc && how && k < nk; k++)
+    for (size_t k = 0; how && k < nk; k++)
         how[k] = sens[k] ? SMC_GRAD_SENSITIVITY : SMC_GRAD_DIFFERENCES;
-    smc_actuator *base = NULL; /* the run at the point, handed to a on success */
-    if (!rc)
-        rc = smc_actuator_clone(a, &base, err);
-    if (!rc)
-        rc = sens_part(a, &ml, keys, sens, nk, threads, grad, base, err);
-    if (!rc && (nfd || !smc_actuator_samples(base)))
-        rc = fd_gradient(a, &ml, fd, fdi, nfd, rel_step, threads, grad, nk, base, err);
-    if (!rc)
-        smc_actuator_adopt_result(a, base);
+    SMC_TRY(smc_actuator_clone(a, &base, err));
+    SMC_TRY(sens_part(a, &ml, keys, sens, nk, threads, grad, base, err));
+    if (nfd || !smc_actuator_samples(base))
+        SMC_TRY(fd_gradient(a, &ml, fd, fdi, nfd, rel_step, threads, grad, nk, base, err));
+    smc_actuator_adopt_result(a, base);
+done:
     smc_actuator_free(base);
     free(sens);
     free(fd);
