@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "engine/beam.h"
+#include "util/internal.h"
 
 void smc_jac_begin_pattern(struct smc_jac *J, size_t n)
 {
@@ -17,10 +18,9 @@ void smc_jac_begin_pattern(struct smc_jac *J, size_t n)
 static void remember(smc_jac *J, size_t k)
 {
     if (J->ihint == J->caphint) {
-        size_t cap = J->caphint ? 2 * J->caphint : 1024, *h = realloc(J->hint, cap * sizeof *h);
-        if (!h)
+        size_t cap = J->caphint ? 2 * J->caphint : 1024;
+        if (smc_realloc(&J->hint, cap, sizeof *J->hint, NULL, "jacobian hints"))
             return;
-        J->hint = h;
         J->caphint = cap;
     }
     J->hint[J->ihint++] = k;
@@ -33,14 +33,11 @@ void smc_jac_add(smc_jac *J, size_t row, size_t col, double v)
     if (J->pattern) {
         if (J->ntrip == J->cap) {
             size_t cap = J->cap ? 2 * J->cap : 1024;
-            size_t *ti = realloc(J->ti, cap * sizeof *ti), *tj = ti ? realloc(J->tj, cap * sizeof *tj) : NULL;
-            if (ti)
-                J->ti = ti;
-            if (!ti || !tj) {
+            if (smc_realloc(&J->ti, cap, sizeof *J->ti, NULL, "jacobian pattern") ||
+                smc_realloc(&J->tj, cap, sizeof *J->tj, NULL, "jacobian pattern")) {
                 J->oom = 1;
                 return;
             }
-            J->tj = tj;
             J->cap = cap;
         }
         J->ti[J->ntrip] = row;
@@ -78,25 +75,21 @@ static int cmp_size(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-int smc_jac_finish_pattern(struct smc_jac *J)
+/* The triplets' rows, sorted and de-duplicated, as CSR rowptr and col. */
+static int compress_rows(struct smc_jac *J)
 {
-    if (J->oom)
-        return 1;
-    J->rowptr = calloc(J->n + 1, sizeof *J->rowptr);
-    J->col = malloc((J->ntrip + 1) * sizeof *J->col);
-    if (!J->rowptr || !J->col)
-        return 1;
+    size_t *fill = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&J->rowptr, J->n + 1, sizeof *J->rowptr, NULL, "jacobian"));
+    SMC_TRY(smc_alloc(&J->col, J->ntrip + 1, sizeof *J->col, NULL, "jacobian"));
+    SMC_TRY(smc_alloc(&fill, J->n + 1, sizeof *fill, NULL, "jacobian"));
     for (size_t k = 0; k < J->ntrip; k++) /* counting sort by row */
         J->rowptr[J->ti[k] + 1]++;
     for (size_t i = 0; i < J->n; i++)
         J->rowptr[i + 1] += J->rowptr[i];
-    size_t *fill = malloc((J->n + 1) * sizeof *fill);
-    if (!fill)
-        return 1;
     memcpy(fill, J->rowptr, (J->n + 1) * sizeof *fill);
     for (size_t k = 0; k < J->ntrip; k++)
         J->col[fill[J->ti[k]]++] = J->tj[k];
-    free(fill);
     size_t out = 0; /* sort and de-duplicate each row in place */
     for (size_t i = 0; i < J->n; i++) {
         size_t a = J->rowptr[i], b = J->rowptr[i + 1];
@@ -108,12 +101,23 @@ int smc_jac_finish_pattern(struct smc_jac *J)
     }
     J->rowptr[J->n] = out;
     J->nnz = out;
+done:
+    free(fill);
+    return rc;
+}
+
+int smc_jac_finish_pattern(struct smc_jac *J)
+{
+    if (J->oom)
+        return SMC_ENOMEM;
+    int rc = compress_rows(J);
+    if (rc)
+        return rc;
     free(J->ti);
     free(J->tj);
     J->ti = J->tj = NULL;
-    J->val = calloc(out + 1, sizeof *J->val);
     J->pattern = 0;
-    return J->val ? 0 : 1;
+    return smc_alloc(&J->val, J->nnz + 1, sizeof *J->val, NULL, "jacobian");
 }
 
 void smc_jac_zero(struct smc_jac *J)

@@ -22,7 +22,7 @@ struct smc_jac {
 };
 
 SMC_INTERNAL void smc_jac_begin_pattern(struct smc_jac *J, size_t n);
-SMC_INTERNAL int smc_jac_finish_pattern(struct smc_jac *J); /* 0 ok */
+SMC_INTERNAL int smc_jac_finish_pattern(struct smc_jac *J); /* 0 (SMC_OK) ok, else SMC_ENOMEM */
 SMC_INTERNAL void smc_jac_zero(struct smc_jac *J);          /* switch to value mode, zero values */
 SMC_INTERNAL void smc_jac_clear(struct smc_jac *J);
 
