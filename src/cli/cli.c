@@ -16,6 +16,7 @@
 #include "util/config_impl.h"
 #include "util/io_impl.h"
 #include "studies/warn.h"
+#include "util/internal.h"
 
 int smc_cli_usage(const char *cmd, const char *fmt, ...)
 {
@@ -222,25 +223,35 @@ static void config_header(FILE *f, const smc_cli_args *a, const char *config, co
     fputc('\n', f);
 }
 
+/* The header and p's config text into *text (a library status; *text NULL
+ * on failure). */
+static int write_config_text(const smc_cli_args *a, const char *config, const char *note, const smc_params *p,
+                             char **text, smc_error *err)
+{
+    size_t len = 0;
+    *text = NULL;
+    FILE *f = open_memstream(text, &len);
+    int rc = SMC_OK, closed;
+    SMC_TRY(smc_alloc_check(f, 1, sizeof *f, err, "config.ini"));
+    config_header(f, a, config, note);
+    rc = smc_config_write(p, f, err);
+    closed = fclose(f) == 0;
+    SMC_TRY(rc);
+    SMC_TRY(smc_alloc_check(closed ? *text : NULL, 1, len, err, "config.ini"));
+done:
+    if (rc) {
+        free(*text);
+        *text = NULL;
+    }
+    return rc;
+}
+
 int smc_cli_config_text(const smc_cli_args *a, const char *config, const char *note,
                         const smc_params *p, char **text)
 {
     smc_error err = {0, ""};
-    size_t len;
-    FILE *f = open_memstream(text, &len);
-    if (!f) {
-        smc_error_set(&err, SMC_ENOMEM, "out of memory for config.ini");
-        return smc_cli_fail(a->cmd, &err, SMC_EXIT_RUNTIME);
-    }
-    config_header(f, a, config, note);
-    int rc = smc_config_write(p, f, &err);
-    if (fclose(f) && !rc)
-        rc = smc_error_set(&err, SMC_ENOMEM, "out of memory for config.ini");
-    if (!rc)
-        return SMC_EXIT_OK;
-    free(*text);
-    *text = NULL;
-    return smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc));
+    int rc = write_config_text(a, config, note, p, text, &err);
+    return rc ? smc_cli_fail(a->cmd, &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
 }
 
 int smc_cli_config_open(const char *cmd, const char *dir, const char *text, smc_cli_out *o)

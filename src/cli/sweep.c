@@ -229,12 +229,18 @@ static void plot(const char *dir, const smc_sweep *s)
 /* The sweep file with a's --set overrides, the --best/--where options
  * checked against its columns (a typo found before the work, not after), and
  * the base and axis values against their plausible bands (--strict: exit 2). */
+static int load_checked(const smc_cli_args *a, const smc_sweep_best_opts *bo, smc_sweep **s, smc_error *err)
+{
+    int rc = smc_sweep_load_sets(a->pos[0], a->sets, (size_t)a->nsets, s, err);
+    if (rc || !(bo->best || bo->where))
+        return rc;
+    return smc_sweep_best_check(*s, bo, err);
+}
+
 static int load(const smc_cli_args *a, const smc_sweep_best_opts *bo, smc_sweep **s)
 {
     smc_error err = {0, ""};
-    int rc = smc_sweep_load_sets(a->pos[0], a->sets, (size_t)a->nsets, s, &err);
-    if (!rc && (bo->best || bo->where))
-        rc = smc_sweep_best_check(*s, bo, &err);
+    int rc = load_checked(a, bo, s, &err);
     int ex = rc ? smc_cli_fail("sweep", &err, smc_cli_exit_code(rc)) : SMC_EXIT_OK;
     if (!ex) {
         smc_warnings w;

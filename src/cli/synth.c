@@ -65,12 +65,12 @@ int smc_cmd_synth(int argc, char **argv)
     smc_sim_opts o = smc_sim_opts_default();
     o.metrics = 0; /* the data's rows only */
     int rc = smc_simulate(&p, &o, &res, &err);
-    if (!rc) {
-        ex = smc_cli_out_close("synth", &out,
-                               write_data(out.fp, &a, &p, res->trajectory, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
-    } else {
+    if (rc) {
         smc_cli_out_close("synth", &out, 0);
         ex = smc_cli_fail("synth", &err, smc_cli_exit_code(rc));
+    } else {
+        ex = smc_cli_out_close("synth", &out,
+                               write_data(out.fp, &a, &p, res->trajectory, noise, (unsigned long)seed, blind != NULL) == SMC_OK);
     }
     smc_result_free(res);
     return ex;

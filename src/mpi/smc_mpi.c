@@ -18,6 +18,7 @@
 #include "smc/sweep.h"
 #include "studies/sweep_impl.h"
 #include "cli/exit_code.h" /* smc's exit codes (commands.h) and smc_cli_exit_code */
+#include "util/internal.h"
 
 
 enum { TAG_WORK = 1, TAG_RESULT = 2 };
@@ -202,19 +203,26 @@ static void work(mpi_run *m)
 
 /* Rank 0 opens the journal; every rank learns whether that worked and which
  * points are done (when none is left, no rank enters the work loop). */
+/* This rank's arrays of the points; on rank 0 also the results and the
+ * journal (a library status: every rank then agrees on it). */
+static int alloc_points(mpi_run *m, smc_error *err)
+{
+    size_t n = m->s->npoints;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&m->done, n, 1, err, "sweep points"));
+    if (m->rank == 0) {
+        SMC_TRY(smc_alloc(&m->res, n, sizeof *m->res, err, "sweep points"));
+        SMC_TRY(smc_sweep_journal_open(m->s, m->dir, m->res, m->done, &m->j, err));
+    }
+done:
+    return rc;
+}
+
 static int open_journal(mpi_run *m, size_t *todo)
 {
     smc_error err = {0, ""};
-    int rc = SMC_OK;
     size_t n = m->s->npoints;
-    m->done = calloc(n, 1);
-    if (m->rank == 0)
-        m->res = calloc(n, sizeof *m->res);
-    if (!m->done || (m->rank == 0 && !m->res))
-        rc = smc_error_set(&err, SMC_ENOMEM, "sweep: out of memory for %zu points", n);
-    if (!rc && m->rank == 0)
-        rc = smc_sweep_journal_open(m->s, m->dir, m->res, m->done, &m->j, &err);
-    int ex = agree(smc_cli_exit_code(rc), m->rank, &err);
+    int ex = agree(smc_cli_exit_code(alloc_points(m, &err)), m->rank, &err);
     if (ex)
         return ex;
     MPI_Bcast(m->done, (int)n, MPI_UNSIGNED_CHAR, 0, MPI_COMM_WORLD);
