@@ -109,15 +109,12 @@ static void jfit(FILE *f, const smc_calibration *c, const char *name, const char
         jnum(f, cal_zeta_half_C(&c->params.smp));
         fputs(",\n", f);
     }
-    fprintf(f, "    \"n_points\": %zu,\n    \"n_fitted\": %zu,\n", r->n, r->nfree);
-    fprintf(f, "    \"residual_rms_%s\": ", unit);
-    jnum(f, r->rms);
-    fprintf(f, ",\n    \"residual_sd_%s\": ", unit);
-    jnum(f, r->s);
-    fputs(",\n    \"aic\": ", f);
-    jnum(f, r->aic);
-    fputs(",\n    \"condition_number_JTJ_scaled\": ", f);
-    jnum(f, r->cond);
+    char rms_key[64], sd_key[64];
+    snprintf(rms_key, sizeof rms_key, "residual_rms_%s", unit);
+    snprintf(sd_key, sizeof sd_key, "residual_sd_%s", unit);
+    fprintf(f, "    \"n_points\": %zu,\n    \"n_fitted\": %zu", r->n, r->nfree);
+    smc_json_numbers(f, ",\n    ", (smc_json_num[]){{rms_key, r->rms}, {sd_key, r->s}, {"aic", r->aic},
+                                                   {"condition_number_JTJ_scaled", r->cond}}, 4, 10);
     fprintf(f, ",\n    \"identifiable\": %s,\n", r->identifiable ? "true" : "false");
     fprintf(f, "    \"starts\": %d,\n    \"converged_starts\": %d,\n    \"best_start\": %d,\n    \"iterations\": %d,\n",
             r->starts, r->converged, r->best_start, r->iterations);
@@ -137,14 +134,10 @@ static void jfit(FILE *f, const smc_calibration *c, const char *name, const char
 
 static void jtemps(FILE *f, const char *key, const smc_ttemps *t, const char *tail)
 {
-    fprintf(f, "\"%s\": {\"Ms_C\": ", key);
-    jnum(f, t->Ms_C);
-    fputs(", \"Mf_C\": ", f);
-    jnum(f, t->Mf_C);
-    fputs(", \"As_C\": ", f);
-    jnum(f, t->As_C);
-    fputs(", \"Af_C\": ", f);
-    jnum(f, t->Af_C);
+    smc_json_num m[] = {{"Ms_C", t->Ms_C}, {"Mf_C", t->Mf_C}, {"As_C", t->As_C}, {"Af_C", t->Af_C}};
+    fprintf(f, "\"%s\": {", key);
+    smc_json_numbers(f, "", m, 1, 10);
+    smc_json_numbers(f, ", ", m + 1, 3, 10);
     fprintf(f, "}%s", tail);
 }
 

@@ -77,17 +77,26 @@ static void jfield(FILE *f, const char *key, double v)
     smc_json_number(f, v);
 }
 
+/* One row of a block, `    "name": {LEAD, "k": v, ...}` (a comma unless
+ * last; with an empty LEAD the first member comes first). */
+static void jrow(FILE *f, const char *name, const char *lead, const smc_json_num *m, size_t n, int last)
+{
+    size_t k = *lead ? 0 : 1;
+    fprintf(f, "    \"%s\": {%s", name, lead);
+    smc_json_numbers(f, "", m, k, 10);
+    smc_json_numbers(f, ", ", m + k, n - k, 10);
+    fprintf(f, "}%s\n", last ? "" : ",");
+}
+
 static void jgap_phases(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
 {
     fputs("  \"phases\": {\n", f);
     for (int ph = 0; ph < SMC_DIAG_NPHASE; ph++) {
-        fprintf(f, "    \"%s\": {\"samples\": %zu", smc_diag_phase_name(ph), b->ph_n[ph]);
-        jfield(f, "bias_mm", b->ph_bias_mm[ph]);
-        jfield(f, "rms_mm", b->ph_rms_mm[ph]);
-        jfield(f, "share", b->ph_share[ph]);
-        jfield(f, "rms_after_mm", a ? a->ph_rms_mm[ph] : NAN);
-        jfield(f, "share_after", a ? a->ph_share[ph] : NAN);
-        fprintf(f, "}%s\n", ph + 1 < SMC_DIAG_NPHASE ? "," : "");
+        char lead[64];
+        snprintf(lead, sizeof lead, "\"samples\": %zu", b->ph_n[ph]);
+        smc_json_num m[] = {{"bias_mm", b->ph_bias_mm[ph]}, {"rms_mm", b->ph_rms_mm[ph]}, {"share", b->ph_share[ph]},
+                            {"rms_after_mm", a ? a->ph_rms_mm[ph] : NAN}, {"share_after", a ? a->ph_share[ph] : NAN}};
+        jrow(f, smc_diag_phase_name(ph), lead, m, 5, ph + 1 == SMC_DIAG_NPHASE);
     }
     fputs("  },\n", f);
 }
@@ -96,14 +105,10 @@ static void jfeatures(FILE *f, const smc_diag_gap *b, const smc_diag_gap *a)
 {
     fputs("  \"features\": {\n", f);
     for (int ft = 0; ft < SMC_DIAG_NFEAT; ft++) {
-        fprintf(f, "    \"%s\": {\"data\": ", smc_diag_feature_name(ft));
-        smc_json_number(f, b->ft_data[ft]);
-        jfield(f, "nominal", b->ft_model[ft]);
-        jfield(f, "error", b->ft_err[ft]);
-        jfield(f, "relative_error", b->ft_rel[ft]);
-        jfield(f, "corrected", a ? a->ft_model[ft] : NAN);
-        jfield(f, "error_after", a ? a->ft_err[ft] : NAN);
-        fprintf(f, "}%s\n", ft + 1 < SMC_DIAG_NFEAT ? "," : "");
+        smc_json_num m[] = {{"data", b->ft_data[ft]}, {"nominal", b->ft_model[ft]}, {"error", b->ft_err[ft]},
+                            {"relative_error", b->ft_rel[ft]}, {"corrected", a ? a->ft_model[ft] : NAN},
+                            {"error_after", a ? a->ft_err[ft] : NAN}};
+        jrow(f, smc_diag_feature_name(ft), "", m, 6, ft + 1 == SMC_DIAG_NFEAT);
     }
     fputs("  },\n", f);
 }
@@ -208,26 +213,19 @@ static int write_json(FILE *f, const smc_diagnosis *d, const run_files *rf)
         fputs(i ? ", " : "", f);
         smc_json_string(f, rf->train[i]);
     }
-    fputs("],\n  \"gap_rms_mm\": ", f);
-    smc_json_number(f, d->before.rms_mm);
-    fputs(",\n  \"gap_bias_mm\": ", f);
-    smc_json_number(f, d->before.bias_mm);
-    fputs(",\n  \"noise_mm\": ", f);
-    smc_json_number(f, d->noise_mm);
-    fputs(",\n  \"gap_lag1_autocorrelation\": ", f);
-    smc_json_number(f, d->before.lag1);
+    fputs("]", f);
+    smc_json_numbers(f, ",\n  ", (smc_json_num[]){{"gap_rms_mm", d->before.rms_mm}, {"gap_bias_mm", d->before.bias_mm},
+                                                 {"noise_mm", d->noise_mm}, {"gap_lag1_autocorrelation", d->before.lag1}},
+                     4, 10);
     fprintf(f, ",\n  \"samples\": %zu,\n  \"dominant_phase\": \"%s\",\n  \"dominant_feature\": \"%s\",\n", d->before.n,
             smc_diag_phase_name(d->before.dominant_phase), smc_diag_feature_name(d->before.dominant_feature));
     jgap_phases(f, &d->before, w ? &w->after : NULL);
     jfeatures(f, &d->before, w ? &w->after : NULL);
     fprintf(f, "  \"verdict\": \"%s\",\n  \"best_effect\": ", smc_diag_verdict_name(d->verdict));
     smc_json_string(f, w ? w->name : "unexplained");
-    fputs(",\n  \"rms_after_mm\": ", f);
-    smc_json_number(f, w ? w->after.rms_mm : NAN);
-    fputs(",\n  \"shrink_pct\": ", f);
-    smc_json_number(f, w ? w->shrink_pct : NAN);
-    fputs(",\n  \"margin_bic\": ", f);
-    smc_json_number(f, w ? d->margin_bic : NAN);
+    smc_json_numbers(f, ",\n  ", (smc_json_num[]){{"rms_after_mm", w ? w->after.rms_mm : NAN},
+                                                 {"shrink_pct", w ? w->shrink_pct : NAN},
+                                                 {"margin_bic", w ? d->margin_bic : NAN}}, 3, 10);
     fprintf(f, ",\n  \"low_confidence\": %s,\n  \"confidence\": \"%s\",\n  \"rival\": ", w && d->low_confidence ? "true" : "false",
             w ? d->confidence : "none");
     smc_json_string(f, w && d->rival >= 0 ? d->cand[d->rival].name : "");

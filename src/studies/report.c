@@ -73,10 +73,7 @@ static void write_cycles(FILE *f, const report_src *src)
 /* A number with 9 significant digits, or null (JSON has no NaN or Inf). */
 static void json_num9(FILE *f, double v)
 {
-    if (isfinite(v))
-        fprintf(f, "%.9g", v);
-    else
-        fputs("null", f);
+    smc_json_number_g(f, v, 9);
 }
 
 static void json_array(FILE *f, const char *key, const double *v, int n, int last)
@@ -111,10 +108,8 @@ static void write_summary(FILE *f, const report_src *src)
     fprintf(f, "{\n  \"smc_version\": \"%s\",\n  \"config\": ", SMC_VERSION);
     smc_json_string(f, info->config_path);
     smc_json_trace(f, &info->trace);
-    fputs(",\n  \"max_deflection_mm\": ", f);
-    json_num9(f, mt->max_deflection_mm);
-    fputs(",\n  \"settled_deflection_mm\": ", f);
-    json_num9(f, mt->settled_deflection_mm);
+    smc_json_numbers(f, ",\n  ", (smc_json_num[]){{"max_deflection_mm", mt->max_deflection_mm},
+                                                 {"settled_deflection_mm", mt->settled_deflection_mm}}, 2, 9);
     fputs(",\n", f);
     fprintf(f, "  \"cycles\": %d,\n", mt->cycles);
     json_array(f, "cycle_max_deflection_mm", mt->cycle_max_mm, mt->cycles, 0);
@@ -124,10 +119,8 @@ static void write_summary(FILE *f, const report_src *src)
                "  \"limit_stroke_mm\": ",
             p->cycles.periodic_tol_mm, mt->periodic_from_cycle, mt->periodic_from_cycle ? "true" : "false");
     json_num9(f, mt->limit_stroke_mm);
-    fputs(",\n  \"wire_T_max_C\": ", f);
-    json_num9(f, mt->wire_T_max_C);
-    fputs(",\n  \"smp_T_max_C\": ", f);
-    json_num9(f, mt->smp_T_max_C);
+    smc_json_numbers(f, ",\n  ", (smc_json_num[]){{"wire_T_max_C", mt->wire_T_max_C}, {"smp_T_max_C", mt->smp_T_max_C}},
+                     2, 9);
     fputs(",\n", f);
     json_warnings(f, info->warnings);
     fprintf(f, "  \"discretisation\": {\"elements\": %d, \"sma_cells\": %d, \"smp_width_cells\": %d, "

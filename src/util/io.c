@@ -434,10 +434,23 @@ void smc_json_trace(FILE *f, const smc_trace *t)
     smc_json_string(f, t->cwd);
 }
 
-void smc_json_number(FILE *f, double v)
+void smc_json_number_g(FILE *f, double v, int digits)
 {
     if (isfinite(v))
-        fprintf(f, "%.10g", v);
+        fprintf(f, "%.*g", digits, v);
     else
         fputs("null", f); /* JSON has no NaN */
+}
+
+void smc_json_number(FILE *f, double v)
+{
+    smc_json_number_g(f, v, 10);
+}
+
+void smc_json_numbers(FILE *f, const char *sep, const smc_json_num *m, size_t n, int digits)
+{
+    for (size_t i = 0; i < n; i++) {
+        fprintf(f, "%s\"%s\": ", sep, m[i].key);
+        smc_json_number_g(f, m[i].v, digits);
+    }
 }

@@ -67,6 +67,17 @@ typedef struct smc_trace {
 void smc_json_trace(FILE *f, const smc_trace *t);
 /** A number with 10 significant digits, or null when it is not finite. */
 void smc_json_number(FILE *f, double v);
+/** The same with `digits` significant digits. */
+void smc_json_number_g(FILE *f, double v, int digits);
+
+/** One numeric member of a JSON object. */
+typedef struct smc_json_num {
+    const char *key;
+    double v;
+} smc_json_num;
+/** The n members `SEP"KEY": NUMBER` (smc_json_number_g with `digits`), each
+ * after the text sep (e.g. ",\n  "). */
+void smc_json_numbers(FILE *f, const char *sep, const smc_json_num *m, size_t n, int digits);
 
 #ifdef __cplusplus
 }
