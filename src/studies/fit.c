@@ -77,20 +77,11 @@ static double dx_dz(const smc_fit_param *p, double z)
     }
 }
 
-/* Inverse map; x is first pulled a little inside the bounds. */
-static double to_z(const smc_fit_param *p, double x)
+/* The mapped coordinate of x (ln x for log_scale) and the mapped bounds. */
+static double mapped_x(const smc_fit_param *p, double x, double *a, double *b)
 {
-    double a, b, m;
-    switch (map_kind(p)) {
-    case MAP_BOTH:
-        mapped_bounds(p, &a, &b);
-        m = p->log_scale ? log(x) : x;
-        m = fmin(fmax(m, a + 1e-9 * (b - a)), b - 1e-9 * (b - a));
-        return atanh(2.0 * (m - a) / (b - a) - 1.0);
-    case MAP_LO: return log(fmax(x - p->lo, 1e-12 * fmax(1.0, fabs(p->lo))));
-    case MAP_HI: return log(fmax(p->hi - x, 1e-12 * fmax(1.0, fabs(p->hi))));
-    default: return x;
-    }
+    mapped_bounds(p, a, b);
+    return p->log_scale ? log(x) : x;
 }
 
 /* Distances of x to its lower and upper bound (in the mapped coordinate
@@ -105,12 +96,27 @@ static bound_gap gaps(const smc_fit_param *p, double x)
     double a, b, m;
     switch (map_kind(p)) {
     case MAP_BOTH:
-        mapped_bounds(p, &a, &b);
-        m = p->log_scale ? log(x) : x;
+        m = mapped_x(p, x, &a, &b);
         return (bound_gap){.lo = m - a, .hi = b - m, .unit = b - a};
     case MAP_LO: return (bound_gap){.lo = x - p->lo, .hi = INFINITY, .unit = fmax(1.0, fabs(p->lo))};
     case MAP_HI: return (bound_gap){.lo = INFINITY, .hi = p->hi - x, .unit = fmax(1.0, fabs(p->hi))};
     default: return (bound_gap){.lo = INFINITY, .hi = INFINITY, .unit = 1.0};
+    }
+}
+
+/* Inverse map; x is first pulled a little inside the bounds. */
+static double to_z(const smc_fit_param *p, double x)
+{
+    double a, b, m;
+    bound_gap g = gaps(p, x);
+    switch (map_kind(p)) {
+    case MAP_BOTH:
+        m = mapped_x(p, x, &a, &b);
+        m = fmin(fmax(m, a + 1e-9 * (b - a)), b - 1e-9 * (b - a));
+        return atanh(2.0 * (m - a) / (b - a) - 1.0);
+    case MAP_LO: return log(fmax(g.lo, 1e-12 * g.unit));
+    case MAP_HI: return log(fmax(g.hi, 1e-12 * g.unit));
+    default: return x;
     }
 }
 
