@@ -9,14 +9,27 @@
 #include "smc/io.h"
 #include "util/internal.h"
 
+enum { NARRAYS = 4, NKNOT_ARRAYS = 2 };
+
+/* The protocol's arrays, one list for their allocation and their release:
+ * the knots' times and values (n each), then per cycle its start and the
+ * end of its heating (cycles each). */
+static void arrays(smc_protocol *pr, double **a[NARRAYS])
+{
+    a[0] = &pr->t;
+    a[1] = &pr->T;
+    a[2] = &pr->cycle_start;
+    a[3] = &pr->cycle_heat_end;
+}
+
 static int alloc_arrays(smc_protocol *pr, size_t n, int cycles, smc_error *err)
 {
+    double **a[NARRAYS];
     int rc = SMC_OK;
     pr->cycles = cycles;
-    SMC_TRY(smc_alloc(&pr->t, n, sizeof *pr->t, err, "protocol"));
-    SMC_TRY(smc_alloc(&pr->T, n, sizeof *pr->T, err, "protocol"));
-    SMC_TRY(smc_alloc(&pr->cycle_start, (size_t)cycles, sizeof *pr->cycle_start, err, "protocol"));
-    SMC_TRY(smc_alloc(&pr->cycle_heat_end, (size_t)cycles, sizeof *pr->cycle_heat_end, err, "protocol"));
+    arrays(pr, a);
+    for (int k = 0; k < NARRAYS; k++)
+        SMC_TRY(smc_alloc(a[k], k < NKNOT_ARRAYS ? n : (size_t)cycles, sizeof **a[k], err, "protocol"));
 done:
     return rc;
 }
@@ -159,10 +172,10 @@ void smc_protocol_free(smc_protocol *pr)
 {
     if (!pr)
         return;
-    free(pr->t);
-    free(pr->T);
-    free(pr->cycle_start);
-    free(pr->cycle_heat_end);
+    double **a[NARRAYS];
+    arrays(pr, a);
+    for (int k = 0; k < NARRAYS; k++)
+        free(*a[k]);
     free(pr);
 }
 
