@@ -5,9 +5,9 @@
  * naming every override), so users and tests can make data with a known
  * effect. */
 #include <math.h>
+#include <string.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 
 #include "cli.h"
 #include "commands.h"
