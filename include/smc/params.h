@@ -24,6 +24,9 @@ enum smc_reverse_shift { SMC_REVERSE_DIRECTIONAL = 0, SMC_REVERSE_ABS = 1 };
 /* SMA transformation kinetics (sma.kinetics): Lagoudas 2012 smooth hardening,
  * Brinson / Liang-Rogers cosine, Tanaka exponential (docs/model.md). */
 enum smc_sma_kinetics { SMC_KINETICS_LAGOUDAS = 0, SMC_KINETICS_BRINSON = 1, SMC_KINETICS_TANAKA = 2 };
+/* sgn(sigma) in the forward law (sma.sign_rule): smoothed tanh(sigma/w), or
+ * the spec's sign with the Filippov regulating mode at sigma = 0. */
+enum smc_sign_rule { SMC_SIGN_SMOOTH = 0, SMC_SIGN_REGULATING = 1 };
 enum smc_sma_memory { SMC_MEMORY_PRESTRAIN = 0, SMC_MEMORY_COMSOL_RAMP = 1 };
 enum smc_bond_model { SMC_BOND_SHEAR_LAG = 0, SMC_BOND_SERIES = 1 };
 enum smc_supports { SMC_SUPPORT_PIN_ROLLER = 0, SMC_SUPPORT_CANTILEVER = 1, SMC_SUPPORT_FREE = 2 };
@@ -60,6 +63,7 @@ typedef struct smc_sma_params {
     int reverse_shift;          /* enum smc_reverse_shift */
     int memory;                 /* enum smc_sma_memory */
     double abs_smoothing_MPa;   /* width of the smoothed |sigma| (regularises sign(sigma)) */
+    int sign_rule;              /* enum smc_sign_rule */
     double density_g_per_cm3;
     /* not a key: set by the model from effects.bond_strain_ratio (imperfect_bond
      * with bond_model = series), 1/eta - 1, so that an interface compliance

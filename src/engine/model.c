@@ -87,10 +87,11 @@ static int alloc_work(smc_model *m, smc_error *err)
     size_t nf = (size_t)ne * (m->sec->n_sma ? m->sec->n_sma : 1);
     m->mode = calloc(nf, sizeof *m->mode);
     m->pin = calloc(nf, sizeof *m->pin);
+    m->fsub = calloc(nf, sizeof *m->fsub);
     m->snap = calloc(nf, sizeof *m->snap);
     m->br = calloc(nf, sizeof *m->br);
     m->N = calloc(7 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2), Nw */
-    if (!m->mode || !m->pin || !m->snap || !m->br || !m->N)
+    if (!m->mode || !m->pin || !m->fsub || !m->snap || !m->br || !m->N)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->M = m->N + ne;
     m->dN = m->M + ne;
@@ -190,6 +191,7 @@ void smc_model_free(smc_model *m)
     smc_thermal_free(m->th);
     free(m->mode);
     free(m->pin);
+    free(m->fsub);
     free(m->N);
     free(m->slot);
     free(m->br);

@@ -28,6 +28,7 @@ struct smc_model {
     double t_from;           /* start of the step sequence: the drive's side at knots (smc_model_set_drive_from) */
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
+    int *fsub;     /* forward mode an entry root would give (sign_rule regulating: the sub-mode) */
     smc_sma_branch *br; /* branch memory per SMA fibre (sma.kinetics brinson, tanaka) */
     double *N, *M, *dN, *dM; /* per element workspace */
     smc_thermal *th;         /* NULL: isothermal (the protocol's uniform temperature) */

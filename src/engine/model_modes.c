@@ -8,6 +8,7 @@
 
 #define XI_PIN 1e-6   /* xi this close to 0 or 1 is pinned: its entry root is off */
 #define T_ON 1e-4     /* degC: a fibre this close to a surface is on it */
+#define REG_EXIT_SLACK 1e-3 /* sign_rule regulating: as smc_sma_forward_submode's exit slack */
 
 /* SMA fibres are stored element-major: fibre q = e * n_sma + i. */
 static size_t n_sma_fibres(const smc_model *m)
@@ -22,6 +23,7 @@ int smc_model_copy_modes(smc_model *dst, const smc_model *src)
         return SMC_EINVAL;
     memcpy(dst->mode, src->mode, nf * sizeof *dst->mode);
     memcpy(dst->pin, src->pin, nf * sizeof *dst->pin);
+    memcpy(dst->fsub, src->fsub, nf * sizeof *dst->fsub);
     memcpy(dst->br, src->br, nf * sizeof *dst->br);
     memcpy(dst->mode_slot, src->mode_slot, src->nslot * sizeof *dst->mode_slot);
     dst->wire_rate = src->wire_rate;
@@ -80,6 +82,19 @@ static void sma_point(const smc_model *m, size_t q, const smc_model_drive *d, co
     pt->branch = fibre_branch(m, e, i);
 }
 
+/* The sign rule's root of a forward sub-mode, in degC (/s): the held sign's
+ * sigma reaching 0 (sigma / C_M), or a regulating fibre's margin (with the
+ * exit slack, through the band's width over H_cur(0)) reaching 0. */
+static double submode_root(const smc_sma_params *p, int mode, double sig, const smc_sma_state *s,
+                           const smc_sma_point *pt)
+{
+    if (mode == SMC_SMA_FORWARD_POS)
+        return sig / p->CM_MPa_per_C;
+    if (mode == SMC_SMA_FORWARD_NEG)
+        return -sig / p->CM_MPa_per_C;
+    return smc_sma_regulating_margin(p, s, pt, REG_EXIT_SLACK) * (p->Ms_C - p->Mf_C) / smc_sma_hcur(p, 0.0);
+}
+
 /* The root pair of one SMA fibre (g[0], g[1]; each event a crossing from +
  * to -): an elastic fibre's forward and reverse surfaces (1 while pinned),
  * a transforming fibre's driving-rate reversal and its band's far edge. */
@@ -92,8 +107,11 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
         g[1] = (pin & 2) ? 1.0 : smc_sma_branch_surface(p, SMC_SMA_REVERSE, pt->branch, s->xi) - smc_sma_teff_rev(p, pt->T, sig, s);
         return;
     }
+    int fwd = smc_sma_is_forward(mode);
     double rate = smc_sma_teff_rate(p, mode, s, sd, pt);
-    g[0] = rate_slack(pt->T_dot) + (mode == SMC_SMA_FORWARD ? -rate : rate);
+    g[0] = rate_slack(pt->T_dot) + (fwd ? -rate : rate);
+    if (mode > SMC_SMA_REVERSE) /* sign_rule regulating: sigma reaching 0, or leaving it */
+        g[0] = fmin(g[0], submode_root(p, mode, sig, s, pt));
     /* g1: the band's far edge (M_f or A_f, shifted by stress); on the reverse
      * branch also xi reaching XI_PIN (in degC through the band's width), below
      * which the active-set step does not keep a fibre on it either: the
@@ -102,11 +120,11 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
      * IDA's steps collapsed to 1e-16 s (a 16-element strip under self-weight
      * at rtol 1e-10: "mode switches chatter" at t = 39.38 s). */
     if (!smc_sma_has_band_end(p)) { /* tanaka: no far edge, the branch ends with xi at its pin */
-        g[1] = mode == SMC_SMA_FORWARD ? (1.0 - XI_PIN - s->xi) * (p->Ms_C - p->Mf_C)
+        g[1] = fwd ? (1.0 - XI_PIN - s->xi) * (p->Ms_C - p->Mf_C)
                                        : (s->xi - XI_PIN) * (p->Af_C - p->As_C);
         return;
     }
-    g[1] = mode == SMC_SMA_FORWARD ? smc_sma_teff_fwd(p, pt->T, sig) - p->Mf_C
+    g[1] = fwd ? smc_sma_teff_fwd_mode(p, mode, pt->T, sig) - p->Mf_C
                                    : fmin(p->Af_C - smc_sma_teff_rev(p, pt->T, sig, s),
                                           (s->xi - XI_PIN) * (p->Af_C - p->As_C));
 }
@@ -123,6 +141,13 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
         sma_point(m, q, &d, y, yp, &s, &sd, &pt);
         sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
     }
+}
+
+/* The forward mode a fibre in mode would take: SMC_SMA_FORWARD (sign_rule
+ * smooth) or the regulating rule's sub-mode. */
+static int forward_mode(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_point *pt)
+{
+    return p->sign_rule == SMC_SIGN_REGULATING ? smc_sma_forward_submode(p, mode, s, pt) : SMC_SMA_FORWARD;
 }
 
 /* Active-set decision for one SMA fibre from values and rates (with the
@@ -153,14 +178,18 @@ static int decide_sma(const smc_sma_params *p, int mode, const smc_sma_state *s,
      * vertical in xi) went forward and back at the same instant, and ended on
      * the forward branch with xi' < 0, sliding to xi = -0.08 (the paper
      * experiment on 2 gauss wire cells). */
+    int fwd = smc_sma_is_forward(mode);
     int on_fwd = mode != SMC_SMA_REVERSE && s->xi < 1 - XI_PIN && !fwd_done &&
-                 (mode == SMC_SMA_FORWARD || tf <= smc_sma_branch_surface(p, SMC_SMA_FORWARD, pt->branch, s->xi) + T_ON);
-    int on_rev = mode != SMC_SMA_FORWARD && s->xi > XI_PIN && !rev_done &&
+                 (fwd || tf <= smc_sma_branch_surface(p, SMC_SMA_FORWARD, pt->branch, s->xi) + T_ON);
+    int on_rev = !fwd && s->xi > XI_PIN && !rev_done &&
                  (mode == SMC_SMA_REVERSE || tr >= smc_sma_branch_surface(p, SMC_SMA_REVERSE, pt->branch, s->xi) - T_ON);
     double slack = rate_slack(pt->T_dot);
-    double sf = mode == SMC_SMA_FORWARD ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
-    if (on_fwd && smc_sma_teff_rate(p, SMC_SMA_FORWARD, s, sd, pt) < sf)
-        return SMC_SMA_FORWARD;
+    double sf = fwd ? slack : 0, sr = mode == SMC_SMA_REVERSE ? slack : 0;
+    int sub = forward_mode(p, mode, s, pt); /* the way it would transform forward */
+    if (on_fwd && edge && smc_sma_teff_fwd_mode(p, sub, pt->T, sig) <= p->Mf_C + T_ON)
+        on_fwd = 0;
+    if (on_fwd && smc_sma_teff_rate(p, sub, s, sd, pt) < sf)
+        return sub;
     if (on_rev && smc_sma_teff_rate(p, SMC_SMA_REVERSE, s, sd, pt) > -sr)
         return SMC_SMA_REVERSE;
     return SMC_SMA_ELASTIC;
@@ -216,8 +245,10 @@ int smc_model_update_modes(smc_model *m, double t, const double *y, const double
         sma_point(m, q, &d, y, yp, &s, &sd, &pt);
         int want = decide_sma(&m->p.sma, m->mode[q], &s, &sd, &pt);
         m->pin[q] = (s.xi > 1 - XI_PIN ? 1 : 0) | (s.xi < XI_PIN ? 2 : 0);
+        m->fsub[q] = forward_mode(&m->p.sma, SMC_SMA_ELASTIC, &s, &pt); /* for an entry root (apply_roots) */
         if (want != m->mode[q]) {
-            *entered += want != SMC_SMA_ELASTIC;
+            /* a new band: the branch rate starts from 0 (the sign rule's sub-modes are one band) */
+            *entered += want != SMC_SMA_ELASTIC && smc_sma_base_mode(want) != smc_sma_base_mode(m->mode[q]);
             m->mode[q] = want;
             changed++;
         }
@@ -234,14 +265,15 @@ void smc_model_mark_branches(smc_model *m, double t, const double *y, const doub
     smc_model_drive d;
     smc_model_drive_eval(m, t, y, yp, &d);
     for (size_t q = 0; q < n_sma_fibres(m); q++) {
-        if (m->snap[q] == SMC_SMA_ELASTIC || m->mode[q] == m->snap[q])
+        int was = smc_sma_base_mode(m->snap[q]);
+        if (was == SMC_SMA_ELASTIC || smc_sma_base_mode(m->mode[q]) == was)
             continue;
         smc_sma_state s, sd;
         smc_sma_point pt;
         sma_point(m, q, &d, y, yp, &s, &sd, &pt);
         const smc_sma_params *p = &m->p.sma;
         double sig = smc_sma_stress(p, &s, pt.eps, smc_sma_eps_mem(p, pt.eps_mem_full, pt.T));
-        smc_sma_branch_mark(p, m->snap[q], s.xi, smc_sma_teff_fwd(p, pt.T, sig), smc_sma_teff_rev(p, pt.T, sig, &s),
+        smc_sma_branch_mark(p, was, s.xi, smc_sma_teff_fwd(p, pt.T, sig), smc_sma_teff_rev(p, pt.T, sig, &s),
                             &m->br[q]);
     }
 }
@@ -305,7 +337,7 @@ int smc_model_apply_roots(smc_model *m, const int *rootsfound)
         if ((rootsfound[2 * q] || rootsfound[2 * q + 1]) && *md != SMC_SMA_ELASTIC)
             *md = SMC_SMA_ELASTIC, n++; /* exit, or the far edge of the band reached */
         else if (rootsfound[2 * q] && !(m->pin[q] & 1))
-            *md = SMC_SMA_FORWARD, n++;
+            *md = m->fsub[q], n++; /* SMC_SMA_FORWARD, or the sign rule's sub-mode */
         else if (rootsfound[2 * q + 1] && *md == SMC_SMA_ELASTIC && !(m->pin[q] & 2))
             *md = SMC_SMA_REVERSE, n++;
     }
@@ -325,5 +357,5 @@ void smc_model_mode_counts(const smc_model *m, long counts[3])
 {
     counts[0] = counts[1] = counts[2] = 0;
     for (size_t q = 0; q < n_sma_fibres(m); q++)
-        counts[m->mode[q]]++;
+        counts[smc_sma_base_mode(m->mode[q])]++;
 }

@@ -8,6 +8,25 @@
 #include <gsl/gsl_roots.h>
 
 #define XI_TINY 1e-12
+/* MPa: a fibre with |sigma| below this is at sigma = 0 (sign_rule regulating):
+ * the root locates the crossing far closer, the equilibrium correction at a
+ * restart moves sigma by ~1e-5 MPa at the default tolerances. */
+#define SIG_ON 1e-3
+/* s: a regulating fibre's sigma decays to 0 with this time constant (drift
+ * only: it enters at sigma ~ 0). */
+#define REG_TAU_S 1e-2
+/* exit hysteresis of the regulating mode, a share of H_cur(0) xi' */
+#define REG_SLACK 1e-3
+
+static int exact_sign(const smc_sma_params *p)
+{
+    return p->sign_rule == SMC_SIGN_REGULATING;
+}
+
+static double sgn(double x)
+{
+    return x > 0 ? 1.0 : (x < 0 ? -1.0 : 0.0);
+}
 
 /* tanh(sigma/w), exact +-1 beyond |x| = 20 (saves the exp on most fibres). */
 static double smooth_sign(const smc_sma_params *p, double sigma)
@@ -18,6 +37,8 @@ static double smooth_sign(const smc_sma_params *p, double sigma)
 
 double smc_sma_abs(const smc_sma_params *p, double sigma)
 {
+    if (exact_sign(p))
+        return fabs(sigma);
     /* sigma*tanh(sigma/w): smooth at 0, equal to |sigma| to round-off for |sigma| >> w,
      * so surface shifts are exactly |sigma|/C at realistic stresses. */
     return sigma * smooth_sign(p, sigma);
@@ -25,6 +46,8 @@ double smc_sma_abs(const smc_sma_params *p, double sigma)
 
 double smc_sma_dabs(const smc_sma_params *p, double sigma)
 {
+    if (exact_sign(p))
+        return sgn(sigma);
     double x = sigma / p->abs_smoothing_MPa, t = smooth_sign(p, sigma);
     return t + x * (1.0 - t * t);
 }
@@ -352,10 +375,12 @@ double smc_sma_hcur(const smc_sma_params *p, double sigma)
     return p->H_min + (p->H_sat - p->H_min) * (1.0 - exp(-p->k_t_per_MPa * (s - p->sigma_crit_MPa)));
 }
 
-/* Forward transformation direction: d eps_t / d xi = H_cur sgn(sigma). */
+/* Forward transformation direction: d eps_t / d xi = H_cur sgn(sigma)
+ * (sign_rule regulating: the exact sign; 0 at sigma = 0, where the return
+ * map and the regulating mode give eps_t from sigma instead). */
 static double fwd_direction(const smc_sma_params *p, double sigma)
 {
-    return smc_sma_hcur(p, sigma) * smooth_sign(p, sigma);
+    return smc_sma_hcur(p, sigma) * (exact_sign(p) ? sgn(sigma) : smooth_sign(p, sigma));
 }
 
 static double hmax(const smc_sma_params *p)
@@ -451,7 +476,9 @@ static void sma_strain_step(const smc_sma_params *p, smc_sma_state *s, const smc
     if (smc_sma_branch_xi(p, SMC_SMA_FORWARD, b, smc_sma_teff_fwd(p, T, sig)) > s->xi + XI_TINY) {
         double xi = brent(fwd_residual, &c, s->xi, 1.0);
         sig = fwd_sigma(&c, xi);
-        s->eps_t = c.et0 + fwd_direction(p, sig) * (xi - c.xi0);
+        /* regulating: sigma ~ 0 where |e_avail| <= H dxi, and eps_t takes the rest */
+        s->eps_t = exact_sign(p) ? eps - em - smc_sma_compliance(p, xi) * sig
+                                 : c.et0 + fwd_direction(p, sig) * (xi - c.xi0);
         s->xi = xi;
         *mode = SMC_SMA_FORWARD;
     } else if (smc_sma_branch_xi(p, SMC_SMA_REVERSE, b, smc_sma_teff_rev(p, T, sig, s)) < s->xi - XI_TINY) {
@@ -561,6 +588,46 @@ static void stress_and_rate(const smc_sma_params *p, const smc_sma_state *s,
     *sig_dot = (pt->eps_dot - em_dot - sd->eps_t - *sig * dS * sd->xi) / S;
 }
 
+/* |sigma| on the forward branch in mode and its d/d sigma: the smoothed (or
+ * exact) |sigma| for FORWARD and elastic fibres, the held sign's sigma for
+ * FORWARD_POS / _NEG (smooth within the segment, also just past sigma = 0
+ * before the root is located), 0 while regulating. */
+static double fwd_abs(const smc_sma_params *p, int mode, double sig, double *dabs)
+{
+    switch (mode) {
+    case SMC_SMA_FORWARD_POS:
+        *dabs = 1.0;
+        return sig;
+    case SMC_SMA_FORWARD_NEG:
+        *dabs = -1.0;
+        return -sig;
+    case SMC_SMA_REGULATING:
+        *dabs = 0.0;
+        return 0.0;
+    default:
+        *dabs = smc_sma_dabs(p, sig);
+        return smc_sma_abs(p, sig);
+    }
+}
+
+/* sgn(sigma) of the forward law in mode (0 while regulating: not used). */
+static double fwd_sign(const smc_sma_params *p, int mode, double sig)
+{
+    if (mode == SMC_SMA_FORWARD_POS)
+        return 1.0;
+    if (mode == SMC_SMA_FORWARD_NEG)
+        return -1.0;
+    if (mode == SMC_SMA_REGULATING)
+        return 0.0;
+    return exact_sign(p) ? sgn(sig) : smooth_sign(p, sig);
+}
+
+double smc_sma_teff_fwd_mode(const smc_sma_params *p, int mode, double T, double sigma)
+{
+    double d;
+    return p->stress_dependent_temps ? T - fwd_abs(p, mode, sigma, &d) / p->CM_MPa_per_C : T;
+}
+
 /* d/dt of T_eff on the forward (|sigma|) or reverse (directional or |sigma|)
  * surface; eps_t/xi is constant on the reverse branch and in elastic states. */
 static double teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *s, double sig,
@@ -568,8 +635,11 @@ static double teff_rate(const smc_sma_params *p, int mode, const smc_sma_state *
 {
     if (!p->stress_dependent_temps)
         return T_dot;
-    if (mode != SMC_SMA_REVERSE)
-        return T_dot - smc_sma_dabs(p, sig) * sig_dot / p->CM_MPa_per_C;
+    if (mode != SMC_SMA_REVERSE) {
+        double dabs;
+        fwd_abs(p, mode, sig, &dabs);
+        return T_dot - dabs * sig_dot / p->CM_MPa_per_C;
+    }
     if (p->reverse_shift == SMC_REVERSE_ABS)
         return T_dot - smc_sma_dabs(p, sig) * sig_dot / p->CA_MPa_per_C;
     return T_dot - sig_dot * rev_direction(s) / (hmax(p) * p->CA_MPa_per_C);
@@ -588,11 +658,14 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
 {
     double sig, sig_dot;
     stress_and_rate(p, s, sd, pt, &sig, &sig_dot);
-    if (mode == SMC_SMA_FORWARD) {
-        double te = smc_sma_teff_fwd(p, pt->T, sig);
+    if (smc_sma_is_forward(mode)) {
+        double te = smc_sma_teff_fwd_mode(p, mode, pt->T, sig);
         double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
         r[0] = sd->xi - smc_sma_branch_dxi(p, SMC_SMA_FORWARD, pt->branch, te) * ted;
-        r[1] = sd->eps_t - fwd_direction(p, sig) * sd->xi;
+        if (mode == SMC_SMA_REGULATING) /* S sigma' = eps' - eps_mem' - eps_t' - sigma S' xi' */
+            r[1] = -smc_sma_compliance(p, s->xi) * (sig_dot + sig / REG_TAU_S);
+        else
+            r[1] = sd->eps_t - smc_sma_hcur(p, sig) * fwd_sign(p, mode, sig) * sd->xi;
     } else if (mode == SMC_SMA_REVERSE) {
         double te = smc_sma_teff_rev(p, pt->T, sig, s);
         double ted = teff_rate(p, mode, s, sig, sig_dot, pt->T_dot);
@@ -603,4 +676,33 @@ double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
         r[1] = sd->eps_t;
     }
     return sig;
+}
+
+/* ---- sign_rule = regulating: the forward sub-modes ------------------------------ */
+
+/* Strain rate a fibre at sigma = 0 must turn into eps_t' to stay there. */
+static double held_strain_rate(const smc_sma_params *p, const smc_sma_point *pt)
+{
+    return pt->eps_dot - smc_sma_deps_mem_dT(p, pt->eps_mem_full, pt->T) * pt->T_dot;
+}
+
+double smc_sma_regulating_margin(const smc_sma_params *p, const smc_sma_state *s, const smc_sma_point *pt,
+                                 double slack)
+{
+    (void)s;
+    double xid = smc_sma_branch_dxi(p, SMC_SMA_FORWARD, pt->branch, pt->T) * pt->T_dot; /* T_eff = T at sigma = 0 */
+    double h = smc_sma_hcur(p, 0.0) * fmax(xid, 0.0);
+    return h * (1.0 + slack) - fabs(held_strain_rate(p, pt));
+}
+
+int smc_sma_forward_submode(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_point *pt)
+{
+    double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
+    double slack = mode == SMC_SMA_REGULATING ? REG_SLACK : 0.0;
+    if (mode == SMC_SMA_REGULATING || fabs(sig) <= SIG_ON) {
+        if (smc_sma_regulating_margin(p, s, pt, slack) >= 0)
+            return SMC_SMA_REGULATING;
+        return held_strain_rate(p, pt) > 0 ? SMC_SMA_FORWARD_POS : SMC_SMA_FORWARD_NEG;
+    }
+    return sig > 0 ? SMC_SMA_FORWARD_POS : SMC_SMA_FORWARD_NEG;
 }

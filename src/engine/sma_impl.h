@@ -17,6 +17,27 @@ extern "C" {
 /* State values per SMA fibre in the IDA vector (xi, eps_t). */
 #define SMC_SMA_NSTATE 2
 
+/* Forward sub-modes of sma.sign_rule = regulating, private to the engine
+ * beside enum smc_sma_mode (whose SMC_SMA_FORWARD is the smooth rule's
+ * tanh(sigma/w)): the sign of sigma held through a segment (+1, -1; a root
+ * fires where sigma reaches 0), or sigma held at 0 (eps_t' is what keeps it,
+ * |eps_t'| <= H_cur(0) xi'; a root fires where that bound would be passed). */
+#define SMC_SMA_FORWARD_POS 3
+#define SMC_SMA_FORWARD_NEG 4
+#define SMC_SMA_REGULATING 5
+
+/** The public mode a private one belongs to (the three sub-modes: FORWARD). */
+static inline int smc_sma_base_mode(int mode)
+{
+    return mode > SMC_SMA_REVERSE ? SMC_SMA_FORWARD : mode;
+}
+
+/** 1 for SMC_SMA_FORWARD and the regulating rule's forward sub-modes. */
+static inline int smc_sma_is_forward(int mode)
+{
+    return smc_sma_base_mode(mode) == SMC_SMA_FORWARD;
+}
+
 /** Smoothed |sigma| and its derivative. */
 double smc_sma_abs(const smc_sma_params *p, double sigma);
 /** d smc_sma_abs / d sigma: tanh(x) + x (1 - tanh^2 x), x = sigma / abs_smoothing_MPa. */
@@ -83,10 +104,30 @@ typedef struct smc_sma_point {
 /** Residual of the rate form in the given mode:
  *   r[0] = xi' - X'(T_eff) T_eff'   (0 rate in elastic mode)
  *   r[1] = eps_t' - (dir) xi'
+ *   (REGULATING: r[1] = -S (sigma' + sigma / tau), sigma held at 0 with a
+ *   Baumgarte time constant tau against drift)
  * Linear in the rates (s_dot, eps_dot, T_dot) for fixed values, as the
  * consistent-rate projection of the solver assumes.  Returns sigma. */
 double smc_sma_rates(const smc_sma_params *p, int mode, const smc_sma_state *s,
                      const smc_sma_state *s_dot, const smc_sma_point *pt, double r[2]);
+
+/** Forward T_eff in mode (SMC_SMA_FORWARD: T - |sigma|/C_M with the smoothed
+ * |sigma|; FORWARD_POS / _NEG: sigma / -sigma for |sigma|; REGULATING: T). */
+double smc_sma_teff_fwd_mode(const smc_sma_params *p, int mode, double T, double sigma);
+
+/** Margin of the regulating mode at a fibre with sigma ~ 0 (strain rate,
+ * 1/s): H_cur(0) xi' - |eps' - eps_mem'| with xi' = X'(T) T' the forward
+ * branch's rate at sigma = 0, with slack > 0 the exit hysteresis (a share of
+ * H_cur(0) xi').  >= 0: sigma = 0 can be held. */
+double smc_sma_regulating_margin(const smc_sma_params *p, const smc_sma_state *s, const smc_sma_point *pt,
+                                 double slack);
+
+/** sma.sign_rule = regulating: the forward sub-mode (FORWARD_POS, _NEG,
+ * REGULATING) of a fibre now in mode that transforms forward at (s, pt): a
+ * regulating fibre stays while its margin (with the exit slack) holds, a
+ * fibre at sigma ~ 0 regulates if it can and otherwise goes the way its
+ * strain rate drives sigma, any other keeps the sign of its stress. */
+int smc_sma_forward_submode(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_point *pt);
 
 /** The driving rate T_eff' of the active branch (forward: T_eff,M', reverse:
  * T_eff,A'); used for mode exit events. */
