@@ -88,10 +88,11 @@ static int alloc_work(smc_model *m, smc_error *err)
     m->mode = calloc(nf, sizeof *m->mode);
     m->pin = calloc(nf, sizeof *m->pin);
     m->fsub = calloc(nf, sizeof *m->fsub);
+    m->sig_root = calloc(nf, sizeof *m->sig_root);
     m->snap = calloc(nf, sizeof *m->snap);
     m->br = calloc(nf, sizeof *m->br);
     m->N = calloc(7 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2), Nw */
-    if (!m->mode || !m->pin || !m->fsub || !m->snap || !m->br || !m->N)
+    if (!m->mode || !m->pin || !m->fsub || !m->sig_root || !m->snap || !m->br || !m->N)
         return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
     m->M = m->N + ne;
     m->dN = m->M + ne;
@@ -192,6 +193,7 @@ void smc_model_free(smc_model *m)
     free(m->mode);
     free(m->pin);
     free(m->fsub);
+    free(m->sig_root);
     free(m->N);
     free(m->slot);
     free(m->br);

@@ -29,6 +29,7 @@ struct smc_model {
     int *mode;     /* SMA mode per (element, SMA fibre) */
     int *pin;      /* 1: xi pinned at 1, 2: pinned at 0 */
     int *fsub;     /* forward mode an entry root would give (sign_rule regulating: the sub-mode) */
+    int *sig_root; /* 1: the last root evaluation's g0 was sigma reaching 0 (smc_model_root_kind) */
     smc_sma_branch *br; /* branch memory per SMA fibre (sma.kinetics brinson, tanaka) */
     double *N, *M, *dN, *dM; /* per element workspace */
     smc_thermal *th;         /* NULL: isothermal (the protocol's uniform temperature) */

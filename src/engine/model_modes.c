@@ -99,7 +99,7 @@ static double submode_root(const smc_sma_params *p, int mode, double sig, const 
  * to -): an elastic fibre's forward and reverse surfaces (1 while pinned),
  * a transforming fibre's driving-rate reversal and its band's far edge. */
 static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_state *s,
-                      const smc_sma_state *sd, const smc_sma_point *pt, double g[2])
+                      const smc_sma_state *sd, const smc_sma_point *pt, double g[2], int *sig_root)
 {
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
     if (mode == SMC_SMA_ELASTIC) {
@@ -110,8 +110,11 @@ static void sma_roots(const smc_sma_params *p, int mode, int pin, const smc_sma_
     int fwd = smc_sma_is_forward(mode);
     double rate = smc_sma_teff_rate(p, mode, s, sd, pt);
     g[0] = rate_slack(pt->T_dot) + (fwd ? -rate : rate);
-    if (mode > SMC_SMA_REVERSE) /* sign_rule regulating: sigma reaching 0, or leaving it */
-        g[0] = fmin(g[0], submode_root(p, mode, sig, s, pt));
+    if (mode > SMC_SMA_REVERSE) { /* sign_rule regulating: sigma reaching 0, or leaving it */
+        double gs = submode_root(p, mode, sig, s, pt);
+        *sig_root = mode != SMC_SMA_REGULATING && gs < g[0]; /* a root in the values, not the rates */
+        g[0] = fmin(g[0], gs);
+    }
     /* g1: the band's far edge (M_f or A_f, shifted by stress); on the reverse
      * branch also xi reaching XI_PIN (in degC through the band's width), below
      * which the active-set step does not keep a fibre on it either: the
@@ -139,7 +142,8 @@ void smc_model_roots(smc_model *m, double t, const double *y, const double *yp, 
         smc_sma_state s, sd;
         smc_sma_point pt;
         sma_point(m, q, &d, y, yp, &s, &sd, &pt);
-        sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q);
+        m->sig_root[q] = 0;
+        sma_roots(&m->p.sma, m->mode[q], m->pin[q], &s, &sd, &pt, g + 2 * q, &m->sig_root[q]);
     }
 }
 
@@ -302,8 +306,9 @@ size_t smc_model_completed_states(smc_model *m, double t, const double *y, const
         smc_sma_state st, sd;
         smc_sma_point pt;
         double g[2];
+        int sig_root;
         sma_point(m, q, &d, y, yp, &st, &sd, &pt);
-        sma_roots(&m->p.sma, m->snap[q], 0, &st, &sd, &pt, g); /* g[1]: the far edge under the branch it left */
+        sma_roots(&m->p.sma, m->snap[q], 0, &st, &sd, &pt, g, &sig_root); /* g[1]: the far edge under the branch it left */
         if (!(g[1] <= T_ON))
             continue;
         size_t o = sma_xi_index(m, q);
@@ -320,8 +325,8 @@ int smc_model_root_kind(const smc_model *m, size_t r, size_t *xi_index)
     *xi_index = (size_t)-1;
     if (q >= n_sma_fibres(m) || m->mode[q] == SMC_SMA_ELASTIC)
         return SMC_ROOT_ENTRY; /* sma_roots: g0, g1 of an elastic fibre are its surfaces */
-    if (r % 2 == 0)
-        return SMC_ROOT_RATE_EXIT;
+    if (r % 2 == 0) /* sign_rule regulating: sigma of a held sign reaching 0 is a root in the values */
+        return m->sig_root[q] ? SMC_ROOT_ENTRY : SMC_ROOT_RATE_EXIT;
     *xi_index = sma_xi_index(m, q);
     return SMC_ROOT_BAND_END;
 }

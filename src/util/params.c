@@ -67,8 +67,8 @@ static const smc_param_info table[] = {
     B("sma", "stress_dependent_temps", sma.stress_dependent_temps, "on", "transformation temperatures shift by |sigma|/C_A, |sigma|/C_M"),
     E("sma", "reverse_shift", sma.reverse_shift, "directional", "directional|abs", "reverse-surface stress shift: sigma (eps_t/xi)/(H C_A) as Lagoudas/COMSOL, or |sigma|/C_A"),
     E("sma", "memory", sma.memory, "prestrain", "prestrain|comsol_ramp", "prestrain: U memorised, flat by detwinned martensite; comsol_ramp: the paper's initial-strain ramp A_s -> A_f"),
-    D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (regularises sign(sigma) at sigma = 0)"),
-    E("sma", "sign_rule", sma.sign_rule, "smooth", "smooth|regulating", "sgn(sigma) of the forward law d eps_t = H sgn(sigma) d xi: smooth = tanh(sigma/w) with w = abs_smoothing_MPa; regulating = the exact sign, a fibre whose stress reaches 0 while transforming forward holds sigma = 0 (Filippov: eps_t' keeps it, |eps_t'| <= H xi') until that needs more (abs_smoothing_MPa then unused)"),
+    D("sma", "abs_smoothing_MPa", sma.abs_smoothing_MPa, "MPa", "0.5", 1e-6, 100, "width w of the smoothed |sigma| = sigma tanh(sigma/w) (sign_rule = smooth: regularises sign(sigma) at sigma = 0; unused with regulating)"),
+    E("sma", "sign_rule", sma.sign_rule, "regulating", "smooth|regulating", "sgn(sigma) of the forward law d eps_t = H sgn(sigma) d xi: smooth = tanh(sigma/w) with w = abs_smoothing_MPa; regulating = the exact sign, a fibre whose stress reaches 0 while transforming forward holds sigma = 0 (Filippov: eps_t' keeps it, |eps_t'| <= H xi') until that needs more (abs_smoothing_MPa then unused)"),
     DW("sma", "density_g_per_cm3", sma.density_g_per_cm3, "g/cm^3", "6.45", 0.1, 30, "SMA density (Table 2)", 6, 6.8, "NiTi 6.45 g/cm^3 (Dynalloy Flexinol; paper Table 2)"),
 
     E("smp", "mixture", smp.mixture, "reuss", "reuss|voigt", "phase mixture of the modulus: reuss = compliance mixture of Eq. (P5) (paper), voigt = stiffness mixture (a calibration option)"),
