@@ -27,6 +27,7 @@
 #include "smc/sma.h"
 #include "engine/sma_impl.h"
 #include "smc/smp.h"
+#include "engine/model_impl.h" /* struct smc_model: the sign rule's sub-modes set by hand */
 
 /* Target SMA fibre classes: (xi, sigma in MPa) chosen from the surfaces of
  * spec sec. 3 at T = 65 C (M_s 66.42, M_f 45.67, A_s 56.99, A_f 74.48, C = 10):
@@ -405,6 +406,36 @@ Test(model, jacobian_matches_finite_differences_cantilever)
 {
     jacobian_case(SMC_SUPPORT_CANTILEVER, DRIVE_CONST);
     jacobian_case(SMC_SUPPORT_CANTILEVER, DRIVE_HEAT);
+}
+
+/* sma.sign_rule = regulating: the rows of the three forward sub-modes (sigma's
+ * sign held +1 / -1, sigma held at 0 by r[1] = -S (sigma' + sigma/tau)) set by
+ * hand on the fixture's fibres (classes 0, 1, 2 in turn; the state need not be
+ * consistent with the mode for a Jacobian check), in every drive. */
+static void force_submodes(fixture *fx)
+{
+    const int sub[3] = {SMC_SMA_FORWARD_POS, SMC_SMA_FORWARD_NEG, SMC_SMA_REGULATING};
+    size_t nq = (size_t)smc_model_beam(fx->m)->ne * smc_model_section(fx->m)->n_sma;
+    cr_assert_eq(smc_model_params(fx->m)->sma.sign_rule, SMC_SIGN_REGULATING, "the registry default");
+    for (size_t q = 0; q < nq; q++)
+        fx->m->mode[q] = sub[q % 3];
+}
+
+Test(model, jacobian_matches_finite_differences_in_the_sign_rules_submodes)
+{
+    const double ab[3][2] = {{1.0, 37.5}, {1.0, 0.0}, {0.0, 1.0}};
+    for (int drive = DRIVE_CONST; drive <= DRIVE_COOL; drive++) {
+        fixture fx;
+        fixture_init(&fx, drive == DRIVE_HEAT ? SMC_SUPPORT_CANTILEVER : SMC_SUPPORT_PIN_ROLLER, drive);
+        force_submodes(&fx);
+        for (int k = 0; k < 3; k++) {
+            char what[200];
+            snprintf(what, sizeof what, "sign rule sub-modes, %s, (a, b) = (%g, %g)", DRIVE_NAME[drive], ab[k][0],
+                     ab[k][1]);
+            cr_expect_lt(compare(&fx, ab[k][0], ab[k][1], what), 1.0, "%s", what);
+        }
+        fixture_free(&fx);
+    }
 }
 
 /* Differential rows are affine in y' (the consistent-rate projection relies on
