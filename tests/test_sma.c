@@ -1015,3 +1015,219 @@ Test(sma_kinetics, branch_derivative_matches_differences_issue22)
         cr_expect(worst < 1e-7, "%s: branch derivative off by %g", kin_name(law), worst);
     }
 }
+
+/* ---------- sma.sign_rule = regulating: the Filippov mode at sigma = 0 ---------- */
+
+/* A strain-controlled fibre cooled through the forward band: eps = eps0 + r t
+ * (sigma0 = 5 MPa in austenite at t = 0, r = 2e-4 /s), T = M_s + 2 - t. */
+#define MP_SIG0 5.0
+#define MP_RATE 2e-4
+#define MP_DT 1e-3
+
+static smc_sma_point mp_point(const smc_sma_params *a, double t)
+{
+    double eps0 = smc_sma_compliance(a, 0.0) * MP_SIG0;
+    smc_sma_point pt = {eps0 + MP_RATE * t, MP_RATE, a->Ms_C + 2.0 - t, -1.0, 0.0, NULL};
+    return pt;
+}
+
+/* Backward Euler residual: the rate form at s1 with rates (s1 - s0)/dt. */
+static double mp_res(const smc_sma_params *a, int mode, const smc_sma_state *s0, const smc_sma_state *s1,
+                     const smc_sma_point *pt, double dt, double r[2])
+{
+    smc_sma_state sd = {(s1->xi - s0->xi) / dt, (s1->eps_t - s0->eps_t) / dt};
+    return smc_sma_rates(a, mode, s1, &sd, pt, r);
+}
+
+static double mp_norm(const double r[2])
+{
+    return fabs(r[0]) + fabs(r[1]) / 0.05; /* r[1] is a transformation strain rate, ~H r[0] */
+}
+
+/* One backward-Euler step of length dt to the point pt (Newton with a
+ * difference Jacobian, halving the update while the residual grows: the
+ * smooth rule's tanh(sigma/w) at w = 5e-3 MPa needs it). */
+static void mp_step(const smc_sma_params *a, int mode, const smc_sma_state *s0, const smc_sma_point *pt,
+                    double dt, smc_sma_state *s1)
+{
+    *s1 = *s0;
+    double r[2];
+    mp_res(a, mode, s0, s1, pt, dt, r);
+    for (int it = 0; it < 60 && mp_norm(r) > 1e-13; it++) {
+        double rx[2], re[2], hx = 1e-9, he = 1e-11;
+        smc_sma_state px = *s1, pe = *s1;
+        px.xi += hx;
+        pe.eps_t += he;
+        mp_res(a, mode, s0, &px, pt, dt, rx);
+        mp_res(a, mode, s0, &pe, pt, dt, re);
+        double J00 = (rx[0] - r[0]) / hx, J10 = (rx[1] - r[1]) / hx, J01 = (re[0] - r[0]) / he,
+               J11 = (re[1] - r[1]) / he, det = J00 * J11 - J01 * J10;
+        cr_assert(fabs(det) > 0, "singular step");
+        double dx = (-r[0] * J11 + r[1] * J01) / det, de = (-r[1] * J00 + r[0] * J10) / det, lam = 1.0, rn[2];
+        smc_sma_state tr;
+        for (int k = 0; k < 40; k++, lam *= 0.5) {
+            tr = (smc_sma_state){s1->xi + lam * dx, s1->eps_t + lam * de};
+            mp_res(a, mode, s0, &tr, pt, dt, rn);
+            if (mp_norm(rn) < mp_norm(r))
+                break;
+        }
+        *s1 = tr;
+        r[0] = rn[0];
+        r[1] = rn[1];
+    }
+    cr_assert_lt(mp_norm(r), 1e-9, "backward Euler step did not converge (%g)", mp_norm(r));
+}
+
+typedef struct {
+    int n;                  /* steps */
+    double *sig, *xi, *et;  /* after each step */
+    int entries, exits;     /* regulating mode entered / left */
+    double reg_sig_max;     /* max |sigma| while regulating (MPa) */
+    double reg_ratio_max;   /* max |eps_t'| / (H xi') while regulating */
+    double exit_ratio;      /* |eps_t'| / (H xi') on the last regulating step */
+    double exit_sig_jump;   /* |sigma| after the first step past the exit (MPa) */
+} mp_run;
+
+static double mp_sigma(const smc_sma_params *a, const smc_sma_state *s, double t)
+{
+    smc_sma_point pt = mp_point(a, t);
+    return smc_sma_stress(a, s, pt.eps, 0.0);
+}
+
+/* sigma of a held sign crossing 0 within the step: split it there (linear in
+ * sigma) and go on from the crossing in the sub-mode the active set picks, as
+ * the model's root and restart do.  Returns the mode at the step's end; *split
+ * says whether the step was split. */
+static int mp_enter(const smc_sma_params *a, int mode, smc_sma_state *s, double t, int *split)
+{
+    smc_sma_state s1;
+    smc_sma_point pt = mp_point(a, t + MP_DT);
+    mp_step(a, mode, s, &pt, MP_DT, &s1);
+    double d = mode == SMC_SMA_FORWARD_NEG ? -1.0 : 1.0, g0 = d * mp_sigma(a, s, t), g1 = d * mp_sigma(a, &s1, t + MP_DT);
+    *split = g1 < 0 && g0 > 0;
+    if (!*split) {
+        *s = s1;
+        return mode;
+    }
+    double th = g0 / (g0 - g1);
+    pt = mp_point(a, t + th * MP_DT);
+    mp_step(a, mode, s, &pt, th * MP_DT, &s1);
+    int next = smc_sma_forward_submode(a, mode, &s1, &pt);
+    pt = mp_point(a, t + MP_DT);
+    mp_step(a, next, &s1, &pt, (1.0 - th) * MP_DT, s);
+    return next;
+}
+
+/* The cycle through the band in fixed steps: smooth (mode FORWARD throughout)
+ * or regulating (sub-modes switched as the model's roots and active set do). */
+static mp_run mp_integrate(const smc_sma_params *a)
+{
+    double t_end = a->Ms_C - a->Mf_C + 4.0, t = 0.0;
+    int cap = (int)(t_end / MP_DT) + 8, reg = a->sign_rule == SMC_SIGN_REGULATING;
+    mp_run r = {0, calloc(cap, sizeof(double)), calloc(cap, sizeof(double)), calloc(cap, sizeof(double)), 0, 0, 0, 0, 0,
+                -1};
+    cr_assert(r.sig && r.xi && r.et);
+    smc_sma_state s = {0.0, 0.0};
+    int mode = reg ? SMC_SMA_FORWARD_POS : SMC_SMA_FORWARD, just_left = 0;
+    while (t < t_end - 1e-12 && r.n < cap) {
+        smc_sma_state s0 = s;
+        double dt = MP_DT;
+        int split = 0;
+        if (mode == SMC_SMA_FORWARD_POS || mode == SMC_SMA_FORWARD_NEG) {
+            int was = mode;
+            mode = mp_enter(a, mode, &s, t, &split);
+            r.entries += mode == SMC_SMA_REGULATING && was != mode;
+        } else {
+            smc_sma_point pt = mp_point(a, t + dt);
+            mp_step(a, mode, &s0, &pt, dt, &s);
+        }
+        t += dt;
+        smc_sma_point pt = mp_point(a, t);
+        if (just_left) {
+            r.exit_sig_jump = fabs(mp_sigma(a, &s, t));
+            just_left = 0;
+        }
+        if (mode == SMC_SMA_REGULATING && !split) {
+            double xid = (s.xi - s0.xi) / dt, etd = (s.eps_t - s0.eps_t) / dt;
+            double ratio = xid > 0 ? fabs(etd) / (smc_sma_hcur(a, 0.0) * xid) : INFINITY;
+            r.reg_sig_max = fmax(r.reg_sig_max, fabs(mp_sigma(a, &s, t)));
+            r.reg_ratio_max = fmax(r.reg_ratio_max, ratio);
+            int next = smc_sma_forward_submode(a, mode, &s, &pt);
+            if (next != mode) {
+                r.exit_ratio = ratio;
+                r.exits++;
+                just_left = 1;
+                mode = next;
+            }
+        }
+        r.sig[r.n] = mp_sigma(a, &s, t);
+        r.xi[r.n] = s.xi;
+        r.et[r.n++] = s.eps_t;
+    }
+    return r;
+}
+
+static void mp_free(mp_run *r)
+{
+    free(r->sig);
+    free(r->xi);
+    free(r->et);
+}
+
+/* The spec's forward law H sgn(sigma) dxi read as Filippov (backward Euler,
+ * 1 ms steps, on smc_sma_rates with the model's sub-mode decisions): in the
+ * regulating mode sigma stays 0 (measured 6.4e-8 MPa, bound 1e-6: the entry
+ * is located within the step, the Baumgarte term removes drift) while
+ * |eps_t'| <= H xi' (measured ratio 1.0034 on the last step, bound 1 + 5e-3:
+ * the exit slack 1e-3 plus the step that passes it, which the model's root
+ * locates instead), and the fibre leaves it there with sigma continuous
+ * (3e-5 MPa one step after, bound 0.1).  The smooth rule tanh(sigma/w)
+ * converges to it: its stress settles at w atanh(eps'/(H xi')) instead of 0.
+ * Measured max differences for w = 0.5 / 0.05 / 0.005 MPa: sigma 0.68 /
+ * 0.12 / 0.017 MPa, xi 1.8e-4 / 2.5e-5 / 6.0e-6 (the last decade nearer the
+ * 1 ms steps' own error); bounds: 3x per decade, 25x over the two. */
+Test(sma, regulating_mode_holds_sigma_at_zero_and_smooth_rule_converges_to_it)
+{
+    smc_sma_params a = sma_defaults();
+    a.sign_rule = SMC_SIGN_REGULATING;
+    mp_run reg = mp_integrate(&a);
+    cr_log_info("regulating: %d entries, %d exits, |sigma| <= %.2e MPa and |eps_t'|/(H xi') <= %.6f while "
+                "regulating; %.6f on its last step, |sigma| %.3e MPa one step after; xi at the end %.9f",
+                reg.entries, reg.exits, reg.reg_sig_max, reg.reg_ratio_max, reg.exit_ratio, reg.exit_sig_jump,
+                reg.xi[reg.n - 1]);
+    cr_expect_eq(reg.entries, 1, "one entry into the regulating mode");
+    cr_expect_eq(reg.exits, 1, "one exit (near M_f, where xi' -> 0)");
+    cr_expect_lt(reg.reg_sig_max, 1e-6, "sigma held at 0");
+    cr_expect_leq(reg.reg_ratio_max, 1.0 + 5e-3, "|eps_t'| within H xi'");
+    cr_expect(fabs(reg.exit_ratio - 1.0) < 5e-3, "leaves where |eps_t'| reaches H xi' (%.6f)", reg.exit_ratio);
+    cr_expect_lt(reg.exit_sig_jump, 0.1, "sigma continuous at the exit");
+    cr_expect_gt(reg.xi[reg.n - 1], 0.999, "transformation (nearly) complete");
+    double prev_s = INFINITY, prev_x = INFINITY, first_s = 0, first_x = 0;
+    const double w[3] = {0.5, 0.05, 0.005};
+    a.sign_rule = SMC_SIGN_SMOOTH;
+    for (int k = 0; k < 3; k++) {
+        a.abs_smoothing_MPa = w[k];
+        mp_run sm = mp_integrate(&a);
+        cr_assert_eq(sm.n, reg.n);
+        double ds = 0, dx = 0, de = 0;
+        for (int i = 0; i < sm.n; i++) {
+            ds = fmax(ds, fabs(sm.sig[i] - reg.sig[i]));
+            dx = fmax(dx, fabs(sm.xi[i] - reg.xi[i]));
+            de = fmax(de, fabs(sm.et[i] - reg.et[i]));
+        }
+        cr_log_info("smooth w = %g MPa: max |sigma - sigma_reg| %.3e MPa, |xi - xi_reg| %.3e, |eps_t - eps_t,reg| %.3e",
+                    w[k], ds, dx, de);
+        cr_expect_lt(ds, prev_s / 3, "sigma difference shrinks with w");
+        cr_expect_lt(dx, prev_x / 3, "xi difference shrinks with w");
+        if (k == 0)
+            first_s = ds, first_x = dx;
+        if (k == 2) {
+            cr_expect_lt(ds, first_s / 25, "sigma: 25x over two decades of w");
+            cr_expect_lt(dx, first_x / 25, "xi: 25x over two decades of w");
+        }
+        prev_s = ds;
+        prev_x = dx;
+        mp_free(&sm);
+    }
+    mp_free(&reg);
+}
