@@ -92,7 +92,8 @@ static double submode_root(const smc_sma_params *p, int mode, double sig, const 
         return sig / p->CM_MPa_per_C;
     if (mode == SMC_SMA_FORWARD_NEG)
         return -sig / p->CM_MPa_per_C;
-    return smc_sma_regulating_margin(p, s, pt, REG_EXIT_SLACK) * (p->Ms_C - p->Mf_C) / smc_sma_hcur(p, 0.0);
+    double h0 = smc_sma_hcur(p, 0.0); /* > 0 while regulating (smc_sma_forward_submode) */
+    return smc_sma_regulating_margin(p, s, pt, REG_EXIT_SLACK) * (p->Ms_C - p->Mf_C) / (h0 > 0 ? h0 : 1.0);
 }
 
 /* The root pair of one SMA fibre (g[0], g[1]; each event a crossing from +

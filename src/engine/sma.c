@@ -686,13 +686,19 @@ static double held_strain_rate(const smc_sma_params *p, const smc_sma_point *pt)
     return pt->eps_dot - smc_sma_deps_mem_dT(p, pt->eps_mem_full, pt->T) * pt->T_dot;
 }
 
+/* H_cur(0) xi' with xi' = X'(T) T', the forward branch's rate at sigma = 0
+ * (T_eff = T there): the largest |eps_t'| a regulating fibre can give. */
+static double regulating_bound(const smc_sma_params *p, const smc_sma_point *pt)
+{
+    double xid = smc_sma_branch_dxi(p, SMC_SMA_FORWARD, pt->branch, pt->T) * pt->T_dot;
+    return smc_sma_hcur(p, 0.0) * fmax(xid, 0.0);
+}
+
 double smc_sma_regulating_margin(const smc_sma_params *p, const smc_sma_state *s, const smc_sma_point *pt,
                                  double slack)
 {
     (void)s;
-    double xid = smc_sma_branch_dxi(p, SMC_SMA_FORWARD, pt->branch, pt->T) * pt->T_dot; /* T_eff = T at sigma = 0 */
-    double h = smc_sma_hcur(p, 0.0) * fmax(xid, 0.0);
-    return h * (1.0 + slack) - fabs(held_strain_rate(p, pt));
+    return regulating_bound(p, pt) * (1.0 + slack) - fabs(held_strain_rate(p, pt));
 }
 
 int smc_sma_forward_submode(const smc_sma_params *p, int mode, const smc_sma_state *s, const smc_sma_point *pt)
@@ -700,7 +706,7 @@ int smc_sma_forward_submode(const smc_sma_params *p, int mode, const smc_sma_sta
     double sig = smc_sma_stress(p, s, pt->eps, smc_sma_eps_mem(p, pt->eps_mem_full, pt->T));
     double slack = mode == SMC_SMA_REGULATING ? REG_SLACK : 0.0;
     if (mode == SMC_SMA_REGULATING || fabs(sig) <= SIG_ON) {
-        if (smc_sma_regulating_margin(p, s, pt, slack) >= 0)
+        if (regulating_bound(p, pt) > 0 && smc_sma_regulating_margin(p, s, pt, slack) >= 0)
             return SMC_SMA_REGULATING;
         return held_strain_rate(p, pt) > 0 ? SMC_SMA_FORWARD_POS : SMC_SMA_FORWARD_NEG;
     }
