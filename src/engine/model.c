@@ -64,9 +64,10 @@ size_t smc_model_size(const smc_model *m) { return m->n; }
 
 static int alloc_common(const smc_params *p, smc_model **out, smc_error *err)
 {
-    smc_model *m = calloc(1, sizeof *m);
-    if (!m)
-        return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
+    smc_model *m = NULL;
+    int rc = smc_alloc(&m, 1, sizeof *m, err, "model");
+    if (rc)
+        return rc;
     m->p = *p;
     m->p.sma.series_bond_factor = p->effects.imperfect_bond && p->effects.bond_model == SMC_BOND_SERIES
                                       ? 1.0 / p->effects.bond_strain_ratio - 1.0
@@ -85,47 +86,46 @@ static int alloc_work(smc_model *m, smc_error *err)
     int ne = m->p.beam.elements;
     smc_beam_init(&m->beam, ne, m->p.geometry.length_mm, m->p.beam.supports, m->sec->nstate);
     size_t nf = (size_t)ne * (m->sec->n_sma ? m->sec->n_sma : 1);
-    m->mode = calloc(nf, sizeof *m->mode);
-    m->pin = calloc(nf, sizeof *m->pin);
-    m->fsub = calloc(nf, sizeof *m->fsub);
-    m->sig_root = calloc(nf, sizeof *m->sig_root);
-    m->snap = calloc(nf, sizeof *m->snap);
-    m->br = calloc(nf, sizeof *m->br);
-    m->N = calloc(7 * (size_t)ne, sizeof *m->N); /* N, M, dN (2 per element), dM (2), Nw */
-    if (!m->mode || !m->pin || !m->fsub || !m->sig_root || !m->snap || !m->br || !m->N)
-        return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&m->mode, nf, sizeof *m->mode, err, "model"));
+    SMC_TRY(smc_alloc(&m->pin, nf, sizeof *m->pin, err, "model"));
+    SMC_TRY(smc_alloc(&m->fsub, nf, sizeof *m->fsub, err, "model"));
+    SMC_TRY(smc_alloc(&m->sig_root, nf, sizeof *m->sig_root, err, "model"));
+    SMC_TRY(smc_alloc(&m->snap, nf, sizeof *m->snap, err, "model"));
+    SMC_TRY(smc_alloc(&m->br, nf, sizeof *m->br, err, "model"));
+    SMC_TRY(smc_alloc(&m->N, 7 * (size_t)ne, sizeof *m->N, err, "model")); /* N, M, dN (2 per element), dM (2), Nw */
     m->M = m->N + ne;
     m->dN = m->M + ne;
     m->dM = m->dN + 2 * ne;
     m->Nw = m->dM + 2 * ne;
     m->boff = m->beam.n;
     m->nslip = m->p.effects.imperfect_bond && m->p.effects.bond_model == SMC_BOND_SHEAR_LAG && m->sec->n_sma ? (size_t)ne + 1 : 0;
-    return SMC_OK;
+done:
+    return rc;
 }
 
 /* Temperature slots and the thermal block after the beam unknowns. */
 static int alloc_thermal(smc_model *m, smc_error *err)
 {
-    int rc;
-    if (m->p.thermal.model == SMC_THERMAL_CONDUCTION && (rc = smc_thermal_alloc(&m->p, m->sec, &m->th, err)))
-        return rc;
+    int rc = SMC_OK;
+    if (m->p.thermal.model == SMC_THERMAL_CONDUCTION)
+        SMC_TRY(smc_thermal_alloc(&m->p, m->sec, &m->th, err));
     m->toff = m->boff + m->nslip;
     m->n = m->toff + (m->th ? m->th->n : 0);
     m->nslot = m->th ? m->th->n : 1;
     size_t nw = m->th ? m->th->nwire : 0;
-    m->slot = calloc(m->sec->n + 1, sizeof *m->slot);
-    m->mode_slot = calloc(m->nslot, sizeof *m->mode_slot);
-    m->snap_slot = calloc(m->nslot, sizeof *m->snap_slot);
-    m->Ts = calloc(2 * m->nslot, sizeof *m->Ts);
-    m->thermo = calloc(m->nslot, sizeof *m->thermo);
-    m->xiw = calloc(2 * nw + 2, sizeof *m->xiw);
-    if (!m->slot || !m->mode_slot || !m->snap_slot || !m->Ts || !m->thermo || !m->xiw)
-        return smc_error_set(err, SMC_ENOMEM, "model: out of memory");
+    SMC_TRY(smc_alloc(&m->slot, m->sec->n + 1, sizeof *m->slot, err, "model"));
+    SMC_TRY(smc_alloc(&m->mode_slot, m->nslot, sizeof *m->mode_slot, err, "model"));
+    SMC_TRY(smc_alloc(&m->snap_slot, m->nslot, sizeof *m->snap_slot, err, "model"));
+    SMC_TRY(smc_alloc(&m->Ts, 2 * m->nslot, sizeof *m->Ts, err, "model"));
+    SMC_TRY(smc_alloc(&m->thermo, m->nslot, sizeof *m->thermo, err, "model"));
+    SMC_TRY(smc_alloc(&m->xiw, 2 * nw + 2, sizeof *m->xiw, err, "model"));
     m->Tds = m->Ts + m->nslot;
     m->xiwd = m->xiw + nw + 1;
     for (size_t i = 0; m->th && i < m->sec->n; i++)
         m->slot[i] = m->th->node_of_fibre[i];
-    return SMC_OK;
+done:
+    return rc;
 }
 
 /* Effects that change the section or the loads once (engine/effects.h lists them). */
@@ -153,34 +153,36 @@ static void apply_static_effects(smc_model *m)
 
 int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
 {
-    int rc = smc_params_validate(p, err);
-    if (rc || (rc = alloc_common(p, out, err)))
-        return rc;
-    if ((rc = smc_section_alloc(p, &(*out)->sec, err)) || (rc = alloc_work(*out, err)) ||
-        (rc = alloc_thermal(*out, err))) {
-        smc_model_free(*out);
-        *out = NULL;
-        return rc;
-    }
-    apply_static_effects(*out);
+    smc_model *m = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_params_validate(p, err));
+    SMC_TRY(alloc_common(p, &m, err));
+    SMC_TRY(smc_section_alloc(p, &m->sec, err));
+    SMC_TRY(alloc_work(m, err));
+    SMC_TRY(alloc_thermal(m, err));
+    apply_static_effects(m);
+    *out = m;
+    m = NULL;
+done:
+    smc_model_free(m);
     return rc;
 }
 
 int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model **out,
                             smc_error *err)
 {
-    int rc = alloc_common(p, out, err);
-    if (rc)
-        return rc;
-    (*out)->p.thermal.model = SMC_THERMAL_ISOTHERMAL;
-    if ((rc = smc_section_alloc_elastic(p->geometry.width_mm, p->geometry.thickness_mm, nz, E_MPa,
-                                        &(*out)->sec, err)) ||
-        (rc = alloc_work(*out, err)) || (rc = alloc_thermal(*out, err))) {
-        smc_model_free(*out);
-        *out = NULL;
-        return rc;
-    }
-    apply_static_effects(*out);
+    smc_model *m = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(alloc_common(p, &m, err));
+    m->p.thermal.model = SMC_THERMAL_ISOTHERMAL;
+    SMC_TRY(smc_section_alloc_elastic(p->geometry.width_mm, p->geometry.thickness_mm, nz, E_MPa, &m->sec, err));
+    SMC_TRY(alloc_work(m, err));
+    SMC_TRY(alloc_thermal(m, err));
+    apply_static_effects(m);
+    *out = m;
+    m = NULL;
+done:
+    smc_model_free(m);
     return rc;
 }
 

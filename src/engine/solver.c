@@ -5,7 +5,6 @@
  * solver_traj.c and solver_static.c, over solver_impl.h. */
 #include <stdio.h>
 #include <stdlib.h>
-#include <time.h>
 
 #include "engine/solver_impl.h"
 #include "engine/effects.h"
@@ -15,13 +14,6 @@
 /* An event this close before a breakpoint or the run's end, relative to
  * 1 + |that time| (s), is "a hair before" it (integrate). */
 #define HAIR_BEFORE_REL 1e-6
-
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static int res_fn(realtype t, N_Vector y, N_Vector yp, N_Vector r, void *ud)
 {
@@ -127,11 +119,12 @@ static int select_modes(smc_solver_ws *w, double t, int *entered, smc_error *err
  * (smc_model_atol_scale: a viscoelastic overstress in MPa, whose 1e-8 MPa
  * absolute tolerance cost 8,215 error-test failures in 10,146 steps of a
  * 3-cycle run, against 166 in 1,982 with it scaled to a strain's). */
-static int set_tolerances(smc_solver_ws *w, const smc_params *p)
+static int set_tolerances(smc_solver_ws *w, const smc_params *p, smc_error *err)
 {
-    N_Vector atol = N_VClone(w->y);
-    if (!atol)
-        return -1;
+    N_Vector atol = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc_check(atol = N_VClone(w->y), smc_model_size(w->m), sizeof(realtype), err,
+                            "solver tolerances"));
     double *a = N_VGetArrayPointer(atol);
     int unit = smc_model_atol_scale(w->m, a), bad;
     if (unit)
@@ -140,8 +133,40 @@ static int set_tolerances(smc_solver_ws *w, const smc_params *p)
         N_VScale(p->solver.atol, atol, atol);
         bad = IDASVtolerances(w->ida, p->solver.rtol, atol);
     }
-    N_VDestroy(atol);
+    SMC_CHECK(!bad, err, SMC_ESOLVER, "IDA set-up failed: %s", w->idamsg);
+done:
+    if (atol)
+        N_VDestroy(atol);
+    return rc;
+}
+
+/* IDA's options after its tolerances (non-zero: one was refused, the reason
+ * in w->idamsg). */
+static int set_options(smc_solver_ws *w, const smc_params *p)
+{
+    int bad = IDASetUserData(w->ida, w) || IDASetLinearSolver(w->ida, w->LS[KLU_IDA], w->A[KLU_IDA]) ||
+              IDASetJacFn(w->ida, jac_fn) || IDASetId(w->ida, w->id) ||
+              IDASetMaxNumSteps(w->ida, p->solver.max_steps);
+    if (!bad && p->solver.max_step_s > 0)
+        bad = IDASetMaxStep(w->ida, p->solver.max_step_s);
     return bad;
+}
+
+/* The root functions, each caught falling through zero only. */
+static int set_roots(smc_solver_ws *w, smc_error *err)
+{
+    size_t nr = smc_model_nroots(w->m);
+    int *dir = NULL, rc = SMC_OK;
+    if (!nr)
+        return SMC_OK;
+    SMC_TRY(smc_alloc(&dir, nr, sizeof *dir, err, "solver root directions"));
+    for (size_t k = 0; k < nr; k++)
+        dir[k] = -1;
+    SMC_CHECK(!IDARootInit(w->ida, (int)nr, root_fn) && !IDASetRootDirection(w->ida, dir), err, SMC_ESOLVER,
+              "IDA set-up failed: %s", w->idamsg);
+done:
+    free(dir);
+    return rc;
 }
 
 /* The algebraic unknowns stay in IDA's error test: with IDASetSuppressAlg
@@ -150,29 +175,16 @@ static int set_tolerances(smc_solver_ws *w, const smc_params *p)
  * from it jumped by several mm. */
 static int ida_setup(smc_solver_ws *w, const smc_params *p, smc_error *err)
 {
+    int rc = SMC_OK;
     w->ida = IDACreate(w->ctx);
-    if (!w->ida)
-        return smc_error_set(err, SMC_ENOMEM, "IDACreate failed");
-    int bad = IDASetErrHandlerFn(w->ida, err_fn, w) || IDAInit(w->ida, res_fn, 0.0, w->y, w->yp) ||
-              set_tolerances(w, p) || IDASetUserData(w->ida, w) ||
-              IDASetLinearSolver(w->ida, w->LS[KLU_IDA], w->A[KLU_IDA]) || IDASetJacFn(w->ida, jac_fn) ||
-              IDASetId(w->ida, w->id) ||
-              IDASetMaxNumSteps(w->ida, p->solver.max_steps);
-    if (!bad && p->solver.max_step_s > 0)
-        bad = IDASetMaxStep(w->ida, p->solver.max_step_s);
-    size_t nr = smc_model_nroots(w->m);
-    if (!bad && nr) {
-        int *dir = malloc(nr * sizeof *dir);
-        if (!dir)
-            return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-        for (size_t k = 0; k < nr; k++)
-            dir[k] = -1;
-        bad = IDARootInit(w->ida, (int)nr, root_fn) || IDASetRootDirection(w->ida, dir);
-        free(dir);
-    }
-    if (bad)
-        return smc_error_set(err, SMC_ESOLVER, "IDA set-up failed: %s", w->idamsg);
-    return SMC_OK;
+    SMC_CHECK(w->ida, err, SMC_ENOMEM, "IDACreate failed");
+    SMC_CHECK(!IDASetErrHandlerFn(w->ida, err_fn, w) && !IDAInit(w->ida, res_fn, 0.0, w->y, w->yp), err,
+              SMC_ESOLVER, "IDA set-up failed: %s", w->idamsg);
+    SMC_TRY(set_tolerances(w, p, err));
+    SMC_CHECK(!set_options(w, p), err, SMC_ESOLVER, "IDA set-up failed: %s", w->idamsg);
+    SMC_TRY(set_roots(w, err));
+done:
+    return rc;
 }
 
 static void add_stats(smc_solver_ws *w)
@@ -190,16 +202,17 @@ static void add_stats(smc_solver_ws *w)
  * again at once: apply the switch it stands for. */
 static int honour_roots(smc_solver_ws *w, double t, int *entered, smc_error *err)
 {
-    size_t nr = smc_model_nroots(w->m);
-    int *info = malloc(nr * sizeof *info), n = 0;
-    if (!info)
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
+    int *info = NULL, n = 0, rc = SMC_OK;
+    SMC_TRY(smc_alloc(&info, smc_model_nroots(w->m), sizeof *info, err, "solver root information"));
     if (!IDAGetRootInfo(w->ida, info))
         n = smc_model_apply_roots(w->m, info);
-    free(info);
     *entered += n;
     w->st.mode_changes += n;
-    return n ? project_rates(w, t, err) : SMC_OK;
+    if (n)
+        SMC_TRY(project_rates(w, t, err));
+done:
+    free(info);
+    return rc;
 }
 
 /* Re-decide modes and restart IDA with the last step size.  The
@@ -211,28 +224,27 @@ static int restart(smc_solver_ws *w, double t, int at_root, smc_error *err)
     IDAGetLastStep(w->ida, &h);
     add_stats(w);
     smc_model_set_drive_from(w->m, t); /* from here on: the segment after t */
-    int entered = 0, rc = correct_algebraic(w, t, err);
-    if (!rc && w->sens)
-        rc = smc_sens_event_begin(w, t, at_root, err);
+    int entered = 0, rc = SMC_OK;
+    SMC_TRY(correct_algebraic(w, t, err));
+    if (w->sens)
+        SMC_TRY(smc_sens_event_begin(w, t, at_root, err));
     smc_model_snapshot_modes(w->m);
-    if (!rc)
-        rc = select_modes(w, t, &entered, err);
-    if (!rc && at_root)
-        rc = honour_roots(w, t, &entered, err);
-    if (rc)
-        return rc;
+    SMC_TRY(select_modes(w, t, &entered, err));
+    if (at_root)
+        SMC_TRY(honour_roots(w, t, &entered, err));
     smc_model_mark_branches(w->m, t, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp));
     if (w->sens)
         smc_sens_event_end(w, t);
-    if (IDAReInit(w->ida, t, w->y, w->yp))
-        return smc_error_set(err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t, w->idamsg);
-    if (w->sens && (rc = smc_sens_restart(w, t, err)))
-        return rc;
+    SMC_CHECK(!IDAReInit(w->ida, t, w->y, w->yp), err, SMC_ESOLVER, "IDAReInit failed at t = %.6g s: %s", t,
+              w->idamsg);
+    if (w->sens)
+        SMC_TRY(smc_sens_restart(w, t, err));
     if (entered)
         h = fmin(h > 0 ? h : INFINITY, 1e-3 * smc_model_band_time(w->m, t));
     if (h > 0)
         IDASetInitStep(w->ida, h);
-    return SMC_OK;
+done:
+    return rc;
 }
 
 /* ---- main loop ---------------------------------------------------------------- */
@@ -338,8 +350,9 @@ static int event_action(int stop, int repeats, double t, double tb, double te)
  * reversing), the odd one g1 (the reverse surface, the band's far edge). */
 static void log_roots(smc_solver_ws *w, const smc_logger *log)
 {
-    int nr = (int)smc_model_nroots(w->m), *info = malloc((size_t)nr * sizeof *info);
+    int nr = (int)smc_model_nroots(w->m), *info = NULL;
     int even = 0, odd = 0, first = -1;
+    smc_alloc(&info, (size_t)nr, sizeof *info, NULL, "solver"); /* none: the counts stay 0 */
     for (int r = 0; info && !IDAGetRootInfo(w->ida, info) && r < nr; r++) {
         if (!info[r])
             continue;
@@ -407,56 +420,68 @@ static int integrate(smc_solver_ws *w, smc_trajectory *tr, const smc_solve_opts 
     return SMC_OK;
 }
 
+/* A consistent start at t0: loads (self-weight) or frozen strains may leave
+ * the flat start out of balance, and its rates follow from the modes. */
+static int start(smc_solver_ws *w, double t0, smc_error *err)
+{
+    int entered = 0, rc = SMC_OK;
+    SMC_TRY(correct_algebraic(w, t0, err));
+    smc_model_update_modes(w->m, t0, N_VGetArrayPointer(w->y), N_VGetArrayPointer(w->yp), &entered);
+    SMC_TRY(select_modes(w, t0, &entered, err));
+done:
+    return rc;
+}
+
+/* The run on the initialised workspace w into tr: its output times and
+ * arrays, the start, IDA (and the sensitivities) set up, the integration;
+ * then, failed or not, IDA's counters and the wall time from t_start in tr. */
+static int run(smc_solver_ws *w, const smc_solve_opts *o, double t_start, smc_trajectory *tr, smc_error *err)
+{
+    smc_model *m = w->m;
+    double *tout = NULL;
+    size_t nout = 0;
+    int rc = SMC_OK;
+    SMC_CHECK(!smc_solver_output_times(w->pr, o, &tout, &nout), err, SMC_ENOMEM, "solver: out of memory");
+    SMC_CHECK(!smc_solver_traj_alloc(tr, m, nout, o->nshape_times), err, SMC_ENOMEM, "solver: out of memory");
+    /* steps from t0 integrate the segments after each knot they start at and
+     * before each they end at (a restart moves this on) */
+    smc_model_set_drive_from(m, tout[0]);
+    SMC_TRY(start(w, tout[0], err));
+    SMC_TRY(ida_setup(w, smc_model_params(m), err));
+    if (o->nsens)
+        SMC_TRY(smc_alloc(&tr->ddefl_dp, nout * o->nsens, sizeof *tr->ddefl_dp, err, "solver sensitivities"));
+    SMC_TRY(smc_sens_setup(w, o, smc_model_params(m), err));
+    tr->nsens = o->nsens;
+    SMC_TRY(integrate(w, tr, o, tout, nout, err));
+done:
+    if (w->ida)
+        add_stats(w);
+    w->st.wall_s = smc_now_s() - t_start;
+    tr->stats = w->st;
+    tr->nstates = smc_model_size(m);
+    free(tout);
+    return rc;
+}
+
 int smc_solve(smc_model *m, const smc_protocol *pr, const smc_solve_opts *o,
               smc_trajectory **out, smc_error *err)
 {
-    double t_start = now_s(), *tout = NULL;
-    size_t nout = 0;
+    double t_start = smc_now_s();
     smc_solver_ws w;
-    smc_trajectory *tr = calloc(1, sizeof *tr);
+    smc_trajectory *tr = NULL;
+    int rc = SMC_OK;
     smc_model_set_temperature(m, pr, 0.0); /* before the initial state, which starts at T(t0) */
-    int rc = tr ? smc_solver_ws_init(&w, m, err) : smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-    if (!tr)
-        return rc;
+    SMC_TRY(smc_solver_ws_init(&w, m, err)); /* w is set also when this fails: cleared at done */
     w.pr = pr;
-    if (!rc && smc_solver_output_times(pr, o, &tout, &nout))
-        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-    if (!rc && smc_solver_traj_alloc(tr, m, nout, o->nshape_times))
-        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-    /* steps from t0 integrate the segments after each knot they start at and
-     * before each they end at (a restart moves this on) */
-    smc_model_set_drive_from(m, tout ? tout[0] : 0.0);
-    if (!rc) /* loads (self-weight) or frozen strains may leave the flat start out of balance */
-        rc = correct_algebraic(&w, tout[0], err);
-    if (!rc) {
-        int entered = 0;
-        smc_model_update_modes(m, tout[0], N_VGetArrayPointer(w.y), N_VGetArrayPointer(w.yp), &entered);
-        rc = select_modes(&w, tout[0], &entered, err);
-    }
-    if (!rc)
-        rc = ida_setup(&w, smc_model_params(m), err);
-    if (!rc && o->nsens && !(tr->ddefl_dp = calloc(nout * o->nsens, sizeof(double))))
-        rc = smc_error_set(err, SMC_ENOMEM, "solver: out of memory");
-    if (!rc)
-        rc = smc_sens_setup(&w, o, smc_model_params(m), err);
-    tr->nsens = o->nsens;
-    if (!rc)
-        rc = integrate(&w, tr, o, tout, nout, err);
-    if (w.ida)
-        add_stats(&w);
+    SMC_TRY(smc_alloc(&tr, 1, sizeof *tr, err, "solver"));
+    SMC_TRY(run(&w, o, t_start, tr, err));
+    *out = tr;
+    tr = NULL;
+done:
     /* the protocol is the caller's: do not keep pointing at it */
     smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
     smc_model_set_drive_from(m, INFINITY);
-    w.st.wall_s = now_s() - t_start;
-    tr->stats = w.st;
-    tr->nstates = smc_model_size(m);
-    free(tout);
     smc_solver_ws_free(&w);
-    if (rc) {
-        smc_trajectory_free(tr);
-        return rc;
-    }
-    *out = tr;
-    return SMC_OK;
+    smc_trajectory_free(tr);
+    return rc;
 }
-

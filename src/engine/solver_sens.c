@@ -278,57 +278,65 @@ void smc_sens_free(smc_sens *s)
     free(s);
 }
 
-int smc_sens_setup(smc_solver_ws *w, const smc_solve_opts *o, const smc_params *p, smc_error *err)
+/* The sensitivities' workspace, into w->sens (the solver workspace's: freed
+ * with it, also after a failure). */
+static int sens_alloc(smc_solver_ws *w, const smc_solve_opts *o, smc_error *err)
 {
-    if (!o->nsens)
-        return SMC_OK;
-    smc_sens *s = w->sens = calloc(1, sizeof *w->sens);
-    if (!s)
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
-    size_t n = smc_model_size(w->m);
+    const char *what = "solver sensitivities";
+    size_t n = smc_model_size(w->m), nr = smc_model_nroots(w->m);
+    smc_sens *s = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(smc_alloc(&w->sens, 1, sizeof *w->sens, err, what));
+    s = w->sens;
     s->ns = o->nsens;
     s->soff = o->sens_offsets;
-    s->yS = N_VCloneVectorArray((int)s->ns, w->y);
-    s->ypS = N_VCloneVectorArray((int)s->ns, w->y);
-    size_t nr = smc_model_nroots(w->m);
-    s->ys = malloc(3 * n * sizeof *s->ys);
-    s->yp_before = malloc((n + 2 * nr + s->ns + 1) * sizeof *s->yp_before);
-    s->Jy = malloc((w->J.nnz + 1) * sizeof *s->Jy);
-    s->jy = malloc(2 * n * sizeof *s->jy);
-    s->zero = malloc((n + 1) * sizeof *s->zero);
-    s->last = malloc(3 * n * s->ns * sizeof *s->last);
-    s->last_gen = calloc(s->ns, sizeof *s->last_gen);
-    s->jt = NAN;
-    s->jgen = 1; /* tags are 2 jgen (+ 1 with rates) >= 2: last_gen 0 matches no point */
-    double *atol = malloc(s->ns * sizeof *atol);
-    if (!s->yS || !s->ypS || !s->ys || !s->yp_before || !s->Jy || !s->jy || !s->zero || !s->last ||
-        !s->last_gen || !atol) {
-        free(atol);
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sensitivities");
-    }
+    SMC_TRY(smc_alloc_check(s->yS = N_VCloneVectorArray((int)s->ns, w->y), s->ns, n * sizeof(realtype), err, what));
+    SMC_TRY(smc_alloc_check(s->ypS = N_VCloneVectorArray((int)s->ns, w->y), s->ns, n * sizeof(realtype), err, what));
+    SMC_TRY(smc_alloc(&s->ys, 3 * n, sizeof *s->ys, err, what));
+    SMC_TRY(smc_alloc(&s->yp_before, n + 2 * nr + s->ns + 1, sizeof *s->yp_before, err, what));
+    SMC_TRY(smc_alloc(&s->Jy, w->J.nnz + 1, sizeof *s->Jy, err, what));
+    SMC_TRY(smc_alloc(&s->jy, 2 * n, sizeof *s->jy, err, what));
+    SMC_TRY(smc_alloc(&s->zero, n + 1, sizeof *s->zero, err, what));
+    SMC_TRY(smc_alloc(&s->last, 3 * n * s->ns, sizeof *s->last, err, what));
+    SMC_TRY(smc_alloc(&s->last_gen, s->ns, sizeof *s->last_gen, err, what));
     s->yps = s->ys + n;
     s->Fs = s->yps + n;
     s->g0 = s->yp_before + n;
     s->g1 = s->g0 + nr;
     s->dtau = s->g1 + nr;
-    int rc = smc_twins_alloc(w->m, w->pr, N_VGetArrayPointer(w->y), s->soff, s->ns, &s->tw, err);
+    s->jt = NAN;
+    s->jgen = 1; /* tags are 2 jgen (+ 1 with rates) >= 2: last_gen 0 matches no point */
+done:
+    return rc;
+}
+
+int smc_sens_setup(smc_solver_ws *w, const smc_solve_opts *o, const smc_params *p, smc_error *err)
+{
+    if (!o->nsens)
+        return SMC_OK;
+    double *atol = NULL;
+    int rc = SMC_OK;
+    SMC_TRY(sens_alloc(w, o, err));
+    smc_sens *s = w->sens;
+    SMC_TRY(smc_alloc(&atol, s->ns, sizeof *atol, err, "solver sensitivities"));
+    SMC_TRY(smc_twins_alloc(w->m, w->pr, N_VGetArrayPointer(w->y), s->soff, s->ns, &s->tw, err));
     for (size_t i = 0; i < s->ns; i++) {
         N_VConst(0.0, s->yS[i]); /* the flat start does not depend on the law constants */
-        if (!rc && smc_twins_has(s->tw, i)) /* but on the geometry and the drive */
+        if (smc_twins_has(s->tw, i)) /* but on the geometry and the drive */
             smc_twins_initial(s->tw, i, N_VGetArrayPointer(w->id), N_VGetArrayPointer(s->yS[i]));
         atol[i] = p->solver.atol;
     }
-    if (!rc)
-        rc = sens_consistent(w, 0.0, err);
+    SMC_TRY(sens_consistent(w, 0.0, err));
     /* Sensitivities stay out of the error test: with them in, the
      * self-accommodated cycle takes 7.5x the steps (a 9-key gradient 40x one
      * run instead of 6.6x).  Their error then follows the state's steps: a
      * derivative at the noise level, d settled / d T_g (3e-4 mm/degC),
      * moves by up to 3e-4 with the other keys of its run. */
-    if (!rc && (IDASensInit(w->ida, (int)s->ns, IDA_STAGGERED, resS_fn, s->yS, s->ypS) ||
-                IDASensSStolerances(w->ida, p->solver.rtol, atol) || IDASetSensErrCon(w->ida, SUNFALSE) ||
-                IDASetSensMaxNonlinIters(w->ida, 10)))
-        rc = smc_error_set(err, SMC_ESOLVER, "IDAS sensitivity set-up failed: %s", w->idamsg);
+    SMC_CHECK(!IDASensInit(w->ida, (int)s->ns, IDA_STAGGERED, resS_fn, s->yS, s->ypS) &&
+                  !IDASensSStolerances(w->ida, p->solver.rtol, atol) && !IDASetSensErrCon(w->ida, SUNFALSE) &&
+                  !IDASetSensMaxNonlinIters(w->ida, 10),
+              err, SMC_ESOLVER, "IDAS sensitivity set-up failed: %s", w->idamsg);
+done:
     free(atol);
     return rc;
 }
@@ -339,29 +347,39 @@ int smc_sens_restart(smc_solver_ws *w, double t, smc_error *err)
 {
     smc_sens *s = w->sens;
     int rc = sens_consistent(w, t, err);
-    if (!rc && IDASensReInit(w->ida, IDA_STAGGERED, s->yS, s->ypS))
-        rc = smc_error_set(err, SMC_ESOLVER, "IDASensReInit failed at t = %.6g s: %s", t, w->idamsg);
+    if (rc)
+        return rc;
+    if (IDASensReInit(w->ida, IDA_STAGGERED, s->yS, s->ypS))
+        return smc_error_set(err, SMC_ESOLVER, "IDASensReInit failed at t = %.6g s: %s", t, w->idamsg);
+    return SMC_OK;
+}
+
+/* The first root IDA found at the event into *r (-1: none, or IDA has no
+ * root information). */
+static int first_root(smc_solver_ws *w, int *r, smc_error *err)
+{
+    size_t nr = smc_model_nroots(w->m);
+    int *info = NULL, rc = SMC_OK;
+    *r = -1;
+    SMC_TRY(smc_alloc(&info, nr + 1, sizeof *info, err, "solver sensitivities"));
+    if (!IDAGetRootInfo(w->ida, info))
+        for (size_t k = 0; k < nr && *r < 0; k++)
+            if (info[k])
+                *r = (int)k;
+done:
+    free(info);
     return rc;
 }
 
-/* At a root event, before the modes change: dtau/dp_i of the root g that
- * fired, -(g_y s_i + g_yp sp_i + g_p_i) / (g_y yp + g_t), by directional
- * differences of the root functions; also keeps yp- for sens_jump.
- * Returns 0 when no root qualifies (then nothing jumps). */
-static int sens_event_times(smc_solver_ws *w, double t, double *dtau)
+/* At a root event, before the modes change: dtau/dp_i of the root r that
+ * fired (first_root), -(g_y s_i + g_yp sp_i + g_p_i) / (g_y yp + g_t), by
+ * directional differences of the root functions; also keeps yp- for
+ * sens_jump.  Returns 0 when the root does not qualify (then nothing jumps). */
+static int sens_event_times(smc_solver_ws *w, double t, int r, double *dtau)
 {
     smc_sens *s = w->sens;
-    size_t n = smc_model_size(w->m), nr = smc_model_nroots(w->m);
-    int *info = malloc((nr + 1) * sizeof *info), r = -1;
+    size_t n = smc_model_size(w->m);
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
-    if (!info || IDAGetRootInfo(w->ida, info)) {
-        free(info);
-        return 0;
-    }
-    for (size_t k = 0; k < nr && r < 0; k++)
-        if (info[k])
-            r = (int)k;
-    free(info);
     if (r < 0 || IDAGetSensDky(w->ida, t, 1, s->ypS))
         return 0;
     memcpy(s->yp_before, yp, n * sizeof *yp);
@@ -421,8 +439,12 @@ int smc_sens_event_begin(smc_solver_ws *w, double t, int at_root, smc_error *err
     s->jump = 0;
     if (IDAGetSens(w->ida, &(realtype){t}, s->yS))
         return smc_error_set(err, SMC_ESOLVER, "IDAGetSens failed at t = %.6g s: %s", t, w->idamsg);
-    if (at_root)
-        s->jump = sens_event_times(w, t, s->dtau);
+    if (!at_root)
+        return SMC_OK;
+    int r, rc = first_root(w, &r, err);
+    if (rc)
+        return rc;
+    s->jump = sens_event_times(w, t, r, s->dtau);
     return SMC_OK;
 }
 

@@ -37,13 +37,15 @@ static int newton(smc_solver_ws *w, double *y, smc_error *err)
 int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err)
 {
     smc_solver_ws w;
-    int rc = smc_solver_ws_init(&w, m, err);
     smc_beam_loads ld;
+    int rc = SMC_OK;
     smc_model_get_loads(m, &ld);
-    for (int k = 1; !rc && k <= nsteps; k++) {
+    SMC_TRY(smc_solver_ws_init(&w, m, err)); /* w is set also when this fails: cleared at done */
+    for (int k = 1; k <= nsteps; k++) {
         smc_model_set_loads(m, &ld, (double)k / nsteps);
-        rc = newton(&w, y, err);
+        SMC_TRY(newton(&w, y, err));
     }
+done:
     smc_model_set_loads(m, &ld, 1.0); /* a failure part way leaves the loads whole */
     smc_solver_ws_free(&w);
     return rc;

@@ -30,6 +30,8 @@ int smc_solver_assemble(smc_solver_ws *w, double t, const double *y, const doubl
 
 void smc_solver_ws_free(smc_solver_ws *w)
 {
+    if (!w)
+        return;
     if (w->ida)
         IDAFree(&w->ida);
     for (int k = 0; k < KLU_N; k++) {
@@ -48,6 +50,42 @@ void smc_solver_ws_free(smc_solver_ws *w)
     smc_jac_clear(&w->J);
     if (w->ctx)
         SUNContext_Free(&w->ctx);
+    memset(w, 0, sizeof *w);
+}
+
+/* The state, rates, id, solution and right-hand-side vectors (on the tuned
+ * kernels) and the two residual buffers. */
+static int ws_vectors(smc_solver_ws *w, size_t n, smc_error *err)
+{
+    N_Vector *v[5] = {&w->y, &w->yp, &w->id, &w->x, &w->rhs};
+    int rc = SMC_OK;
+    for (int i = 0; i < 5; i++)
+        SMC_TRY(smc_alloc_check(*v[i] = N_VNew_Serial((sunindextype)n, w->ctx), n, sizeof(realtype), err,
+                                "solver vectors"));
+    SMC_TRY(smc_alloc(&w->F0, n, sizeof *w->F0, err, "solver"));
+    SMC_TRY(smc_alloc(&w->F1, n, sizeof *w->F1, err, "solver"));
+    for (int i = 0; i < 5; i++) /* IDAS clones y and yp: its vectors too */
+        smc_kernels_vector(*v[i]);
+done:
+    return rc;
+}
+
+/* One sparse matrix on the recorded pattern and its KLU solver per slot. */
+static int ws_klu(smc_solver_ws *w, size_t n, smc_error *err)
+{
+    int rc = SMC_OK;
+    for (int k = 0; k < KLU_N; k++) {
+        w->A[k] = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
+        SMC_TRY(smc_alloc_check(w->A[k], w->J.nnz, sizeof(realtype) + sizeof(sunindextype), err,
+                                "solver sparse matrix"));
+        smc_kernels_sparse(w->A[k]);
+        w->LS[k] = SUNLinSol_KLU(w->y, w->A[k], w->ctx);
+        SMC_CHECK(w->LS[k], err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
+        SUNLinSol_KLUSetOrdering(w->LS[k], 0); /* AMD: COLAMD fills the arrow-shaped blocks */
+        smc_kernels_klu(w->LS[k]);
+    }
+done:
+    return rc;
 }
 
 int smc_solver_ws_init(smc_solver_ws *w, smc_model *m, smc_error *err)
@@ -56,40 +94,20 @@ int smc_solver_ws_init(smc_solver_ws *w, smc_model *m, smc_error *err)
     w->m = m;
     w->nan_t = INFINITY;
     size_t n = smc_model_size(m);
-    if (SUNContext_Create(NULL, &w->ctx))
-        return smc_error_set(err, SMC_ENOMEM, "SUNContext_Create failed");
-    w->y = N_VNew_Serial((sunindextype)n, w->ctx);
-    w->yp = N_VNew_Serial((sunindextype)n, w->ctx);
-    w->id = N_VNew_Serial((sunindextype)n, w->ctx);
-    w->x = N_VNew_Serial((sunindextype)n, w->ctx);
-    w->rhs = N_VNew_Serial((sunindextype)n, w->ctx);
-    w->F0 = malloc(n * sizeof *w->F0);
-    w->F1 = malloc(n * sizeof *w->F1);
-    if (!w->y || !w->yp || !w->id || !w->x || !w->rhs || !w->F0 || !w->F1)
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory (%zu unknowns)", n);
-    N_Vector tuned[5] = {w->y, w->yp, w->id, w->x, w->rhs}; /* IDAS clones y and yp: its vectors too */
-    for (size_t i = 0; i < sizeof tuned / sizeof *tuned; i++)
-        smc_kernels_vector(tuned[i]);
+    int rc = SMC_OK;
+    SMC_CHECK(!SUNContext_Create(NULL, &w->ctx), err, SMC_ENOMEM, "SUNContext_Create failed");
+    SMC_TRY(ws_vectors(w, n, err));
     double *y = N_VGetArrayPointer(w->y), *yp = N_VGetArrayPointer(w->yp);
     smc_model_initial_state(m, y);
     smc_model_id(m, N_VGetArrayPointer(w->id)); /* the t0 rate projection needs it */
     N_VConst(0.0, w->yp);
     smc_jac_begin_pattern(&w->J, n);
     smc_model_jacobian(m, 0.0, y, yp, 1.0, 1.0, &w->J);
-    if (smc_jac_finish_pattern(&w->J))
-        return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for the Jacobian pattern");
-    for (int k = 0; k < KLU_N; k++) {
-        w->A[k] = SUNSparseMatrix((sunindextype)n, (sunindextype)n, (sunindextype)w->J.nnz, CSR_MAT, w->ctx);
-        if (!w->A[k])
-            return smc_error_set(err, SMC_ENOMEM, "solver: out of memory for sparse matrices");
-        smc_kernels_sparse(w->A[k]);
-        w->LS[k] = SUNLinSol_KLU(w->y, w->A[k], w->ctx);
-        if (!w->LS[k])
-            return smc_error_set(err, SMC_ENOMEM, "solver: KLU linear solver could not be created");
-        SUNLinSol_KLUSetOrdering(w->LS[k], 0); /* AMD: COLAMD fills the arrow-shaped blocks */
-        smc_kernels_klu(w->LS[k]);
-    }
-    return SMC_OK;
+    /* smc_jac_finish_pattern fails only for memory, and knows no request size */
+    SMC_CHECK(!smc_jac_finish_pattern(&w->J), err, SMC_ENOMEM, "solver: out of memory for the Jacobian pattern");
+    SMC_TRY(ws_klu(w, n, err));
+done:
+    return rc;
 }
 
 /* One solver per kind of matrix (rate projection; equilibrium correction and
