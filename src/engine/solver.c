@@ -441,8 +441,8 @@ static int run(smc_solver_ws *w, const smc_solve_opts *o, double t_start, smc_tr
     double *tout = NULL;
     size_t nout = 0;
     int rc = SMC_OK;
-    SMC_CHECK(!smc_solver_output_times(w->pr, o, &tout, &nout), err, SMC_ENOMEM, "solver: out of memory");
-    SMC_CHECK(!smc_solver_traj_alloc(tr, m, nout, o->nshape_times), err, SMC_ENOMEM, "solver: out of memory");
+    SMC_TRY(smc_solver_output_times(w->pr, o, &tout, &nout, err));
+    SMC_TRY(smc_solver_traj_alloc(tr, m, nout, o->nshape_times, err));
     /* steps from t0 integrate the segments after each knot they start at and
      * before each they end at (a restart moves this on) */
     smc_model_set_drive_from(m, tout[0]);
@@ -481,7 +481,7 @@ done:
     /* the protocol is the caller's: do not keep pointing at it */
     smc_model_set_temperature(m, NULL, smc_model_params(m)->protocol.room_temperature_C);
     smc_model_set_drive_from(m, INFINITY);
-    smc_solver_ws_free(&w);
+    smc_solver_ws_clear(&w);
     smc_trajectory_free(tr);
     return rc;
 }

@@ -57,10 +57,11 @@ typedef struct smc_solver_ws {
 /* ---- solver_ws.c ---- */
 
 /** Vectors, the sparsity pattern (recorded once), matrices and KLU (AMD
- * ordering); the state y at the model's initial state.  Free with
- * smc_solver_ws_free also after a failure. */
+ * ordering); the state y at the model's initial state.  w is set also when
+ * this fails: release it with smc_solver_ws_clear in either case. */
 SMC_INTERNAL int smc_solver_ws_init(smc_solver_ws *w, smc_model *m, smc_error *err);
-SMC_INTERNAL void smc_solver_ws_free(smc_solver_ws *w);
+/** Free what w holds (w itself is the caller's; NULL or cleared: nothing). */
+SMC_INTERNAL void smc_solver_ws_clear(smc_solver_ws *w);
 
 /** Assemble a_diff dF/dy + b dF/dy' into the CSR matrix A; where unit (not
  * NULL) marks a differential unknown, add 1 on its diagonal.  -1: an entry
@@ -103,9 +104,11 @@ SMC_INTERNAL void smc_sens_record(smc_solver_ws *w, smc_trajectory *tr, double t
 
 /** Uniform samples plus the shape times, sorted, de-duplicated, inside
  * [t0, t_end] (malloc'd into *out). */
-SMC_INTERNAL int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n);
+SMC_INTERNAL int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n,
+                                         smc_error *err);
 /** The trajectory's arrays for nsamp samples and nshape shapes of model m. */
-SMC_INTERNAL int smc_solver_traj_alloc(smc_trajectory *tr, const smc_model *m, size_t nsamp, size_t nshape);
+SMC_INTERNAL int smc_solver_traj_alloc(smc_trajectory *tr, const smc_model *m, size_t nsamp, size_t nshape,
+                                       smc_error *err);
 /** Append the sample at t (the state in w->y, w->yp), and its shape when t is
  * a shape time. */
 SMC_INTERNAL void smc_solver_record(smc_solver_ws *w, smc_trajectory *tr, const smc_solve_opts *o, double t);

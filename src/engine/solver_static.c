@@ -47,6 +47,6 @@ int smc_static_solve(smc_model *m, int nsteps, double *y, smc_error *err)
     }
 done:
     smc_model_set_loads(m, &ld, 1.0); /* a failure part way leaves the loads whole */
-    smc_solver_ws_free(&w);
+    smc_solver_ws_clear(&w);
     return rc;
 }

@@ -10,13 +10,14 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n)
+int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, double **out, size_t *n,
+                            smc_error *err)
 {
-    double te = smc_protocol_t_end(pr), t0 = pr->t[0];
+    double te = smc_protocol_t_end(pr), t0 = pr->t[0], *t = NULL;
     size_t ns = o->samples < 2 ? 2 : o->samples, k = 0;
-    double *t = malloc((ns + 1 + o->nshape_times) * sizeof *t);
-    if (!t)
-        return SMC_ENOMEM;
+    int rc = smc_alloc(&t, ns + 1 + o->nshape_times, sizeof *t, err, "solver output times");
+    if (rc)
+        return rc;
     for (size_t i = 0; i <= ns; i++)
         t[k++] = t0 + (te - t0) * (double)i / ns;
     for (size_t i = 0; i < o->nshape_times; i++)
@@ -32,38 +33,45 @@ int smc_solver_output_times(const smc_protocol *pr, const smc_solve_opts *o, dou
     return SMC_OK;
 }
 
-static int traj_alloc_map(smc_trajectory *tr, const smc_section *sec, size_t nshape)
+/* The trajectory's arrays go to the caller's tr (smc_trajectory_free frees
+ * them, also after a failure). */
+static int traj_alloc_map(smc_trajectory *tr, const smc_section *sec, size_t nshape, smc_error *err)
 {
+    const char *what = "trajectory";
+    int rc = SMC_OK;
     tr->ncell = sec->n_cell;
-    tr->cell_y = calloc(tr->ncell + 1, sizeof(double));
-    tr->cell_z = calloc(tr->ncell + 1, sizeof(double));
-    tr->cell_T = calloc(tr->ncell * nshape + 1, sizeof(double));
-    if (!tr->cell_y || !tr->cell_z || !tr->cell_T)
-        return SMC_ENOMEM;
+    SMC_TRY(smc_alloc(&tr->cell_y, tr->ncell + 1, sizeof *tr->cell_y, err, what));
+    SMC_TRY(smc_alloc(&tr->cell_z, tr->ncell + 1, sizeof *tr->cell_z, err, what));
+    SMC_TRY(smc_alloc(&tr->cell_T, tr->ncell * nshape + 1, sizeof *tr->cell_T, err, what));
     for (size_t c = 0; c < tr->ncell; c++) {
         tr->cell_y[c] = sec->cell[c].y_mm;
         tr->cell_z[c] = sec->cell[c].z_mm;
     }
-    return SMC_OK;
+done:
+    return rc;
 }
 
-static int traj_alloc_samples(smc_trajectory *tr, size_t nsamp, size_t nshape, size_t npts)
+static int traj_alloc_samples(smc_trajectory *tr, size_t nsamp, size_t nshape, size_t npts, smc_error *err)
 {
-    tr->s = calloc(nsamp, sizeof *tr->s);
-    tr->shape_t = calloc(nshape + 1, sizeof(double));
-    tr->shape_s = calloc(npts, sizeof(double));
-    tr->shape_x = calloc(nshape * npts + 1, sizeof(double));
-    tr->shape_y = calloc(nshape * npts + 1, sizeof(double));
+    const char *what = "trajectory";
+    int rc = SMC_OK;
     tr->npts = npts;
-    return tr->s && tr->shape_t && tr->shape_s && tr->shape_x && tr->shape_y ? SMC_OK : SMC_ENOMEM;
+    SMC_TRY(smc_alloc(&tr->s, nsamp, sizeof *tr->s, err, what));
+    SMC_TRY(smc_alloc(&tr->shape_t, nshape + 1, sizeof *tr->shape_t, err, what));
+    SMC_TRY(smc_alloc(&tr->shape_s, npts, sizeof *tr->shape_s, err, what));
+    SMC_TRY(smc_alloc(&tr->shape_x, nshape * npts + 1, sizeof *tr->shape_x, err, what));
+    SMC_TRY(smc_alloc(&tr->shape_y, nshape * npts + 1, sizeof *tr->shape_y, err, what));
+done:
+    return rc;
 }
 
 /* The shape points: 4 per element, both ends included. */
-int smc_solver_traj_alloc(smc_trajectory *tr, const smc_model *m, size_t nsamp, size_t nshape)
+int smc_solver_traj_alloc(smc_trajectory *tr, const smc_model *m, size_t nsamp, size_t nshape, smc_error *err)
 {
-    if (traj_alloc_samples(tr, nsamp, nshape, 4 * (size_t)smc_model_beam(m)->ne + 1))
-        return SMC_ENOMEM;
-    return traj_alloc_map(tr, smc_model_section(m), nshape);
+    int rc = traj_alloc_samples(tr, nsamp, nshape, 4 * (size_t)smc_model_beam(m)->ne + 1, err);
+    if (rc)
+        return rc;
+    return traj_alloc_map(tr, smc_model_section(m), nshape, err);
 }
 
 void smc_trajectory_free(smc_trajectory *tr)

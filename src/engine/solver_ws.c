@@ -28,7 +28,7 @@ int smc_solver_assemble(smc_solver_ws *w, double t, const double *y, const doubl
     return 0;
 }
 
-void smc_solver_ws_free(smc_solver_ws *w)
+void smc_solver_ws_clear(smc_solver_ws *w)
 {
     if (!w)
         return;
