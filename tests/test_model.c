@@ -55,7 +55,11 @@ static double S_ref(const smc_sma_params *a, double xi)
     return 1.0 / a->E_A_MPa + xi * (1.0 / a->E_M_MPa - 1.0 / a->E_A_MPa);
 }
 
-static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics);
+static void fixture_init_ks(fixture *fx, int supports, int drive, int kinetics, int sign_rule);
+static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics)
+{
+    fixture_init_ks(fx, supports, drive, kinetics, SMC_SIGN_SMOOTH);
+}
 static void fixture_init(fixture *fx, int supports, int drive)
 {
     fixture_init_k(fx, supports, drive, SMC_KINETICS_LAGOUDAS);
@@ -85,7 +89,7 @@ static void set_branches(smc_model *m, const double *y, double T)
         }
 }
 
-static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics)
+static void fixture_init_ks(fixture *fx, int supports, int drive, int kinetics, int sign_rule)
 {
     memset(fx, 0, sizeof *fx);
     smc_params p;
@@ -95,6 +99,7 @@ static void fixture_init_k(fixture *fx, int supports, int drive, int kinetics)
     p.section.sma_cells = 4;
     p.section.smp_thickness_cells = 6;
     p.sma.kinetics = kinetics;
+    p.sma.sign_rule = sign_rule;
     smc_error err = {0, ""};
     int rc = smc_model_alloc(&p, &fx->m, &err);
     cr_assert_eq(rc, SMC_OK, "smc_model_alloc: %s", err.msg);
@@ -416,7 +421,7 @@ static void force_submodes(fixture *fx)
 {
     const int sub[3] = {SMC_SMA_FORWARD_POS, SMC_SMA_FORWARD_NEG, SMC_SMA_REGULATING};
     size_t nq = (size_t)smc_model_beam(fx->m)->ne * smc_model_section(fx->m)->n_sma;
-    cr_assert_eq(smc_model_params(fx->m)->sma.sign_rule, SMC_SIGN_REGULATING, "the registry default");
+    cr_assert_eq(smc_model_params(fx->m)->sma.sign_rule, SMC_SIGN_REGULATING, "the fixture's rule");
     for (size_t q = 0; q < nq; q++)
         fx->m->mode[q] = sub[q % 3];
 }
@@ -426,7 +431,8 @@ Test(model, jacobian_matches_finite_differences_in_the_sign_rules_submodes)
     const double ab[3][2] = {{1.0, 37.5}, {1.0, 0.0}, {0.0, 1.0}};
     for (int drive = DRIVE_CONST; drive <= DRIVE_COOL; drive++) {
         fixture fx;
-        fixture_init(&fx, drive == DRIVE_HEAT ? SMC_SUPPORT_CANTILEVER : SMC_SUPPORT_PIN_ROLLER, drive);
+        fixture_init_ks(&fx, drive == DRIVE_HEAT ? SMC_SUPPORT_CANTILEVER : SMC_SUPPORT_PIN_ROLLER, drive,
+                        SMC_KINETICS_LAGOUDAS, SMC_SIGN_REGULATING);
         force_submodes(&fx);
         for (int k = 0; k < 3; k++) {
             char what[200];
