@@ -38,7 +38,7 @@ LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/%.o)
 CLI_OBJ := $(CLI_SRC:%.c=$(BUILD)/%.o)
 TST_OBJ := $(TST_SRC:%.c=$(BUILD)/%.o)
 
-.PHONY: all deps run test mutants bench compare-builds blind blind-same examples docs plots check-mem install clean
+.PHONY: all deps run test mutants bench compare-builds blind blind-dev blind-cross blind-same examples docs plots check-mem install clean
 all: $(BUILD)/libsmc.a $(BUILD)/libsmc.so $(BUILD)/smc
 
 deps:
@@ -125,10 +125,22 @@ $(EXAMPLES): $(BUILD)/%: $(BUILD)/examples/%.o $(BUILD)/libsmc.a
 	$(CC) $(LDFLAGS) -o $@ $< $(BUILD)/libsmc.a $(LDLIBS)
 $(BUILD)/test_examples: $(EXAMPLES)
 
-# The gap diagnosis on data it did not make: the 12 runs of an independent
-# simulator (../shared/data/blind-dev) scored by ../shared/tools/score-blind.py.
+# The gap diagnosis on data it did not make: the development set and the
+# cross-model suite, one after the other (exit 1 when either fails).
 blind: deps all
+	@rc=0; SMC=$(BUILD)/smc sh scripts/blind-dev.sh ../shared/data/blind-dev out/blind-dev || rc=1; \
+	SMC=$(BUILD)/smc sh scripts/blind-cross.sh out/blind-cross || rc=1; exit $$rc
+
+# The 12 runs of an independent simulator (../shared/data/blind-dev) scored
+# by ../shared/tools/score-blind.py (about 29 minutes).
+blind-dev: deps all
 	SMC=$(BUILD)/smc sh scripts/blind-dev.sh ../shared/data/blind-dev out/blind-dev
+
+# The cross-model suite (scripts/blind-cross.py: 43 cases made by smc synth
+# from a truth that differs from the nominal as a real strip does) and its
+# confusion table (docs/diagnosis.md, "The cross-model suite").
+blind-cross: deps all
+	SMC=$(BUILD)/smc sh scripts/blind-cross.sh out/blind-cross
 
 # The same-model suite (cases smc synthesised itself: a consistency check of
 # the inverse problem, kept as a regression test): 24 seeded cases
