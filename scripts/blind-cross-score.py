@@ -14,7 +14,9 @@ scripts/blind-cross.py and scored by the same in-list rule.
 Confusion table: rows = class (strong: rms_truth_vs_nominal_mm >= 1; weak: below; none; out-of-list =
 unknown_effect), columns = right (right and no spurious partner), wrong claim (a miss that claims an
 effect, or a spurious partner), unexplained/other (a miss that claims nothing: unexplained, no
-significant gap, a refit alone where that is no claim).  Confidently wrong: a wrong claim whose verdict
+significant gap, a refit alone where that is no claim).  The rules count a refit alone
+(nominal_refit) with a claim verdict as a claim, so on a weak in-list or an out-of-list case it is a
+wrong claim; the column 'of which a refit alone' counts those (they name no added effect).  Confidently wrong: a wrong claim whose verdict
 starts with "explained".  Exit 0 always when every case ran (the suite measures; it is not a gate).
 """
 import importlib.util, json, os, subprocess, sys, time
@@ -46,6 +48,7 @@ def main():
     classes = ['strong', 'weak', 'none', 'out-of-list']
     cols = ['right', 'wrong claim', 'unexplained/other']
     table = {c: dict.fromkeys(cols, 0) for c in classes}
+    refit_only = dict.fromkeys(classes, 0)  # wrong claims that name no added effect (a refit alone)
     n = conf = errors = 0
     total = 0.0
     rows = []
@@ -86,6 +89,9 @@ def main():
         is_conf = is_wrong and verdict.strip().lower().startswith('explained')
         col = 'wrong claim' if is_wrong else 'right' if right else 'unexplained/other'
         table[cls][col] += 1
+        added = [x for x in sb.split_names(best) if not __import__('re').fullmatch(sb.REFIT_ONLY, x, __import__('re').I)]
+        if is_wrong and not added:
+            refit_only[cls] += 1
         n += 1
         conf += is_conf
         tag = col + (' (spurious partner)' if spurious else '') + (', CONFIDENTLY WRONG' if is_conf else '')
@@ -96,18 +102,18 @@ def main():
         rows.append(line)
         print(line, flush=True)
     print()
-    print('| class | cases | right | wrong claim | unexplained/other |')
-    print('|---|---|---|---|---|')
+    print('| class | cases | right | wrong claim | of which a refit alone | unexplained/other |')
+    print('|---|---|---|---|---|---|')
     tot = dict.fromkeys(cols, 0)
     for c in classes:
         k = sum(table[c].values())
-        print('| %s | %d | %d | %d | %d |' % (c, k, table[c]['right'], table[c]['wrong claim'],
-                                              table[c]['unexplained/other']))
+        print('| %s | %d | %d | %d | %d | %d |' % (c, k, table[c]['right'], table[c]['wrong claim'], refit_only[c],
+                                                   table[c]['unexplained/other']))
         for x in cols:
             tot[x] += table[c][x]
-    print('| all | %d | %d (%.0f %%) | %d (%.0f %%) | %d (%.0f %%) |' % (
+    print('| all | %d | %d (%.0f %%) | %d (%.0f %%) | %d | %d (%.0f %%) |' % (
         n, tot['right'], 100.0 * tot['right'] / max(n, 1), tot['wrong claim'], 100.0 * tot['wrong claim'] / max(n, 1),
-        tot['unexplained/other'], 100.0 * tot['unexplained/other'] / max(n, 1)))
+        sum(refit_only.values()), tot['unexplained/other'], 100.0 * tot['unexplained/other'] / max(n, 1)))
     print()
     print('blind-cross: %d of %d right, %d wrong claims, %d confidently wrong (%.1f %% of the cases), %d errors; '
           'diagnosis wall time %.0f s (%.0f s per case run)' % (
