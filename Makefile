@@ -93,7 +93,7 @@ MPI_SRC := $(sort $(wildcard src/mpi/*.c))
 .PHONY: mpi
 mpi: $(BUILD)/smc-mpi
 
-$(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h)
+$(BUILD)/smc-mpi: $(MPI_SRC) $(BUILD)/libsmc.a $(wildcard include/smc/*.h src/*/*.h)
 	$(MPICC) $(CPPFLAGS) $(SMC_CFLAGS) $(CFLAGS) $(LDFLAGS) -o $@ $(MPI_SRC) $(BUILD)/libsmc.a $(LDLIBS)
 
 $(BUILD)/bench_%: $(BUILD)/bench/bench_%.o $(BUILD)/libsmc.a
