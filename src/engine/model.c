@@ -151,6 +151,20 @@ static void apply_static_effects(smc_model *m)
     }
 }
 
+/* What every model needs once its section exists: the per-element and per-fibre
+ * work arrays, the heat network (if any) and the effects that change the
+ * section or the loads once. */
+static int finish_alloc(smc_model *m, smc_error *err)
+{
+    int rc = alloc_work(m, err);
+    if (rc)
+        return rc;
+    if ((rc = alloc_thermal(m, err)))
+        return rc;
+    apply_static_effects(m);
+    return SMC_OK;
+}
+
 int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
 {
     smc_model *m = NULL;
@@ -158,9 +172,7 @@ int smc_model_alloc(const smc_params *p, smc_model **out, smc_error *err)
     SMC_TRY(smc_params_validate(p, err));
     SMC_TRY(alloc_common(p, &m, err));
     SMC_TRY(smc_section_alloc(p, &m->sec, err));
-    SMC_TRY(alloc_work(m, err));
-    SMC_TRY(alloc_thermal(m, err));
-    apply_static_effects(m);
+    SMC_TRY(finish_alloc(m, err));
     *out = m;
     m = NULL;
 done:
@@ -176,9 +188,7 @@ int smc_model_alloc_elastic(const smc_params *p, double E_MPa, int nz, smc_model
     SMC_TRY(alloc_common(p, &m, err));
     m->p.thermal.model = SMC_THERMAL_ISOTHERMAL;
     SMC_TRY(smc_section_alloc_elastic(p->geometry.width_mm, p->geometry.thickness_mm, nz, E_MPa, &m->sec, err));
-    SMC_TRY(alloc_work(m, err));
-    SMC_TRY(alloc_thermal(m, err));
-    apply_static_effects(m);
+    SMC_TRY(finish_alloc(m, err));
     *out = m;
     m = NULL;
 done:
